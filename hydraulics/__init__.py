@@ -1,0 +1,23 @@
+"""The electrohydraulic servo-actuator: native MuJoCo plugin, NumPy reference, accessor.
+
+Modules follow the physics: ``servovalve`` (Eq 3.44), ``orifice_flow`` (Eq 3.39-3.43),
+``chamber`` (Eq 3.36-3.38, 3.45), ``friction`` (Eq 3.48, 4.47-4.48), ``load_pressure``
+(Eq 4.5-4.26, App. D), ``reference`` (SciPy integration of the test rig), ``parameters``
+(Tables B-1, B-2, E-1), ``accessor`` (named readings from MjData), ``plugin`` (loading
+the compiled library), ``mjcf`` (adding actuators to an MjSpec).
+"""
+
+from roadsim.hydraulics.accessor import ServoActuators
+from roadsim.hydraulics.parameters import (
+    ROAD_SIMULATOR_ACTUATOR,
+    TEST_ACTUATOR,
+    FrictionParams,
+    ServoActuatorParams,
+    ServovalveParams,
+)
+from roadsim.hydraulics.plugin import PLUGIN_NAME, load_plugin
+
+__all__ = [
+    "PLUGIN_NAME", "ROAD_SIMULATOR_ACTUATOR", "TEST_ACTUATOR", "FrictionParams",
+    "ServoActuatorParams", "ServoActuators", "ServovalveParams", "load_plugin",
+]

@@ -1,0 +1,120 @@
+"""Physics-style accessor for the servo-actuators of a model (cf. dm_control's
+``suite/cartpole.py`` ``Physics.cart_position()``): controllers and tests read named
+quantities in SI units and never index MuJoCo arrays themselves.
+
+States (chamber pressures, spool, faults) come from ``plugin_state`` and are always
+current. Derived quantities (p_S and p_R at the valve, port flows, forces) come from the
+plugin's sensor, which MuJoCo computes in ``mj_forward``, so after ``mj_step`` they
+describe the state at the start of that step, like every MuJoCo sensor.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from roadsim.hydraulics.mjcf import SENSOR_SUFFIX
+
+STATE_SIZE = 5
+"""Plugin state per actuator: p_b, p_t, x_v, v_v, fault flags (see plugin/servo_actuator.h)."""
+
+FAULTS = {
+    1: "non_finite_current",  # ctrl was NaN or inf; zero current was applied
+    2: "integration_failure",  # the implicit pressure update did not converge; state held
+    4: "cavitation",  # a chamber pressure reached the configured floor
+    8: "end_stop",  # the piston entered an end-stop cushion
+}
+"""Fault bits of ``plugin_state[4]``, sticky until ``mj_resetData``."""
+
+
+class ServoActuators:
+    """Every ``roadsim.servoactuator`` in ``model``, in actuator order (or those ``names``)."""
+
+    def __init__(self, model: mujoco.MjModel, names: list[str] | None = None):
+        if names is None:
+            ids = [i for i in range(model.nu) if model.actuator_plugin[i] >= 0]
+        else:
+            ids = [model.actuator(n).id for n in names]
+        if not ids:
+            raise ValueError("the model has no servo-actuator (plugin actuator)")
+        self.names = [model.actuator(i).name for i in ids]
+        self._ids = np.array(ids)
+        self._out = model.actuator_outadr[self._ids]
+        self._ctrl = model.actuator_ctrladr[self._ids]
+        instances = model.actuator_plugin[self._ids]
+        for name, inst in zip(self.names, instances):
+            if model.plugin_statenum[inst] < STATE_SIZE:
+                raise ValueError(f"actuator {name!r} is not driven by roadsim.servoactuator")
+        self._state = model.plugin_stateadr[instances][:, None] + np.arange(STATE_SIZE)
+        self._sensor = np.array([model.sensor(n + SENSOR_SUFFIX).adr[0] for n in self.names])[:, None]
+
+    def __len__(self) -> int:
+        return len(self.names)
+
+    def _states(self, data, k):
+        return data.plugin_state[self._state[:, k]]
+
+    def _sensors(self, data, k):
+        return data.sensordata[self._sensor[:, 0] + k]
+
+    def currents(self, data) -> np.ndarray:
+        """Commanded valve currents i_v [A] (``ctrl``), shape (n,)."""
+        return data.ctrl[self._ctrl].copy()
+
+    def set_currents(self, data, currents) -> None:
+        """Writes the valve currents [A] to ``ctrl``."""
+        data.ctrl[self._ctrl] = currents
+
+    def piston_positions(self, data) -> np.ndarray:
+        """x_p [m], 0 at mid-stroke (actuator length, as of the last mj_forward)."""
+        return data.actuator_length[self._out].copy()
+
+    def piston_velocities(self, data) -> np.ndarray:
+        """v_p [m/s] (actuator velocity, as of the last mj_forward)."""
+        return data.actuator_velocity[self._out].copy()
+
+    def chamber_pressures(self, data) -> np.ndarray:
+        """(p_b, p_t) [Pa], shape (n, 2)."""
+        return np.stack([self._states(data, 0), self._states(data, 1)], axis=1)
+
+    def load_pressures(self, data) -> np.ndarray:
+        """p_L = p_b - p_t [Pa], Eq 4.18."""
+        return self._states(data, 0) - self._states(data, 1)
+
+    def spool(self, data) -> np.ndarray:
+        """(x_v [m], v_v [m/s]) of the servovalve spool, shape (n, 2)."""
+        return np.stack([self._states(data, 2), self._states(data, 3)], axis=1)
+
+    def supply_return_pressures(self, data) -> np.ndarray:
+        """(p_S, p_R) at the valve ports [Pa], shape (n, 2) (sensor)."""
+        return np.stack([self._sensors(data, 4), self._sensors(data, 5)], axis=1)
+
+    def port_flows(self, data) -> np.ndarray:
+        """(q_b into the bottom, q_t out of the top chamber) [m^3/s], shape (n, 2) (sensor)."""
+        return np.stack([self._sensors(data, 6), self._sensors(data, 7)], axis=1)
+
+    def pressure_forces(self, data) -> np.ndarray:
+        """F_p = A_b p_b - A_t p_t [N], Eq 3.45 (sensor)."""
+        return self._sensors(data, 8)
+
+    def friction_forces(self, data) -> np.ndarray:
+        """F_f [N], Eq 3.48 (sensor)."""
+        return self._sensors(data, 9)
+
+    def fault_flags(self, data) -> np.ndarray:
+        """Fault bitmasks (see ``FAULTS``), shape (n,), int."""
+        return self._states(data, 4).astype(int)
+
+    def faults(self, data) -> dict[str, list[str]]:
+        """Names of the faults raised since reset, per actuator with any."""
+        out = {}
+        for name, flags in zip(self.names, self.fault_flags(data)):
+            raised = [label for bit, label in FAULTS.items() if flags & bit]
+            if raised:
+                out[name] = raised
+        return out
+
+    def set_chamber_pressures(self, data, p_b, p_t) -> None:
+        """Overwrites the chamber-pressure states [Pa] (e.g. to start in equilibrium)."""
+        data.plugin_state[self._state[:, 0]] = p_b
+        data.plugin_state[self._state[:, 1]] = p_t

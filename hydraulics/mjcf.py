@@ -1,0 +1,38 @@
+"""Putting servo-actuators on a mechanism described by an ``mujoco.MjSpec``."""
+
+from __future__ import annotations
+
+import mujoco
+
+from roadsim.hydraulics.parameters import ServoActuatorParams
+from roadsim.hydraulics.plugin import PLUGIN_NAME, load_plugin
+
+SENSOR_SUFFIX = "_hydraulics"
+"""The plugin sensor of actuator ``name`` is called ``name + SENSOR_SUFFIX``."""
+
+
+def attach_servo_actuator(
+    spec: mujoco.MjSpec, joint: str, params: ServoActuatorParams, name: str
+) -> mujoco.MjsActuator:
+    """Adds a ``roadsim.servoactuator`` instance driving ``joint``, with its sensor.
+
+    The joint's coordinate is the piston position x_p [m] (0 at mid-stroke, positive
+    extending, i.e. growing the bottom chamber); ``ctrl`` of the actuator is the
+    valve current [A].
+    """
+    load_plugin()
+    spec.activate_plugin(PLUGIN_NAME)
+    instance = spec.add_plugin(name=name, plugin_name=PLUGIN_NAME, active=True)
+    instance.config = params.plugin_config()
+    actuator = spec.add_actuator(
+        name=name, trntype=mujoco.mjtTrn.mjTRN_JOINT, target=joint,
+    )
+    actuator.plugin.plugin_name = PLUGIN_NAME
+    actuator.plugin.name = name
+    actuator.plugin.active = True
+    sensor = spec.add_sensor(name=name + SENSOR_SUFFIX, type=mujoco.mjtSensor.mjSENS_PLUGIN)
+    sensor.plugin.plugin_name = PLUGIN_NAME
+    sensor.plugin.name = name
+    sensor.plugin.active = True
+    sensor.objtype = mujoco.mjtObj.mjOBJ_UNKNOWN
+    return actuator

@@ -1,0 +1,203 @@
+"""Servo-actuator parameters (SI) and the thesis's parameter sets.
+
+Tables B-1 and B-2 give the Ch. 3-4 test actuator, Table E-1 and Sec. 5.1 the
+road-simulator actuator. Values the thesis does not give are named defaults with
+their provenance in the comment beside them ("assumed", or the number they were
+calibrated to). ``ServoActuatorParams.plugin_config()`` turns a parameter set into
+the MJCF config attributes of the ``roadsim.servoactuator`` plugin, so the plugin
+and the NumPy reference always run on the same numbers.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+
+from roadsim.hydraulics import units as u
+
+
+@dataclass(frozen=True)
+class ServovalveParams:
+    """Four-way servovalve (Eq 3.39-3.44).
+
+    Attributes:
+      gain: G_v, spool travel per current [m/A] (Eq 3.44, Table E-1 in cm/mA).
+      kv: K_v,1..4, orifice coefficients [m^2/(s sqrt(Pa))] (Eq 3.42-3.43); orifice 1
+        feeds the bottom chamber from supply, 2 drains it to return, 3 drains the top
+        chamber, 4 feeds it.
+      lap: u_1..4 [m], negative for overlap, positive for underlap (Eq 3.39-3.40).
+      model: "second_order" (Eq 3.44) or "static" (x_v = G_v i, "valve dynamics neglected").
+      frequency: omega_n,v / 2 pi [Hz]; damping: zeta_v [-].
+      current_max: saturation +-i_max [A]; current_offset: null offset i_voff [A] (Eq 4.1).
+      transition_pressure: half-width of the laminar region of the orifice law [Pa].
+    """
+
+    gain: float
+    kv: tuple[float, float, float, float]
+    current_max: float
+    model: str = "second_order"
+    frequency: float = 0.0
+    damping: float = 0.0
+    lap: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
+    current_offset: float = 0.0
+    transition_pressure: float = 1e4
+
+    @property
+    def cv(self) -> tuple[float, ...]:
+        """C_v,i = G_v K_v,i [m^3/(s A sqrt(Pa))], the current-referenced coefficients (Eq 4.4)."""
+        return tuple(self.gain * k for k in self.kv)
+
+
+@dataclass(frozen=True)
+class FrictionParams:
+    """Piston friction of Eq 3.48 (``_up``: v > 0, ``_down``: v < 0) and smoothing gamma (Eq 4.47)."""
+
+    viscous_up: float = 0.0  # F_v+ [N s/m]
+    viscous_down: float = 0.0  # F_v- [N s/m]
+    coulomb_up: float = 0.0  # F_c+ [N]
+    coulomb_down: float = 0.0  # F_c- [N]
+    static_up: float = 0.0  # F_s+ [N]
+    static_down: float = 0.0  # F_s- [N]
+    stribeck_velocity_up: float = 0.0  # C_s+ [m/s]
+    stribeck_velocity_down: float = 0.0  # C_s- [m/s]
+    smoothing: float = 1e3  # gamma [s/m]; 0 keeps the exact sign function
+
+
+@dataclass(frozen=True)
+class ServoActuatorParams:
+    """Double-ended actuator with its close-coupled servovalve (Sec. 3.3).
+
+    Attributes:
+      area_bottom, area_top: A_b, A_t [m^2].
+      volume_bottom, volume_top: V_b, V_t at x_p = 0, lines to the valve included [m^3].
+      bulk_modulus: beta_e [Pa].
+      leakage_internal: C_L [m^3/(s Pa)] (Eq 3.38); leakage_external_*: to tank, same unit.
+      supply_pressure, return_pressure: p_S, p_R [Pa].
+      stroke: full stroke [m]; x_p = 0 is mid-stroke.
+      endstop_stiffness [N/m], endstop_damping [N s/m]: cushions beyond +-stroke/2.
+      pressure_floor: lowest chamber pressure [Pa] (cavitation; pressures are absolute).
+      initial_load_pressure: p_L at reset [Pa] (chamber pressures by Eq 4.19-4.20).
+      substeps: implicit pressure sub-steps per MuJoCo step.
+    """
+
+    area_bottom: float
+    area_top: float
+    volume_bottom: float
+    volume_top: float
+    bulk_modulus: float
+    leakage_internal: float
+    supply_pressure: float
+    return_pressure: float
+    stroke: float
+    valve: ServovalveParams
+    friction: FrictionParams = field(default_factory=FrictionParams)
+    leakage_external_bottom: float = 0.0
+    leakage_external_top: float = 0.0
+    endstop_stiffness: float = 1e8
+    endstop_damping: float = 2e4
+    pressure_floor: float = 0.0
+    initial_load_pressure: float = 0.0
+    substeps: int = 2
+
+    def replace(self, **changes) -> "ServoActuatorParams":
+        """A copy with fields changed (``valve=``/``friction=`` take whole sub-records)."""
+        return dataclasses.replace(self, **changes)
+
+    def plugin_config(self) -> dict[str, str]:
+        """The MJCF config attributes of ``roadsim.servoactuator`` for these parameters."""
+        v, f = self.valve, self.friction
+        values: dict[str, float | str] = {
+            "area_bottom": self.area_bottom,
+            "area_top": self.area_top,
+            "volume_bottom": self.volume_bottom,
+            "volume_top": self.volume_top,
+            "bulk_modulus": self.bulk_modulus,
+            "leakage_internal": self.leakage_internal,
+            "leakage_external_bottom": self.leakage_external_bottom,
+            "leakage_external_top": self.leakage_external_top,
+            "valve_model": v.model,
+            "valve_gain": v.gain,
+            "transition_pressure": v.transition_pressure,
+            "current_max": v.current_max,
+            "current_offset": v.current_offset,
+            "supply_pressure": self.supply_pressure,
+            "return_pressure": self.return_pressure,
+            "stroke": self.stroke,
+            "endstop_stiffness": self.endstop_stiffness,
+            "endstop_damping": self.endstop_damping,
+            "pressure_floor": self.pressure_floor,
+            "initial_load_pressure": self.initial_load_pressure,
+            "substeps": self.substeps,
+        }
+        if v.model == "second_order":
+            values["valve_frequency"] = v.frequency
+            values["valve_damping"] = v.damping
+        for k in range(4):
+            values[f"kv{k + 1}"] = v.kv[k]
+            values[f"lap{k + 1}"] = v.lap[k]
+        for fld in dataclasses.fields(FrictionParams):
+            values[f"friction_{fld.name}"] = getattr(f, fld.name)
+        return {key: val if isinstance(val, str) else repr(val) for key, val in values.items()}
+
+
+_TEST_VALVE_GAIN = 1e-2
+"""G_v of the test servovalve [m/A]: assumed (+-0.5 mm spool at +-50 mA). The thesis
+identifies only C_v = G_v K_v (App. B), so G_v merely scales the reported spool position."""
+
+TEST_ACTUATOR = ServoActuatorParams(
+    area_bottom=5.03 * u.CM2,  # Table B-1, 5.03 cm^2
+    area_top=5.03 * u.CM2,
+    volume_bottom=40.48 * u.CM3,  # Table B-1, 40.48 cm^3
+    volume_top=34.42 * u.CM3,  # Table B-1, 34.42 cm^3
+    bulk_modulus=850 * u.MPA,  # Table B-2, 850 MPa
+    leakage_internal=0.5 * u.LEAKAGE,  # Table B-2, 0.5 cm^3/(s MPa)
+    supply_pressure=13.89 * u.MPA,  # Table B-1, 13.89 MPa
+    return_pressure=0.1 * u.MPA,  # Table B-1, 0.1 MPa
+    stroke=11.43 * u.CM,  # Table B-1, 11.43 cm
+    valve=ServovalveParams(
+        gain=_TEST_VALVE_GAIN,
+        # Table B-2, C_v,1..4 = 2.80, 2.73, 2.77, 2.70 cm^3/(s mA sqrt(MPa)), K_v = C_v / G_v
+        kv=tuple(c * u.VALVE_COEFFICIENT / _TEST_VALVE_GAIN for c in (2.80, 2.73, 2.77, 2.70)),
+        current_max=50 * u.MA,  # Sec. 4.1.4.1, +-50 mA
+        frequency=140.0,  # Sec. 3.4, 140 Hz
+        damping=1.1,  # Sec. 3.4, zeta 1.1
+    ),
+    # Fig 3.13 is not in the text: assumed, about 1 % of the 7 kN force capacity, slightly
+    # asymmetric as the thesis reports, Stribeck velocity 5 mm/s.
+    friction=FrictionParams(
+        viscous_up=300.0, viscous_down=250.0,
+        coulomb_up=50.0, coulomb_down=40.0,
+        static_up=70.0, static_down=55.0,
+        stribeck_velocity_up=5e-3, stribeck_velocity_down=5e-3,
+    ),
+)
+"""The Ch. 3-4 test actuator (Tables B-1, B-2)."""
+
+ROAD_SIMULATOR_ACTUATOR = ServoActuatorParams(
+    area_bottom=81.3 * u.CM2,  # Table E-1, 81.3 cm^2
+    area_top=81.3 * u.CM2,
+    volume_bottom=877.5 * u.CM3,  # Table E-1, 877.5 cm^3
+    volume_top=877.5 * u.CM3,
+    bulk_modulus=850 * u.MPA,  # Table E-1, 850 MPa
+    leakage_internal=3.0 * u.LEAKAGE,  # Table E-1, 3.0 cm^3/(s MPa) (a rate, see NOTES.md)
+    supply_pressure=20.7 * u.MPA,  # Table E-1, 20.7 MPa
+    return_pressure=0.1 * u.MPA,  # Table E-1, 0.1 MPa
+    stroke=21.6 * u.CM,  # Table E-1, 21.6 cm
+    valve=ServovalveParams(
+        gain=0.019 * u.VALVE_GAIN,  # Table E-1, 0.019 cm/mA
+        kv=(3.4521e4 * u.ORIFICE_COEFFICIENT,) * 4,  # Table E-1, 3.4521e4 cm^2/(s sqrt(MPa))
+        current_max=9 * u.MA,  # Sec. 5.1, +-9 mA
+        frequency=66.0,  # Sec. 5.1, 66 Hz
+        damping=0.7,  # Sec. 5.1, zeta 0.7
+    ),
+    # assumed: Coulomb friction about 0.5 % of the 167 kN force capacity; smoothing gamma
+    # 300 s/m keeps the explicit friction slope (2 gamma F_c / pi) stable at 0.2 ms steps
+    friction=FrictionParams(
+        viscous_up=2000.0, viscous_down=1700.0,
+        coulomb_up=800.0, coulomb_down=650.0,
+        static_up=1100.0, static_down=900.0,
+        stribeck_velocity_up=5e-3, stribeck_velocity_down=5e-3,
+        smoothing=300.0,
+    ),
+)
+"""The road-simulator actuator of Ch. 5 (Table E-1, Sec. 5.1)."""
