@@ -1,2 +1,104 @@
-def main():
-    pass
+"""The ``roadsim`` command: ``info``, ``experiment ...``, ``bench``."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import pathlib
+import sys
+
+
+def _info(args) -> int:
+    import mujoco
+    import numpy
+    import scipy
+
+    import roadsim
+    from roadsim.assets import bundled_models
+    from roadsim.hydraulics import plugin
+
+    path = plugin.load_plugin()
+    info = {
+        "roadsim": roadsim.__version__,
+        "python": sys.version.split()[0],
+        "mujoco": mujoco.__version__,
+        "plugin_built_for_mujoco": plugin.built_for_mujoco(),
+        "numpy": numpy.__version__,
+        "scipy": scipy.__version__,
+        "plugin": plugin.PLUGIN_NAME,
+        "plugin_library": str(path),
+        "bundled_models": sorted(bundled_models()),
+    }
+    if args.json:
+        print(json.dumps(info, indent=2))
+    else:
+        for key, value in info.items():
+            print(f"{key:24s} {', '.join(value) if isinstance(value, list) else value}")
+    return 0
+
+
+def _open_loop_step(args) -> int:
+    from roadsim.hydraulics import open_loop
+
+    result = open_loop.open_loop_step(plot_dir=args.plot_dir, progress=not args.quiet)
+    print(f"{'current [mA]':>12s} {'steady v [m/s]':>15s} {'predicted [m/s]':>16s} {'error':>8s}")
+    for case in result["cases"]:
+        v, p = case["steady_velocity_m_s"], case["predicted_velocity_m_s"]
+        print(f"{case['current_mA']:12.1f} {v:15.4f} {p:16.4f} {abs(v - p) / abs(p):8.2%}")
+    nf = result["natural_frequency_hz"]
+    print(f"hydraulic natural frequency at mid-stroke: measured {nf['measured']:.1f} Hz, "
+          f"predicted {nf['predicted']:.1f} Hz")
+    if args.json:
+        open_loop.write_json(result, args.json)
+        print(f"wrote {args.json}")
+    if args.plot_dir:
+        print(f"plots in {args.plot_dir}")
+    return 0
+
+
+def _bench(args) -> int:
+    from roadsim.benchmarks import plugin_step
+
+    result = plugin_step.run(steps=args.steps, repeats=args.repeats)
+    for key, value in result.items():
+        print(f"{key:28s} {value:.4g}" if isinstance(value, float) else f"{key:28s} {value}")
+    if args.json:
+        path = pathlib.Path(args.json)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(json.dumps(result, indent=2))
+        print(f"wrote {args.json}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="roadsim", description=__doc__)
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    info = sub.add_parser("info", help="versions, plugin library, bundled models")
+    info.add_argument("--json", action="store_true", help="print JSON")
+    info.set_defaults(func=_info)
+
+    experiment = sub.add_parser("experiment", help="reproduce a thesis experiment")
+    experiments = experiment.add_subparsers(dest="experiment", required=True)
+    step = experiments.add_parser(
+        "open-loop-step", help="open-loop current steps and blocked-actuator ringing (Sec. 3.4.1)")
+    step.add_argument("--json", metavar="PATH", help="write the results as JSON")
+    step.add_argument("--plot-dir", metavar="DIR", help="write PNG plots here")
+    step.add_argument("--quiet", action="store_true", help="no progress bar")
+    step.set_defaults(func=_open_loop_step)
+
+    bench = sub.add_parser("bench", help="plugin overhead and speed against the SciPy reference")
+    bench.add_argument("--json", metavar="PATH", help="write the results as JSON")
+    bench.add_argument("--steps", type=int, default=20000, help="mj_step calls per timing")
+    bench.add_argument("--repeats", type=int, default=5, help="timings per model (best is kept)")
+    bench.set_defaults(func=_bench)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    return args.func(args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

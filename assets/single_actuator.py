@@ -3,13 +3,19 @@ servo-actuator parameter set."""
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
+from typing import Callable
 
 import mujoco
+import numpy as np
+from mujoco import rollout
 
 from roadsim.assets import asset_path
+from roadsim.hydraulics.accessor import ServoActuators
 from roadsim.hydraulics.mjcf import attach_servo_actuator
 from roadsim.hydraulics.parameters import TEST_ACTUATOR, ServoActuatorParams
+from roadsim.hydraulics.reference import Trajectory
 
 ACTUATOR = "actuator"
 """Name of the rig's actuator (and plugin instance); its sensor is ``actuator_hydraulics``."""
@@ -35,8 +41,8 @@ class SingleActuatorRig:
     gravity: float = 9.81
     timestep: float = 1e-4
 
-    def spec(self) -> mujoco.MjSpec:
-        """The rig as an editable ``MjSpec`` with the plugin actuator attached."""
+    def mechanics_spec(self) -> mujoco.MjSpec:
+        """The rig's mechanics (frame, piston, specimen) as an ``MjSpec``, without actuator."""
         spec = mujoco.MjSpec.from_file(str(asset_path("single_actuator.xml")))
         spec.option.timestep = self.timestep
         spec.option.gravity = [0.0, 0.0, -self.gravity]
@@ -44,8 +50,47 @@ class SingleActuatorRig:
         joint = spec.joint("piston")
         joint.stiffness = [self.specimen_stiffness, 0.0, 0.0]  # linear term only
         joint.damping = [self.specimen_damping, 0.0, 0.0]
+        return spec
+
+    def spec(self) -> mujoco.MjSpec:
+        """The rig as an editable ``MjSpec`` with the servo-actuator plugin attached."""
+        spec = self.mechanics_spec()
         attach_servo_actuator(spec, "piston", self.params, ACTUATOR)
         return spec
 
     def model(self) -> mujoco.MjModel:
         return self.spec().compile()
+
+    def balanced(self, x_p0: float = 0.0) -> "SingleActuatorRig":
+        """The same rig with the reset load pressure that holds the piston still at x_p0
+        with the valve closed: A_b p_L = m_p g + K_L x_p0 (symmetric actuator)."""
+        p_l = (self.piston_mass * self.gravity + self.specimen_stiffness * x_p0) / self.params.area_bottom
+        return dataclasses.replace(self, params=self.params.replace(initial_load_pressure=p_l))
+
+    def simulate(self, current: Callable[[float], float], t_end: float, *, x_p0: float = 0.0,
+                 external_force: Callable[[float], float] | None = None,
+                 model: mujoco.MjModel | None = None) -> Trajectory:
+        """Runs the MuJoCo rig for t_end [s] from rest at x_p0, with ctrl = current(t_k) and
+        an extra force external_force(t_k) [N] on the piston held over each step t_k.
+
+        Stepping is native (``mujoco.rollout``); returns the states at every step in the
+        same ``Trajectory`` as ``roadsim.hydraulics.reference.simulate``.
+        """
+        model = self.model() if model is None else model
+        data = mujoco.MjData(model)
+        data.qpos[0] = x_p0
+        n = int(round(t_end / self.timestep))
+        t = np.arange(n + 1) * self.timestep
+        controls = np.zeros((n, 2))
+        controls[:, 0] = [current(tk) for tk in t[:-1]]
+        if external_force is not None:
+            controls[:, 1] = [external_force(tk) for tk in t[:-1]]
+        physics = mujoco.mjtState.mjSTATE_FULLPHYSICS
+        state0 = np.empty(mujoco.mj_stateSize(model, physics))
+        mujoco.mj_getState(model, data, state0, physics)
+        spec = mujoco.mjtState.mjSTATE_CTRL | mujoco.mjtState.mjSTATE_QFRC_APPLIED
+        states, _ = rollout.rollout(model, data, state0, controls[None], control_spec=spec)
+        states = np.concatenate([state0[None], states[0]])
+        adr = ServoActuators(model).state_address(0, model)
+        y = np.column_stack([states[:, 1], states[:, 1 + model.nq], states[:, adr:adr + 4]])
+        return Trajectory(t=t, y=y)

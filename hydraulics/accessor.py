@@ -48,6 +48,11 @@ class ServoActuators:
         self._state = model.plugin_stateadr[instances][:, None] + np.arange(STATE_SIZE)
         self._sensor = np.array([model.sensor(n + SENSOR_SUFFIX).adr[0] for n in self.names])[:, None]
 
+    def state_address(self, k: int, model: mujoco.MjModel) -> int:
+        """Index of actuator k's plugin state (p_b first) in the mjSTATE_FULLPHYSICS vector."""
+        before = mujoco.mjtState.mjSTATE_FULLPHYSICS & (mujoco.mjtState.mjSTATE_PLUGIN - 1)
+        return int(mujoco.mj_stateSize(model, before) + self._state[k, 0])
+
     def __len__(self) -> int:
         return len(self.names)
 

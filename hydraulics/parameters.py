@@ -60,7 +60,7 @@ class FrictionParams:
     static_down: float = 0.0  # F_s- [N]
     stribeck_velocity_up: float = 0.0  # C_s+ [m/s]
     stribeck_velocity_down: float = 0.0  # C_s- [m/s]
-    smoothing: float = 1e3  # gamma [s/m]; 0 keeps the exact sign function
+    smoothing: float = 300.0  # gamma [s/m]; 0 keeps the exact sign function
 
 
 @dataclass(frozen=True)

@@ -158,7 +158,7 @@ std::optional<Config> Config::FromModel(const mjModel* m, int instance, std::str
   f.down.static_ = r.Read("friction_static_down", "N", 0, false, f.down.coulomb);
   f.up.stribeck_velocity = r.Read("friction_stribeck_velocity_up", "m/s", 0, false, 0.0);
   f.down.stribeck_velocity = r.Read("friction_stribeck_velocity_down", "m/s", 0, false, 0.0);
-  f.smoothing = r.Read("friction_smoothing", "s/m", 0, false, 1e3);
+  f.smoothing = r.Read("friction_smoothing", "s/m", 0, false, 300.0);
 
   c.pressure_floor = r.Read("pressure_floor", "Pa", 0, false, 0.0);
   r.Check(c.pressure_floor < c.source.return_pressure || c.source.return_pressure == 0,
@@ -230,8 +230,7 @@ ServoActuator::ServoActuator(Config config, int actuator, std::vector<int> senso
       sensor_adr_(std::move(sensor_adr)),
       timestep_(timestep) {
   if (config_.valve_model == ValveModel::kSecondOrder) {
-    spool_ = DiscretiseSpool(config_.valve_omega, config_.valve_damping,
-                             timestep_ / config_.substeps);
+    spool_ = DiscretiseSpoolSteps(timestep_ / config_.substeps);
   }
 }
 
@@ -265,13 +264,45 @@ double ServoActuator::EndStopForce(double x, double v) const {
   return 0;
 }
 
+bool ServoActuator::ImplicitPressureStep(double h, double x, double v, double x_v, double ps,
+                                         double pr, double* p_b, double* p_t) const {
+  const double pb0 = *p_b, pt0 = *p_t, tol = 1e-12 * ps;
+  double pb = pb0, pt = pt0;
+  for (int it = 0; it < 30; ++it) {
+    const PortFlows q = ComputePortFlows(config_.orifices, x_v, pb, pt, ps, pr);
+    const PressureRates r =
+        ComputePressureRates(config_.chambers, x, v, pb, pt, q.q_b, q.dqb_dpb, q.q_t, q.dqt_dpt);
+    const double rb = pb - pb0 - h * r.dpb, rt = pt - pt0 - h * r.dpt;
+    const double a = 1 - h * r.j[0], b = -h * r.j[1], c = -h * r.j[2], e = 1 - h * r.j[3];
+    const double det = a * e - b * c;
+    const double db = (e * rb - b * rt) / det, dt = (a * rt - c * rb) / det;
+    pb -= db;
+    pt -= dt;
+    if (!(std::isfinite(pb) && std::isfinite(pt))) return false;
+    if (std::fabs(db) + std::fabs(dt) <= tol) {
+      *p_b = pb;
+      *p_t = pt;
+      return true;
+    }
+  }
+  return false;
+}
+
 void ServoActuator::ComputeForce(const mjModel* m, mjData* d, int instance) const {
   const mjtNum* s = d->plugin_state + m->plugin_stateadr[instance];
   const int out = m->actuator_outadr[actuator_];
   const double x = d->actuator_length[out], v = d->actuator_velocity[out];
+  // The force acts over the whole step, so it uses the chamber pressures predicted at
+  // the step's midpoint (an implicit half step from the current state). This makes the
+  // hydraulic-mechanical coupling second order; the states themselves are not changed.
+  double ps, pr;
+  config_.source.Pressures(&ps, &pr);
+  const double half = 0.5 * m->opt.timestep;
+  double p_b = s[0], p_t = s[1];
+  ImplicitPressureStep(half, x + half * v, v, s[2], ps, pr, &p_b, &p_t);
   const Chambers& ch = config_.chambers;
-  d->actuator_force[out] = ch.area_b * s[0] - ch.area_t * s[1] - config_.friction.Force(v) +
-                           EndStopForce(x, v);
+  d->actuator_force[out] =
+      ch.area_b * p_b - ch.area_t * p_t - config_.friction.Force(v) + EndStopForce(x, v);
 }
 
 void ServoActuator::ComputeSensors(const mjModel* m, mjData* d, int instance) const {
@@ -298,69 +329,72 @@ void ServoActuator::Advance(const mjModel* m, mjData* d, int instance) const {
   // valve current, held over the step; its steady spool position
   const double x_ss = config_.valve_gain * Current(m, d, &flags);
 
-  // piston velocity after MuJoCo's velocity update, and the position it implies
+  // piston velocity before (v0) and after (v1) MuJoCo's velocity update; over the step
+  // the velocity is taken as linear in time and the position as its integral
   double v1 = 0;
   const int adr = d->moment_rowadr[out];
   for (int j = 0; j < d->moment_rownnz[out]; ++j) {
     v1 += d->actuator_moment[adr + j] * d->qvel[d->moment_colind[adr + j]];
   }
   const double dt = m->opt.timestep;
-  const double x0 = d->actuator_length[out];
+  const double x0 = d->actuator_length[out], v0 = d->actuator_velocity[out];
+  const double accel = (v1 - v0) / dt;
+  auto velocity = [&](double tau) { return v0 + accel * tau; };
+  auto position = [&](double tau) { return x0 + v0 * tau + 0.5 * accel * tau * tau; };
+
   const int n = config_.substeps;
   const double h = dt / n;
-  const SpoolStep spool = (config_.valve_model == ValveModel::kSecondOrder && dt != timestep_)
-                              ? DiscretiseSpool(config_.valve_omega, config_.valve_damping, h)
-                              : spool_;
+  const bool dynamic = config_.valve_model == ValveModel::kSecondOrder;
+  const SpoolSteps spool = (dynamic && dt != timestep_) ? DiscretiseSpoolSteps(h) : spool_;
 
   double ps, pr;
   config_.source.Pressures(&ps, &pr);
-  const double tol = 1e-12 * ps;
   double x_v = s[2], v_v = s[3], p_b = s[0], p_t = s[1];
-  for (int k = 1; k <= n; ++k) {
-    if (config_.valve_model == ValveModel::kSecondOrder) {
-      const double xn = spool.phi[0] * x_v + spool.phi[1] * v_v + spool.gamma[0] * x_ss;
-      v_v = spool.phi[2] * x_v + spool.phi[3] * v_v + spool.gamma[1] * x_ss;
-      x_v = xn;
+  for (int k = 0; k < n; ++k) {
+    const double tau = k * h;
+    // spool at the substep's midpoint and end (exact for the held current)
+    double xv_mid = x_ss, xv_end = x_ss, vv_end = 0;
+    if (dynamic) {
+      xv_mid = spool.half.phi[0] * x_v + spool.half.phi[1] * v_v + spool.half.gamma[0] * x_ss;
+      xv_end = spool.full.phi[0] * x_v + spool.full.phi[1] * v_v + spool.full.gamma[0] * x_ss;
+      vv_end = spool.full.phi[2] * x_v + spool.full.phi[3] * v_v + spool.full.gamma[1] * x_ss;
+    }
+    // backward Euler over h and over two h/2, Richardson-extrapolated: second order and
+    // L-stable, so the stiff orifice dynamics near zero pressure drop stay damped
+    double pb_full = p_b, pt_full = p_t, pb_half = p_b, pt_half = p_t;
+    const double tm = tau + 0.5 * h, te = tau + h;
+    const bool ok =
+        ImplicitPressureStep(h, position(te), velocity(te), xv_end, ps, pr, &pb_full, &pt_full) &&
+        ImplicitPressureStep(0.5 * h, position(tm), velocity(tm), xv_mid, ps, pr, &pb_half,
+                             &pt_half) &&
+        ImplicitPressureStep(0.5 * h, position(te), velocity(te), xv_end, ps, pr, &pb_half,
+                             &pt_half);
+    if (ok) {
+      p_b = 2 * pb_half - pb_full;
+      p_t = 2 * pt_half - pt_full;
     } else {
-      x_v = x_ss;
-      v_v = 0;
-    }
-    const double x = x0 + (k * h) * v1;
-
-    // backward Euler on (p_b, p_t), Newton on the 2x2 residual
-    const double pb0 = p_b, pt0 = p_t;
-    bool converged = false;
-    for (int it = 0; it < 30 && !converged; ++it) {
-      const PortFlows q = ComputePortFlows(config_.orifices, x_v, p_b, p_t, ps, pr);
-      const PressureRates r = ComputePressureRates(config_.chambers, x, v1, p_b, p_t, q.q_b,
-                                                   q.dqb_dpb, q.q_t, q.dqt_dpt);
-      const double rb = p_b - pb0 - h * r.dpb, rt = p_t - pt0 - h * r.dpt;
-      const double a = 1 - h * r.j[0], b = -h * r.j[1], c = -h * r.j[2], e = 1 - h * r.j[3];
-      const double det = a * e - b * c;
-      const double db = (e * rb - b * rt) / det, dt_ = (a * rt - c * rb) / det;
-      p_b -= db;
-      p_t -= dt_;
-      converged = std::fabs(db) + std::fabs(dt_) <= tol;
-    }
-    if (!converged || !std::isfinite(p_b) || !std::isfinite(p_t)) {
-      flags |= kFaultIntegration;
-      p_b = pb0;
-      p_t = pt0;
+      flags |= kFaultIntegration;  // pressures held at their last good values
     }
     if (p_b < config_.pressure_floor || p_t < config_.pressure_floor) {
       flags |= kFaultCavitation;
       p_b = std::fmax(p_b, config_.pressure_floor);
       p_t = std::fmax(p_t, config_.pressure_floor);
     }
+    x_v = xv_end;
+    v_v = vv_end;
   }
-  const double x1 = x0 + dt * v1;
-  if (std::fabs(x1) > 0.5 * config_.stroke) flags |= kFaultEndStop;
+  if (std::fabs(position(dt)) > 0.5 * config_.stroke) flags |= kFaultEndStop;
 
   s[0] = p_b;
   s[1] = p_t;
   s[2] = x_v;
   s[3] = v_v;
   s[4] = flags;
+}
+
+ServoActuator::SpoolSteps ServoActuator::DiscretiseSpoolSteps(double h) const {
+  return {DiscretiseSpool(config_.valve_omega, config_.valve_damping, h),
+          DiscretiseSpool(config_.valve_omega, config_.valve_damping, 0.5 * h)};
 }
 
 void ServoActuator::RegisterPlugin() {

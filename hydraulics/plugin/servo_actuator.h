@@ -87,12 +87,22 @@ class ServoActuator {
   // Saturated valve current minus the offset, i_v - i_voff [A]; a non-finite ctrl is 0.
   double Current(const mjModel* m, const mjData* d, int* flags) const;
   double EndStopForce(double x, double v) const;
+  // Backward-Euler step of length h of the chamber pressures (Eq 3.36-3.40) for piston
+  // position x, velocity v and spool position x_v at the step's end, by Newton on the 2x2
+  // residual. Returns false (pressures unchanged) if Newton does not converge.
+  bool ImplicitPressureStep(double h, double x, double v, double x_v, double ps, double pr,
+                            double* p_b, double* p_t) const;
+
+  struct SpoolSteps {
+    SpoolStep full, half;  // over a substep h and over h/2
+  };
+  SpoolSteps DiscretiseSpoolSteps(double h) const;
 
   Config config_;
   int actuator_;                 // actuator id
   std::vector<int> sensor_adr_;  // sensordata addresses of this instance's sensors
   double timestep_;              // timestep the spool discretisation was built for
-  SpoolStep spool_;
+  SpoolSteps spool_;
 };
 
 }  // namespace roadsim::hydraulics

@@ -1,0 +1,2 @@
+"""Speed benchmarks (``roadsim bench``). Ratios are measured within one run, since
+wall-clock numbers on shared machines are noisy."""
