@@ -1,0 +1,87 @@
+"""Bad configuration is refused at compile time with the attribute named; bad input is flagged."""
+
+import dataclasses
+
+import mujoco
+import numpy as np
+import pytest
+
+import roadsim
+from roadsim.assets.single_actuator import SingleActuatorRig
+from roadsim.hydraulics import TEST_ACTUATOR, ServoActuators
+
+
+def _compile(**changes):
+    valve_changes = {k[6:]: v for k, v in changes.items() if k.startswith("valve_")}
+    other = {k: v for k, v in changes.items() if not k.startswith("valve_")}
+    params = TEST_ACTUATOR.replace(valve=dataclasses.replace(TEST_ACTUATOR.valve, **valve_changes), **other)
+    return SingleActuatorRig(params=params).model()
+
+
+@pytest.mark.parametrize("field,value,attribute", [
+    ("area_bottom", 0.0, "area_bottom"),
+    ("volume_top", -1e-6, "volume_top"),
+    ("bulk_modulus", -850e6, "bulk_modulus"),
+    ("stroke", 0.0, "stroke"),
+    ("leakage_internal", -1e-13, "leakage_internal"),
+    ("valve_damping", 0.0, "valve_damping"),
+    ("valve_frequency", -1.0, "valve_frequency"),
+    ("valve_current_max", 0.0, "current_max"),
+    ("valve_model", "third_order", "valve_model"),
+    ("return_pressure", 20e6, "supply_pressure"),
+    ("substeps", 0, "substeps"),
+    ("volume_bottom", 1e-6, "volume_bottom"),  # smaller than A_b * stroke / 2
+])
+def test_bad_attribute_is_refused_naming_it(field, value, attribute):
+    with pytest.raises(ValueError, match=attribute):
+        _compile(**{field: value})
+
+
+def test_message_states_allowed_range():
+    with pytest.raises(ValueError, match=r"allowed: > 0 \[Pa\]"):
+        _compile(bulk_modulus=-1.0)
+
+
+def test_unknown_attribute_is_refused():
+    spec = SingleActuatorRig().spec()
+    spec.plugins[0].config = {**spec.plugins[0].config, "bulk_modulous": "850e6"}
+    with pytest.raises(ValueError, match="bulk_modulous"):
+        spec.compile()
+
+
+def test_non_finite_current_is_zero_current_and_flagged():
+    model = roadsim.load_model("single_actuator")
+    clean, faulty = mujoco.MjData(model), mujoco.MjData(model)
+    act = ServoActuators(model)
+    for k in range(50):
+        clean.ctrl[0] = 0.0
+        faulty.ctrl[0] = np.nan if k == 10 else 0.0
+        mujoco.mj_step(model, clean)
+        mujoco.mj_step(model, faulty)
+    assert np.all(np.isfinite(faulty.plugin_state))
+    assert np.array_equal(act.chamber_pressures(clean), act.chamber_pressures(faulty))
+    assert act.faults(faulty) == {"actuator": ["non_finite_current"]}
+    assert act.faults(clean) == {}
+    mujoco.mj_resetData(model, faulty)
+    assert act.faults(faulty) == {}
+
+
+def test_end_stop_holds_piston_near_stroke_limit():
+    rig = SingleActuatorRig()
+    traj = rig.simulate(lambda t: 0.05, 0.3)  # full current for longer than the stroke takes
+    half = rig.params.stroke / 2
+    assert traj.x_p[-1] > half - 1e-3  # reached the top
+    assert traj.x_p.max() < half + 2e-3  # and the cushion stopped it within 2 mm
+    assert np.all(np.isfinite(traj.y))
+
+
+def test_current_is_saturated_at_i_max():
+    rig = SingleActuatorRig().balanced(-0.03)
+    at_max = rig.simulate(lambda t: 0.05, 0.05, x_p0=-0.03)
+    beyond = rig.simulate(lambda t: 0.5, 0.05, x_p0=-0.03)
+    assert np.array_equal(at_max.y, beyond.y)
+
+
+def test_load_model_rejects_unknown_name():
+    with pytest.raises(ValueError, match="single_actuator"):
+        roadsim.load_model("four_poster_v9")

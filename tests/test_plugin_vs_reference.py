@@ -1,0 +1,49 @@
+"""The plugin rig against an independent SciPy integration (rtol 1e-8) of the same equations."""
+
+
+import numpy as np
+import pytest
+
+from roadsim.assets.single_actuator import SingleActuatorRig
+from roadsim.hydraulics import reference
+
+STEP_TIME = 0.01
+
+
+def _step(amplitude):
+    return lambda t: amplitude if t >= STEP_TIME - 1e-12 else 0.0
+
+
+def _sine(amplitude):
+    return lambda t: amplitude * np.sin(2 * np.pi * 2.0 * t)
+
+
+CASES = [("step", a) for a in (10e-3, -10e-3, 25e-3, -25e-3, 50e-3, -50e-3)] + [("sine", 10e-3)]
+
+
+def _compare(kind, amplitude, timestep):
+    x0 = (-0.03 if amplitude > 0 else 0.03) if kind == "step" else 0.0
+    rig = SingleActuatorRig(timestep=timestep).balanced(x0)
+    # steps run until shortly before the far stop (Sec. 3.4.1 starts at -+30 mm); the sine 0.6 s
+    t_end = 0.6 if kind == "sine" else STEP_TIME + min(0.19, 0.045 / (14.4 * abs(amplitude)))
+    current = _step(amplitude) if kind == "step" else _sine(amplitude)
+    plugin = rig.simulate(current, t_end, x_p0=x0)
+    ref = reference.simulate(rig, current, plugin.t[-1], plugin.t, y0=reference.initial_state(rig, x0),
+                             breakpoints=[STEP_TIME] if kind == "step" else [], rtol=1e-8)
+    errors = {n: float(np.max(np.abs(getattr(plugin, n) - getattr(ref, n))) / np.ptp(getattr(ref, n)))
+              for n in ("x_p", "p_b", "p_t")}
+    return plugin, errors
+
+
+@pytest.mark.parametrize("kind,amplitude", CASES)
+def test_agrees_within_one_percent_of_range_at_0_1_ms(kind, amplitude):
+    _, errors = _compare(kind, amplitude, 1e-4)
+    assert max(errors.values()) < 0.01, errors
+
+
+@pytest.mark.parametrize("kind,amplitude", CASES)
+def test_stable_at_0_2_ms(kind, amplitude):
+    plugin, errors = _compare(kind, amplitude, 2e-4)
+    assert np.all(np.isfinite(plugin.y))
+    # still the same solution, only coarser: no growth, no blow-up
+    assert max(errors.values()) < 0.05, errors
