@@ -85,3 +85,16 @@ def test_current_is_saturated_at_i_max():
 def test_load_model_rejects_unknown_name():
     with pytest.raises(ValueError, match="single_actuator"):
         roadsim.load_model("four_poster_v9")
+
+
+def test_massless_piston_is_refused():
+    with pytest.raises(ValueError, match="mass"):
+        SingleActuatorRig(piston_mass=0.0).model()
+
+
+def test_plugin_built_for_other_mujoco_says_so(monkeypatch):
+    from roadsim.hydraulics import _build_info, plugin
+
+    monkeypatch.setattr(_build_info, "MUJOCO_VERSION", "3.9.9")
+    with pytest.raises(plugin.PluginLoadError, match=r"built for MuJoCo 3\.9\.9.*MuJoCo 4\.0\.1"):
+        plugin.load_plugin.__wrapped__()
