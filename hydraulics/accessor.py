@@ -46,7 +46,10 @@ class ServoActuators:
             if model.plugin_statenum[inst] < STATE_SIZE:
                 raise ValueError(f"actuator {name!r} is not driven by roadsim.servoactuator")
         self._state = model.plugin_stateadr[instances][:, None] + np.arange(STATE_SIZE)
-        self._sensor = np.array([model.sensor(n + SENSOR_SUFFIX).adr[0] for n in self.names])[:, None]
+        sensors = {model.sensor(i).name: model.sensor_adr[i] for i in range(model.nsensor)}
+        missing = [n for n in self.names if n + SENSOR_SUFFIX not in sensors]
+        self._sensor = None if missing else np.array([sensors[n + SENSOR_SUFFIX] for n in self.names])
+        self._missing_sensors = missing
 
     def state_address(self, k: int, model: mujoco.MjModel) -> int:
         """Index of actuator k's plugin state (p_b first) in the mjSTATE_FULLPHYSICS vector."""
@@ -60,7 +63,11 @@ class ServoActuators:
         return data.plugin_state[self._state[:, k]]
 
     def _sensors(self, data, k):
-        return data.sensordata[self._sensor[:, 0] + k]
+        if self._sensor is None:
+            raise ValueError(
+                f"the model lacks the plugin sensors {[n + SENSOR_SUFFIX for n in self._missing_sensors]}"
+                "; add <sensor><plugin instance=... name=.../></sensor> for each actuator")
+        return data.sensordata[self._sensor + k]
 
     def currents(self, data) -> np.ndarray:
         """Commanded valve currents i_v [A] (``ctrl``), shape (n,)."""

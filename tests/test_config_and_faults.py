@@ -98,3 +98,15 @@ def test_plugin_built_for_other_mujoco_says_so(monkeypatch):
     monkeypatch.setattr(_build_info, "MUJOCO_VERSION", "3.9.9")
     with pytest.raises(plugin.PluginLoadError, match=r"built for MuJoCo 3\.9\.9.*MuJoCo 4\.0\.1"):
         plugin.load_plugin.__wrapped__()
+
+
+def test_accessor_reads_states_without_sensor_and_explains_missing_one():
+    spec = SingleActuatorRig().spec()
+    spec.delete(spec.sensor("actuator_hydraulics"))
+    model = spec.compile()
+    data = mujoco.MjData(model)
+    act = ServoActuators(model)
+    p_b, p_t = act.chamber_pressures(data)[0]
+    assert p_b + p_t == pytest.approx(TEST_ACTUATOR.supply_pressure + TEST_ACTUATOR.return_pressure)
+    with pytest.raises(ValueError, match="actuator_hydraulics"):
+        act.port_flows(data)
