@@ -32,7 +32,7 @@ class ServoActuators:
 
     def __init__(self, model: mujoco.MjModel, names: list[str] | None = None):
         if names is None:
-            ids = [i for i in range(model.nu) if model.actuator_plugin[i] >= 0]
+            ids = [i for i in range(model.nactuator) if model.actuator_plugin[i] >= 0]
         else:
             ids = [model.actuator(n).id for n in names]
         if not ids:

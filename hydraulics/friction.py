@@ -21,7 +21,8 @@ def friction_force(friction, v):
     pick = lambda a, b: np.where(up, a, b)  # noqa: E731
     f_v = pick(friction.viscous_up, friction.viscous_down)
     f_c = pick(friction.coulomb_up, friction.coulomb_down)
-    f_s = pick(friction.static_up, friction.static_down)
+    f_s = pick(friction.coulomb_up if friction.static_up is None else friction.static_up,
+               friction.coulomb_down if friction.static_down is None else friction.static_down)
     c_s = pick(friction.stribeck_velocity_up, friction.stribeck_velocity_down)
     sgn = smooth_sign(v, friction.smoothing)
     abs_v = v * sgn if friction.smoothing > 0 else np.abs(v)

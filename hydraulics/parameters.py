@@ -56,8 +56,8 @@ class FrictionParams:
     viscous_down: float = 0.0  # F_v- [N s/m]
     coulomb_up: float = 0.0  # F_c+ [N]
     coulomb_down: float = 0.0  # F_c- [N]
-    static_up: float = 0.0  # F_s+ [N]
-    static_down: float = 0.0  # F_s- [N]
+    static_up: float | None = None  # F_s+ [N]; None: equal to F_c+ (no Stribeck peak)
+    static_down: float | None = None  # F_s- [N]; None: equal to F_c-
     stribeck_velocity_up: float = 0.0  # C_s+ [m/s]
     stribeck_velocity_down: float = 0.0  # C_s- [m/s]
     smoothing: float = 300.0  # gamma [s/m]; 0 keeps the exact sign function
@@ -136,7 +136,8 @@ class ServoActuatorParams:
             values[f"kv{k + 1}"] = v.kv[k]
             values[f"lap{k + 1}"] = v.lap[k]
         for fld in dataclasses.fields(FrictionParams):
-            values[f"friction_{fld.name}"] = getattr(f, fld.name)
+            if getattr(f, fld.name) is not None:
+                values[f"friction_{fld.name}"] = getattr(f, fld.name)
         return {key: val if isinstance(val, str) else repr(val) for key, val in values.items()}
 
 
@@ -176,8 +177,10 @@ TEST_ACTUATOR = ServoActuatorParams(
 ROAD_SIMULATOR_ACTUATOR = ServoActuatorParams(
     area_bottom=81.3 * u.CM2,  # Table E-1, 81.3 cm^2
     area_top=81.3 * u.CM2,
-    volume_bottom=877.5 * u.CM3,  # Table E-1, 877.5 cm^3
-    volume_top=877.5 * u.CM3,
+    # Table E-1, 877.5 cm^3, which equals A * stroke / 2 (no dead volume at the stops); the
+    # plant adds an assumed 100 cm^3 of valve manifold and passages to each chamber
+    volume_bottom=(877.5 + 100.0) * u.CM3,
+    volume_top=(877.5 + 100.0) * u.CM3,
     bulk_modulus=850 * u.MPA,  # Table E-1, 850 MPa
     leakage_internal=3.0 * u.LEAKAGE,  # Table E-1, 3.0 cm^3/(s MPa) (a rate, see NOTES.md)
     supply_pressure=20.7 * u.MPA,  # Table E-1, 20.7 MPa

@@ -6,7 +6,8 @@ spring-damper F_L = K_L x_p + B_L v_p. States y = (x_p, v_p, p_b, p_t, x_v, v_v)
 
   x_p' = v_p                                                   Eq 3.46
   m_p v_p' = A_b p_b - A_t p_t - F_L - F_f(v_p) - m_p g + F_stop + F_ext(t)   Eq 3.47
-  p_b', p_t' from Eq 3.36-3.38 with the port flows of Eq 3.39-3.40
+  p_b', p_t' from Eq 3.36-3.38 with the port flows of Eq 3.39-3.40, held at the
+    cavitation floor (pressure_floor) as in the plugin
   x_v'' from Eq 3.44 (or x_v = G_v i for the static valve, then v_v = 0)
 
 It is solved by ``scipy.integrate.solve_ivp`` (Radau, tight tolerances), piecewise
@@ -67,6 +68,10 @@ def rig_rhs(t: float, y: np.ndarray, rig, current: Callable[[float], float],
         a_v = float(spool_acceleration(valve, x_v, v_v, i))
     q_b, q_t = port_flows(valve, x_v, p_b, p_t, params.supply_pressure, params.return_pressure)
     dp_b, dp_t = pressure_rates(params, x_p, v_p, p_b, p_t, q_b, q_t)
+    # the plugin's cavitation floor: a chamber at the floor does not fall further
+    floor = params.pressure_floor
+    dp_b = max(float(dp_b), 0.0) if p_b <= floor else float(dp_b)
+    dp_t = max(float(dp_t), 0.0) if p_t <= floor else float(dp_t)
     force = (piston_force(params, p_b, p_t) - friction_force(params.friction, v_p)
              + endstop_force(params, x_p, v_p) - rig.specimen_stiffness * x_p
              - rig.specimen_damping * v_p - rig.piston_mass * rig.gravity)

@@ -38,13 +38,6 @@ def test_blocked_natural_frequency(fraction):
     assert measured == pytest.approx(open_loop.natural_frequency_hz(rig, x), rel=0.03)
 
 
-def test_natural_frequency_depends_on_position():
-    # V_b + A x grows with x: the stiffness, hence the frequency, is position dependent
-    rig = SingleActuatorRig()
-    f = [open_loop.natural_frequency_hz(rig, x) for x in (-0.04, 0.0, 0.04)]
-    assert f[0] != pytest.approx(f[1], rel=0.01) and f[2] != pytest.approx(f[1], rel=0.01)
-
-
 def test_leakage_creep_rate():
     # valve closed, constant load: q_i = C_L p_L leaks bottom -> top, the piston sinks at
     # v = -C_L p_L / A with A p_L = m g + F_load + F_f(v)

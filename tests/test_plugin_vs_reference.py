@@ -47,3 +47,32 @@ def test_stable_at_0_2_ms(kind, amplitude):
     assert np.all(np.isfinite(plugin.y))
     # still the same solution, only coarser: no growth, no blow-up
     assert max(errors.values()) < 0.05, errors
+
+
+def test_static_valve_with_laps_offset_and_external_leakage():
+    # the options the default rig leaves at zero, against the same reference
+    import dataclasses
+
+    base = SingleActuatorRig().params
+    valve = dataclasses.replace(base.valve, model="static", lap=(-2e-6, 1e-6, 1e-6, -2e-6),
+                                current_offset=0.4e-3)
+    params = base.replace(valve=valve, leakage_external_bottom=2e-13, leakage_external_top=1e-13,
+                          area_top=0.9 * base.area_top)
+    rig = SingleActuatorRig(params=params).balanced(0.0)
+    current = _sine(15e-3)
+    plugin = rig.simulate(current, 0.6)
+    ref = reference.simulate(rig, current, plugin.t[-1], plugin.t, rtol=1e-8)
+    for n in ("x_p", "p_b", "p_t"):
+        err = np.max(np.abs(getattr(plugin, n) - getattr(ref, n))) / np.ptp(getattr(ref, n))
+        assert err < 0.01, (n, err)
+
+
+@pytest.mark.parametrize("name", ["TEST_ACTUATOR", "ROAD_SIMULATOR_ACTUATOR"])
+def test_every_shipped_parameter_set_compiles(name):
+    import mujoco
+
+    from roadsim import hydraulics
+
+    rig = SingleActuatorRig(params=getattr(hydraulics, name), piston_mass=63.5)
+    data = mujoco.MjData(rig.model())
+    assert np.all(np.isfinite(data.plugin_state))
