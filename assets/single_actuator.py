@@ -93,4 +93,5 @@ class SingleActuatorRig:
         states = np.concatenate([state0[None], states[0]])
         adr = ServoActuators(model).state_address(0, model)
         y = np.column_stack([states[:, 1], states[:, 1 + model.nq], states[:, adr:adr + 4]])
-        return Trajectory(t=t, y=y)
+        ports = states[:, adr + 5:adr + 7] if self.params.lines is not None else None
+        return Trajectory(t=t, y=y, ports=ports)

@@ -34,3 +34,14 @@ def port_flows(valve, x_v, p_b, p_t, p_s, p_r):
     q_t = (k[2] * sg(x_v + u[2]) * signed_root(p_t - p_r, dpt)
            - k[3] * sg(-x_v + u[3]) * signed_root(p_s - p_t, dpt))
     return q_b, q_t
+
+
+def valve_port_flows(valve, x_v, p_b, p_t, p_s, p_r):
+    """(q_S, q_R): flow drawn from the supply port (orifices 1 and 4) and delivered to the
+    return port (orifices 2 and 3) [m^3/s]."""
+    k, u, dpt = valve.kv, valve.lap, valve.transition_pressure
+    q_s = (k[0] * sg(x_v + u[0]) * signed_root(p_s - p_b, dpt)
+           + k[3] * sg(-x_v + u[3]) * signed_root(p_s - p_t, dpt))
+    q_r = (k[1] * sg(-x_v + u[1]) * signed_root(p_b - p_r, dpt)
+           + k[2] * sg(x_v + u[2]) * signed_root(p_t - p_r, dpt))
+    return q_s, q_r

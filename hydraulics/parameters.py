@@ -14,6 +14,9 @@ import dataclasses
 from dataclasses import dataclass, field
 
 from roadsim.hydraulics import units as u
+from roadsim.hydraulics.accumulator import Accumulator
+from roadsim.hydraulics.supply_lines import HydraulicSupply, LineSide
+from roadsim.hydraulics.transmission_line import LineSection
 
 
 @dataclass(frozen=True)
@@ -78,6 +81,10 @@ class ServoActuatorParams:
       pressure_floor: lowest chamber pressure [Pa] (cavitation; pressures are absolute).
       initial_load_pressure: p_L at reset [Pa] (chamber pressures by Eq 4.19-4.20).
       substeps: implicit pressure sub-steps per MuJoCo step.
+      lines: supply and return lines with accumulators (``HydraulicSupply``); None keeps
+        p_S and p_R constant at the valve. With lines, the pump and tank pressures are the
+        lines' source pressures and supply_pressure/return_pressure stay the controllers'
+        nominal values.
     """
 
     area_bottom: float
@@ -98,6 +105,7 @@ class ServoActuatorParams:
     pressure_floor: float = 0.0
     initial_load_pressure: float = 0.0
     substeps: int = 2
+    lines: HydraulicSupply | None = None
 
     def replace(self, **changes) -> "ServoActuatorParams":
         """A copy with fields changed (``valve=``/``friction=`` take whole sub-records)."""
@@ -138,7 +146,34 @@ class ServoActuatorParams:
         for fld in dataclasses.fields(FrictionParams):
             if getattr(f, fld.name) is not None:
                 values[f"friction_{fld.name}"] = getattr(f, fld.name)
+        if self.lines is not None:
+            values.update(_line_config(self.lines))
         return {key: val if isinstance(val, str) else repr(val) for key, val in values.items()}
+
+
+def _line_config(lines: HydraulicSupply) -> dict[str, float | str]:
+    oils = {(sec.density, sec.viscosity) for side in (lines.supply, lines.return_)
+            for sec in (side.section_1, side.section_2, side.accumulator_line)}
+    if len(oils) != 1:
+        raise ValueError("all line sections must carry the same oil (density, viscosity)")
+    density, viscosity = oils.pop()
+    values: dict[str, float | str] = {
+        "lines": lines.layout, "line_modes": lines.modes, "line_correction": lines.correction,
+        "oil_density": density, "oil_viscosity": viscosity,
+        "pump_pressure": lines.supply.source_pressure, "tank_pressure": lines.return_.source_pressure,
+    }
+    for name, side in (("supply", lines.supply), ("return", lines.return_)):
+        for k, sec in ((1, side.section_1), (2, side.section_2)):
+            values[f"{name}{k}_length"] = sec.length
+            values[f"{name}{k}_diameter"] = sec.diameter
+            values[f"{name}{k}_bulk_modulus"] = sec.bulk_modulus
+        values[f"{name}_accumulator_line_length"] = side.accumulator_line.length
+        values[f"{name}_accumulator_line_diameter"] = side.accumulator_line.diameter
+        values[f"{name}_accumulator_capacity"] = side.accumulator.capacity
+        values[f"{name}_accumulator_precharge"] = side.accumulator.precharge
+        values[f"{name}_accumulator_polytropic"] = side.accumulator.polytropic
+        values[f"{name}_hsm_resistance"] = side.hsm_resistance
+    return values
 
 
 _TEST_VALVE_GAIN = 1e-2
@@ -204,3 +239,44 @@ ROAD_SIMULATOR_ACTUATOR = ServoActuatorParams(
     ),
 )
 """The road-simulator actuator of Ch. 5 (Table E-1, Sec. 5.1)."""
+
+
+OIL_DENSITY = 870.0
+"""[kg/m^3], assumed mineral hydraulic oil."""
+OIL_VISCOSITY = 44e-6
+"""[m^2/s], 44 cSt (NOTES.md, Sec. 3.2.2)."""
+
+
+def _hose(bulk_modulus: float, diameter: float) -> LineSection:
+    # 3.048 m SAE 100R2 hose sections (Sec. 3.1.2)
+    return LineSection(3.048, diameter, OIL_DENSITY, OIL_VISCOSITY, bulk_modulus)
+
+
+SUPPLY_HOSE_BULK_MODULUS = 238e6
+"""[Pa], calibrated: the supply-port pressure ripple after a 50 mA step peaks at 40 Hz
+(Sec. 3.4.1); ``roadsim experiment open-loop-step --lines full`` reports it."""
+RETURN_HOSE_BULK_MODULUS = 143e6
+"""[Pa], calibrated likewise to the 31 Hz return-port ripple."""
+
+TEST_SYSTEM_LINES = HydraulicSupply(
+    supply=LineSide(
+        section_1=_hose(SUPPLY_HOSE_BULK_MODULUS, 0.0127),  # assumed 1/2 in hose
+        section_2=_hose(SUPPLY_HOSE_BULK_MODULUS, 0.0127),
+        # assumed: 0.15 m, 3/4 in connection to a 1 l accumulator precharged to 60 % of the line
+        accumulator_line=LineSection(0.15, 0.019, OIL_DENSITY, OIL_VISCOSITY, 1.4e9),
+        accumulator=Accumulator(capacity=1e-3, precharge=8.4e6, polytropic=1.4),
+        hsm_resistance=9.5e8,  # assumed: 0.3 MPa at the rated 19 l/min (Eq 3.1)
+        source_pressure=14.0 * u.MPA,  # Sec. 3.4: pump set to 14 MPa
+    ),
+    return_=LineSide(
+        section_1=_hose(RETURN_HOSE_BULK_MODULUS, 0.01905),  # assumed 3/4 in return hose
+        section_2=_hose(RETURN_HOSE_BULK_MODULUS, 0.01905),
+        accumulator_line=LineSection(0.15, 0.019, OIL_DENSITY, OIL_VISCOSITY, 1.4e9),
+        accumulator=Accumulator(capacity=1e-3, precharge=0.06 * u.MPA, polytropic=1.4),
+        hsm_resistance=9.5e8,
+        source_pressure=0.1 * u.MPA,  # tank, Table B-1 p_R
+    ),
+)
+"""Supply and return of the Ch. 3 test system (Fig 3.1-3.2, interconnection Version II).
+Lengths from Sec. 3.1.2; diameters, accumulators and R_HSM assumed (NOTES.md); hose bulk
+moduli calibrated to the measured ripple frequencies."""

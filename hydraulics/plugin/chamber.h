@@ -24,28 +24,22 @@ struct Chambers {
   }
 };
 
-// Rates dp_b/dt, dp_t/dt [Pa/s] of Eq 3.36-3.37 and their Jacobian with respect to
-// (p_b, p_t), given the port flows q_b, q_t with their pressure slopes.
+// Rates dp_b/dt, dp_t/dt [Pa/s] of Eq 3.36-3.37 for port flows q_b (into the bottom) and
+// q_t (out of the top), with kb = beta_e / V_b(x), kt = beta_e / V_t(x).
 struct PressureRates {
-  double dpb, dpt;
-  double j[4];  // row-major d(dpb, dpt)/d(pb, pt)
+  double dpb, dpt, kb, kt;
 };
 
 inline PressureRates ComputePressureRates(const Chambers& c, double x, double v, double p_b,
-                                          double p_t, double q_b, double dqb_dpb, double q_t,
-                                          double dqt_dpt) {
+                                          double p_t, double q_b, double q_t) {
   double v_b, v_t;
   c.Volumes(x, &v_b, &v_t);
-  const double kb = c.bulk_modulus / v_b;
-  const double kt = c.bulk_modulus / v_t;
-  const double q_i = c.leak_internal * (p_t - p_b);
   PressureRates r;
-  r.dpb = kb * (q_b - c.area_b * v + q_i - c.leak_external_b * p_b);
-  r.dpt = kt * (-q_t + c.area_t * v - q_i - c.leak_external_t * p_t);
-  r.j[0] = kb * (dqb_dpb - c.leak_internal - c.leak_external_b);
-  r.j[1] = kb * c.leak_internal;
-  r.j[2] = kt * c.leak_internal;
-  r.j[3] = kt * (-dqt_dpt - c.leak_internal - c.leak_external_t);
+  r.kb = c.bulk_modulus / v_b;
+  r.kt = c.bulk_modulus / v_t;
+  const double q_i = c.leak_internal * (p_t - p_b);
+  r.dpb = r.kb * (q_b - c.area_b * v + q_i - c.leak_external_b * p_b);
+  r.dpt = r.kt * (-q_t + c.area_t * v - q_i - c.leak_external_t * p_t);
   return r;
 }
 

@@ -12,7 +12,13 @@
 //   [2] x_v   spool position [m] (static valve: G_v * (i - i_off))
 //   [3] v_v   spool velocity [m/s] (static valve: 0)
 //   [4] fault flags since reset, a bitmask stored as a double (kFault* below)
-// The line-dynamics stage appends its states after these.
+// With lines = close_coupled or full (line_modes.h) these follow:
+//   [5] p_S, [6] p_R   pressures at the valve's supply and return ports [Pa]
+//   [7] V_gas,S, [8] V_gas,R   accumulator gas volumes [m^3]
+//   [9] V_pump   oil delivered by the pump since reset [m^3]
+//   [10] V_tank  oil returned to the tank since reset [m^3]
+//   [11 ...]     modal states of the supply side, then of the return side
+//                (SECTION I modes, SECTION II modes if full, accumulator branch)
 //
 // Sensor (<sensor><plugin instance=.../>), 10 values:
 //   p_b, p_t [Pa], x_v [m], v_v [m/s], p_S, p_R at the valve [Pa],
@@ -32,12 +38,14 @@
 
 #include "chamber.h"
 #include "friction.h"
+#include "line_modes.h"
 #include "servovalve.h"
 #include "source.h"
 
 namespace roadsim::hydraulics {
 
-inline constexpr int kStateSize = 5;
+inline constexpr int kStateSize = 5;       // without lines
+inline constexpr int kLineStateOffset = 11;  // first modal line state
 inline constexpr int kSensorSize = 10;
 
 // Fault bits in plugin_state[4].
@@ -47,6 +55,14 @@ inline constexpr int kFaultCavitation = 4;        // a chamber reached the press
 inline constexpr int kFaultEndStop = 8;           // the piston reached an end-stop cushion
 
 enum class ValveModel { kSecondOrder, kStatic };
+enum class LineLayout { kNone, kCloseCoupled, kFull };
+
+struct LineConfig {
+  LineLayout layout = LineLayout::kNone;
+  int modes = 6;             // modes per hose section
+  bool dissipative = true;   // frequency-dependent corrections of the modes
+  LineSide supply, ret;      // source_pressure: pump and tank pressure
+};
 
 struct Config {
   Chambers chambers;
@@ -65,11 +81,15 @@ struct Config {
   double pressure_floor;    // lowest chamber pressure (cavitation) [Pa]
   double initial_load_pressure;  // p_L at reset [Pa]
   int substeps;             // pressure sub-steps per MuJoCo step
+  LineConfig lines;
 
   // Reads and validates the instance's attributes; on a bad value writes a message
   // naming the attribute and its allowed range to *error and returns nullopt.
   static std::optional<Config> FromModel(const mjModel* m, int instance, std::string* error);
 };
+
+// Number of plugin states of an instance (depends on the line layout and modes).
+int StateSize(const mjModel* m, int instance);
 
 class ServoActuator {
  public:
@@ -87,11 +107,37 @@ class ServoActuator {
   // Saturated valve current minus the offset, i_v - i_voff [A]; a non-finite ctrl is 0.
   double Current(const mjModel* m, const mjData* d, int* flags) const;
   double EndStopForce(double x, double v) const;
+  // Unknowns of one implicit step: chamber pressures and the valve-port pressures, with
+  // the valve's supply draw q_s and return delivery q_r at the solution.
+  struct PortState {
+    double p_b, p_t, p_s, p_r, q_s, q_r;
+  };
   // Backward-Euler step of length h of the chamber pressures (Eq 3.36-3.40) for piston
-  // position x, velocity v and spool position x_v at the step's end, by Newton on the 2x2
-  // residual. Returns false (pressures unchanged) if Newton does not converge.
-  bool ImplicitPressureStep(double h, double x, double v, double x_v, double ps, double pr,
-                            double* p_b, double* p_t) const;
+  // position x, velocity v and spool position x_v at the step's end, by Newton's method.
+  // Without lines p_s, p_r stay fixed; with lines the ports obey p_s = a_s + b_s q_s and
+  // p_r = a_r - b_r q_r (the lines' response to the held valve flows, see Advance) and are
+  // solved together with the chambers. Returns false (*z unchanged) if Newton fails.
+  bool ImplicitPressureStep(double h, double x, double v, double x_v, bool lines, double a_s,
+                            double b_s, double a_r, double b_r, PortState* z) const;
+
+  // One side's line system, discretised for the substep h (phi over h/2 twice gives h).
+  struct LinePlant {
+    SideSystem sys;
+    std::vector<double> phi_half, gam_half, gam_full, phigam_half;  // n*n, n*3, n*3, n*3
+    double cg_full[3], cg_half[3], cpg_half[3];  // valve-pressure row times gam (+ d)
+  };
+  static LinePlant DiscretiseLines(const SideSystem& sys, double h);
+  // Valve-port pressures: the line states when lines are modelled, else the constants.
+  void PortPressures(const mjtNum* s, double* ps, double* pr) const;
+  // Integrates spool, chambers (and lines) over one MuJoCo step for the piston motion
+  // x(tau) = x0 + v0 tau + accel tau^2 / 2.
+  void AdvanceStates(const mjModel* m, mjtNum* s, double x_ss, double x0, double v0,
+                     double accel, int* flags) const;
+  // The three implicit solves of one substep (h, and h/2 twice) with the lines; updates the
+  // line, gas and volume states in s to the extrapolated values.
+  bool StepWithLines(const LinePlant* const sides[2], mjtNum* s, double h, double x_mid,
+                     double v_mid, double x_end, double v_end, double xv_mid, double xv_end,
+                     PortState* full, PortState* half) const;
 
   struct SpoolSteps {
     SpoolStep full, half;  // over a substep h and over h/2
@@ -103,6 +149,7 @@ class ServoActuator {
   std::vector<int> sensor_adr_;  // sensordata addresses of this instance's sensors
   double timestep_;              // timestep the spool discretisation was built for
   SpoolSteps spool_;
+  LinePlant supply_, return_;  // used when config_.lines.layout != kNone
 };
 
 }  // namespace roadsim::hydraulics

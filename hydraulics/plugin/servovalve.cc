@@ -6,23 +6,18 @@
 
 namespace roadsim::hydraulics {
 
-PortFlows ComputePortFlows(const ValveOrifices& v, double x_v, double p_b, double p_t,
-                           double p_s, double p_r) {
+OrificeFlows ComputeOrificeFlows(const ValveOrifices& v, double x_v, double p_b, double p_t,
+                                 double p_s, double p_r) {
   const double dp_t = v.transition_pressure;
-  const double w1 = v.kv[0] * Sg(x_v + v.lap[0]);   // supply -> bottom
-  const double w2 = v.kv[1] * Sg(-x_v + v.lap[1]);  // bottom -> return
-  const double w3 = v.kv[2] * Sg(x_v + v.lap[2]);   // top -> return
-  const double w4 = v.kv[3] * Sg(-x_v + v.lap[3]);  // supply -> top
-  double s1, s2, s3, s4;
-  const double r1 = SignedRoot(p_s - p_b, dp_t, &s1);
-  const double r2 = SignedRoot(p_b - p_r, dp_t, &s2);
-  const double r3 = SignedRoot(p_t - p_r, dp_t, &s3);
-  const double r4 = SignedRoot(p_s - p_t, dp_t, &s4);
-  PortFlows f;
-  f.q_b = w1 * r1 - w2 * r2;
-  f.q_t = w3 * r3 - w4 * r4;
-  f.dqb_dpb = -w1 * s1 - w2 * s2;
-  f.dqt_dpt = w3 * s3 + w4 * s4;
+  OrificeFlows f;
+  f.w[0] = v.kv[0] * Sg(x_v + v.lap[0]);   // supply -> bottom
+  f.w[1] = v.kv[1] * Sg(-x_v + v.lap[1]);  // bottom -> return
+  f.w[2] = v.kv[2] * Sg(x_v + v.lap[2]);   // top -> return
+  f.w[3] = v.kv[3] * Sg(-x_v + v.lap[3]);  // supply -> top
+  f.r[0] = SignedRoot(p_s - p_b, dp_t, &f.dr[0]);
+  f.r[1] = SignedRoot(p_b - p_r, dp_t, &f.dr[1]);
+  f.r[2] = SignedRoot(p_t - p_r, dp_t, &f.dr[2]);
+  f.r[3] = SignedRoot(p_s - p_t, dp_t, &f.dr[3]);
   return f;
 }
 

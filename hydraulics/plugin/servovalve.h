@@ -12,16 +12,21 @@ struct ValveOrifices {
   double transition_pressure;  // dp_t of the laminar region [Pa]
 };
 
-// Flows into the bottom chamber (q_b) and out of the top chamber (q_t) [m^3/s] with
-// their partial derivatives with respect to the chamber pressures.
-struct PortFlows {
-  double q_b, q_t;
-  double dqb_dpb, dqt_dpt;
+// The four land flows of Eq 3.39-3.40 at spool position x_v [m] and the given pressures
+// [Pa]: orifice k passes w[k] * r[k] with opening-weighted coefficient w[k] = K_v,k sg(.)
+// and regularised root r[k] of its pressure drop, whose slope is dr[k]. Orifice 1 feeds
+// the bottom chamber from supply, 2 drains it to return, 3 drains the top chamber, 4
+// feeds it from supply.
+struct OrificeFlows {
+  double w[4], r[4], dr[4];
+  double q_b() const { return w[0] * r[0] - w[1] * r[1]; }  // into the bottom chamber
+  double q_t() const { return w[2] * r[2] - w[3] * r[3]; }  // out of the top chamber
+  double q_s() const { return w[0] * r[0] + w[3] * r[3]; }  // drawn from the supply port
+  double q_r() const { return w[1] * r[1] + w[2] * r[2]; }  // delivered to the return port
 };
 
-// Eq 3.39-3.40 for spool position x_v [m] and pressures [Pa].
-PortFlows ComputePortFlows(const ValveOrifices& v, double x_v, double p_b, double p_t,
-                           double p_s, double p_r);
+OrificeFlows ComputeOrificeFlows(const ValveOrifices& v, double x_v, double p_b, double p_t,
+                                 double p_s, double p_r);
 
 // Exact zero-order-hold discretisation of the second-order spool model of Eq 3.44,
 //   x_v'' = w^2 (G_v i - x_v) - 2 zeta w x_v',
