@@ -40,7 +40,8 @@ def _info(args) -> int:
 def _open_loop_step(args) -> int:
     from roadsim.hydraulics import open_loop
 
-    result = open_loop.open_loop_step(plot_dir=args.plot_dir, progress=not args.quiet)
+    result = open_loop.open_loop_step(plot_dir=args.plot_dir, progress=not args.quiet,
+                                      lines=tuple(args.lines))
     print(f"{'current [mA]':>12s} {'steady v [m/s]':>15s} {'predicted [m/s]':>16s} {'error':>8s}")
     for case in result["cases"]:
         v, p = case["steady_velocity_m_s"], case["predicted_velocity_m_s"]
@@ -48,11 +49,39 @@ def _open_loop_step(args) -> int:
     nf = result["natural_frequency_hz"]
     print(f"hydraulic natural frequency at mid-stroke: measured {nf['measured']:.1f} Hz, "
           f"predicted {nf['predicted']:.1f} Hz")
+    for case in result.get("ripple_cases", []):
+        print(f"lines {case['lines']:>13s}, 50 mA step: supply ripple {case['supply_ripple_hz']:.1f} Hz, "
+              f"{case['supply_ripple_amplitude_pa'] / 1e6:.3f} MPa; return ripple "
+              f"{case['return_ripple_hz']:.1f} Hz, {case['return_ripple_amplitude_pa'] / 1e6:.3f} MPa")
     if args.json:
         open_loop.write_json(result, args.json)
         print(f"wrote {args.json}")
     if args.plot_dir:
         print(f"plots in {args.plot_dir}")
+    return 0
+
+
+def _line_frf(args) -> int:
+    from roadsim.hydraulics import line_frf
+
+    result = line_frf.line_frf(plot_dir=args.plot_dir)
+    print("dissipative blocked-line poles (cosh Gamma = 0):")
+    print(f"{'D_n':>6s} {'mode':>4s} {'w/w_lossless':>13s} {'zeta':>8s}")
+    for row in result["dissipative_poles"]:
+        print(f"{row['Dn']:6.3f} {row['mode']:4d} {row['omega_ratio']:13.4f} {row['zeta']:8.4f}")
+    print(f"{'causality':>16s} {'correction':>11s} {'modes':>5s} {'max dB':>7s} {'max deg':>8s}  band (w/w_c)")
+    for c in result["cases"]:
+        lo, hi = c["band_normalized"]
+        print(f"{c['causality']:>16s} {c['correction']:>11s} {c['modes']:5d} "
+              f"{c['max_mag_error_db']:7.2f} {c['max_phase_error_deg']:8.1f}  {lo:.0e} - {hi:.0f}")
+    band, rl = result["first_order_band"], result["rl_break"]
+    print(f"R-L term alone within 1 dB of element (1,1) up to w/w_c = {band['upper_normalized']:.0f} "
+          f"({band['upper_hz']:.0f} Hz) for D_n = {band['dissipation_number']:.2e}")
+    print(f"R-L break, 44 cSt, 3 cm line: {rl['break_rad_s']:.2f} rad/s = {rl['break_hz']:.2f} Hz "
+          f"(thesis: about 2 Hz); 1e4 w_c = {rl['band_1e4_normalized_hz']:.0f} Hz (thesis: 311 Hz)")
+    if args.json:
+        line_frf.write_json(result, args.json)
+        print(f"wrote {args.json}")
     return 0
 
 
@@ -85,7 +114,14 @@ def build_parser() -> argparse.ArgumentParser:
     step.add_argument("--json", metavar="PATH", help="write the results as JSON")
     step.add_argument("--plot-dir", metavar="DIR", help="write PNG plots here")
     step.add_argument("--quiet", action="store_true", help="no progress bar")
+    step.add_argument("--lines", nargs="+", default=["none"], choices=["none", "close_coupled", "full"],
+                      help="supply/return line layouts: the first runs the current steps, each "
+                           "one other than none also the 50 mA ripple step (default: none)")
     step.set_defaults(func=_open_loop_step)
+    frf = experiments.add_parser("line-frf", help="modal line models against the exact four-pole equations")
+    frf.add_argument("--json", metavar="PATH", help="write the results as JSON")
+    frf.add_argument("--plot-dir", metavar="DIR", help="write Bode plots (Fig 3.5/3.6 style) here")
+    frf.set_defaults(func=_line_frf)
 
     bench = sub.add_parser("bench", help="plugin overhead and speed against the SciPy reference")
     bench.add_argument("--json", metavar="PATH", help="write the results as JSON")

@@ -3,6 +3,8 @@
 * ``plugin_step_overhead_ratio``: time of ``mj_step`` on the single-actuator rig with the
   plugin, divided by the same rig with a plain ``<motor>`` actuator (no hydraulics).
   Both are timed interleaved in the same process, best of several repeats.
+* ``lines_step_overhead_ratio``: ``mj_step`` with full supply and return lines (2 sides x
+  2 sections x 6 modes, accumulators) over the same rig without lines.
 * ``speedup_vs_scipy_reference``: wall time of the SciPy reference for a 1 s open-loop run
   (2 Hz, 10 mA sine current) at the tolerance whose error matches the plugin's, over the
   plugin rig's wall time for the same run. The error of either is the largest deviation
@@ -40,13 +42,19 @@ def _time_steps(model, steps: int) -> float:
 
 
 def step_overhead(rig: SingleActuatorRig, steps: int, repeats: int) -> dict:
-    plugin, motor = rig.model(), _motor_model(rig)
-    t_plugin, t_motor = [], []
+    from roadsim.hydraulics.open_loop import with_lines
+
+    models = {"plugin": rig.model(), "motor": _motor_model(rig),
+              "lines": with_lines(rig, "full").model()}
+    times = {name: [] for name in models}
     for _ in range(repeats):
-        t_plugin.append(_time_steps(plugin, steps))
-        t_motor.append(_time_steps(motor, steps))
-    return {"plugin_step_s": min(t_plugin), "motor_step_s": min(t_motor),
-            "plugin_step_overhead_ratio": min(t_plugin) / min(t_motor)}
+        for name, model in models.items():
+            times[name].append(_time_steps(model, steps))
+    best = {name: min(t) for name, t in times.items()}
+    return {"plugin_step_s": best["plugin"], "motor_step_s": best["motor"],
+            "lines_step_s": best["lines"],
+            "plugin_step_overhead_ratio": best["plugin"] / best["motor"],
+            "lines_step_overhead_ratio": best["lines"] / best["plugin"]}
 
 
 def _error(traj, ref) -> float:

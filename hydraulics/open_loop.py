@@ -9,6 +9,11 @@
 * Blocked actuator: with the valve closed and friction removed, a short force impulse
   rings the oil columns at the hydraulic natural frequency
       w_h = sqrt(beta_e A^2 (1/V_b(x) + 1/V_t(x)) / m_p).
+* Line ripple (with supply and return lines, Fig 3.10, 3.14): after a 50 mA step from
+  x_p = -50 mm the valve-port pressures ring at the hose frequencies; the dominant
+  frequency is the peak of the Hann-windowed, zero-padded spectrum of the port pressure
+  minus a quadratic trend over the 130 ms after the step, the amplitude the largest
+  deviation from that trend.
 """
 
 from __future__ import annotations
@@ -99,15 +104,67 @@ def measured_natural_frequency(rig, x_p: float, duration: float = 0.06) -> tuple
     return float((crossings.size - 1) / (crossings[-1] - crossings[0])), traj
 
 
-def open_loop_step(rig=None, plot_dir: str | pathlib.Path | None = None, progress: bool = True) -> dict:
-    """Runs the Fig 3.16 current steps and the blocked-actuator ringing; returns the result
-    dict of ``roadsim experiment open-loop-step`` and writes PNG plots to ``plot_dir``."""
+RIPPLE_START = -0.05
+"""Start position of the ripple run [m], leaving 90 mm of travel at 0.7 m/s."""
+RIPPLE_WINDOW = 0.13
+"""Analysed time after the step [s]."""
+
+
+def with_lines(rig, layout: str):
+    """The rig with the test system's supply and return lines in ``layout`` ("none" removes them)."""
+    from roadsim.hydraulics.parameters import TEST_SYSTEM_LINES
+
+    lines = None if layout == "none" else dataclasses.replace(TEST_SYSTEM_LINES, layout=layout)
+    return dataclasses.replace(rig, params=rig.params.replace(lines=lines))
+
+
+def dominant_ripple(t: np.ndarray, p: np.ndarray) -> tuple[float, float]:
+    """(frequency [Hz], amplitude [Pa]) of the ripple of p(t) about its quadratic trend."""
+    trend = np.polyval(np.polyfit(t - t[0], p, 2), t - t[0])
+    r = p - trend
+    amplitude = float(np.max(np.abs(r)))
+    if amplitude == 0.0:
+        return 0.0, 0.0
+    dt = t[1] - t[0]
+    n = 1 << 18
+    spectrum = np.abs(np.fft.rfft(r * np.hanning(r.size), n))
+    f = np.fft.rfftfreq(n, dt)
+    band = (f > 5.0) & (f < 500.0)
+    k = np.flatnonzero(band)[np.argmax(spectrum[band])]
+    # parabolic interpolation of the log-magnitude peak
+    a, b, c = np.log(spectrum[k - 1:k + 2])
+    offset = 0.5 * (a - c) / (a - 2 * b + c)
+    return float(f[k] + offset * (f[1] - f[0])), amplitude
+
+
+def ripple_step(rig, current: float = 50e-3) -> dict:
+    """The 50 mA step with lines: supply and return port ripple at the valve."""
+    rig = rig.balanced(RIPPLE_START)
+    traj = rig.simulate(lambda t: current if t >= STEP_TIME - 1e-12 else 0.0,
+                        STEP_TIME + RIPPLE_WINDOW, x_p0=RIPPLE_START)
+    after = traj.t >= STEP_TIME + 1e-3
+    result = {"current_mA": current * 1e3}
+    for key, p in (("supply", traj.p_s), ("return", traj.p_r)):
+        f, amp = dominant_ripple(traj.t[after], p[after])
+        result[f"{key}_ripple_hz"] = f
+        result[f"{key}_ripple_amplitude_pa"] = amp
+    return result, traj
+
+
+def open_loop_step(rig=None, plot_dir: str | pathlib.Path | None = None, progress: bool = True,
+                   lines: tuple[str, ...] = ("none",)) -> dict:
+    """Runs the Fig 3.16 current steps (with the first layout of ``lines``), the
+    blocked-actuator ringing, and for every layout other than "none" the line-ripple step;
+    returns the result dict of ``roadsim experiment open-loop-step`` and writes PNG plots
+    to ``plot_dir``."""
     from tqdm import tqdm
 
     if rig is None:
         from roadsim.assets.single_actuator import SingleActuatorRig
 
         rig = SingleActuatorRig()
+    base = rig
+    rig = with_lines(base, lines[0])
     cases, runs = [], []
     for current in tqdm(CURRENTS, desc="current steps", disable=not progress):
         traj, v_ss = current_step(rig, current)
@@ -116,12 +173,22 @@ def open_loop_step(rig=None, plot_dir: str | pathlib.Path | None = None, progres
                       "predicted_velocity_m_s": predicted_velocity(rig, current, v_guess=v_ss)})
     f_measured, ring = measured_natural_frequency(rig, 0.0)
     result = {
+        "lines": lines[0],
         "cases": cases,
         "natural_frequency_hz": {"measured": f_measured, "predicted": natural_frequency_hz(rig, 0.0)},
         "timestep_s": rig.timestep,
     }
+    ripples = []
+    for layout in tqdm([lay for lay in lines if lay != "none"], desc="line ripple",
+                       disable=not progress):
+        case, traj = ripple_step(with_lines(base, layout))
+        ripples.append(({"lines": layout, **case}, traj))
+    if ripples:
+        result["ripple_cases"] = [case for case, _ in ripples]
     if plot_dir is not None:
         _plot(runs, ring, pathlib.Path(plot_dir))
+        if ripples:
+            _plot_ripple(ripples, pathlib.Path(plot_dir))
     return result
 
 
@@ -162,6 +229,25 @@ def _plot(runs, ring, plot_dir: pathlib.Path) -> None:
     ax.grid(True, alpha=0.3)
     fig.tight_layout()
     fig.savefig(plot_dir / "blocked_ringing.png", dpi=120)
+    plt.close(fig)
+
+
+def _plot_ripple(ripples, plot_dir: pathlib.Path) -> None:
+    import matplotlib.pyplot as plt
+
+    fig, (ax_s, ax_r) = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
+    for case, traj in ripples:
+        t = (traj.t - STEP_TIME) * 1e3
+        ax_s.plot(t, traj.p_s / 1e6, label=f"{case['lines']} ({case['supply_ripple_hz']:.1f} Hz)")
+        ax_r.plot(t, traj.p_r / 1e6, label=f"{case['lines']} ({case['return_ripple_hz']:.1f} Hz)")
+    ax_s.set(ylabel="supply port [MPa]",
+             title="Valve-port pressures after a 50 mA step (cf. Fig 3.10, 3.14)")
+    ax_r.set(xlabel="time after step [ms]", ylabel="return port [MPa]")
+    for ax in (ax_s, ax_r):
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(plot_dir / "line_ripple.png", dpi=120)
     plt.close(fig)
 
 

@@ -104,7 +104,7 @@ class ServoActuatorParams:
     endstop_damping: float = 2e4
     pressure_floor: float = 0.0
     initial_load_pressure: float = 0.0
-    substeps: int = 2
+    substeps: int = 1
     lines: HydraulicSupply | None = None
 
     def replace(self, **changes) -> "ServoActuatorParams":
@@ -255,7 +255,7 @@ def _hose(bulk_modulus: float, diameter: float) -> LineSection:
 SUPPLY_HOSE_BULK_MODULUS = 238e6
 """[Pa], calibrated: the supply-port pressure ripple after a 50 mA step peaks at 40 Hz
 (Sec. 3.4.1); ``roadsim experiment open-loop-step --lines full`` reports it."""
-RETURN_HOSE_BULK_MODULUS = 143e6
+RETURN_HOSE_BULK_MODULUS = 148e6
 """[Pa], calibrated likewise to the 31 Hz return-port ripple."""
 
 TEST_SYSTEM_LINES = HydraulicSupply(

@@ -202,7 +202,7 @@ std::optional<Config> Config::FromModel(const mjModel* m, int instance, std::str
   c.initial_load_pressure = r.ReadAny("initial_load_pressure", "Pa", 0.0);
   r.Check(std::fabs(c.initial_load_pressure) < span,
           "attribute 'initial_load_pressure' must lie in (-(p_S - p_R), p_S - p_R)");
-  const double substeps = r.Read("substeps", "-", 1, false, 2);
+  const double substeps = r.Read("substeps", "-", 1, false, 1);
   r.Check(substeps == std::floor(substeps) && substeps <= 64,
           "attribute 'substeps' must be an integer in [1, 64]");
   c.substeps = static_cast<int>(substeps);
@@ -491,8 +491,8 @@ bool ServoActuator::ImplicitPressureStep(double h, double x, double v, double x_
       return false;
     }
     if (step <= tol) {
-      const OrificeFlows q = ComputeOrificeFlows(config_.orifices, x_v, u[0], u[1], u[2], u[3]);
-      *z = {u[0], u[1], u[2], u[3], q.q_s(), q.q_r()};
+      // the flows of the last iterate: the update was below the tolerance
+      *z = {u[0], u[1], u[2], u[3], f.q_s(), f.q_r()};
       return true;
     }
   }
