@@ -21,7 +21,8 @@ $(STAMP): $(BIN)/python $(SOURCES)
 	touch $@
 
 run: $(STAMP)
-	$(BIN)/roadsim experiment open-loop-step --json $(OUT)/open_loop_step.json --plot-dir $(OUT)
+	$(BIN)/roadsim experiment open-loop-step --lines none full close_coupled --json $(OUT)/open_loop_step.json --plot-dir $(OUT)
+	$(BIN)/roadsim experiment line-frf --json $(OUT)/line_frf.json --plot-dir $(OUT)
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q tests

@@ -27,6 +27,16 @@ FAULTS = {
 """Fault bits of ``plugin_state[4]``, sticky until ``mj_resetData``."""
 
 
+LINE_STATE = {
+    "supply_port_pressure": 5, "return_port_pressure": 6,
+    "supply_gas_volume": 7, "return_gas_volume": 8,
+    "pump_volume": 9, "tank_volume": 10,
+}
+"""Plugin-state indices of the line quantities (with lines = close_coupled or full); the
+supply side's modal states start at 11, the return side's follow."""
+LINE_MODES_OFFSET = 11
+
+
 class ServoActuators:
     """Every ``roadsim.servoactuator`` in ``model``, in actuator order (or those ``names``)."""
 
@@ -125,6 +135,10 @@ class ServoActuators:
             if raised:
                 out[name] = raised
         return out
+
+    def line_state(self, data, name: str) -> np.ndarray:
+        """A line quantity of ``LINE_STATE`` (SI), shape (n,); only for models with lines."""
+        return data.plugin_state[self._state[:, 0] + LINE_STATE[name]]
 
     def set_chamber_pressures(self, data, p_b, p_t) -> None:
         """Overwrites the chamber-pressure states [Pa] (e.g. to start in equilibrium)."""

@@ -115,6 +115,23 @@ class LineSideModel:
         c[2, ia] = br.c[1]  # q_branch,d, into the accumulator
         return StateSpace(a=a, b=b, c=c, d=d)
 
+    def stored_volume(self, x: np.ndarray, u: np.ndarray) -> float:
+        """Oil stored in the hoses by compression beyond the rest state [m^3]:
+        sum over sections of (A l / beta_e) ((p_u + p_d)/2 - p_src), exact for the linear
+        pressure profile of steady flow and at rest (the branch is incompressible, Eq 3.30)."""
+        s1, s2 = self.section_1, self.section_2
+        n1 = s1.a.shape[0]
+        p_src = self.side.source_pressure
+        p_d1 = float(s1.c[0] @ x[:n1])
+        sections = [(self.side.section_1, u[0], p_d1)]
+        if s2 is not None:
+            n2 = s2.a.shape[0]
+            q_u2 = float(s2.c[1] @ x[n1:n1 + n2])
+            q_d1 = float(x[n1 + n2]) + q_u2  # branch upstream flow + section II draw
+            p_h = p_d1 - self.side.hsm_resistance * q_d1
+            sections.append((self.side.section_2, p_h, float(s2.c[0] @ x[n1:n1 + n2])))
+        return sum(sec.capacitance * (0.5 * (pu + pd) - p_src) for sec, pu, pd in sections)
+
     def rest_state(self) -> np.ndarray:
         """Modal states at rest with no flow: every pressure equals the source pressure."""
         p = self.side.source_pressure

@@ -59,3 +59,25 @@ def test_batch_matches_one_mjdata_each_bit_for_bit():
             assert np.array_equal(data.plugin_state, batched_state[s, k])
     # different controls gave different hydraulics in each simulation
     assert len({batched_state[s, -1, 0] for s in range(nsim)}) == nsim
+
+
+def test_batch_with_lines_matches_one_mjdata_each():
+    import dataclasses
+
+    from roadsim.assets.single_actuator import SingleActuatorRig
+    from roadsim.hydraulics.parameters import TEST_ACTUATOR, TEST_SYSTEM_LINES
+
+    model = SingleActuatorRig(params=TEST_ACTUATOR.replace(lines=TEST_SYSTEM_LINES)).model()
+    nsim, nstep = 3, 200
+    ctrl = _controls(nsim, nstep, seed=2)
+    batch = mj_batch.Batch(model, nsim=nsim, nthread=2)
+    b_ctrl, b_state = batch.bind("ctrl"), batch.bind("plugin_state")
+    for k in range(nstep):
+        b_ctrl[:, 0] = ctrl[:, k]
+        batch.step()
+    for s in range(nsim):
+        data = mujoco.MjData(model)
+        for k in range(nstep):
+            data.ctrl[0] = ctrl[s, k]
+            mujoco.mj_step(model, data)
+        assert np.array_equal(data.plugin_state, b_state[s])
