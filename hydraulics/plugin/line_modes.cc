@@ -263,14 +263,43 @@ bool BuildSide(const LineSide& side, bool close_coupled, int modes, bool dissipa
 
 void Discretise(const SideSystem& s, double h, std::vector<double>* phi,
                 std::vector<double>* gamma) {
-  // expm of the augmented [[a h, b h], [0, 0]] by scaling and squaring of a Taylor series
+  // expm of the augmented M = [[a h, b h], [0, 0]] by scaling and squaring of a Taylor
+  // series, on the balanced D^-1 M D (states and inputs mix Pa and m^3/s, so rows differ
+  // by ~1e12 unbalanced); expm(M) = D expm(D^-1 M D) D^-1
   const int n = s.n, m = n + 3;
   std::vector<double> aug(m * m, 0.0);
-  double norm = 0;
   for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < n; ++j) aug[i * m + j] = s.a[i * n + j] * h;
+    for (int j = 0; j < 3; ++j) aug[i * m + n + j] = s.b[i * 3 + j] * h;
+  }
+  std::vector<double> balance(m, 1.0);
+  for (int sweep = 0; sweep < 50; ++sweep) {  // Parlett-Reinsch balancing, powers of 2
+    bool done = true;
+    for (int i = 0; i < m; ++i) {
+      double c = 0, r = 0;
+      for (int j = 0; j < m; ++j) {
+        if (j == i) continue;
+        c += std::fabs(aug[j * m + i]);
+        r += std::fabs(aug[i * m + j]);
+      }
+      if (c == 0 || r == 0) continue;
+      double f = 1;
+      const double total = c + r;
+      while (c < r / 2) { c *= 2; r /= 2; f *= 2; }
+      while (c >= r * 2) { c /= 2; r *= 2; f /= 2; }
+      if (c + r < 0.95 * total) {
+        done = false;
+        balance[i] *= f;
+        for (int j = 0; j < m; ++j) aug[i * m + j] /= f;
+        for (int j = 0; j < m; ++j) aug[j * m + i] *= f;
+      }
+    }
+    if (done) break;
+  }
+  double norm = 0;
+  for (int i = 0; i < m; ++i) {
     double row = 0;
-    for (int j = 0; j < n; ++j) row += std::fabs(aug[i * m + j] = s.a[i * n + j] * h);
-    for (int j = 0; j < 3; ++j) row += std::fabs(aug[i * m + n + j] = s.b[i * 3 + j] * h);
+    for (int j = 0; j < m; ++j) row += std::fabs(aug[i * m + j]);
     norm = std::fmax(norm, row);
   }
   int squarings = 0;
@@ -296,8 +325,8 @@ void Discretise(const SideSystem& s, double h, std::vector<double>* phi,
   phi->assign(n * n, 0.0);
   gamma->assign(n * 3, 0.0);
   for (int i = 0; i < n; ++i) {
-    for (int j = 0; j < n; ++j) (*phi)[i * n + j] = e[i * m + j];
-    for (int j = 0; j < 3; ++j) (*gamma)[i * 3 + j] = e[i * m + n + j];
+    for (int j = 0; j < n; ++j) (*phi)[i * n + j] = balance[i] * e[i * m + j] / balance[j];
+    for (int j = 0; j < 3; ++j) (*gamma)[i * 3 + j] = balance[i] * e[i * m + n + j] / balance[n + j];
   }
 }
 

@@ -53,9 +53,12 @@ LineLayout ReadLayout(const mjModel* m, int instance) {
   return LineLayout::kNone;
 }
 
+// Modes per hose section as FromModel reads it (strtod, then checked for an integer there).
 int ReadModes(const mjModel* m, int instance) {
   const char* text = mj_getPluginConfig(m, instance, "line_modes");
-  return (text && text[0]) ? std::atoi(text) : 6;
+  if (!(text && text[0])) return 6;
+  const double value = std::strtod(text, nullptr);
+  return (std::isfinite(value) && value >= 1 && value <= 20) ? static_cast<int>(value) : 1;
 }
 
 // Reads numeric attributes and records the first violation as a readable message.
@@ -324,6 +327,11 @@ std::unique_ptr<ServoActuator> ServoActuator::Create(const mjModel* m, int insta
     if (!BuildSide(lc.supply, cc, lc.modes, lc.dissipative, &supply, &err) ||
         !BuildSide(lc.ret, cc, lc.modes, lc.dissipative, &ret, &err)) {
       mju_warning("%s: %s", kPluginName, err.c_str());
+      return nullptr;
+    }
+    if (m->plugin_statenum[instance] != kLineStateOffset + supply.n + ret.n) {
+      mju_warning("%s: plugin state size %d does not match the line model (%d)", kPluginName,
+                  m->plugin_statenum[instance], kLineStateOffset + supply.n + ret.n);
       return nullptr;
     }
     const double h = m->opt.timestep / plant->config_.substeps;
@@ -657,8 +665,12 @@ bool ServoActuator::StepWithLines(const LinePlant* const sides[2], mjtNum* s, do
     const int n = p.sys.n;
     const Accumulator& acc = cfg[k]->accumulator;
     p_src[k] = cfg[k]->source_pressure;
+    // gas pressure (Eq 3.33) at the gas volume predicted for the substep's midpoint from
+    // the flow into the accumulator now, so the gas coupling is second order too
+    double q_acc = 0;
+    for (int i = 0; i < n; ++i) q_acc += p.sys.c[2 * n + i] * x[k][i];
     const double v_charged = acc.capacity * acc.precharge / p_src[k];
-    p_gas[k] = p_src[k] * std::pow(v_charged / s[7 + k], acc.polytropic);  // Eq 3.33
+    p_gas[k] = p_src[k] * std::pow(v_charged / (s[7 + k] - 0.5 * h * q_acc), acc.polytropic);
     y1[k].assign(n, 0.0);
     y2[k].assign(n, 0.0);
     for (int i = 0; i < n; ++i) {
