@@ -85,6 +85,33 @@ def _line_frf(args) -> int:
     return 0
 
 
+def _chirp(args) -> int:
+    from roadsim.controllers import experiments
+
+    result = experiments.chirp(plot_dir=args.plot_dir, progress=not args.quiet)
+    print(f"{'plant':>12s} {'rate [Hz]':>9s} {'peak error':>10s} {'peak |i| [mA]':>13s} {'saturates at':>12s}")
+    for c in result["cases"]:
+        onset = "never" if c["saturation_onset_s"] is None else f"{c['saturation_onset_s']:.3f} s"
+        print(f"{c['name']:>12s} {c['rate_hz']:9.0f} {c['peak_error_pct']:9.2f}% {c['peak_current_mA']:13.1f} {onset:>12s}")
+    if args.json:
+        experiments.write_json(result, args.json)
+        print(f"wrote {args.json}")
+    return 0
+
+
+def _equivalence(args) -> int:
+    from roadsim.controllers import experiments
+
+    result = experiments.equivalence()
+    print(f"NLC position (poles -250) vs cascade (Eq 4.43): max |i_nlc - i_cascade| / max |i| = "
+          f"{result['max_relative_current_difference']:.2e}; peak current "
+          f"{result['peak_current_mA']:.1f} mA, peak error {result['peak_error_mm']:.3f} mm")
+    if args.json:
+        experiments.write_json(result, args.json)
+        print(f"wrote {args.json}")
+    return 0
+
+
 def _bench(args) -> int:
     from roadsim.benchmarks import plugin_step
 
@@ -122,6 +149,14 @@ def build_parser() -> argparse.ArgumentParser:
     frf.add_argument("--json", metavar="PATH", help="write the results as JSON")
     frf.add_argument("--plot-dir", metavar="DIR", help="write Bode plots (Fig 3.5/3.6 style) here")
     frf.set_defaults(func=_line_frf)
+    chirp = experiments.add_parser("chirp", help="NLC position on a 10 mm chirp, three plants, 1 and 10 kHz (Figs 4.7-4.9)")
+    chirp.add_argument("--json", metavar="PATH", help="write the results as JSON")
+    chirp.add_argument("--plot-dir", metavar="DIR", help="write PNG plots here")
+    chirp.add_argument("--quiet", action="store_true", help="no progress bar")
+    chirp.set_defaults(func=_chirp)
+    equiv = experiments.add_parser("equivalence", help="NLC position against the cascade controller (Sec. 4.1.3.2)")
+    equiv.add_argument("--json", metavar="PATH", help="write the results as JSON")
+    equiv.set_defaults(func=_equivalence)
 
     bench = sub.add_parser("bench", help="plugin overhead and speed against the SciPy reference")
     bench.add_argument("--json", metavar="PATH", help="write the results as JSON")

@@ -1,0 +1,80 @@
+"""The interface every controller shares.
+
+A controller is built from nominal actuator parameters (``ServoActuatorParams``) and its
+gains, validated on construction. It runs at its own sample rate: ``__call__(t, m, r)``
+is meant to be called every physics step and recomputes the current only when t reaches
+the next sample, holding it otherwise (zero-order hold). Outputs are valve currents [A]
+after the offset current is added and saturation at +-i_max. All quantities are NumPy
+arrays whose last axis runs over actuators; any leading axes (a batch of simulations)
+broadcast.
+"""
+
+from __future__ import annotations
+
+import abc
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Measurement:
+    """What a controller may read, SI, arrays of shape (..., n_actuators)."""
+
+    x_p: np.ndarray  # piston position [m]
+    v_p: np.ndarray  # piston velocity [m/s]
+    a_p: np.ndarray  # piston acceleration [m/s^2]
+    p_b: np.ndarray  # bottom-chamber pressure [Pa]
+    p_t: np.ndarray  # top-chamber pressure [Pa]
+    load_force: np.ndarray  # F_L estimate [N]
+    load_force_rate: np.ndarray  # dF_L/dt estimate [N/s]
+    p_s: np.ndarray | None = None  # supply pressure at the valve [Pa]
+    p_r: np.ndarray | None = None  # return pressure at the valve [Pa]
+    j_p: np.ndarray | None = None  # piston jerk [m/s^3] (load-force control only)
+
+
+def _positive(name: str, value) -> float:
+    value = float(value)
+    if not (np.isfinite(value) and value > 0):
+        raise ValueError(f"{name} = {value!r} must be a finite number > 0")
+    return value
+
+
+class Controller(abc.ABC):
+    """Sampling, hold, offset and saturation around a control law ``_law``."""
+
+    def __init__(self, params, rate_hz: float, current_max: float | None = None):
+        self.params = params
+        self.rate_hz = _positive("rate_hz", rate_hz)
+        self.period = 1.0 / self.rate_hz
+        self.current_max = _positive("current_max", params.valve.current_max if current_max is None else current_max)
+        self.current_offset = params.valve.current_offset
+        self.reset()
+
+    def reset(self) -> None:
+        self._next = None
+        self._held = None
+        self._previous = None  # ī at the previous sample, for the sign rule (Sec. 4.1.2.1)
+
+    def __call__(self, t: float, measurement: Measurement, reference) -> np.ndarray:
+        if self._next is None or t >= self._next - 1e-9 * self.period:
+            if not np.isfinite(t):
+                raise ValueError(f"t = {t!r} must be finite")
+            i_bar = np.asarray(self._law(measurement, reference), dtype=float)
+            if self._previous is None:
+                self._previous = np.zeros_like(i_bar)
+            current = np.clip(i_bar + self.current_offset, -self.current_max, self.current_max)
+            self._previous = current - self.current_offset
+            self._held = current
+            self._next = (t if self._next is None else self._next) + self.period
+        return self._held
+
+    def previous_sign(self, shape) -> np.ndarray:
+        """sgn of the previous sample's ī (>= 0 counts as +), the Near IO rule."""
+        if self._previous is None:
+            return np.ones(shape)
+        return np.where(self._previous >= 0, 1.0, -1.0)
+
+    @abc.abstractmethod
+    def _law(self, measurement: Measurement, reference) -> np.ndarray:
+        """ī_v = i_v - i_voff [A] at a sample, before saturation."""

@@ -1,0 +1,215 @@
+"""Near IO linearizing controllers (Sec. 4.1.2-4.1.3).
+
+* ``NLCForce``: pressure-force tracking, Eq 4.13, with f_F and g_F in the chamber-pressure
+  form (Eq 4.7-4.8) or the load-pressure form (Eq 4.22-4.26).
+* ``NLCLoadForce``: load-force tracking, Eq 4.16.
+* ``NLCPosition``: position tracking, Eq 4.37, gains k1..k3 from poles (Eq 4.33) or LQR
+  (Eq 4.34-4.36).
+* ``Cascade``: Eq 4.38 outer loop around Eq 4.13, i.e. Eq 4.41; ``cascade_gains`` maps
+  k1..k3 to (k_o, k_p, k_v) (Eq 4.42; Eq 4.43 for a triple pole).
+
+g_F depends on the sign of the current it produces; the sign of the previous sample's
+current is used (the Near IO rule, Sec. 4.1.2.1), and |g_F| is kept above ``g_floor``
+times its value at mid-stroke with zero load (the guard of Sec. 4.1.4.1). References are
+arrays (value, 1st, 2nd, 3rd derivative) of shape (4, ..., n) in SI units.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy import linalg
+
+from roadsim.controllers.base import Controller, Measurement
+from roadsim.controllers.friction_estimate import FrictionEstimate
+from roadsim.hydraulics import load_pressure as lp
+from roadsim.hydraulics.chamber import piston_force
+
+FORMS = ("chamber", "load_pressure")
+
+
+def position_gains(poles) -> np.ndarray:
+    """(k1, k2, k3) with s^3 + k3 s^2 + k2 s + k1 = prod (s - pole) (Eq 4.33); poles in the
+    open left half-plane [1/s]."""
+    poles = np.asarray(poles, dtype=complex)
+    if poles.shape != (3,) or np.any(poles.real >= 0):
+        raise ValueError(f"poles = {poles.tolist()} must be three values with negative real part")
+    c = np.real_if_close(np.poly(poles))
+    return np.array([c[3], c[2], c[1]], dtype=float)
+
+
+def lqr_position_gains(q, r: float) -> np.ndarray:
+    """(k1, k2, k3) minimising Eq 4.36 for the error chain of Eq 4.34."""
+    a = np.array([[0.0, 1, 0], [0, 0, 1], [0, 0, 0]])
+    b = np.array([[0.0], [0], [1]])
+    q = np.asarray(q, dtype=float)
+    if not r > 0:
+        raise ValueError(f"r = {r!r} must be > 0")
+    p = linalg.solve_continuous_are(a, b, q, np.array([[r]]))
+    return (b.T @ p / r).ravel()
+
+
+def cascade_gains(k: np.ndarray, mass: float) -> tuple[float, float, float]:
+    """(k_o, k_p, k_v) of Eq 4.42 for position gains k = (k1, k2, k3) and piston mass [kg].
+
+    k_o is the magnitude of a real pole of Eq 4.33 (the fastest real one); the remaining
+    quadratic gives k_v = m (k3 - k_o) and k_p = m k2 - k_o k_v. For a triple pole at -a
+    this is Eq 4.43: k_o = a, k_p = a^2 m, k_v = 2 a m.
+    """
+    k1, k2, k3 = k
+    roots = np.roots([1.0, k3, k2, k1])
+    real = roots[np.abs(roots.imag) < 1e-9 * np.abs(roots).max()].real
+    if real.size == 0 or np.any(real >= 0):
+        raise ValueError("the position poles need a real pole in the left half-plane for the inner loop")
+    k_o = float(-real.min())
+    k_v = mass * (k3 - k_o)
+    k_p = mass * k2 - k_o * k_v
+    return k_o, k_p, k_v
+
+
+class _Nonlinear(Controller):
+    """Shared by the NLCs: the model functions f_F, g_F from nominal parameters."""
+
+    def __init__(self, params, rate_hz, *, form="chamber", friction="nonlinear",
+                 friction_smoothing=None, g_floor=1e-3, use_measured_supply=False,
+                 current_max=None):
+        if form not in FORMS:
+            raise ValueError(f"form = {form!r}; allowed: {', '.join(FORMS)}")
+        if not 0 < g_floor < 1:
+            raise ValueError(f"g_floor = {g_floor!r} must lie in (0, 1)")
+        super().__init__(params, rate_hz, current_max)
+        self.form = form
+        self.cv = float(np.mean(params.valve.cv))  # single nominal C_v (App. B)
+        self.friction = FrictionEstimate(params.friction, friction, friction_smoothing)
+        self.use_measured_supply = use_measured_supply
+        mid = lp.chamber_pressures_from_load(params, 0.0)
+        self._g_min = g_floor * float(lp.g_force(params, 0.0, mid[0], mid[1], 1.0, self.cv))
+
+    def _params_for(self, m: Measurement):
+        if self.use_measured_supply and m.p_s is not None:
+            return self.params.replace(supply_pressure=m.p_s, return_pressure=m.p_r)
+        return self.params
+
+    def f_g(self, m: Measurement, sign):
+        """(f_F [N/s], g_F [N/(s A)]) at the measurement for current sign ``sign``."""
+        p = self._params_for(m)
+        if self.form == "chamber":
+            f = lp.f_force(p, m.x_p, m.v_p, m.p_b, m.p_t)
+            g = lp.g_force(p, m.x_p, m.p_b, m.p_t, sign, self.cv)
+        else:
+            p_l = m.p_b - m.p_t
+            f = p.area_bottom * lp.f_load_pressure(p, m.x_p, m.v_p, p_l)
+            g = p.area_bottom * lp.g_load_pressure(p, m.x_p, p_l, sign, self.cv)
+        return f, np.maximum(g, self._g_min)
+
+    def pressure_force(self, m: Measurement):
+        """F_p = A_b p_b - A_t p_t [N], Eq 3.45."""
+        return piston_force(self.params, m.p_b, m.p_t)
+
+    def friction_rate(self, m: Measurement):
+        """dF_f/dt estimate [N/s]."""
+        return self.friction.slope(m.v_p) * m.a_p
+
+
+class NLCForce(_Nonlinear):
+    """Eq 4.13: i = (dF_pd/dt - k_o (F_p - F_pd) - f_F) / g_F; reference (F_pd, dF_pd/dt)."""
+
+    def __init__(self, params, rate_hz, k_o: float, **kw):
+        super().__init__(params, rate_hz, **kw)
+        self.k_o = _gain("k_o", k_o)
+
+    def _law(self, m, reference):
+        f_d, df_d = reference[0], reference[1]
+        f, g = self.f_g(m, self.previous_sign(np.shape(m.x_p)))
+        return (df_d - self.k_o * (self.pressure_force(m) - f_d) - f) / g
+
+
+class NLCLoadForce(_Nonlinear):
+    """Eq 4.16 for the load force F_L = F_p - F_f - m_p (g + a_p) (Eq 4.14): from Eq 4.15,
+    i = (dF_Ld/dt - k_L (F_L - F_Ld) - f_F + dF_f/dt + m_p j_p) / g_F, with the piston jerk
+    j_p from the measurement record (0 if it has none)."""
+
+    def __init__(self, params, rate_hz, k_l: float, mass: float, **kw):
+        super().__init__(params, rate_hz, **kw)
+        self.k_l, self.mass = _gain("k_l", k_l), _gain("mass", mass)
+
+    def _law(self, m, reference):
+        f_d, df_d = reference[0], reference[1]
+        f, g = self.f_g(m, self.previous_sign(np.shape(m.x_p)))
+        jerk = 0.0 if m.j_p is None else m.j_p
+        return (df_d - self.k_l * (m.load_force - f_d) - f + self.friction_rate(m)
+                + self.mass * jerk) / g
+
+
+class NLCPosition(_Nonlinear):
+    """Eq 4.37: i = m_p / g_F (x_d''' - k3 e'' - k2 e' - k1 e - (f_F - dF_f/dt - dF_L/dt) / m_p)
+    with e = x_p - x_d and e'' from the measured acceleration."""
+
+    def __init__(self, params, rate_hz, mass: float, *, poles=None, gains=None, **kw):
+        super().__init__(params, rate_hz, **kw)
+        self.mass = _gain("mass", mass)
+        if (poles is None) == (gains is None):
+            raise ValueError("give exactly one of poles or gains (k1, k2, k3)")
+        self.k = position_gains(poles) if poles is not None else _gains3(gains)
+
+    def _law(self, m, reference):
+        x_d, dx_d, ddx_d, dddx_d = reference
+        e, de, dde = m.x_p - x_d, m.v_p - dx_d, m.a_p - ddx_d
+        f, g = self.f_g(m, self.previous_sign(np.shape(m.x_p)))
+        k1, k2, k3 = self.k
+        v = dddx_d - k3 * dde - k2 * de - k1 * e
+        return self.mass / g * (v - (f - self.friction_rate(m) - m.load_force_rate) / self.mass)
+
+
+class Cascade(_Nonlinear):
+    """Eq 4.38 around Eq 4.13, i.e. Eq 4.41: the acceleration error is eliminated through
+    the closed-loop position dynamics m_p e'' = e_F - k_v e' - k_p e (Eq 4.40), so no
+    acceleration measurement enters except through the friction rate."""
+
+    def __init__(self, params, rate_hz, mass: float, *, k_o: float, k_p: float, k_v: float,
+                 gravity: float = 9.81, **kw):
+        super().__init__(params, rate_hz, **kw)
+        self.mass, self.gravity = _gain("mass", mass), gravity
+        self.k_o, self.k_p, self.k_v = _gain("k_o", k_o), _gain("k_p", k_p), _gain("k_v", k_v)
+
+    @classmethod
+    def from_poles(cls, params, rate_hz, mass, poles, **kw):
+        """Gains for the position poles of Eq 4.33: Eq 4.43 for a triple real pole,
+        else the numerical inverse of Eq 4.42 (``cascade_gains``)."""
+        poles = np.asarray(poles, dtype=complex)
+        if poles.shape == (3,) and np.all(poles == poles[0]) and poles[0].imag == 0 and poles[0].real < 0:
+            a = -poles[0].real
+            k_o, k_p, k_v = a, a**2 * mass, 2 * a * mass  # Eq 4.43
+        else:
+            k_o, k_p, k_v = cascade_gains(position_gains(poles), mass)
+        return cls(params, rate_hz, mass, k_o=k_o, k_p=k_p, k_v=k_v, **kw)
+
+    def _law(self, m, reference):
+        x_d, dx_d, ddx_d, dddx_d = reference
+        e, de = m.x_p - x_d, m.v_p - dx_d
+        f_pd = (self.mass * ddx_d - self.k_v * de - self.k_p * e + m.load_force
+                + self.friction.force(m.v_p) + self.mass * self.gravity)  # Eq 4.38
+        e_f = self.pressure_force(m) - f_pd
+        dde = (e_f - self.k_v * de - self.k_p * e) / self.mass  # Eq 4.40
+        df_pd = (self.mass * dddx_d - self.k_v * dde - self.k_p * de + m.load_force_rate
+                 + self.friction_rate(m))
+        f, g = self.f_g(m, self.previous_sign(np.shape(m.x_p)))
+        return (df_pd - self.k_o * e_f - f) / g  # Eq 4.13
+
+
+def _gain(name, value) -> float:
+    value = float(value)
+    if not (np.isfinite(value) and value > 0):
+        raise ValueError(f"{name} = {value!r} must be a finite number > 0")
+    return value
+
+
+def _gains3(gains) -> np.ndarray:
+    k = np.asarray(gains, dtype=float)
+    if k.shape != (3,):
+        raise ValueError("gains must be (k1, k2, k3)")
+    for name, value in zip(("k1", "k2", "k3"), k):
+        _gain(name, value)
+    # Routh-Hurwitz for s^3 + k3 s^2 + k2 s + k1: positive coefficients and k3 k2 > k1
+    if not k[2] * k[1] > k[0]:
+        raise ValueError(f"gains {k.tolist()} put a pole of Eq 4.33 in the right half-plane (k3 k2 <= k1)")
+    return k
