@@ -46,7 +46,14 @@ def place_gains(params, mass, poles, **model) -> np.ndarray:
     if poles.shape != (4,) or np.any(poles.real >= 0):
         raise ValueError(f"poles = {poles.tolist()} must be four values with negative real part")
     a, b, _ = augmented_model(params, mass, **model)
-    return signal.place_poles(a, b, poles).gain_matrix.ravel()
+    # place in scaled coordinates (cm-, MPa- and mA-sized states and input): the SI model
+    # spans ~1e12 between rows and would cost place_poles most of its accuracy
+    t = np.diag([1e-2, 1e-1, 1e6, 1e-3])
+    u_scale = params.valve.current_max
+    a_z = np.linalg.solve(t, a @ t)
+    b_z = np.linalg.solve(t, b) * u_scale
+    k_z = signal.place_poles(a_z, b_z, poles).gain_matrix
+    return (u_scale * k_z @ np.linalg.inv(t)).ravel()
 
 
 class LSFI(Controller):
