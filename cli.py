@@ -112,6 +112,66 @@ def _equivalence(args) -> int:
     return 0
 
 
+def _print_rows(rows, keys) -> None:
+    print("  ".join(f"{k:>24s}" for k in keys))
+    for row in rows:
+        cells = []
+        for k in keys:
+            v = row.get(k)
+            cells.append(f"{v:24.4g}" if isinstance(v, float) else f"{str(v):>24s}")
+        print("  ".join(cells))
+
+
+def _write(result, path) -> None:
+    if path:
+        out = pathlib.Path(path)
+        out.parent.mkdir(parents=True, exist_ok=True)
+        out.write_text(json.dumps(result, indent=2))
+        print(f"wrote {path}")
+
+
+def _position_step(args) -> int:
+    from roadsim.controllers import experiments
+
+    result = experiments.position_step(args.case, plot_dir=args.plot_dir)
+    _print_rows(result["cases"], ["controller", "peak_error_mm", "peak_current_mA", "saturated"])
+    _write(result, args.json)
+    return 0
+
+
+def _identify(args) -> int:
+    from roadsim.controllers import experiments
+
+    result = experiments.identification()
+    for label, r in result.items():
+        print(label)
+        for k, truth in r["true"].items():
+            print(f"  {k:14s} true {truth:11.4g}  estimate {r['estimates'][k]:11.4g}  "
+                  f"error {r['relative_error'][k]:+8.2%}")
+    _write(result, args.json)
+    return 0
+
+
+def _robustness(args) -> int:
+    from roadsim.controllers import experiments
+
+    result = experiments.robustness_friction()
+    _print_rows(result["cases"], ["case", "peak_error_mm", "peak_error_near_reversal_mm",
+                                  "peak_error_elsewhere_mm", "peak_current_mA"])
+    _write(result, args.json)
+    return 0
+
+
+def _force_step(args) -> int:
+    from roadsim.controllers import experiments
+
+    result = experiments.force_step()
+    _print_rows(result["cases"], ["controller", "rise_time_s", "overshoot", "peak_current_mA"])
+    _print_rows(result["sliding_mode"], ["plant", "max_abs_error_after_reaching_n", "within_boundary_layer"])
+    _write(result, args.json)
+    return 0
+
+
 def _bench(args) -> int:
     from roadsim.benchmarks import plugin_step
 
@@ -157,6 +217,20 @@ def build_parser() -> argparse.ArgumentParser:
     equiv = experiments.add_parser("equivalence", help="NLC position against the cascade controller (Sec. 4.1.3.2)")
     equiv.add_argument("--json", metavar="PATH", help="write the results as JSON")
     equiv.set_defaults(func=_equivalence)
+    pos = experiments.add_parser("position-step", help="smooth -30/30/-30 mm steps, NLC vs PID (Figs 4.27, 4.30, 4.31)")
+    pos.add_argument("--case", required=True, choices=["fig4.27", "fig4.30", "fig4.31"])
+    pos.add_argument("--json", metavar="PATH", help="write the results as JSON")
+    pos.add_argument("--plot-dir", metavar="DIR", help="write PNG plots here")
+    pos.set_defaults(func=_position_step)
+    ident = experiments.add_parser("identify", help="grey-box identification of beta_e, C_v,i, C_L (App. B)")
+    ident.add_argument("--json", metavar="PATH", help="write the results as JSON")
+    ident.set_defaults(func=_identify)
+    rob = experiments.add_parser("robustness", help="friction uncertainty and estimate models (Figs 4.32-4.33)")
+    rob.add_argument("--json", metavar="PATH", help="write the results as JSON")
+    rob.set_defaults(func=_robustness)
+    force = experiments.add_parser("force-step", help="force steps on the specimen: NLC, PI, sliding mode (Sec. 4.2.1)")
+    force.add_argument("--json", metavar="PATH", help="write the results as JSON")
+    force.set_defaults(func=_force_step)
 
     bench = sub.add_parser("bench", help="plugin overhead and speed against the SciPy reference")
     bench.add_argument("--json", metavar="PATH", help="write the results as JSON")

@@ -83,11 +83,42 @@ class LSFI(Controller):
 
     def _law(self, m, reference):
         err = reference[0] - self._y(m)
-        if self._integral is None:
-            self._integral = np.zeros_like(err)
-        self._integral = self._integral + err * self.period
         k1, k2, k3, ki = self.gains
-        return -k1 * m.x_p - k2 * m.v_p - k3 * (m.p_b - m.p_t) - ki * self._integral
+        state = -k1 * m.x_p - k2 * m.v_p - k3 * (m.p_b - m.p_t)
+        if self._integral is None:
+            # bumpless start: the integrator begins where the first output is zero, the
+            # state the loop holds at rest (x_i = 0 would demand -K_1 x_p at once)
+            self._integral = state / ki if ki != 0 else np.zeros_like(err)
+        self._integral = self._integral + err * self.period
+        return state - ki * self._integral
+
+
+class PIDForce(Controller):
+    """PID on the pressure force, i = K_p e + K_I int e + K_D e', e = F_d - F_p [A/N ...];
+    reference (F_d, dF_d/dt)."""
+
+    def __init__(self, params, rate_hz, *, k_p, k_i=0.0, k_d=0.0, current_max=None):
+        super().__init__(params, rate_hz, current_max)
+        for name, value in (("k_p", k_p), ("k_i", k_i), ("k_d", k_d)):
+            if not (np.isfinite(value) and value >= 0) or (name == "k_p" and value == 0):
+                raise ValueError(f"{name} = {value!r} must be finite and {'> 0' if name == 'k_p' else '>= 0'}")
+        self.k_p, self.k_i, self.k_d = float(k_p), float(k_i), float(k_d)
+        self._integral = None
+        self._last = None
+
+    def reset(self):
+        super().reset()
+        self._integral = None
+        self._last = None
+
+    def _law(self, m, reference):
+        e = reference[0] - (self.params.area_bottom * m.p_b - self.params.area_top * m.p_t)
+        if self._integral is None:
+            self._integral = np.zeros_like(e)
+        self._integral = self._integral + e * self.period
+        de = np.zeros_like(e) if self._last is None else (e - self._last) / self.period
+        self._last = e
+        return self.k_p * e + self.k_i * self._integral + self.k_d * de
 
 
 class PIDDeltaP(Controller):

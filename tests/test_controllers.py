@@ -180,3 +180,29 @@ def test_controller_holds_between_samples():
     i0 = ctrl(0.0, m, ref(5000.0)).copy()
     assert np.array_equal(ctrl(0.0005, m, ref(-5000.0)), i0)  # before the next sample: held
     assert not np.array_equal(ctrl(0.001, m, ref(-5000.0)), i0)
+
+
+def test_identification_recovers_plant_parameters_from_noise_free_data():
+    result = experiments.identification(noise_free_only=True)["noise_free"]
+    for key, err in result["relative_error"].items():
+        assert abs(err) < 0.03, (key, err)
+
+
+def test_fig_4_31_nlc_beats_pid_tuned_to_the_same_current_peak():
+    result = experiments.position_step("fig4.31")
+    nlc, pid = result["cases"]
+    assert pid["peak_current_mA"] <= nlc["peak_current_mA"] * 1.02
+    assert nlc["peak_error_mm"] * 3.5 <= pid["peak_error_mm"]
+
+
+def test_tracking_is_insensitive_to_friction_uncertainty():
+    # Sec. 4.2.2.1.2: +-100 % plant friction barely moves the NLC's peak error
+    cases = {c["case"]: c for c in experiments.robustness_friction(t_end=0.8)["cases"]}
+    nominal = cases["nominal"]["peak_error_mm"]
+    for label in ("plant friction -100%", "plant friction +100%", "estimate none", "estimate viscous"):
+        assert cases[label]["peak_error_mm"] == pytest.approx(nominal, rel=0.2)
+
+
+def test_sliding_mode_keeps_force_error_in_boundary_layer_for_bulk_modulus_40_percent_off():
+    for case in experiments.sliding_mode_robustness(scales=(-0.4, 0.4))[:2]:
+        assert case["within_boundary_layer"], case
