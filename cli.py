@@ -53,9 +53,7 @@ def _open_loop_step(args) -> int:
         print(f"lines {case['lines']:>13s}, 50 mA step: supply ripple {case['supply_ripple_hz']:.1f} Hz, "
               f"{case['supply_ripple_amplitude_pa'] / 1e6:.3f} MPa; return ripple "
               f"{case['return_ripple_hz']:.1f} Hz, {case['return_ripple_amplitude_pa'] / 1e6:.3f} MPa")
-    if args.json:
-        open_loop.write_json(result, args.json)
-        print(f"wrote {args.json}")
+    _write(result, args.json)
     if args.plot_dir:
         print(f"plots in {args.plot_dir}")
     return 0
@@ -79,9 +77,7 @@ def _line_frf(args) -> int:
           f"({band['upper_hz']:.0f} Hz) for D_n = {band['dissipation_number']:.2e}")
     print(f"R-L break, 44 cSt, 3 cm line: {rl['break_rad_s']:.2f} rad/s = {rl['break_hz']:.2f} Hz "
           f"(thesis: about 2 Hz); 1e4 w_c = {rl['band_1e4_normalized_hz']:.0f} Hz (thesis: 311 Hz)")
-    if args.json:
-        line_frf.write_json(result, args.json)
-        print(f"wrote {args.json}")
+    _write(result, args.json)
     return 0
 
 
@@ -93,9 +89,7 @@ def _chirp(args) -> int:
     for c in result["cases"]:
         onset = "never" if c["saturation_onset_s"] is None else f"{c['saturation_onset_s']:.3f} s"
         print(f"{c['name']:>12s} {c['rate_hz']:9.0f} {c['peak_error_pct']:9.2f}% {c['peak_current_mA']:13.1f} {onset:>12s}")
-    if args.json:
-        experiments.write_json(result, args.json)
-        print(f"wrote {args.json}")
+    _write(result, args.json)
     return 0
 
 
@@ -106,9 +100,7 @@ def _equivalence(args) -> int:
     print(f"NLC position (poles -250) vs cascade (Eq 4.43): max |i_nlc - i_cascade| / max |i| = "
           f"{result['max_relative_current_difference']:.2e}; peak current "
           f"{result['peak_current_mA']:.1f} mA, peak error {result['peak_error_mm']:.3f} mm")
-    if args.json:
-        experiments.write_json(result, args.json)
-        print(f"wrote {args.json}")
+    _write(result, args.json)
     return 0
 
 
@@ -178,12 +170,21 @@ def _bench(args) -> int:
     result = plugin_step.run(steps=args.steps, repeats=args.repeats)
     for key, value in result.items():
         print(f"{key:28s} {value:.4g}" if isinstance(value, float) else f"{key:28s} {value}")
-    if args.json:
-        path = pathlib.Path(args.json)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(json.dumps(result, indent=2))
-        print(f"wrote {args.json}")
+    _write(result, args.json)
     return 0
+
+
+# experiment name: (handler, help, writes plots, has a progress bar)
+EXPERIMENTS = {
+    "open-loop-step": (_open_loop_step, "open-loop current steps, blocked-actuator ringing, line ripple (Sec. 3.4.1)", True, True),
+    "line-frf": (_line_frf, "modal line models against the exact four-pole equations (Sec. 3.2)", True, False),
+    "chirp": (_chirp, "NLC position on a 10 mm chirp, three plants, 1 and 10 kHz (Figs 4.7-4.9)", True, True),
+    "equivalence": (_equivalence, "NLC position against the cascade controller (Sec. 4.1.3.2)", False, False),
+    "position-step": (_position_step, "smooth -30/30/-30 mm steps, NLC vs PID (Figs 4.27, 4.30, 4.31)", True, False),
+    "identify": (_identify, "grey-box identification of beta_e, C_v,i, C_L (App. B)", False, False),
+    "robustness": (_robustness, "friction uncertainty and estimate models (Figs 4.32-4.33)", False, False),
+    "force-step": (_force_step, "force steps on the specimen: NLC, PI, sliding mode (Sec. 4.2.1)", False, False),
+}
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -196,41 +197,21 @@ def build_parser() -> argparse.ArgumentParser:
 
     experiment = sub.add_parser("experiment", help="reproduce a thesis experiment")
     experiments = experiment.add_subparsers(dest="experiment", required=True)
-    step = experiments.add_parser(
-        "open-loop-step", help="open-loop current steps and blocked-actuator ringing (Sec. 3.4.1)")
-    step.add_argument("--json", metavar="PATH", help="write the results as JSON")
-    step.add_argument("--plot-dir", metavar="DIR", help="write PNG plots here")
-    step.add_argument("--quiet", action="store_true", help="no progress bar")
-    step.add_argument("--lines", nargs="+", default=["none"], choices=["none", "close_coupled", "full"],
-                      help="supply/return line layouts: the first runs the current steps, each "
-                           "one other than none also the 50 mA ripple step (default: none)")
-    step.set_defaults(func=_open_loop_step)
-    frf = experiments.add_parser("line-frf", help="modal line models against the exact four-pole equations")
-    frf.add_argument("--json", metavar="PATH", help="write the results as JSON")
-    frf.add_argument("--plot-dir", metavar="DIR", help="write Bode plots (Fig 3.5/3.6 style) here")
-    frf.set_defaults(func=_line_frf)
-    chirp = experiments.add_parser("chirp", help="NLC position on a 10 mm chirp, three plants, 1 and 10 kHz (Figs 4.7-4.9)")
-    chirp.add_argument("--json", metavar="PATH", help="write the results as JSON")
-    chirp.add_argument("--plot-dir", metavar="DIR", help="write PNG plots here")
-    chirp.add_argument("--quiet", action="store_true", help="no progress bar")
-    chirp.set_defaults(func=_chirp)
-    equiv = experiments.add_parser("equivalence", help="NLC position against the cascade controller (Sec. 4.1.3.2)")
-    equiv.add_argument("--json", metavar="PATH", help="write the results as JSON")
-    equiv.set_defaults(func=_equivalence)
-    pos = experiments.add_parser("position-step", help="smooth -30/30/-30 mm steps, NLC vs PID (Figs 4.27, 4.30, 4.31)")
-    pos.add_argument("--case", required=True, choices=["fig4.27", "fig4.30", "fig4.31"])
-    pos.add_argument("--json", metavar="PATH", help="write the results as JSON")
-    pos.add_argument("--plot-dir", metavar="DIR", help="write PNG plots here")
-    pos.set_defaults(func=_position_step)
-    ident = experiments.add_parser("identify", help="grey-box identification of beta_e, C_v,i, C_L (App. B)")
-    ident.add_argument("--json", metavar="PATH", help="write the results as JSON")
-    ident.set_defaults(func=_identify)
-    rob = experiments.add_parser("robustness", help="friction uncertainty and estimate models (Figs 4.32-4.33)")
-    rob.add_argument("--json", metavar="PATH", help="write the results as JSON")
-    rob.set_defaults(func=_robustness)
-    force = experiments.add_parser("force-step", help="force steps on the specimen: NLC, PI, sliding mode (Sec. 4.2.1)")
-    force.add_argument("--json", metavar="PATH", help="write the results as JSON")
-    force.set_defaults(func=_force_step)
+    commands = {}
+    for name, (func, help_text, plots, progress) in EXPERIMENTS.items():
+        cmd = experiments.add_parser(name, help=help_text)
+        cmd.add_argument("--json", metavar="PATH", help="write the results as JSON")
+        if plots:
+            cmd.add_argument("--plot-dir", metavar="DIR", help="write PNG plots here")
+        if progress:
+            cmd.add_argument("--quiet", action="store_true", help="no progress bar")
+        cmd.set_defaults(func=func)
+        commands[name] = cmd
+    commands["open-loop-step"].add_argument(
+        "--lines", nargs="+", default=["none"], choices=["none", "close_coupled", "full"],
+        help="supply/return line layouts: the first runs the current steps, each one other "
+             "than none also the 50 mA ripple step (default: none)")
+    commands["position-step"].add_argument("--case", required=True, choices=["fig4.27", "fig4.30", "fig4.31"])
 
     bench = sub.add_parser("bench", help="plugin overhead and speed against the SciPy reference")
     bench.add_argument("--json", metavar="PATH", help="write the results as JSON")

@@ -21,7 +21,6 @@
 from __future__ import annotations
 
 import dataclasses
-import json
 import pathlib
 
 import numpy as np
@@ -434,9 +433,3 @@ def sliding_mode_robustness(rate_hz: float = STEP_RATE_HZ, scales=(-0.4, -0.2, 0
                       "within_boundary_layer": bool(np.abs(err[after]).max() <= phi),
                       "current_step_std_mA": float(1e3 * np.std(np.diff(r.current[after])))})
     return sweep
-
-
-def write_json(result: dict, path) -> None:
-    path = pathlib.Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(result, indent=2))

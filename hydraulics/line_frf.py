@@ -17,7 +17,6 @@
 from __future__ import annotations
 
 import dataclasses
-import json
 import pathlib
 
 import numpy as np
@@ -191,9 +190,3 @@ def _plot(plot_dir: pathlib.Path) -> None:
         fig.tight_layout()
         fig.savefig(plot_dir / name, dpi=120)
         plt.close(fig)
-
-
-def write_json(result: dict, path) -> None:
-    path = pathlib.Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(result, indent=2))

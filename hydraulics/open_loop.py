@@ -19,7 +19,6 @@
 from __future__ import annotations
 
 import dataclasses
-import json
 import pathlib
 
 import numpy as np
@@ -249,9 +248,3 @@ def _plot_ripple(ripples, plot_dir: pathlib.Path) -> None:
     fig.tight_layout()
     fig.savefig(plot_dir / "line_ripple.png", dpi=120)
     plt.close(fig)
-
-
-def write_json(result: dict, path: str | pathlib.Path) -> None:
-    path = pathlib.Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(result, indent=2))
