@@ -164,6 +164,16 @@ def _force_step(args) -> int:
     return 0
 
 
+def _valve_aware(args) -> int:
+    from roadsim.controllers import experiments
+
+    result = experiments.valve_aware()
+    _print_rows(result["cases"], ["test", "controller", "peak_error_pct", "peak_error_mm",
+                                  "peak_current_mA", "saturation_onset_s"])
+    _write(result, args.json)
+    return 0
+
+
 def _bench(args) -> int:
     from roadsim.benchmarks import plugin_step
 
@@ -184,6 +194,7 @@ EXPERIMENTS = {
     "identify": (_identify, "grey-box identification of beta_e, C_v,i, C_L (App. B)", False, False),
     "robustness": (_robustness, "friction uncertainty and estimate models (Figs 4.32-4.33)", False, False),
     "force-step": (_force_step, "force steps on the specimen: NLC, PI, sliding mode (Sec. 4.2.1)", False, False),
+    "valve-aware": (_valve_aware, "the thesis's NLC against the valve-aware NLC with a 140 Hz spool", False, False),
 }
 
 

@@ -13,6 +13,8 @@ from roadsim.controllers.nlc import (
     NLCForce,
     NLCLoadForce,
     NLCPosition,
+    RobustCascade,
+    ValveAwareNLC,
     cascade_gains,
     lqr_position_gains,
     position_gains,
@@ -22,6 +24,6 @@ from roadsim.controllers.sliding_mode import SlidingModeForce, gain_bound
 
 __all__ = [
     "Cascade", "Chirp", "Controller", "LSFI", "Measurement", "NLCForce", "NLCLoadForce",
-    "NLCPosition", "PIDDeltaP", "Sine", "SlidingModeForce", "SmoothSteps", "cascade_gains",
+    "NLCPosition", "PIDDeltaP", "RobustCascade", "ValveAwareNLC", "Sine", "SlidingModeForce", "SmoothSteps", "cascade_gains",
     "gain_bound", "lqr_position_gains", "place_gains", "position_gains",
 ]

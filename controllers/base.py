@@ -31,6 +31,8 @@ class Measurement:
     p_s: np.ndarray | None = None  # supply pressure at the valve [Pa]
     p_r: np.ndarray | None = None  # return pressure at the valve [Pa]
     j_p: np.ndarray | None = None  # piston jerk [m/s^3] (load-force control only)
+    x_v: np.ndarray | None = None  # spool position [m] (valve-aware control only)
+    v_v: np.ndarray | None = None  # spool velocity [m/s]
 
 
 def _positive(name: str, value) -> float:

@@ -35,9 +35,11 @@ def rig_measurement(rig, model, data, act: ServoActuators) -> Measurement:
     """The rig's true states; F_L = K_L x + B_L v from the specimen (0 without)."""
     x, v, a = data.qpos[:1].copy(), data.qvel[:1].copy(), data.qacc[:1].copy()
     p = act.chamber_pressures(data)[0]
+    spool = act.spool(data)[0]
     k, b = rig.specimen_stiffness, rig.specimen_damping
     return Measurement(x_p=x, v_p=v, a_p=a, p_b=p[:1].copy(), p_t=p[1:].copy(),
-                       load_force=k * x + b * v, load_force_rate=k * v + b * a)
+                       load_force=k * x + b * v, load_force_rate=k * v + b * a,
+                       x_v=spool[:1].copy(), v_v=spool[1:].copy())
 
 
 def run(rig, controller, reference, t_end: float, *, x_p0: float = 0.0, measurement=None,

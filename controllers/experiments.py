@@ -27,7 +27,7 @@ import numpy as np
 
 from roadsim.controllers.closed_loop import rig_measurement, run
 from roadsim.controllers.linear import LSFI, PIDDeltaP, PIDForce
-from roadsim.controllers.nlc import Cascade, NLCForce, NLCPosition
+from roadsim.controllers.nlc import Cascade, NLCForce, NLCPosition, ValveAwareNLC
 from roadsim.controllers.references import Sine
 from roadsim.controllers.sliding_mode import SlidingModeForce
 from roadsim.controllers.references import Chirp, SmoothSteps
@@ -311,6 +311,40 @@ def _test_system(valve_model="second_order", friction_scale=1.0, bulk_scale=1.0,
                                   bulk_modulus=TEST_ACTUATOR.bulk_modulus * bulk_scale)
     return SingleActuatorRig(params=plant, piston_mass=mass, specimen_stiffness=specimen[0],
                              specimen_damping=specimen[1])
+
+
+VALVE_AWARE_BANDWIDTH = 700.0
+"""Spool-error bandwidth w_s of the valve-aware NLC [rad/s]: the fastest that keeps the
+chirp below saturation (1000 rad/s saturates at 4.6 s, 3000 rad/s at 3.2 s)."""
+
+
+def valve_aware(t_chirp: float = CHIRP.duration) -> dict:
+    """The thesis's NLC against the valve-aware NLC (same poles) with the 140 Hz spool: on
+    the chirp (valve plant, 10 kHz, poles -500) and on the fig4.27 steps (test system with
+    full lines, poles -300)."""
+    from roadsim.hydraulics.parameters import TEST_ACTUATOR
+
+    def make(kind, pole, params=TEST_ACTUATOR):
+        kw = dict(poles=[pole] * 3)
+        if kind == "nlc":
+            return NLCPosition(params, STEP_RATE_HZ, 12.0, **kw)
+        return ValveAwareNLC(params, STEP_RATE_HZ, 12.0, valve_frequency=TEST_ACTUATOR.valve.frequency,
+                             valve_damping=TEST_ACTUATOR.valve.damping,
+                             spool_bandwidth=VALVE_AWARE_BANDWIDTH, **kw)
+
+    cases = []
+    for kind in ("nlc", "valve_aware"):
+        ctrl = make(kind, CHIRP_POLES[0])
+        r = run(_rig("valve", 12.0), ctrl, CHIRP, t_chirp)
+        cases.append({"test": "chirp", "controller": kind,
+                      "peak_error_pct": float(100 * np.abs(r.x_p - r.reference).max() / CHIRP.amplitude),
+                      "peak_current_mA": float(1e3 * np.abs(r.current).max()),
+                      "saturation_onset_s": r.saturation_onset(ctrl.current_max, SATURATION_AFTER_S)})
+    rig, nominal = _position_rig("fig4.27")
+    for kind in ("nlc", "valve_aware"):
+        case, _ = _step_case(rig, make(kind, POSITION_CASES["fig4.27"][3], nominal), kind)
+        cases.append({"test": "fig4.27", **case})
+    return {"cases": cases, "spool_bandwidth_rad_s": VALVE_AWARE_BANDWIDTH}
 
 
 def _ideal_plant(**kw):

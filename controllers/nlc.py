@@ -193,7 +193,11 @@ class Cascade(_Nonlinear):
         df_pd = (self.mass * dddx_d - self.k_v * dde - self.k_p * de + m.load_force_rate
                  + self.friction_rate(m))
         f, g = self.f_g(m, self.previous_sign(np.shape(m.x_p)))
-        return (df_pd - self.k_o * e_f - f) / g  # Eq 4.13
+        return (df_pd - self.inner(e_f) - f) / g  # Eq 4.13 (4.57 in RobustCascade)
+
+    def inner(self, e_f):
+        """The force-loop correction: k_o e_F (Eq 4.13)."""
+        return self.k_o * e_f
 
 
 def _gain(name, value) -> float:
@@ -213,3 +217,59 @@ def _gains3(gains) -> np.ndarray:
     if not k[2] * k[1] > k[0]:
         raise ValueError(f"gains {k.tolist()} put a pole of Eq 4.33 in the right half-plane (k3 k2 <= k1)")
     return k
+
+
+class RobustCascade(Cascade):
+    """Sec. 4.1.5.2: the outer loop of Eq 4.58 (estimated load and friction) around the
+    sliding-mode force loop of Eq 4.57, i = (dF_pd/dt - K tanh(e_F / Phi) - f_F) / g_F;
+    ``switching_gain`` K [N/s], ``boundary_layer`` Phi [N]."""
+
+    def __init__(self, params, rate_hz, mass, *, k_p, k_v, switching_gain, boundary_layer, **kw):
+        super().__init__(params, rate_hz, mass, k_o=1.0, k_p=k_p, k_v=k_v, **kw)
+        self.k_switch = _gain("switching_gain", switching_gain)
+        self.phi = _gain("boundary_layer", boundary_layer)
+
+    def inner(self, e_f):
+        return self.k_switch * np.tanh(e_f / self.phi)
+
+
+class ValveAwareNLC(NLCPosition):
+    """NLC position through the spool dynamics (beyond the thesis, Sec. 4.1.6.2).
+
+    The thesis's law (Eq 4.37) gives the spool position the static valve would need,
+    x_v* = G_v i*. This controller makes the second-order spool of Eq 3.44 follow x_v* by
+    inverting it with the measured spool position and velocity (the LVDT of a three-stage
+    valve):
+
+      i = (x_v + 2 zeta/w v_v + (-c_1 (v_v - x_v*') - c_0 (x_v - x_v*)) / w^2) / G_v,
+
+    with x_v*' the backward difference of x_v* over the controller's samples and the
+    spool-error poles c_0 = w_s^2, c_1 = 2 w_s (critically damped at ``spool_bandwidth``
+    w_s [rad/s]). The x_v*'' feedforward of a full inversion is left out: x_v* has kinks
+    where g_F changes branch with the current's sign, and their second difference
+    saturates the valve. ``valve_frequency`` [Hz] and ``valve_damping`` are the nominal
+    spool model.
+    """
+
+    def __init__(self, params, rate_hz, mass, *, valve_frequency: float, valve_damping: float,
+                 spool_bandwidth: float, **kw):
+        super().__init__(params, rate_hz, mass, **kw)
+        self.omega = 2 * np.pi * _gain("valve_frequency", valve_frequency)
+        self.zeta = _gain("valve_damping", valve_damping)
+        w_s = _gain("spool_bandwidth", spool_bandwidth)
+        self.c0, self.c1 = w_s**2, 2 * w_s
+        self._history = []
+
+    def reset(self):
+        super().reset()
+        self._history = []
+
+    def _law(self, m, reference):
+        if m.x_v is None or m.v_v is None:
+            raise ValueError("ValveAwareNLC needs the spool position and velocity (x_v, v_v) in the measurement")
+        gain = self.params.valve.gain
+        target = gain * super()._law(m, reference)  # x_v* of the static-valve law
+        self._history = (self._history + [target])[-2:]
+        d1 = (self._history[-1] - self._history[0]) / self.period if len(self._history) == 2 else 0.0
+        accel = -self.c1 * (m.v_v - d1) - self.c0 * (m.x_v - target)
+        return (m.x_v + 2 * self.zeta / self.omega * m.v_v + accel / self.omega**2) / gain

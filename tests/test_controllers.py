@@ -206,3 +206,25 @@ def test_tracking_is_insensitive_to_friction_uncertainty():
 def test_sliding_mode_keeps_force_error_in_boundary_layer_for_bulk_modulus_40_percent_off():
     for case in experiments.sliding_mode_robustness(scales=(-0.4, 0.4))[:2]:
         assert case["within_boundary_layer"], case
+
+
+def test_valve_aware_nlc_cuts_the_chirp_error_of_the_spool_lag():
+    result = experiments.valve_aware()
+    chirp = {c["controller"]: c for c in result["cases"] if c["test"] == "chirp"}
+    assert chirp["valve_aware"]["peak_error_pct"] * 3 <= chirp["nlc"]["peak_error_pct"]
+    assert chirp["valve_aware"]["saturation_onset_s"] is None
+
+
+def test_robust_cascade_tracks_steps_with_unestimated_friction():
+    from roadsim.controllers import RobustCascade
+    from roadsim.controllers.closed_loop import run
+
+    mass = 12.0
+    rig = experiments._ideal_plant(friction_scale=2.0)  # twice the friction it is told about
+    ctrl = RobustCascade(TEST_ACTUATOR, 1e4, mass, k_p=300.0**2 * mass, k_v=2 * 300.0 * mass,
+                         switching_gain=3.4e5, boundary_layer=100.0, friction="none")
+    steps = SmoothSteps(levels=(0.0, 0.02), times=(0.1,), sharpness=0.05)
+    r = run(rig, ctrl, steps, 0.5)
+    err = np.abs(r.x_p - r.reference)
+    assert err.max() < 1e-3  # mm-level tracking through a 20 mm step
+    assert err[r.t > 0.4].max() < 2e-4
