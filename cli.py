@@ -96,7 +96,7 @@ def _chirp(args) -> int:
 def _equivalence(args) -> int:
     from roadsim.controllers import experiments
 
-    result = experiments.equivalence()
+    result = experiments.equivalence(plot_dir=args.plot_dir)
     print(f"NLC position (poles -250) vs cascade (Eq 4.43): max |i_nlc - i_cascade| / max |i| = "
           f"{result['max_relative_current_difference']:.2e}; peak current "
           f"{result['peak_current_mA']:.1f} mA, peak error {result['peak_error_mm']:.3f} mm")
@@ -135,7 +135,8 @@ def _identify(args) -> int:
     from roadsim.controllers import experiments
 
     result = experiments.identification()
-    for label, r in result.items():
+    for label, r in (("noise-free plant data", result), ("through the measurement chain",
+                                                         result["measurement_chain"])):
         print(label)
         for k, truth in r["true"].items():
             print(f"  {k:14s} true {truth:11.4g}  estimate {r['estimates'][k]:11.4g}  "
@@ -147,7 +148,7 @@ def _identify(args) -> int:
 def _robustness(args) -> int:
     from roadsim.controllers import experiments
 
-    result = experiments.robustness_friction()
+    result = experiments.robustness_friction(plot_dir=args.plot_dir)
     _print_rows(result["cases"], ["case", "peak_error_mm", "peak_error_near_reversal_mm",
                                   "peak_error_elsewhere_mm", "peak_current_mA"])
     _write(result, args.json)
@@ -157,7 +158,7 @@ def _robustness(args) -> int:
 def _force_step(args) -> int:
     from roadsim.controllers import experiments
 
-    result = experiments.force_step()
+    result = experiments.force_step(plot_dir=args.plot_dir)
     _print_rows(result["cases"], ["controller", "rise_time_s", "overshoot", "peak_current_mA"])
     _print_rows(result["sliding_mode"], ["plant", "max_abs_error_after_reaching_n", "within_boundary_layer"])
     _write(result, args.json)
@@ -189,11 +190,11 @@ EXPERIMENTS = {
     "open-loop-step": (_open_loop_step, "open-loop current steps, blocked-actuator ringing, line ripple (Sec. 3.4.1)", True, True),
     "line-frf": (_line_frf, "modal line models against the exact four-pole equations (Sec. 3.2)", True, False),
     "chirp": (_chirp, "NLC position on a 10 mm chirp, three plants, 1 and 10 kHz (Figs 4.7-4.9)", True, True),
-    "equivalence": (_equivalence, "NLC position against the cascade controller (Sec. 4.1.3.2)", False, False),
+    "equivalence": (_equivalence, "NLC position against the cascade controller (Sec. 4.1.3.2)", True, False),
     "position-step": (_position_step, "smooth -30/30/-30 mm steps, NLC vs PID (Figs 4.27, 4.30, 4.31)", True, False),
     "identify": (_identify, "grey-box identification of beta_e, C_v,i, C_L (App. B)", False, False),
-    "robustness": (_robustness, "friction uncertainty and estimate models (Figs 4.32-4.33)", False, False),
-    "force-step": (_force_step, "force steps on the specimen: NLC, PI, sliding mode (Sec. 4.2.1)", False, False),
+    "robustness": (_robustness, "friction uncertainty and estimate models (Figs 4.32-4.33)", True, False),
+    "force-step": (_force_step, "force steps on the specimen: NLC, PI, LSFI, sliding mode (Sec. 4.2.1)", True, False),
     "valve-aware": (_valve_aware, "the thesis's NLC against the valve-aware NLC with a 140 Hz spool", False, False),
 }
 

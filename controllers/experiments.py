@@ -78,7 +78,7 @@ def chirp(plot_dir=None, progress=True, t_end: float = CHIRP.duration) -> dict:
     return {"cases": cases, "amplitude_m": CHIRP.amplitude, "poles": list(CHIRP_POLES)}
 
 
-def equivalence(t_end: float = 1.0, rate_hz: float = 1000.0) -> dict:
+def equivalence(t_end: float = 1.0, rate_hz: float = 1000.0, plot_dir=None) -> dict:
     """Runs NLC position on the rig; at every sample the cascade computes its current from
     the same record."""
     from roadsim.hydraulics.chamber import piston_force
@@ -89,7 +89,7 @@ def equivalence(t_end: float = 1.0, rate_hz: float = 1000.0) -> dict:
     nlc = NLCPosition(TEST_ACTUATOR, rate_hz, mass, poles=poles)
     cascade = Cascade.from_poles(TEST_ACTUATOR, rate_hz, mass, poles)
     steps = SmoothSteps(levels=(0.0, 0.03, -0.03), times=(0.1, 0.5), sharpness=0.05)
-    diffs, peak = [], 0.0
+    diffs, peak, samples = [], 0.0, []
 
     def measure(rig_, model, data, act):
         m = rig_measurement(rig_, model, data, act)
@@ -111,39 +111,56 @@ def equivalence(t_end: float = 1.0, rate_hz: float = 1000.0) -> dict:
             i_nlc = nlc(t, m, ref)
             i_cas = cascade(t, m, ref)
             diffs.append(float(np.max(np.abs(i_nlc - i_cas))))
+            samples.append((t, float(i_nlc[0]), float(i_cas[0])))
             peak = max(peak, float(np.max(np.abs(i_nlc))))
             return i_nlc
 
     result = run(rig, Both(), steps, t_end, measure=measure)
     k_o, k_p, k_v = cascade.k_o, cascade.k_p, cascade.k_v
+    if plot_dir is not None:
+        t, i_n, i_c = np.array(samples).T
+        plot_traces(plot_dir, "equivalence", "NLC position vs cascade on one record (cf. Fig 4.34)",
+                    ["current [mA]", "difference [mA]"],
+                    [("NLC position (Eq 4.37)", t, [1e3 * i_n, 1e3 * (i_n - i_c)]),
+                     ("cascade (Eq 4.41)", t, [1e3 * i_c, None])])
     return {"max_relative_current_difference": max(diffs) / peak,
             "peak_current_mA": peak * 1e3,
             "peak_error_mm": float(1e3 * np.max(np.abs(result.x_p - result.reference))),
             "nlc_gains": nlc.k.tolist(), "cascade_gains": {"k_o": k_o, "k_p": k_p, "k_v": k_v}}
 
 
-def _plot_chirp(runs, plot_dir: pathlib.Path) -> None:
+def plot_traces(plot_dir, name: str, title: str, panels: list[str], traces) -> None:
+    """One figure, a panel per entry of ``panels`` (y labels), shared time axis; ``traces``
+    is a list of (label, t [s], [y for each panel or None])."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    plot_dir = pathlib.Path(plot_dir)
     plot_dir.mkdir(parents=True, exist_ok=True)
-    fig, axes = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
-    for case, r in runs:
-        label = f"{case['name']} @ {case['rate_hz'] / 1e3:.0f} kHz"
-        axes[0].plot(r.t, 1e3 * (r.x_p - r.reference), lw=0.8, label=label)
-        axes[1].plot(r.t, 1e3 * r.current, lw=0.8, label=label)
-    axes[2].plot(runs[0][1].t, 1e3 * runs[0][1].reference, "k", lw=0.8)
-    axes[0].set(ylabel="tracking error [mm]", title="NLC position on a 10 mm chirp (cf. Figs 4.7-4.9)")
-    axes[1].set(ylabel="current [mA]")
-    axes[2].set(ylabel="reference [mm]", xlabel="time [s]")
-    for ax in axes:
+    fig, axes = plt.subplots(len(panels), 1, figsize=(8, 2.6 * len(panels)), sharex=True, squeeze=False)
+    axes = axes[:, 0]
+    for k, (label, t, ys) in enumerate(traces):
+        for ax, y in zip(axes, ys):
+            if y is not None:  # one colour per trace across panels
+                ax.plot(t, y, lw=0.9, color=f"C{k % 10}", label=label)
+    for ax, ylabel in zip(axes, panels):
+        ax.set_ylabel(ylabel)
         ax.grid(True, alpha=0.3)
+    axes[0].set_title(title)
     axes[0].legend(fontsize=7, ncol=2)
+    axes[-1].set_xlabel("time [s]")
     fig.tight_layout()
-    fig.savefig(plot_dir / "chirp.png", dpi=120)
+    fig.savefig(plot_dir / f"{name}.png", dpi=120)
     plt.close(fig)
+
+
+def _plot_chirp(runs, plot_dir) -> None:
+    traces = [(f"{c['name']} @ {c['rate_hz'] / 1e3:.0f} kHz", r.t, [1e3 * (r.x_p - r.reference), 1e3 * r.current])
+              for c, r in runs]
+    plot_traces(plot_dir, "chirp", "NLC position on a 10 mm chirp (cf. Figs 4.7-4.9)",
+                ["tracking error [mm]", "current [mA]"], traces)
 
 
 STEPS = SmoothSteps(levels=(-0.03, 0.03, -0.03), times=(0.2, 0.9), sharpness=0.05)
@@ -214,28 +231,12 @@ def position_step(case: str, plot_dir=None) -> dict:
     return {"case": case, "cases": [c for c, _ in runs]}
 
 
-def _plot_steps(runs, name, plot_dir: pathlib.Path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    plot_dir.mkdir(parents=True, exist_ok=True)
-    fig, axes = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
-    axes[0].plot(runs[0][1].t, 1e3 * runs[0][1].reference, "k", lw=1, label="reference")
-    for case, r in runs:
-        axes[0].plot(r.t, 1e3 * r.x_p, lw=0.9, label=case["controller"])
-        axes[1].plot(r.t, 1e3 * (r.x_p - r.reference), lw=0.9)
-        axes[2].plot(r.t, 1e3 * r.current, lw=0.9)
-    axes[0].set(ylabel="position [mm]", title=f"Smooth steps, {name}")
-    axes[1].set(ylabel="error [mm]")
-    axes[2].set(ylabel="current [mA]", xlabel="time [s]")
-    for ax in axes:
-        ax.grid(True, alpha=0.3)
-    axes[0].legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(plot_dir / f"position_step_{name.replace('.', '_')}.png", dpi=120)
-    plt.close(fig)
+def _plot_steps(runs, name, plot_dir) -> None:
+    r0 = runs[0][1]
+    traces = [("reference", r0.t, [1e3 * r0.reference, None, None])]
+    traces += [(c["controller"], r.t, [1e3 * r.x_p, 1e3 * (r.x_p - r.reference), 1e3 * r.current]) for c, r in runs]
+    plot_traces(plot_dir, f"position_step_{name.replace('.', '_')}", f"Smooth steps, {name}",
+                ["position [mm]", "error [mm]", "current [mA]"], traces)
 
 
 IDENTIFICATION_FILTER_HZ = 200.0
@@ -280,17 +281,20 @@ def identification_run(noise: bool, t_end: float = 3.0):
 
 
 def identification(noise_free_only: bool = False) -> dict:
+    """``estimates``, ``true`` and ``relative_error`` from the noise-free log, and the same
+    under ``measurement_chain`` from the noisy, filtered log."""
     from roadsim.controllers.identification import identify, true_values
 
-    out = {}
-    for label, noise in (("noise_free", False), ("measurement_chain", True)):
-        if noise and noise_free_only:
-            continue
+    def one(noise):
         params, log = identification_run(noise)
         est = identify(params, *log, filter_hz=IDENTIFICATION_FILTER_HZ if noise else None)
         truth = true_values(params)
-        out[label] = {"estimates": est, "true": truth,
-                      "relative_error": {k: est[k] / truth[k] - 1 for k in truth}}
+        return {"estimates": est, "true": truth,
+                "relative_error": {k: est[k] / truth[k] - 1 for k in truth}}
+
+    out = one(False)
+    if not noise_free_only:
+        out["measurement_chain"] = one(True)
     return out
 
 
@@ -353,14 +357,14 @@ def _ideal_plant(**kw):
     return dataclasses.replace(rig, params=rig.params.replace(lines=None))
 
 
-def robustness_friction(rate_hz: float = STEP_RATE_HZ, t_end: float = 1.5) -> dict:
+def robustness_friction(rate_hz: float = STEP_RATE_HZ, t_end: float = 1.5, plot_dir=None) -> dict:
     """Sec. 4.2.2.1.2, Figs 4.32-4.33: 20 mm, 2 Hz sine (|v| <= 25 cm/s), NLC poles -300 on
     the test system; plant friction -100 % / nominal / +100 % with the nominal nonlinear
     estimate, and estimates none / viscous / nonlinear on the nominal plant."""
     from roadsim.hydraulics.parameters import TEST_ACTUATOR
 
     ref = Sine(0.02, 2.0)
-    cases = []
+    cases, traces = [], []
     for label, scale, kind in (("plant friction -100%", 0.0, "nonlinear"),
                                ("nominal", 1.0, "nonlinear"),
                                ("plant friction +100%", 2.0, "nonlinear"),
@@ -369,6 +373,7 @@ def robustness_friction(rate_hz: float = STEP_RATE_HZ, t_end: float = 1.5) -> di
         rig = _test_system(friction_scale=scale)
         nlc = NLCPosition(TEST_ACTUATOR, rate_hz, 12.0, poles=[-300.0] * 3, friction=kind)
         r = run(rig, nlc, ref, t_end)
+        traces.append((label, r.t, [1e3 * (r.x_p - r.reference), 1e3 * r.current]))
         err = np.abs(r.x_p - r.reference)[r.t > 0.25]
         v = np.gradient(r.reference, r.t)[r.t > 0.25]
         slow = np.abs(v) < 0.05  # near the reversals, |v_d| < 5 cm/s
@@ -376,6 +381,9 @@ def robustness_friction(rate_hz: float = STEP_RATE_HZ, t_end: float = 1.5) -> di
                       "peak_error_near_reversal_mm": float(1e3 * err[slow].max()),
                       "peak_error_elsewhere_mm": float(1e3 * err[~slow].max()),
                       "peak_current_mA": float(1e3 * np.abs(r.current).max())})
+    if plot_dir is not None:
+        plot_traces(plot_dir, "robustness_friction", "NLC, 20 mm 2 Hz sine, friction uncertainty (cf. Figs 4.32-4.33)",
+                    ["tracking error [mm]", "current [mA]"], traces)
     return {"cases": cases}
 
 
@@ -400,7 +408,7 @@ def _force_run(rig, controller, t_end=0.6):
     return r, err
 
 
-def force_step(rate_hz: float = STEP_RATE_HZ) -> dict:
+def force_step(rate_hz: float = STEP_RATE_HZ, plot_dir=None) -> dict:
     """Force steps of +-4 kN (T = 0.025 s, Sec. 4.2.1.2.2) on the specimen (950 kN/m,
     500 N s/m), test system: NLC force (k_o = 750 1/s) against the fastest PI force
     controller (grid over K_p and K_I) whose step overshoot stays within 5 %; then sliding
@@ -419,7 +427,11 @@ def force_step(rate_hz: float = STEP_RATE_HZ) -> dict:
         t = r.t[seg]
         return float(t[np.argmax(f >= 3600.0)] - t[np.argmax(f >= 400.0)]), float(f.max() / 4000.0 - 1)
 
+    traces = []
+    weight = rig.piston_mass * rig.gravity
     r, err = _force_run(rig, NLCForce(TEST_ACTUATOR, rate_hz, 750.0))
+    traces.append(("reference", r.t, [1e-3 * (r.reference - weight), None]))
+    traces.append(("nlc (k_o 750)", r.t, [1e-3 * (r.force - weight), 1e3 * r.current]))
     rise, overshoot = rise_time(r)
     out["cases"].append({"controller": "nlc (k_o 750)", "rise_time_s": rise, "overshoot": overshoot,
                          "peak_current_mA": float(1e3 * np.abs(r.current).max()),
@@ -441,8 +453,42 @@ def force_step(rate_hz: float = STEP_RATE_HZ) -> dict:
                         "rise_time_s": rise, "overshoot": overshoot,
                         "peak_current_mA": float(1e3 * np.abs(r.current).max()),
                         "peak_error_n": float(np.abs(err).max())}
+                best_run = r
     if best is not None:
         out["cases"].append(best)
+        traces.append((best["controller"], best_run.t, [1e-3 * (best_run.force - weight), 1e3 * best_run.current]))
+    best = None
+    # LSFI on the pressure force (Eq D.14-D.18), four real poles at -a placed on the App. D
+    # model with the specimen; the fastest a without oscillation, as for the PI
+    from roadsim.controllers.linear import place_gains
+
+    for a in np.geomspace(20.0, 400.0, 10):
+        try:
+            gains = place_gains(TEST_ACTUATOR, rig.piston_mass, [-a, -1.1 * a, -1.2 * a, -1.3 * a],
+                                output="pressure_force", stiffness=950e3, damping=500.0)
+        except ValueError:
+            continue
+        ctrl = LSFI(TEST_ACTUATOR, rate_hz, gains, output="pressure_force")
+        r, err = _force_run(rig, ctrl)
+        if not np.all(np.isfinite(r.force)):
+            continue
+        rise, overshoot = rise_time(r)
+        settled = abs(r.force[np.searchsorted(r.t, 0.24)] - rig.piston_mass * rig.gravity - 4000.0) <= 80.0
+        if overshoot > 0.05 or not settled:
+            continue
+        if best is None or rise < best["rise_time_s"]:
+            best = {"controller": f"lsfi (poles -{a:.0f} ... -{1.3 * a:.0f})", "rise_time_s": rise,
+                    "overshoot": overshoot, "peak_current_mA": float(1e3 * np.abs(r.current).max()),
+                    "peak_error_n": float(np.abs(err).max())}
+            best_run = r
+    if best is not None:
+        out["cases"].append(best)
+        traces.append((best["controller"], best_run.t, [1e-3 * (best_run.force - weight), 1e3 * best_run.current]))
+    else:
+        out["lsfi"] = "no pole set from -20 to -400 1/s gave a step within 5 % overshoot that settles within 2 %"
+    if plot_dir is not None:
+        plot_traces(plot_dir, "force_step", "Force steps on the specimen (cf. Figs 4.12-4.13)",
+                    ["force above m g [kN]", "current [mA]"], traces)
     out["sliding_mode"] = sliding_mode_robustness(rate_hz)
     return out
 

@@ -183,7 +183,7 @@ def test_controller_holds_between_samples():
 
 
 def test_identification_recovers_plant_parameters_from_noise_free_data():
-    result = experiments.identification(noise_free_only=True)["noise_free"]
+    result = experiments.identification(noise_free_only=True)
     for key, err in result["relative_error"].items():
         assert abs(err) < 0.03, (key, err)
 
