@@ -175,6 +175,20 @@ def _valve_aware(args) -> int:
     return 0
 
 
+def _road_info(args) -> int:
+    from roadsim.envs.road_profile import load
+
+    profile = load(args.profile)
+    left, right = profile.iri()
+    result = {"length_m": profile.length, "iri_left_m_per_km": left, "iri_right_m_per_km": right,
+              "spacing_m": profile.spacing, "name": profile.name}
+    print(f"{profile.name}: {profile.length:.1f} m at {profile.spacing:g} m spacing; IRI left "
+          f"{left:.3f} m/km ({left / 0.0254 * 1.609344:.1f} in/mi), right {right:.3f} m/km "
+          f"({right / 0.0254 * 1.609344:.1f} in/mi)")
+    _write(result, args.json)
+    return 0
+
+
 def _bench(args) -> int:
     from roadsim.benchmarks import plugin_step
 
@@ -224,6 +238,13 @@ def build_parser() -> argparse.ArgumentParser:
         help="supply/return line layouts: the first runs the current steps, each one other "
              "than none also the 50 mA ripple step (default: none)")
     commands["position-step"].add_argument("--case", required=True, choices=["fig4.27", "fig4.30", "fig4.31"])
+
+    road = sub.add_parser("road", help="road profiles")
+    roads = road.add_subparsers(dest="road", required=True)
+    info_road = roads.add_parser("info", help="length and IRI (ASTM E1926) of a profile file or the bundled default")
+    info_road.add_argument("profile", help="'default', a CSV/whitespace table or an ERD file")
+    info_road.add_argument("--json", metavar="PATH", help="write the results as JSON")
+    info_road.set_defaults(func=_road_info)
 
     bench = sub.add_parser("bench", help="plugin overhead and speed against the SciPy reference")
     bench.add_argument("--json", metavar="PATH", help="write the results as JSON")
