@@ -30,7 +30,8 @@ add_library(roadsim_hydraulics SHARED
   hydraulics/plugin/register.cc
   hydraulics/plugin/servo_actuator.cc
   hydraulics/plugin/servovalve.cc
-  hydraulics/plugin/line_modes.cc)
+  hydraulics/plugin/line_modes.cc
+  hydraulics/plugin/suspension.cc)
 target_include_directories(roadsim_hydraulics PRIVATE "${MUJOCO_DIR}/include")
 target_link_libraries(roadsim_hydraulics PRIVATE "${MUJOCO_LIBRARY}")
 target_compile_options(roadsim_hydraulics PRIVATE -Wall -Wextra -Wno-unused-parameter)

@@ -3,5 +3,9 @@
 #include <mujoco/mujoco.h>
 
 #include "servo_actuator.h"
+#include "suspension.h"
 
-mjPLUGIN_LIB_INIT(roadsim_hydraulics) { roadsim::hydraulics::ServoActuator::RegisterPlugin(); }
+mjPLUGIN_LIB_INIT(roadsim_hydraulics) {
+  roadsim::hydraulics::ServoActuator::RegisterPlugin();
+  roadsim::hydraulics::Suspension::RegisterPlugin();
+}

@@ -1,0 +1,59 @@
+// roadsim.suspension: a nonlinear spring-damper between two sites as a MuJoCo passive
+// plugin (the air springs and shock absorbers of thesis Eq 5.3).
+//
+// The element acts along the world z axis between a site on the upper body (body_site)
+// and one on the lower body (axle_site). Its compression is
+//   delta = (z_axle - z_body) - reference,
+// positive when the two sites approach, zero when z_body - z_axle = -reference, and its
+// compression rate is d(delta)/dt. The force, compressive-positive,
+//   F = spring(delta) + damper(d delta/dt),
+// is interpolated linearly in the two tables (and extrapolated linearly beyond them) and
+// pushes the body up and the axle down. It is added to qfrc_passive every substep.
+//
+// Config attributes:
+//   body_site, axle_site   site names
+//   reference              (z_axle - z_body) at zero compression [m]
+//   spring                 "delta_1 F_1 delta_2 F_2 ..." [m N], delta increasing
+//   damper                 "v_1 F_1 v_2 F_2 ..." [m/s N], v increasing (default: none)
+// Sensor (<sensor><plugin instance=.../>), 3 values: delta [m], d delta/dt [m/s], F [N].
+// The plugin keeps no state.
+
+#ifndef ROADSIM_HYDRAULICS_PLUGIN_SUSPENSION_H_
+#define ROADSIM_HYDRAULICS_PLUGIN_SUSPENSION_H_
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <mujoco/mujoco.h>
+
+namespace roadsim::hydraulics {
+
+// Piecewise-linear table y(x) with linear extrapolation from the end segments.
+struct Table {
+  std::vector<double> x, y;
+  double operator()(double v) const;
+};
+
+class Suspension {
+ public:
+  static std::unique_ptr<Suspension> Create(const mjModel* m, int instance);
+  static void RegisterPlugin();
+
+  void Compute(const mjModel* m, mjData* d, int instance) const;  // adds to qfrc_passive
+  void Sense(const mjModel* m, mjData* d, int instance) const;    // writes the sensors
+
+ private:
+  Suspension(int body_site, int axle_site, double reference, Table spring, Table damper,
+             std::vector<int> sensor_adr);
+  void Kinematics(const mjModel* m, const mjData* d, double* delta, double* rate) const;
+
+  int body_site_, axle_site_;
+  double reference_;  // (z_axle - z_body) at zero compression [m]
+  Table spring_, damper_;
+  std::vector<int> sensor_adr_;
+};
+
+}  // namespace roadsim::hydraulics
+
+#endif  // ROADSIM_HYDRAULICS_PLUGIN_SUSPENSION_H_
