@@ -1,0 +1,47 @@
+<!-- Seven-DOF transit bus of thesis Sec. 5.2.1 (Fig 5.1, Eq 5.1-5.6): sprung body (bounce,
+     pitch, roll at its centre of gravity) and front and rear solid axles (bounce, roll).
+     x forward, y left, z up; pitch is rotation about +y (nose down), roll about +x.
+     Masses, inertias and geometry are set in code from roadsim.assets.vehicles
+     (Table E-2); the suspension, tires and auxiliary torques are added there too. Sites:
+     body_<corner> at the suspension attachment on the body (x = l_f or -l_r, y = d),
+     axle_<corner> at the suspension on the axle (y = b), wheel_<corner> at the wheel
+     centre, where the tire acts. Corners: fl, fr, rr, rl. -->
+<mujoco model="transit_bus">
+  <compiler angle="radian" autolimits="true"/>
+  <default>
+    <geom contype="0" conaffinity="0"/>
+  </default>
+  <worldbody>
+    <body name="body" pos="0 0 1.2">
+      <joint name="bounce" type="slide" axis="0 0 1"/>
+      <joint name="pitch" type="hinge" axis="0 1 0"/>
+      <joint name="roll" type="hinge" axis="1 0 0"/>
+      <inertial pos="0 0 0" mass="15003" diaginertia="1498 599400 600000"/>
+      <geom name="shell" type="box" size="6 1.25 1.3" pos="1.4 0 0.9" rgba="0.9 0.85 0.2 0.35"/>
+      <site name="body_fl" pos="4.525 1.0 -0.3"/>
+      <site name="body_fr" pos="4.525 -1.186 -0.3"/>
+      <site name="body_rr" pos="-1.675 -1.0 -0.3"/>
+      <site name="body_rl" pos="-1.675 0.942 -0.3"/>
+    </body>
+    <body name="axle_front" pos="4.525 0 0.5">
+      <joint name="front_bounce" type="slide" axis="0 0 1"/>
+      <joint name="front_roll" type="hinge" axis="1 0 0"/>
+      <inertial pos="0 0 0" mass="758" diaginertia="1033 100 1033"/>
+      <geom type="capsule" fromto="0 -1.093 0 0 1.093 0" size="0.08" rgba="0.2 0.2 0.2 1"/>
+      <site name="axle_fl" pos="0 1.093 0"/>
+      <site name="axle_fr" pos="0 -1.093 0"/>
+      <site name="wheel_fl" pos="0 1.093 0"/>
+      <site name="wheel_fr" pos="0 -1.093 0"/>
+    </body>
+    <body name="axle_rear" pos="-1.675 0 0.5">
+      <joint name="rear_bounce" type="slide" axis="0 0 1"/>
+      <joint name="rear_roll" type="hinge" axis="1 0 0"/>
+      <inertial pos="0 0 0" mass="1571" diaginertia="1070 100 1070"/>
+      <geom type="capsule" fromto="0 -0.971 0 0 0.971 0" size="0.1" rgba="0.2 0.2 0.2 1"/>
+      <site name="axle_rr" pos="0 -0.971 0"/>
+      <site name="axle_rl" pos="0 0.971 0"/>
+      <site name="wheel_rr" pos="0 -0.971 0"/>
+      <site name="wheel_rl" pos="0 0.971 0"/>
+    </body>
+  </worldbody>
+</mujoco>

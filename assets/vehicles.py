@@ -1,0 +1,199 @@
+"""Vehicles for the four-poster: parameters, suspension tables and the MJCF builder.
+
+``TRANSIT_BUS`` is the seven-DOF full bus of Sec. 5.2.1 with Table E-2's masses,
+inertias and geometry. Fig E.1's air-spring and shock-absorber curves are not in the
+text; the tables here are physically argued (NOTES.md):
+
+* air spring per corner: polytropic gas, F(delta) = A_e (p_0 (V_0 / (V_0 - A_e delta))^n - p_atm)
+  (compression delta), sized so that at the design height it carries the corner's share
+  of the sprung weight at p_0 = 0.6 MPa (absolute), n = 1.4, with V_0 giving a body bounce
+  of about ``bounce_hz`` -- progressive in compression, soft in rebound;
+* shock absorber per corner: asymmetric (rebound 2.5x compression) with blow-off above
+  0.3 m/s (slope 1/3 beyond), compression coefficient set for about 25 % of critical
+  damping of the corner.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from roadsim.assets import asset_path
+from roadsim.assets.suspension import attach_suspension
+
+CORNERS = ("fl", "fr", "rr", "rl")
+"""Corner order 1-4 of Eq 5.1-5.5: front-left, front-right, rear-right, rear-left."""
+P_ATM = 0.101325e6
+
+
+@dataclass(frozen=True)
+class VehicleParams:
+    """Eq 5.1-5.6 parameters (SI, Table E-2 for the bus).
+
+    Distances: l_f, l_r from the centre of gravity to the axles; d_* lateral distance of the
+    suspension attachments on the body, b_* of the wheels (and axle-side attachments)."""
+
+    name: str
+    sprung_mass: float  # M_s
+    pitch_inertia: float  # I_p
+    roll_inertia: float  # I_r
+    front_unsprung_mass: float  # M_uf
+    rear_unsprung_mass: float  # M_ur
+    front_axle_roll_inertia: float  # I_uf
+    rear_axle_roll_inertia: float  # I_ur
+    l_f: float
+    l_r: float
+    d: tuple[float, float, float, float]  # d_lf, d_rf, d_rr, d_lr by corner fl, fr, rr, rl
+    b: tuple[float, float, float, float]  # b_lf, b_rf, b_rr, b_lr
+    tire_stiffness: tuple[float, float, float, float]  # K_t1..4
+    tire_damping: tuple[float, float, float, float]  # C_t1..4
+    aux_pitch_stiffness: float  # K_ap [N m/rad]
+    aux_pitch_damping: float  # C_ap
+    aux_roll_stiffness: tuple[float, float]  # K_arf, K_arr
+    aux_roll_damping: tuple[float, float]  # C_arf, C_arr
+    wheel_radius: float = 0.5  # [m], assumed
+    suspension_height: float = 0.4  # body attachment above the axle at design height [m]
+    cg_height: float = 0.0  # centre of gravity above the body attachments [m]; 0 keeps the
+    # 3-D model exactly on the small-angle dynamics of Eq 5.1 (vertical forces applied off
+    # the rotation centre's height would add a pendulum stiffness F h)
+    bounce_hz: float = 1.2  # target body bounce for the air-spring sizing
+    air_pressure: float = 0.6e6  # p_0 at design height [Pa, absolute]
+    polytropic: float = 1.4
+
+    @property
+    def wheelbase(self) -> float:
+        return self.l_f + self.l_r
+
+    def corner_x(self, k: int) -> float:
+        return self.l_f if k < 2 else -self.l_r
+
+    def static_corner_loads(self) -> np.ndarray:
+        """Design sprung weight per corner [N]: axle share by l_f, l_r, split laterally by
+        the moment balance of the attachments (d)."""
+        g = 9.81
+        front = self.sprung_mass * g * self.l_r / self.wheelbase
+        rear = self.sprung_mass * g * self.l_f / self.wheelbase
+        d = self.d
+        return np.array([front * d[1] / (d[0] + d[1]), front * d[0] / (d[0] + d[1]),
+                         rear * d[3] / (d[2] + d[3]), rear * d[2] / (d[2] + d[3])])
+
+    def air_spring(self, k: int, deltas=np.linspace(-0.15, 0.12, 28)) -> np.ndarray:
+        """(compression [m], force [N]) table of corner k's air spring."""
+        w = self.static_corner_loads()[k]
+        area = w / (self.air_pressure - P_ATM)
+        mass = w / 9.81
+        stiffness = (2 * np.pi * self.bounce_hz) ** 2 * mass
+        volume = self.polytropic * self.air_pressure * area**2 / stiffness
+        force = area * (self.air_pressure * (volume / (volume - area * deltas)) ** self.polytropic - P_ATM)
+        return np.column_stack([deltas, force])
+
+    def damper(self, k: int) -> np.ndarray:
+        """(compression rate [m/s], force [N]) table of corner k's shock absorber."""
+        mass = self.static_corner_loads()[k] / 9.81
+        stiffness = (2 * np.pi * self.bounce_hz) ** 2 * mass
+        c_comp = 2 * 0.25 * np.sqrt(stiffness * mass) / 1.75  # mean of c and 2.5 c is 25 % critical
+        c_reb = 2.5 * c_comp
+        v_b = 0.3
+        v = np.array([-2.0, -v_b, 0.0, v_b, 2.0])
+        f = np.array([-c_reb * v_b - c_reb / 3 * (2.0 - v_b), -c_reb * v_b, 0.0, c_comp * v_b,
+                      c_comp * v_b + c_comp / 3 * (2.0 - v_b)])
+        return np.column_stack([v, f])
+
+
+TRANSIT_BUS = VehicleParams(
+    name="transit_bus",
+    sprung_mass=15003.0, pitch_inertia=599400.0, roll_inertia=1498.0,
+    front_unsprung_mass=758.0, rear_unsprung_mass=1571.0,
+    front_axle_roll_inertia=1033.0, rear_axle_roll_inertia=1070.0,
+    l_f=4.525, l_r=1.675,
+    d=(1.0, 1.186, 1.0, 0.942), b=(1.093, 1.093, 0.971, 0.971),
+    tire_stiffness=(1155382.0, 1155382.0, 2310764.0, 2310764.0),
+    tire_damping=(75.0, 75.0, 150.0, 150.0),
+    aux_pitch_stiffness=1000.0, aux_pitch_damping=5000.0,
+    aux_roll_stiffness=(500.0, 500.0), aux_roll_damping=(0.0, 0.0),
+)
+"""The transit bus of Table E-2 (all numbers from the table; tables of Fig E.1 argued above)."""
+
+
+def design_heights(p: VehicleParams) -> dict:
+    """Design z of the axles and the body CG above the wheel bases (plate tops) [m]: the
+    tires deflected by their static loads, the suspension at its design height."""
+    loads = p.static_corner_loads()
+    g = 9.81
+    defl_f = (loads[0] + p.front_unsprung_mass * g / 2) / p.tire_stiffness[0]
+    defl_r = (loads[2] + p.rear_unsprung_mass * g / 2) / p.tire_stiffness[2]
+    z_f, z_r = p.wheel_radius - defl_f, p.wheel_radius - defl_r
+    # body attachments sit suspension_height above their axle; the CG between them
+    z_cg = (p.l_r * z_f + p.l_f * z_r) / p.wheelbase + p.suspension_height + p.cg_height
+    return {"front_axle": z_f, "rear_axle": z_r, "cg": z_cg}
+
+
+def vehicle_spec(p: VehicleParams) -> mujoco.MjSpec:
+    """The vehicle's bodies, joints, suspension elements and auxiliary torques, with its
+    wheel bases at z = 0; tires are added by whoever provides the bases."""
+    spec = mujoco.MjSpec.from_file(str(asset_path("transit_bus.xml")))
+    h = design_heights(p)
+    body = spec.body("body")
+    body.pos = [0.0, 0.0, h["cg"]]
+    body.mass = p.sprung_mass
+    body.inertia = [p.roll_inertia, p.pitch_inertia, p.pitch_inertia + p.roll_inertia]
+    for axle, x, z, m, i in (("axle_front", p.l_f, h["front_axle"], p.front_unsprung_mass, p.front_axle_roll_inertia),
+                             ("axle_rear", -p.l_r, h["rear_axle"], p.rear_unsprung_mass, p.rear_axle_roll_inertia)):
+        a = spec.body(axle)
+        a.pos = [x, 0.0, z]
+        a.mass = m
+        a.inertia = [i, 0.1 * i, i]
+    sign = (1, -1, -1, 1)  # left corners at +y
+    z_body = h["cg"] - p.cg_height  # the attachments at design height (body level)
+    for k, c in enumerate(CORNERS):
+        spec.site(f"body_{c}").pos = [p.corner_x(k), sign[k] * p.d[k], -p.cg_height]
+        spec.site(f"axle_{c}").pos = [0.0, sign[k] * p.b[k], 0.0]
+        spec.site(f"wheel_{c}").pos = [0.0, sign[k] * p.b[k], 0.0]
+        z_axle = h["front_axle"] if k < 2 else h["rear_axle"]
+        attach_suspension(spec, f"suspension_{c}", f"body_{c}", f"axle_{c}",
+                          reference=z_axle - z_body, spring=p.air_spring(k), damper=p.damper(k))
+    pitch = spec.joint("pitch")
+    pitch.stiffness = [p.aux_pitch_stiffness, 0.0, 0.0]  # T_ap of Eq 5.6
+    pitch.damping = [p.aux_pitch_damping, 0.0, 0.0]
+    for joint, k_ar, c_ar in (("front_roll", p.aux_roll_stiffness[0], p.aux_roll_damping[0]),
+                              ("rear_roll", p.aux_roll_stiffness[1], p.aux_roll_damping[1])):
+        tendon = spec.add_tendon(name=f"aux_{joint}", stiffness=[k_ar, 0.0, 0.0], damping=[c_ar, 0.0, 0.0])
+        tendon.wrap_joint(joint, 1.0)  # T_ar = K_ar (phi_u - phi) + C_ar (phi_u' - phi')
+        tendon.wrap_joint("roll", -1.0)
+        tendon.springlength = [0.0, 0.0]
+    return spec
+
+
+def add_tires(spec: mujoco.MjSpec, p: VehicleParams, base_sites: dict) -> None:
+    """Linear tires (Eq 5.2, compressive positive) from each wheel site to the base site
+    ``base_sites[corner]`` (a load plate or a road-following base) at wheel-radius rest."""
+    for k, c in enumerate(CORNERS):
+        kt, ct = p.tire_stiffness[k], p.tire_damping[k]
+        attach_suspension(spec, f"tire_{c}", f"wheel_{c}", base_sites[c], reference=-p.wheel_radius,
+                          spring=[(-1.0, -kt), (1.0, kt)], damper=[(-10.0, -10 * ct), (10.0, 10 * ct)])
+
+
+def wheel_positions(p: VehicleParams) -> dict:
+    """(x, y) of each wheel in the vehicle frame [m]."""
+    sign = (1, -1, -1, 1)
+    return {c: (p.corner_x(k), sign[k] * p.b[k]) for k, c in enumerate(CORNERS)}
+
+
+def on_road_spec(p: VehicleParams, timestep: float = 2e-4) -> mujoco.MjSpec:
+    """The vehicle on the road (Sec. 5.5): its tire bases are mocap bodies that follow the
+    road profile kinematically (set ``data.mocap_pos``), no actuators."""
+    spec = vehicle_spec(p)
+    spec.option.timestep = timestep
+    bases = {}
+    for c, (x, y) in wheel_positions(p).items():
+        base = spec.worldbody.add_body(name=f"base_{c}", pos=[x, y, 0.0], mocap=True)
+        base.add_site(name=f"ground_{c}", pos=[0.0, 0.0, 0.0])
+        bases[c] = f"ground_{c}"
+    add_tires(spec, p, bases)
+    return spec
+
+
+VEHICLE_DOFS = ("bounce", "pitch", "roll", "front_bounce", "front_roll", "rear_bounce", "rear_roll")
