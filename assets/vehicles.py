@@ -132,8 +132,9 @@ def design_heights(p: VehicleParams) -> dict:
 
 
 def vehicle_spec(p: VehicleParams) -> mujoco.MjSpec:
-    """The vehicle's bodies, joints, suspension elements and auxiliary torques, with its
-    wheel bases at z = 0; tires are added by whoever provides the bases."""
+    """The vehicle's bodies, joints, sites and auxiliary torques (Eq 5.6), its wheel bases
+    at z = 0. The suspension elements and tires are plugin instances that name sites, so
+    they are added to the final spec (``add_suspension``, ``add_tires``), after any attach."""
     spec = mujoco.MjSpec.from_file(str(asset_path("transit_bus.xml")))
     h = design_heights(p)
     body = spec.body("body")
@@ -146,15 +147,10 @@ def vehicle_spec(p: VehicleParams) -> mujoco.MjSpec:
         a.pos = [x, 0.0, z]
         a.mass = m
         a.inertia = [i, 0.1 * i, i]
-    sign = (1, -1, -1, 1)  # left corners at +y
-    z_body = h["cg"] - p.cg_height  # the attachments at design height (body level)
     for k, c in enumerate(CORNERS):
-        spec.site(f"body_{c}").pos = [p.corner_x(k), sign[k] * p.d[k], -p.cg_height]
-        spec.site(f"axle_{c}").pos = [0.0, sign[k] * p.b[k], 0.0]
-        spec.site(f"wheel_{c}").pos = [0.0, sign[k] * p.b[k], 0.0]
-        z_axle = h["front_axle"] if k < 2 else h["rear_axle"]
-        attach_suspension(spec, f"suspension_{c}", f"body_{c}", f"axle_{c}",
-                          reference=z_axle - z_body, spring=p.air_spring(k), damper=p.damper(k))
+        spec.site(f"body_{c}").pos = [p.corner_x(k), _SIGN[k] * p.d[k], -p.cg_height]
+        spec.site(f"axle_{c}").pos = [0.0, _SIGN[k] * p.b[k], 0.0]
+        spec.site(f"wheel_{c}").pos = [0.0, _SIGN[k] * p.b[k], 0.0]
     pitch = spec.joint("pitch")
     pitch.stiffness = [p.aux_pitch_stiffness, 0.0, 0.0]  # T_ap of Eq 5.6
     pitch.damping = [p.aux_pitch_damping, 0.0, 0.0]
@@ -167,19 +163,31 @@ def vehicle_spec(p: VehicleParams) -> mujoco.MjSpec:
     return spec
 
 
-def add_tires(spec: mujoco.MjSpec, p: VehicleParams, base_sites: dict) -> None:
+_SIGN = (1, -1, -1, 1)  # left corners at +y
+
+
+def add_suspension(spec: mujoco.MjSpec, p: VehicleParams, prefix: str = "") -> None:
+    """The four air-spring/damper elements (Eq 5.3), zero compression at design height."""
+    h = design_heights(p)
+    z_body = h["cg"] - p.cg_height
+    for k, c in enumerate(CORNERS):
+        z_axle = h["front_axle"] if k < 2 else h["rear_axle"]
+        attach_suspension(spec, f"suspension_{c}", f"{prefix}body_{c}", f"{prefix}axle_{c}",
+                          reference=z_axle - z_body, spring=p.air_spring(k), damper=p.damper(k))
+
+
+def add_tires(spec: mujoco.MjSpec, p: VehicleParams, base_sites: dict, prefix: str = "") -> None:
     """Linear tires (Eq 5.2, compressive positive) from each wheel site to the base site
     ``base_sites[corner]`` (a load plate or a road-following base) at wheel-radius rest."""
     for k, c in enumerate(CORNERS):
         kt, ct = p.tire_stiffness[k], p.tire_damping[k]
-        attach_suspension(spec, f"tire_{c}", f"wheel_{c}", base_sites[c], reference=-p.wheel_radius,
+        attach_suspension(spec, f"tire_{c}", f"{prefix}wheel_{c}", base_sites[c], reference=-p.wheel_radius,
                           spring=[(-1.0, -kt), (1.0, kt)], damper=[(-10.0, -10 * ct), (10.0, 10 * ct)])
 
 
 def wheel_positions(p: VehicleParams) -> dict:
     """(x, y) of each wheel in the vehicle frame [m]."""
-    sign = (1, -1, -1, 1)
-    return {c: (p.corner_x(k), sign[k] * p.b[k]) for k, c in enumerate(CORNERS)}
+    return {c: (p.corner_x(k), _SIGN[k] * p.b[k]) for k, c in enumerate(CORNERS)}
 
 
 def on_road_spec(p: VehicleParams, timestep: float = 2e-4) -> mujoco.MjSpec:
@@ -187,6 +195,7 @@ def on_road_spec(p: VehicleParams, timestep: float = 2e-4) -> mujoco.MjSpec:
     road profile kinematically (set ``data.mocap_pos``), no actuators."""
     spec = vehicle_spec(p)
     spec.option.timestep = timestep
+    add_suspension(spec, p)
     bases = {}
     for c, (x, y) in wheel_positions(p).items():
         base = spec.worldbody.add_body(name=f"base_{c}", pos=[x, y, 0.0], mocap=True)

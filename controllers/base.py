@@ -54,21 +54,29 @@ class Controller(abc.ABC):
         self.reset()
 
     def reset(self) -> None:
-        self._next = None
+        self._t0 = None  # time of the first sample
+        self._samples = 0  # samples taken; the next is due at t0 + samples * period
         self._held = None
-        self._previous = None  # ī at the previous sample, for the sign rule (Sec. 4.1.2.1)
+        self._previous = None  # i at the previous sample, for the sign rule (Sec. 4.1.2.1)
+
+    def due(self, t: float) -> bool:
+        """Whether a call at time t [s] takes a new sample (on the grid t0 + k period)."""
+        if self._t0 is None:
+            return True
+        return t >= self._t0 + self._samples * self.period - 1e-6 * self.period
 
     def __call__(self, t: float, measurement: Measurement, reference) -> np.ndarray:
-        if self._next is None or t >= self._next - 1e-9 * self.period:
-            if not np.isfinite(t):
-                raise ValueError(f"t = {t!r} must be finite")
+        if not np.isfinite(t):
+            raise ValueError(f"t = {t!r} must be finite")
+        if self.due(t):
             i_bar = np.asarray(self._law(measurement, reference), dtype=float)
-            if self._previous is None:
-                self._previous = np.zeros_like(i_bar)
             current = np.clip(i_bar + self.current_offset, -self.current_max, self.current_max)
             self._previous = current - self.current_offset
             self._held = current
-            self._next = (t if self._next is None else self._next) + self.period
+            if self._t0 is None:
+                self._t0 = t
+            # the next grid point after t (a late call does not bunch samples up)
+            self._samples = int(np.floor((t - self._t0) / self.period + 1e-6)) + 1
         return self._held
 
     def previous_sign(self, shape) -> np.ndarray:

@@ -58,15 +58,13 @@ def run(rig, controller, reference, t_end: float, *, x_p0: float = 0.0, measurem
     act = ServoActuators(model)
     n = int(round(t_end / rig.timestep))
     out = np.zeros((8, n))
-    next_sample = 0.0
     for k in tqdm(range(n), disable=not progress, desc="closed loop"):
         t = k * rig.timestep
-        if t >= next_sample - 1e-9 * controller.period:
+        if controller.due(t):  # measure only when the controller samples
             mujoco.mj_forward(model, data)
             ref = reference(t)[:, None]
             current = controller(t, chain(measure(rig, model, data, act)), ref)
             act.set_currents(data, current)
-            next_sample += controller.period
         p = act.chamber_pressures(data)[0]
         out[:, k] = (t, data.qpos[0], reference(t)[0], data.ctrl[0], p[0], p[1],
                      rig.params.area_bottom * p[0] - rig.params.area_top * p[1],

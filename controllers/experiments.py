@@ -106,6 +106,9 @@ def equivalence(t_end: float = 1.0, rate_hz: float = 1000.0, plot_dir=None) -> d
             nlc.reset()
             cascade.reset()
 
+        def due(self, t):
+            return nlc.due(t)
+
         def __call__(self, t, m, ref):
             nonlocal peak
             i_nlc = nlc(t, m, ref)
@@ -317,9 +320,9 @@ def _test_system(valve_model="second_order", friction_scale=1.0, bulk_scale=1.0,
                              specimen_damping=specimen[1])
 
 
-VALVE_AWARE_BANDWIDTH = 700.0
-"""Spool-error bandwidth w_s of the valve-aware NLC [rad/s]: the fastest that keeps the
-chirp below saturation (1000 rad/s saturates at 4.6 s, 3000 rad/s at 3.2 s)."""
+VALVE_AWARE_BANDWIDTH = 600.0
+"""Spool-error bandwidth w_s of the valve-aware NLC [rad/s]: about the fastest that keeps
+the chirp below saturation (700 rad/s saturates at 4.85 s)."""
 
 
 def valve_aware(t_chirp: float = CHIRP.duration) -> dict:
@@ -411,9 +414,9 @@ def _force_run(rig, controller, t_end=0.6):
 def force_step(rate_hz: float = STEP_RATE_HZ, plot_dir=None) -> dict:
     """Force steps of +-4 kN (T = 0.025 s, Sec. 4.2.1.2.2) on the specimen (950 kN/m,
     500 N s/m), test system: NLC force (k_o = 750 1/s) against the fastest PI force
-    controller (grid over K_p and K_I) whose step overshoot stays within 5 %; then sliding
-    mode (K = 3.4e7 kg cm/s^3, Phi = 100 N, tanh) on the static-valve, constant-supply plant
-    for beta_e -40 % ... +40 % and for K_v +18 % (errors after the first 0.1 s)."""
+    controller (grid over K_p and K_I) and the fastest LSFI on the pressure force (four real
+    poles, swept) whose step overshoot stays within 5 % and settles within 2 %; then sliding
+    mode (``sliding_mode_robustness``)."""
     from roadsim.hydraulics.parameters import TEST_ACTUATOR
 
     rig = _test_system(specimen=(950e3, 500.0))
@@ -495,8 +498,8 @@ def force_step(rate_hz: float = STEP_RATE_HZ, plot_dir=None) -> dict:
 
 def sliding_mode_robustness(rate_hz: float = STEP_RATE_HZ, scales=(-0.4, -0.2, 0.0, 0.2, 0.4)) -> list[dict]:
     """Sliding mode (K = 3.4e7 kg cm/s^3, Phi = 100 N, tanh) on the force steps for plant
-    beta_e scaled by 1 + s and for plant K_v +18 %: the largest |F_p - F_pd| after the first
-    0.1 s, against the boundary layer."""
+    beta_e scaled by 1 + s and for plant K_v +18 %: the largest |F_p - F_pd| from 0.1 s after
+    the first step (t > 0.15 s) on, against the boundary layer."""
     from roadsim.hydraulics.parameters import TEST_ACTUATOR
 
     k_smc, phi = 3.4e7 * 1e-2, 100.0  # kg cm/s^3 -> N/s

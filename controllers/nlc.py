@@ -85,9 +85,15 @@ class _Nonlinear(Controller):
         self._g_min = g_floor * float(lp.g_force(params, 0.0, mid[0], mid[1], 1.0, self.cv))
 
     def _params_for(self, m: Measurement):
-        if self.use_measured_supply and m.p_s is not None:
-            return self.params.replace(supply_pressure=m.p_s, return_pressure=m.p_r)
+        if self.use_measured_supply and (m.p_s is not None or m.p_r is not None):
+            return self.params.replace(
+                supply_pressure=self.params.supply_pressure if m.p_s is None else m.p_s,
+                return_pressure=self.params.return_pressure if m.p_r is None else m.p_r)
         return self.params
+
+    def branch_sign(self, shape):
+        """Sign selecting the g_F branch (Eq 4.8): that of the previous sample's current."""
+        return self.previous_sign(shape)
 
     def f_g(self, m: Measurement, sign):
         """(f_F [N/s], g_F [N/(s A)]) at the measurement for current sign ``sign``."""
@@ -119,7 +125,7 @@ class NLCForce(_Nonlinear):
 
     def _law(self, m, reference):
         f_d, df_d = reference[0], reference[1]
-        f, g = self.f_g(m, self.previous_sign(np.shape(m.x_p)))
+        f, g = self.f_g(m, self.branch_sign(np.shape(m.x_p)))
         return (df_d - self.k_o * (self.pressure_force(m) - f_d) - f) / g
 
 
@@ -134,7 +140,7 @@ class NLCLoadForce(_Nonlinear):
 
     def _law(self, m, reference):
         f_d, df_d = reference[0], reference[1]
-        f, g = self.f_g(m, self.previous_sign(np.shape(m.x_p)))
+        f, g = self.f_g(m, self.branch_sign(np.shape(m.x_p)))
         jerk = 0.0 if m.j_p is None else m.j_p
         return (df_d - self.k_l * (m.load_force - f_d) - f + self.friction_rate(m)
                 + self.mass * jerk) / g
@@ -154,7 +160,7 @@ class NLCPosition(_Nonlinear):
     def _law(self, m, reference):
         x_d, dx_d, ddx_d, dddx_d = reference
         e, de, dde = m.x_p - x_d, m.v_p - dx_d, m.a_p - ddx_d
-        f, g = self.f_g(m, self.previous_sign(np.shape(m.x_p)))
+        f, g = self.f_g(m, self.branch_sign(np.shape(m.x_p)))
         k1, k2, k3 = self.k
         v = dddx_d - k3 * dde - k2 * de - k1 * e
         return self.mass / g * (v - (f - self.friction_rate(m) - m.load_force_rate) / self.mass)
@@ -192,7 +198,7 @@ class Cascade(_Nonlinear):
         dde = (e_f - self.k_v * de - self.k_p * e) / self.mass  # Eq 4.40
         df_pd = (self.mass * dddx_d - self.k_v * dde - self.k_p * de + m.load_force_rate
                  + self.friction_rate(m))
-        f, g = self.f_g(m, self.previous_sign(np.shape(m.x_p)))
+        f, g = self.f_g(m, self.branch_sign(np.shape(m.x_p)))
         return (df_pd - self.inner(e_f) - f) / g  # Eq 4.13 (4.57 in RobustCascade)
 
     def inner(self, e_f):
@@ -263,6 +269,12 @@ class ValveAwareNLC(NLCPosition):
     def reset(self):
         super().reset()
         self._history = []
+
+    def branch_sign(self, shape):
+        """The g_F branch follows the static-valve demand x_v*, not the final command."""
+        if not self._history:
+            return np.ones(shape)
+        return np.where(self._history[-1] >= 0, 1.0, -1.0)
 
     def _law(self, m, reference):
         if m.x_v is None or m.v_v is None:

@@ -57,8 +57,9 @@ def theta_slope(params, x_p):
 
 
 def _valve_root(params, p_l, current_sign):
+    # the radicand is clipped at 0: |p_L| beyond p_S - p_R (ripple, noise) means no flow
     span = params.supply_pressure - params.return_pressure
-    return np.sqrt(span / 2) * np.sqrt(1 - p_l / span * np.sign(current_sign))
+    return np.sqrt(span / 2) * np.sqrt(np.maximum(0.0, 1 - p_l / span * np.sign(current_sign)))
 
 
 def f_load_pressure(params, x_p, v_p, p_l):

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from roadsim.controllers import (
+    LSFI,
     Cascade,
     Chirp,
     Measurement,
@@ -21,7 +22,7 @@ from roadsim.controllers import (
     position_gains,
 )
 from roadsim.controllers import experiments
-from roadsim.controllers.linear import augmented_model
+from roadsim.controllers.linear import PIDForce, augmented_model
 from roadsim.controllers.measurement import FilteredMeasurement
 from roadsim.hydraulics import TEST_ACTUATOR
 from roadsim.hydraulics.chamber import piston_force, pressure_rates
@@ -228,3 +229,40 @@ def test_robust_cascade_tracks_steps_with_unestimated_friction():
     err = np.abs(r.x_p - r.reference)
     assert err.max() < 1e-3  # mm-level tracking through a 20 mm step
     assert err[r.t > 0.4].max() < 2e-4
+
+
+def test_a_second_run_reproduces_the_first():
+    from roadsim.controllers.closed_loop import run
+
+    rig = experiments._ideal_plant()
+    ctrl = NLCPosition(TEST_ACTUATOR, 2000.0, 12.0, poles=[-300.0] * 3)
+    steps = SmoothSteps(levels=(0.0, 0.01), times=(0.05,), sharpness=0.05)
+    first, second = run(rig, ctrl, steps, 0.2), run(rig, ctrl, steps, 0.2)
+    assert np.array_equal(first.current, second.current) and np.array_equal(first.x_p, second.x_p)
+
+
+def test_sampling_stays_on_its_grid():
+    ctrl = NLCForce(_matched_static(TEST_ACTUATOR), 10000.0, 750.0)
+    dt = 1e-4  # physics step equal to the control period: a sample every call, for 5 s
+    taken = sum(ctrl.due(k * dt) and (ctrl(k * dt, _measurement(), np.array([[0.0], [0.0]])) is not None)
+                for k in range(50000))
+    assert taken == 50000
+
+
+def test_load_pressure_form_guard_keeps_current_finite_beyond_supply():
+    params = _matched_static(TEST_ACTUATOR)
+    ctrl = NLCForce(params, 1e3, 750.0, form="load_pressure")
+    m = _measurement(p_b=params.supply_pressure + 0.5e6, p_t=0.1e6)
+    assert np.all(np.isfinite(ctrl(0.0, m, np.array([[0.0], [0.0]]))))
+
+
+def test_pid_force_and_lsfi_act_against_the_error():
+    m = _measurement(p_b=7.0e6, p_t=6.9e6)
+    f_p = piston_force(TEST_ACTUATOR, m.p_b, m.p_t)[0]
+    pid = PIDForce(TEST_ACTUATOR, 1e3, k_p=1e-6)
+    assert pid(0.0, m, np.array([[f_p + 1000.0], [0.0]]))[0] > 0  # too little force: open up
+    lsfi = LSFI(TEST_ACTUATOR, 1e3, (6.5, -5e-4, 1.8e-10, -82.7))
+    first = lsfi(0.0, m, np.array([[m.x_p[0]], [0.0]]))
+    assert first[0] == pytest.approx(0.0, abs=1e-12)  # bumpless start
+    later = lsfi(0.001, m, np.array([[m.x_p[0] + 0.01], [0.0]]))
+    assert later[0] > 0  # reference above the piston: the integrator opens the valve

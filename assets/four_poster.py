@@ -1,0 +1,85 @@
+"""The four-post road simulator with a vehicle on it (Ch. 5).
+
+``four_poster.xml`` (the rig) and the vehicle's MJCF are separate files composed here with
+``mujoco.MjSpec.attach`` (chosen over dm_control.mjcf: it keeps plugin instances and their
+config, and builds in a fraction of the time). The posts are moved under the vehicle's
+wheels, each gets a ``roadsim.servoactuator`` (Table E-1 parameters, 66 Hz spool), the
+tires join wheels and load plates, and the rig is solved for static equilibrium with the
+pistons at mid-stroke: the vehicle's joint positions are stored as the keyframe
+``equilibrium`` and each actuator starts with the load pressure that carries its plate
+and tire load, so ``mj_resetDataKeyframe(model, data, key)`` starts the rig at rest.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from roadsim.assets import asset_path, equilibrium
+from roadsim.assets.vehicles import (
+    CORNERS,
+    TRANSIT_BUS,
+    VehicleParams,
+    add_suspension,
+    add_tires,
+    vehicle_spec,
+    wheel_positions,
+)
+from roadsim.hydraulics.mjcf import attach_servo_actuator
+from roadsim.hydraulics.parameters import ROAD_SIMULATOR_ACTUATOR, ServoActuatorParams
+
+VEHICLE_PREFIX = "vehicle/"
+KEYFRAME = "equilibrium"
+
+
+@dataclass(frozen=True)
+class FourPosterRig:
+    vehicle: VehicleParams = TRANSIT_BUS
+    actuator: ServoActuatorParams = field(default_factory=lambda: ROAD_SIMULATOR_ACTUATOR)
+    plate_mass: float = 63.5  # m_p of Table E-1 (piston and load plate)
+    timestep: float = 2e-4
+
+    def _spec(self, load_pressures=None) -> mujoco.MjSpec:
+        spec = mujoco.MjSpec.from_file(str(asset_path("four_poster.xml")))
+        spec.option.timestep = self.timestep
+        vehicle = vehicle_spec(self.vehicle)
+        frame = spec.worldbody.add_frame(pos=[0.0, 0.0, 0.0])
+        spec.attach(vehicle, prefix=VEHICLE_PREFIX, frame=frame)
+        for k, (c, (x, y)) in enumerate(wheel_positions(self.vehicle).items()):
+            post = spec.body(f"post_{c}")
+            post.pos = [x, y, 0.0]
+            post.mass = self.plate_mass
+            params = self.actuator
+            if load_pressures is not None:
+                params = params.replace(initial_load_pressure=float(load_pressures[k]))
+            attach_servo_actuator(spec, f"post_{c}", params, f"actuator_{c}")
+        add_suspension(spec, self.vehicle, prefix=VEHICLE_PREFIX)
+        add_tires(spec, self.vehicle, {c: f"plate_{c}" for c in CORNERS}, prefix=VEHICLE_PREFIX)
+        return spec
+
+    def spec(self) -> mujoco.MjSpec:
+        """The composed rig at static equilibrium (keyframe ``equilibrium``)."""
+        first = self._spec()
+        model = first.compile()
+        data = mujoco.MjData(model)
+        q = equilibrium.solve(model, data, prefix=VEHICLE_PREFIX)
+        tires = np.array([data.sensor(f"tire_{c}_suspension").data[2] for c in CORNERS])
+        area = self.actuator.area_bottom
+        gravity = -model.opt.gravity[2]
+        load_pressures = (self.plate_mass * gravity + tires) / area
+        spec = self._spec(load_pressures)
+        qpos = np.zeros(model.nq)
+        qpos[equilibrium.vehicle_dof_addresses(model, VEHICLE_PREFIX)] = q
+        spec.add_key(name=KEYFRAME, qpos=qpos.tolist())
+        return spec
+
+    def model(self) -> mujoco.MjModel:
+        return self.spec().compile()
+
+
+def reset(model: mujoco.MjModel, data: mujoco.MjData) -> None:
+    """Puts ``data`` at the rig's static equilibrium."""
+    mujoco.mj_resetDataKeyframe(model, data, model.key(KEYFRAME).id)
+    mujoco.mj_forward(model, data)
