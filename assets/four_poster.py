@@ -79,7 +79,26 @@ class FourPosterRig:
         return self.spec().compile()
 
 
-def reset(model: mujoco.MjModel, data: mujoco.MjData) -> None:
-    """Puts ``data`` at the rig's static equilibrium."""
+def rest_currents(params: ServoActuatorParams, load_pressures) -> np.ndarray:
+    """Valve currents [A] that hold each piston still against internal leakage: with
+    p_b + p_t = p_S + p_R (Eq 4.19-4.20) the supply and return orifices pass the same flow,
+    C_v,eff i sqrt((p_S - p_R - p_L)/2) = C_L p_L."""
+    p_l = np.asarray(load_pressures, dtype=float)
+    cv = params.valve.cv
+    c_eff = np.sqrt(2.0) * cv[0] * cv[2] / np.hypot(cv[0], cv[2])
+    span = params.supply_pressure - params.return_pressure
+    return params.leakage_internal * p_l / (c_eff * np.sqrt((span - p_l) / 2)) + params.valve.current_offset
+
+
+def reset(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
+    """Puts ``data`` at the rig's static equilibrium: vehicle at rest on the plates, each
+    spool at the opening that feeds its piston's leakage; returns those currents [A]."""
+    from roadsim.hydraulics.accessor import ServoActuators
+
     mujoco.mj_resetDataKeyframe(model, data, model.key(KEYFRAME).id)
+    act = ServoActuators(model)
+    currents = rest_currents(ROAD_SIMULATOR_ACTUATOR, act.load_pressures(data))
+    act.set_spool(data, ROAD_SIMULATOR_ACTUATOR.valve.gain * (currents - ROAD_SIMULATOR_ACTUATOR.valve.current_offset))
+    act.set_currents(data, currents)
     mujoco.mj_forward(model, data)
+    return currents

@@ -140,6 +140,11 @@ class ServoActuators:
         """A line quantity of ``LINE_STATE`` (SI), shape (n,); only for models with lines."""
         return data.plugin_state[self._state[:, 0] + LINE_STATE[name]]
 
+    def set_spool(self, data, x_v, v_v=0.0) -> None:
+        """Overwrites the spool states (position [m], velocity [m/s])."""
+        data.plugin_state[self._state[:, 2]] = x_v
+        data.plugin_state[self._state[:, 3]] = v_v
+
     def set_chamber_pressures(self, data, p_b, p_t) -> None:
         """Overwrites the chamber-pressure states [Pa] (e.g. to start in equilibrium)."""
         data.plugin_state[self._state[:, 0]] = p_b

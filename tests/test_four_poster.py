@@ -1,0 +1,90 @@
+"""The transit bus on the four-post rig: equilibrium, modes against an independent
+linearization of Eq 5.1-5.6, composition, and holding still under hydraulic control."""
+
+import mujoco
+import numpy as np
+import pytest
+
+from roadsim.assets import bus_modes, equilibrium
+from roadsim.assets.four_poster import FourPosterRig, reset
+from roadsim.assets.vehicles import CORNERS, TRANSIT_BUS, VEHICLE_DOFS, on_road_spec, wheel_positions
+from roadsim.controllers import Measurement, PIDDeltaP
+from roadsim.hydraulics import ROAD_SIMULATOR_ACTUATOR, ServoActuators
+
+G = 9.81
+
+
+@pytest.fixture(scope="module")
+def rig():
+    model = FourPosterRig().model()
+    data = mujoco.MjData(model)
+    currents = reset(model, data)
+    return model, data, currents
+
+
+def _tires(data):
+    return np.array([data.sensor(f"tire_{c}_suspension").data for c in CORNERS])
+
+
+def test_static_axle_loads(rig):
+    model, data, _ = rig
+    p = TRANSIT_BUS
+    tires = _tires(data)
+    front, rear = tires[:2, 2].sum() / G, tires[2:, 2].sum() / G
+    assert front == pytest.approx(p.sprung_mass * p.l_r / p.wheelbase + p.front_unsprung_mass, rel=0.005)
+    assert rear == pytest.approx(p.sprung_mass * p.l_f / p.wheelbase + p.rear_unsprung_mass, rel=0.005)
+    # tire deflections: each the linear law of Eq 5.2, and on average the axle's share
+    np.testing.assert_allclose(tires[:, 0] * np.array(p.tire_stiffness), tires[:, 2], rtol=1e-9)
+    assert tires[:2, 0].mean() == pytest.approx(front * G / (2 * p.tire_stiffness[0]), rel=0.005)
+    assert np.max(np.abs(data.qacc[[model.joint("vehicle/" + n).dofadr[0] for n in VEHICLE_DOFS]])) < 1e-6
+
+
+def test_posts_stand_under_the_wheels(rig):
+    model, data, _ = rig
+    for c, (x, y) in wheel_positions(TRANSIT_BUS).items():
+        plate = data.site(f"plate_{c}").xpos
+        wheel = data.site(f"vehicle/wheel_{c}").xpos
+        assert plate[:2] == pytest.approx([x, y]) and wheel[:2] == pytest.approx([x, y], abs=1e-3)
+
+
+def test_modes_match_the_independent_linearization_of_eq_5_1():
+    model = on_road_spec(TRANSIT_BUS).compile()
+    data = mujoco.MjData(model)
+    equilibrium.solve(model, data)
+    compression = np.array([data.sensor(f"suspension_{c}_suspension").data[0] for c in CORNERS])
+    m, c, k = bus_modes.equation_matrices(TRANSIT_BUS, compression)
+    numpy_poles = bus_modes.damped_poles(m, c, k)
+    mujoco_poles = bus_modes.mujoco_poles(model, data)
+    assert len(numpy_poles) == len(mujoco_poles) == 7
+    np.testing.assert_allclose(np.abs(mujoco_poles), np.abs(numpy_poles), rtol=0.01)
+    # plausibility: body bounce about 1-1.5 Hz, wheel hop about 8-12 Hz
+    f, vec = bus_modes.modal_frequencies(m, c, k)
+    dominant = [int(np.argmax(np.abs(vec[:, i]) * np.sqrt(np.diag(m)))) for i in range(7)]
+    bounce = f[dominant.index(0)]
+    hops = [f[i] for i, d in enumerate(dominant) if d in (3, 5)]
+    assert 1.0 <= bounce <= 1.5
+    assert hops and all(8.0 <= h <= 12.0 for h in hops)
+
+
+def test_rig_holds_the_bus_at_rest_for_ten_seconds(rig):
+    model, data0, currents = rig
+    data = mujoco.MjData(model)
+    reset(model, data)
+    act = ServoActuators(model)
+    loop = PIDDeltaP(ROAD_SIMULATOR_ACTUATOR, 1 / model.opt.timestep, k_p=0.5)  # 0.5 A/m, 5 kHz
+    n = int(round(10.0 / model.opt.timestep))
+    zero, ref = np.zeros(4), np.zeros((4, 4))
+    x_min, x_max = np.full(4, np.inf), np.full(4, -np.inf)
+    p_min, p_max = np.inf, -np.inf
+    for k in range(n):
+        p = act.chamber_pressures(data)
+        m = Measurement(x_p=act.piston_positions(data), v_p=act.piston_velocities(data), a_p=zero,
+                        p_b=p[:, 0], p_t=p[:, 1], load_force=zero, load_force_rate=zero)
+        act.set_currents(data, currents + loop(k * model.opt.timestep, m, ref))
+        mujoco.mj_step(model, data)
+        x = data.qpos[:4]
+        x_min, x_max = np.minimum(x_min, x), np.maximum(x_max, x)
+        p_min, p_max = min(p_min, p.min()), max(p_max, p.max())
+    assert np.all(x_max - x_min < 5e-5)
+    assert np.isfinite(p_min) and 0 <= p_min and p_max <= ROAD_SIMULATOR_ACTUATOR.supply_pressure
+    assert act.faults(data) == {}
