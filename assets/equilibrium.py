@@ -27,6 +27,7 @@ def solve(model: mujoco.MjModel, data: mujoco.MjData, prefix: str = "", tol: flo
         return data.qacc[dof].copy()
 
     sol = optimize.root(residual, data.qpos[adr].copy(), method="hybr", tol=tol)
-    if not sol.success or np.max(np.abs(residual(sol.x))) > 1e-6:
+    # judged by the residual itself: from an exact start hybr reports "no progress"
+    if np.max(np.abs(residual(sol.x))) > 1e-6:
         raise RuntimeError(f"static equilibrium not found: {sol.message}")
     return sol.x

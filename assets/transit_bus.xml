@@ -5,7 +5,8 @@
      (Table E-2); the suspension, tires and auxiliary torques are added there too. Sites:
      body_<corner> at the suspension attachment on the body (x = l_f or -l_r, y = d),
      axle_<corner> at the suspension on the axle (y = b), wheel_<corner> at the wheel
-     centre, where the tire acts. Corners: fl, fr, rr, rl. -->
+     centre, where the tire acts. Corners: fl, fr, rr, rl. Sensors acc_*: world-frame
+     proper accelerations of the sprung mass, the axles and the spindles. -->
 <mujoco model="transit_bus">
   <compiler angle="radian" autolimits="true"/>
   <default>
@@ -18,6 +19,7 @@
       <joint name="roll" type="hinge" axis="1 0 0"/>
       <inertial pos="0 0 0" mass="15003" diaginertia="1498 599400 600000"/>
       <geom name="shell" type="box" size="6 1.25 1.3" pos="1.4 0 0.9" rgba="0.9 0.85 0.2 0.35"/>
+      <site name="cg" pos="0 0 0"/>
       <site name="body_fl" pos="4.525 1.0 -0.3"/>
       <site name="body_fr" pos="4.525 -1.186 -0.3"/>
       <site name="body_rr" pos="-1.675 -1.0 -0.3"/>
@@ -28,6 +30,7 @@
       <joint name="front_roll" type="hinge" axis="1 0 0"/>
       <inertial pos="0 0 0" mass="758" diaginertia="1033 100 1033"/>
       <geom type="capsule" fromto="0 -1.093 0 0 1.093 0" size="0.08" rgba="0.2 0.2 0.2 1"/>
+      <site name="axle_front_center" pos="0 0 0"/>
       <site name="axle_fl" pos="0 1.093 0"/>
       <site name="axle_fr" pos="0 -1.093 0"/>
       <site name="wheel_fl" pos="0 1.093 0"/>
@@ -38,10 +41,22 @@
       <joint name="rear_roll" type="hinge" axis="1 0 0"/>
       <inertial pos="0 0 0" mass="1571" diaginertia="1070 100 1070"/>
       <geom type="capsule" fromto="0 -0.971 0 0 0.971 0" size="0.1" rgba="0.2 0.2 0.2 1"/>
+      <site name="axle_rear_center" pos="0 0 0"/>
       <site name="axle_rr" pos="0 -0.971 0"/>
       <site name="axle_rl" pos="0 0.971 0"/>
       <site name="wheel_rr" pos="0 -0.971 0"/>
       <site name="wheel_rl" pos="0 0.971 0"/>
     </body>
   </worldbody>
+  <sensor>
+    <!-- world-frame proper accelerations a - g [m/s^2] (+g upward at rest, like an
+         accelerometer): sprung mass, axles, spindles (Sec. 5.4.3) -->
+    <framelinacc name="acc_body" objtype="site" objname="cg"/>
+    <framelinacc name="acc_axle_front" objtype="site" objname="axle_front_center"/>
+    <framelinacc name="acc_axle_rear" objtype="site" objname="axle_rear_center"/>
+    <framelinacc name="acc_spindle_fl" objtype="site" objname="wheel_fl"/>
+    <framelinacc name="acc_spindle_fr" objtype="site" objname="wheel_fr"/>
+    <framelinacc name="acc_spindle_rr" objtype="site" objname="wheel_rr"/>
+    <framelinacc name="acc_spindle_rl" objtype="site" objname="wheel_rl"/>
+  </sensor>
 </mujoco>

@@ -62,6 +62,10 @@ class VehicleParams:
     bounce_hz: float = 1.2  # target body bounce for the air-spring sizing
     air_pressure: float = 0.6e6  # p_0 at design height [Pa, absolute]
     polytropic: float = 1.4
+    spring_rate: tuple[float, float, float, float] | None = None  # linear wheel rates [N/m];
+    # None: the air springs described in the module docstring
+    damper_rate: tuple[float, float, float, float] | None = None  # linear [N s/m]; None: the
+    # asymmetric blow-off dampers
 
     @property
     def wheelbase(self) -> float:
@@ -81,8 +85,11 @@ class VehicleParams:
                          rear * d[3] / (d[2] + d[3]), rear * d[2] / (d[2] + d[3])])
 
     def air_spring(self, k: int, deltas=np.linspace(-0.15, 0.12, 28)) -> np.ndarray:
-        """(compression [m], force [N]) table of corner k's air spring."""
+        """(compression [m], force [N]) table of corner k's spring: the air spring, or the
+        linear ``spring_rate`` preloaded with the corner's design load."""
         w = self.static_corner_loads()[k]
+        if self.spring_rate is not None:
+            return np.column_stack([deltas, w + self.spring_rate[k] * deltas])
         area = w / (self.air_pressure - P_ATM)
         mass = w / 9.81
         stiffness = (2 * np.pi * self.bounce_hz) ** 2 * mass
@@ -92,6 +99,9 @@ class VehicleParams:
 
     def damper(self, k: int) -> np.ndarray:
         """(compression rate [m/s], force [N]) table of corner k's shock absorber."""
+        if self.damper_rate is not None:
+            c = self.damper_rate[k]
+            return np.array([[-2.0, -2.0 * c], [2.0, 2.0 * c]])
         mass = self.static_corner_loads()[k] / 9.81
         stiffness = (2 * np.pi * self.bounce_hz) ** 2 * mass
         c_comp = 2 * 0.25 * np.sqrt(stiffness * mass) / 1.75  # mean of c and 2.5 c is 25 % critical
@@ -116,6 +126,34 @@ TRANSIT_BUS = VehicleParams(
     aux_roll_stiffness=(500.0, 500.0), aux_roll_damping=(0.0, 0.0),
 )
 """The transit bus of Table E-2 (all numbers from the table; tables of Fig E.1 argued above)."""
+
+
+_CHRONO_SEDAN_MR2 = (0.62 - 0.445) ** 2 / (0.77 - 0.445) ** 2 * (0.5**2 / (0.1**2 + 0.5**2))
+"""Motion ratio squared of the Chrono Sedan's front double wishbone (spring on the lower arm
+at 0.62 m of a 0.445 -> 0.77 m arm, strut inclined 0.1 : 0.5), which turns its spring and
+shock coefficients into wheel rates."""
+
+PASSENGER_CAR = VehicleParams(
+    name="passenger_car",
+    # Project Chrono's "Sedan" model (BSD-3-Clause, src/chrono_models/vehicle/sedan/):
+    # chassis 1250 kg, inertia (222.8, 944.1) kg m^2 roll/pitch, axles at +-1.388 m from the
+    # centre of mass, spindles at y = 0.798 m, strut tops at y = 0.52 m, spring 500 kN/m and
+    # shock 20 kN s/m through the motion ratio above; unsprung per wheel 15 kg (wheel 11,
+    # spindle 1.1, upright 1.4, half the arms 1.3). Its independent wheels are this model's
+    # axles with M_u = 2 m and I_u = 2 m b^2 (bounce and roll then decouple into the two
+    # wheels exactly). Tire rate 200 kN/m and damping 100 N s/m are assumed (not in the source).
+    sprung_mass=1250.0, pitch_inertia=944.1, roll_inertia=222.8,
+    front_unsprung_mass=30.0, rear_unsprung_mass=30.0,
+    front_axle_roll_inertia=2 * 15.0 * 0.798**2, rear_axle_roll_inertia=2 * 15.0 * 0.798**2,
+    l_f=1.388, l_r=1.388,
+    d=(0.52, 0.52, 0.52, 0.52), b=(0.798, 0.798, 0.798, 0.798),
+    tire_stiffness=(200e3,) * 4, tire_damping=(100.0,) * 4,
+    aux_pitch_stiffness=0.0, aux_pitch_damping=0.0,
+    aux_roll_stiffness=(0.0, 0.0), aux_roll_damping=(0.0, 0.0),
+    wheel_radius=0.3365, suspension_height=0.3,
+    spring_rate=(500e3 * _CHRONO_SEDAN_MR2,) * 4, damper_rate=(20e3 * _CHRONO_SEDAN_MR2,) * 4,
+)
+"""A passenger car on the same rig (issue: a second vehicle from a cited public source)."""
 
 
 def design_heights(p: VehicleParams) -> dict:

@@ -7,7 +7,14 @@ import pytest
 
 from roadsim.assets import bus_modes, equilibrium
 from roadsim.assets.four_poster import FourPosterRig, reset
-from roadsim.assets.vehicles import CORNERS, TRANSIT_BUS, VEHICLE_DOFS, on_road_spec, wheel_positions
+from roadsim.assets.vehicles import (
+    CORNERS,
+    PASSENGER_CAR,
+    TRANSIT_BUS,
+    VEHICLE_DOFS,
+    on_road_spec,
+    wheel_positions,
+)
 from roadsim.controllers import Measurement, PIDDeltaP
 from roadsim.hydraulics import ROAD_SIMULATOR_ACTUATOR, ServoActuators
 
@@ -88,3 +95,24 @@ def test_rig_holds_the_bus_at_rest_for_ten_seconds(rig):
     assert np.all(x_max - x_min < 5e-5)
     assert np.isfinite(p_min) and 0 <= p_min and p_max <= ROAD_SIMULATOR_ACTUATOR.supply_pressure
     assert act.faults(data) == {}
+
+
+def test_a_passenger_car_goes_on_the_same_rig():
+    model = FourPosterRig(vehicle=PASSENGER_CAR).model()
+    data = mujoco.MjData(model)
+    reset(model, data)
+    p = PASSENGER_CAR
+    for c, (x, y) in wheel_positions(p).items():
+        assert data.site(f"plate_{c}").xpos[:2] == pytest.approx([x, y])
+    total = sum(data.sensor(f"tire_{c}_suspension").data[2] for c in CORNERS) / G
+    assert total == pytest.approx(p.sprung_mass + p.front_unsprung_mass + p.rear_unsprung_mass, rel=1e-6)
+    for _ in range(2000):  # 0.4 s with the valves at their rest opening: nothing moves
+        mujoco.mj_step(model, data)
+    assert np.max(np.abs(data.qpos)) < 1e-3
+
+
+def test_acceleration_sensors_read_proper_acceleration_at_rest(rig):
+    model, data, _ = rig
+    for name in ("acc_body", "acc_axle_front", "acc_spindle_fl"):
+        # like an accelerometer, framelinacc reads a - g: +g upward at rest
+        assert data.sensor("vehicle/" + name).data == pytest.approx([0.0, 0.0, G], abs=1e-6)
