@@ -52,6 +52,7 @@
     <!-- world-frame proper accelerations a - g [m/s^2] (+g upward at rest, like an
          accelerometer): sprung mass, axles, spindles (Sec. 5.4.3) -->
     <framelinacc name="acc_body" objtype="site" objname="cg"/>
+    <framepos name="pos_body" objtype="site" objname="cg"/>
     <framelinacc name="acc_axle_front" objtype="site" objname="axle_front_center"/>
     <framelinacc name="acc_axle_rear" objtype="site" objname="axle_rear_center"/>
     <framelinacc name="acc_spindle_fl" objtype="site" objname="wheel_fl"/>

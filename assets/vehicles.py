@@ -244,3 +244,32 @@ def on_road_spec(p: VehicleParams, timestep: float = 2e-4) -> mujoco.MjSpec:
 
 
 VEHICLE_DOFS = ("bounce", "pitch", "roll", "front_bounce", "front_roll", "rear_bounce", "rear_roll")
+
+
+def run_on_road(p: VehicleParams, wheel_inputs, t_end: float, timestep: float = 2e-4):
+    """Drives the on-road vehicle (``on_road_spec``) with the wheel-base elevations of
+    ``wheel_inputs(t)`` (a ``roadsim.envs.road_profile.WheelInputs``: first row z, by wheel
+    FL, FR, RR, RL = corners fl, fr, rr, rl) for t_end [s] from static equilibrium, natively
+    (``mujoco.rollout`` with mocap positions as controls). Returns (t, sensordata, model):
+    sensordata[k] are the sensors after step k (see ``model.sensor``)."""
+    from mujoco import rollout
+
+    from roadsim.assets import equilibrium
+
+    spec = on_road_spec(p, timestep)
+    model = spec.compile()
+    data = mujoco.MjData(model)
+    equilibrium.solve(model, data)
+    n = int(round(t_end / timestep))
+    t = np.arange(1, n + 1) * timestep
+    z = wheel_inputs(t - timestep)[0]  # held over each step, (4 wheels, n)
+    z0 = wheel_inputs(np.zeros(1))[0][:, 0]
+    mocap = np.tile(data.mocap_pos, (n, 1, 1))
+    for w, c in enumerate(CORNERS):
+        mocap[:, model.body(f"base_{c}").mocapid[0], 2] = z[w] - z0[w]  # relative to t = 0
+    spec_ctrl = mujoco.mjtState.mjSTATE_MOCAP_POS
+    physics = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    state0 = np.empty(mujoco.mj_stateSize(model, physics))
+    mujoco.mj_getState(model, data, state0, physics)
+    _, sensordata = rollout.rollout(model, data, state0, mocap.reshape(1, n, -1), control_spec=spec_ctrl)
+    return t, sensordata[0], model

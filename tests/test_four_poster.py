@@ -116,3 +116,28 @@ def test_acceleration_sensors_read_proper_acceleration_at_rest(rig):
     for name in ("acc_body", "acc_axle_front", "acc_spindle_fl"):
         # like an accelerometer, framelinacc reads a - g: +g upward at rest
         assert data.sensor("vehicle/" + name).data == pytest.approx([0.0, 0.0, G], abs=1e-6)
+
+
+class _Road:
+    """Wheel inputs of a road z(x) = a sin(2 pi x / lam) under all four wheels alike."""
+
+    def __init__(self, amplitude, wavelength, speed):
+        self.a, self.k, self.v = amplitude, 2 * np.pi / wavelength, speed
+
+    def __call__(self, t):
+        t = np.asarray(t, dtype=float)
+        z = self.a * np.sin(self.k * self.v * t)
+        return np.broadcast_to(z, (4, 4) + t.shape).copy()
+
+
+def test_on_the_road_the_body_rides_long_waves_one_to_one():
+    from roadsim.assets.vehicles import run_on_road
+
+    flat_t, flat, model = run_on_road(TRANSIT_BUS, _Road(0.0, 100.0, 10.0), 1.0)
+    acc = model.sensor("acc_body").adr[0]
+    assert np.abs(flat[:, acc + 2] - G).max() < 1e-6  # nothing moves on a flat road
+    # 0.05 Hz waves, far below the 1.1 Hz bounce: the body follows the road
+    t, s, model = run_on_road(TRANSIT_BUS, _Road(0.02, 200.0, 10.0), 20.0)
+    pos = model.sensor("pos_body").adr[0]
+    z = s[:, pos + 2] - s[0, pos + 2]
+    assert np.ptp(z[t > 5.0]) == pytest.approx(0.04, rel=0.03)
