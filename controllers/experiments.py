@@ -439,56 +439,49 @@ def force_step(rate_hz: float = STEP_RATE_HZ, plot_dir=None) -> dict:
     out["cases"].append({"controller": "nlc (k_o 750)", "rise_time_s": rise, "overshoot": overshoot,
                          "peak_current_mA": float(1e3 * np.abs(r.current).max()),
                          "peak_error_n": float(np.abs(err).max())})
-    best = None
-    # the best PI without oscillation: fastest 10-90 % rise among the gains whose first
-    # step overshoots by at most 5 % and settles within 2 % before the next step
-    for k_p in np.geomspace(1e-6, 3e-5, 8):  # A/N
-        for ratio in (5.0, 10.0, 20.0, 40.0, 80.0):  # K_I / K_p [1/s]
-            r, err = _force_run(rig, PIDForce(TEST_ACTUATOR, rate_hz, k_p=k_p, k_i=ratio * k_p))
+    def fastest(candidates):
+        """The candidate with the fastest 10-90 % rise among those whose first step
+        overshoots by at most 5 % and settles within 2 % before the next step."""
+        best = None
+        for label, ctrl in candidates:
+            r, err = _force_run(rig, ctrl)
             if not np.all(np.isfinite(r.force)):
                 continue
             rise, overshoot = rise_time(r)
-            settled = abs(r.force[np.searchsorted(r.t, 0.24)] - rig.piston_mass * rig.gravity - 4000.0) <= 80.0
-            if overshoot > 0.05 or not settled:
-                continue
-            if best is None or rise < best["rise_time_s"]:
-                best = {"controller": f"pi (K_p {k_p * 1e6:.3g} mA/kN, K_I/K_p {ratio:g} 1/s)",
-                        "rise_time_s": rise, "overshoot": overshoot,
-                        "peak_current_mA": float(1e3 * np.abs(r.current).max()),
-                        "peak_error_n": float(np.abs(err).max())}
-                best_run = r
-    if best is not None:
-        out["cases"].append(best)
-        traces.append((best["controller"], best_run.t, [1e-3 * (best_run.force - weight), 1e3 * best_run.current]))
-    best = None
-    # LSFI on the pressure force (Eq D.14-D.18), four real poles at -a placed on the App. D
-    # model with the specimen; the fastest a without oscillation, as for the PI
-    from roadsim.controllers.linear import place_gains
+            settled = abs(r.force[np.searchsorted(r.t, 0.24)] - weight - 4000.0) <= 80.0
+            if overshoot <= 0.05 and settled and (best is None or rise < best[0]["rise_time_s"]):
+                best = ({"controller": label, "rise_time_s": rise, "overshoot": overshoot,
+                         "peak_current_mA": float(1e3 * np.abs(r.current).max()),
+                         "peak_error_n": float(np.abs(err).max())}, r)
+        return best
 
-    for a in np.geomspace(20.0, 400.0, 10):
-        try:
-            gains = place_gains(TEST_ACTUATOR, rig.piston_mass, [-a, -1.1 * a, -1.2 * a, -1.3 * a],
-                                output="pressure_force", stiffness=950e3, damping=500.0)
-        except ValueError:
+    def pi_candidates():
+        for k_p in np.geomspace(1e-6, 3e-5, 8):  # A/N
+            for ratio in (5.0, 10.0, 20.0, 40.0, 80.0):  # K_I / K_p [1/s]
+                yield (f"pi (K_p {k_p * 1e6:.3g} mA/kN, K_I/K_p {ratio:g} 1/s)",
+                       PIDForce(TEST_ACTUATOR, rate_hz, k_p=k_p, k_i=ratio * k_p))
+
+    def lsfi_candidates():
+        # LSFI on the pressure force (Eq D.14-D.18): four real poles at -a ... -1.3 a placed
+        # on the App. D model with the specimen
+        from roadsim.controllers.linear import place_gains
+
+        for a in np.geomspace(20.0, 400.0, 10):
+            try:
+                gains = place_gains(TEST_ACTUATOR, rig.piston_mass, [-a, -1.1 * a, -1.2 * a, -1.3 * a],
+                                    output="pressure_force", stiffness=950e3, damping=500.0)
+            except ValueError:
+                continue
+            yield f"lsfi (poles -{a:.0f} ... -{1.3 * a:.0f})", LSFI(TEST_ACTUATOR, rate_hz, gains, output="pressure_force")
+
+    for name, candidates in (("pi", pi_candidates()), ("lsfi", lsfi_candidates())):
+        best = fastest(candidates)
+        if best is None:
+            out[name] = "no tuning in the sweep gave a step within 5 % overshoot that settles within 2 %"
             continue
-        ctrl = LSFI(TEST_ACTUATOR, rate_hz, gains, output="pressure_force")
-        r, err = _force_run(rig, ctrl)
-        if not np.all(np.isfinite(r.force)):
-            continue
-        rise, overshoot = rise_time(r)
-        settled = abs(r.force[np.searchsorted(r.t, 0.24)] - rig.piston_mass * rig.gravity - 4000.0) <= 80.0
-        if overshoot > 0.05 or not settled:
-            continue
-        if best is None or rise < best["rise_time_s"]:
-            best = {"controller": f"lsfi (poles -{a:.0f} ... -{1.3 * a:.0f})", "rise_time_s": rise,
-                    "overshoot": overshoot, "peak_current_mA": float(1e3 * np.abs(r.current).max()),
-                    "peak_error_n": float(np.abs(err).max())}
-            best_run = r
-    if best is not None:
-        out["cases"].append(best)
-        traces.append((best["controller"], best_run.t, [1e-3 * (best_run.force - weight), 1e3 * best_run.current]))
-    else:
-        out["lsfi"] = "no pole set from -20 to -400 1/s gave a step within 5 % overshoot that settles within 2 %"
+        case, r = best
+        out["cases"].append(case)
+        traces.append((case["controller"], r.t, [1e-3 * (r.force - weight), 1e3 * r.current]))
     if plot_dir is not None:
         plot_traces(plot_dir, "force_step", "Force steps on the specimen (cf. Figs 4.12-4.13)",
                     ["force above m g [kN]", "current [mA]"], traces)
