@@ -189,6 +189,28 @@ def _road_info(args) -> int:
     return 0
 
 
+def _road(args) -> int:
+    from roadsim.envs import road_evaluation
+
+    result = road_evaluation.evaluate(args.controller, args.speed_mph, road=args.road,
+                                      progress=not args.quiet)
+    if args.plot_dir:
+        road_evaluation.plot(result, args.plot_dir)
+    thesis = result["thesis_euclidean_position_error_mm"]
+    print(f"{args.controller} at {args.speed_mph:g} mph over {result['duration_s']:.1f} s "
+          f"(real-time factor {result['realtime_factor']:.2f})")
+    print(f"{'post':>5s} {'Euclidean error [mm]':>21s} {'thesis [mm]':>12s}")
+    for wheel, value in result["euclidean_position_error_mm"].items():
+        ref = thesis[wheel]
+        print(f"{wheel:>5s} {value:21.4f} {('%.3f' % ref) if ref is not None else '-':>12s}")
+    print(f"{'rms accel [g]':>16s} {'rig':>8s} {'road':>8s}")
+    for key, value in result["rms_accel_g"].items():
+        print(f"{key:>16s} {value:8.4f} {result['rms_accel_on_road_g'][key]:8.4f}")
+    print(f"sprung-mass PSD Euclidean error {result['psd_euclidean_error']:.3e} (m/s^2)^2/Hz")
+    _write({k: v for k, v in result.items() if not k.startswith("_")}, args.json)
+    return 0
+
+
 def _bench(args) -> int:
     from roadsim.benchmarks import plugin_step
 
@@ -209,6 +231,7 @@ EXPERIMENTS = {
     "identify": (_identify, "grey-box identification of beta_e, C_v,i, C_L (App. B)", False, False),
     "robustness": (_robustness, "friction uncertainty and estimate models (Figs 4.32-4.33)", True, False),
     "force-step": (_force_step, "force steps on the specimen: NLC, PI, LSFI, sliding mode (Sec. 4.2.1)", True, False),
+    "road": (_road, "the bus on the rig tracking a road, against the bus on the road (Sec. 5.5)", True, True),
     "valve-aware": (_valve_aware, "the thesis's NLC against the valve-aware NLC with a 140 Hz spool", False, False),
 }
 
@@ -238,6 +261,9 @@ def build_parser() -> argparse.ArgumentParser:
         help="supply/return line layouts: the first runs the current steps, each one other "
              "than none also the 50 mA ripple step (default: none)")
     commands["position-step"].add_argument("--case", required=True, choices=["fig4.27", "fig4.30", "fig4.31"])
+    commands["road"].add_argument("--controller", required=True, choices=["nlc", "nlc_valve", "pid_dp"])
+    commands["road"].add_argument("--speed-mph", type=float, default=35.0, help="vehicle speed (default 35)")
+    commands["road"].add_argument("--road", default="default", help="'default' or a profile file")
 
     road = sub.add_parser("road", help="road profiles")
     roads = road.add_subparsers(dest="road", required=True)
