@@ -25,7 +25,7 @@ def _info(args) -> int:
         "plugin_built_for_mujoco": plugin.built_for_mujoco(),
         "numpy": numpy.__version__,
         "scipy": scipy.__version__,
-        "plugin": plugin.PLUGIN_NAME,
+        "plugins": list(plugin.PLUGINS),
         "plugin_library": str(path),
         "bundled_models": sorted(bundled_models()),
     }

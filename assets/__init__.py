@@ -21,9 +21,17 @@ def asset_path(name: str) -> pathlib.Path:
 
 def bundled_models() -> dict:
     """Bundled model names and the rig descriptions they are built from."""
+    from roadsim.assets.four_poster import FourPosterRig
     from roadsim.assets.single_actuator import SingleActuatorRig
+    from roadsim.assets.vehicles import PASSENGER_CAR, TRANSIT_BUS, VehicleOnRoad
 
     return {
+        # Ch. 5: the transit bus (Table E-2) on the four-post rig (Table E-1), at equilibrium
+        # through the keyframe "equilibrium"
+        "four_poster": FourPosterRig(),
+        "four_poster_car": FourPosterRig(vehicle=PASSENGER_CAR),
+        # the bus on the road: mocap tire bases follow a profile (Sec. 5.5)
+        "transit_bus_on_road": VehicleOnRoad(TRANSIT_BUS),
         # Tables B-1/B-2, 11.12 kg, free piston (Ch. 3 open-loop runs)
         "single_actuator": SingleActuatorRig(),
         # Ch. 4: 12 kg piston against the 950 kN/m, 500 N s/m specimen (Sec. 4.2.1.2.2)

@@ -246,6 +246,17 @@ def on_road_spec(p: VehicleParams, timestep: float = 2e-4) -> mujoco.MjSpec:
 VEHICLE_DOFS = ("bounce", "pitch", "roll", "front_bounce", "front_roll", "rear_bounce", "rear_roll")
 
 
+@dataclass(frozen=True)
+class VehicleOnRoad:
+    """A bundled-model handle for ``on_road_spec``."""
+
+    vehicle: VehicleParams
+    timestep: float = 2e-4
+
+    def model(self) -> mujoco.MjModel:
+        return on_road_spec(self.vehicle, self.timestep).compile()
+
+
 def run_on_road(p: VehicleParams, wheel_inputs, t_end: float, timestep: float = 2e-4):
     """Drives the on-road vehicle (``on_road_spec``) with the wheel-base elevations of
     ``wheel_inputs(t)`` (a ``roadsim.envs.road_profile.WheelInputs``: first row z, by wheel

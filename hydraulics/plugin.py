@@ -1,4 +1,5 @@
-"""Finding and loading the native ``roadsim.servoactuator`` plugin library.
+"""Finding and loading roadsim's native plugin library: ``roadsim.servoactuator`` (the
+hydraulic actuator) and ``roadsim.suspension`` (tabulated spring-dampers between sites).
 
 The library is compiled by ``pip install`` against the pinned mujoco wheel and
 installed beside this file; nothing is compiled at import time. ``load_plugin()``
@@ -13,6 +14,8 @@ import pathlib
 import mujoco
 
 PLUGIN_NAME = "roadsim.servoactuator"
+PLUGINS = ("roadsim.servoactuator", "roadsim.suspension")
+"""Every plugin the library registers."""
 
 
 class PluginLoadError(RuntimeError):
