@@ -161,8 +161,8 @@ def design_heights(p: VehicleParams) -> dict:
     tires deflected by their static loads, the suspension at its design height."""
     loads = p.static_corner_loads()
     g = 9.81
-    defl_f = (loads[0] + p.front_unsprung_mass * g / 2) / p.tire_stiffness[0]
-    defl_r = (loads[2] + p.rear_unsprung_mass * g / 2) / p.tire_stiffness[2]
+    defl_f = (0.5 * (loads[0] + loads[1]) + p.front_unsprung_mass * g / 2) / p.tire_stiffness[0]
+    defl_r = (0.5 * (loads[2] + loads[3]) + p.rear_unsprung_mass * g / 2) / p.tire_stiffness[2]
     z_f, z_r = p.wheel_radius - defl_f, p.wheel_radius - defl_r
     # body attachments sit suspension_height above their axle; the CG between them
     z_cg = (p.l_r * z_f + p.l_f * z_r) / p.wheelbase + p.suspension_height + p.cg_height
@@ -230,7 +230,10 @@ def wheel_positions(p: VehicleParams) -> dict:
 
 def on_road_spec(p: VehicleParams, timestep: float = 2e-4) -> mujoco.MjSpec:
     """The vehicle on the road (Sec. 5.5): its tire bases are mocap bodies that follow the
-    road profile kinematically (set ``data.mocap_pos``), no actuators."""
+    road profile kinematically (set ``data.mocap_pos``), no actuators. Mocap bodies carry no
+    velocity, so the tire damping sees the wheel's velocity only (C_t z_u', not
+    C_t (x_p' - z_u') of Eq 5.2): with C_t = 75-150 N s/m that is tens of newtons against
+    tire loads of tens of kilonewtons."""
     spec = vehicle_spec(p)
     spec.option.timestep = timestep
     add_suspension(spec, p)

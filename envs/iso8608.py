@@ -43,8 +43,9 @@ def synthesize(length: float, spacing: float, gd_n0: float, *, seed: int, wavine
     for name, v in (("length", length), ("spacing", spacing), ("gd_n0", gd_n0)):
         if not (np.isfinite(v) and v > 0):
             raise ValueError(f"{name} = {v!r} must be a finite number > 0")
+    n_max = min(n_max, 0.5 / spacing)  # no harmonics above the grid's Nyquist wavenumber
     if not 0 < n_min < n_max:
-        raise ValueError(f"need 0 < n_min < n_max, got {n_min}, {n_max}")
+        raise ValueError(f"need 0 < n_min < n_max (<= 0.5/spacing), got {n_min}, {n_max}")
     rng = np.random.default_rng(seed)
     edges = np.linspace(n_min, n_max, harmonics + 1)
     n = 0.5 * (edges[1:] + edges[:-1])

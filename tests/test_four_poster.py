@@ -64,6 +64,8 @@ def test_modes_match_the_independent_linearization_of_eq_5_1():
     mujoco_poles = bus_modes.mujoco_poles(model, data)
     assert len(numpy_poles) == len(mujoco_poles) == 7
     np.testing.assert_allclose(np.abs(mujoco_poles), np.abs(numpy_poles), rtol=0.01)
+    zeta = lambda s: -s.real / np.abs(s)  # noqa: E731
+    np.testing.assert_allclose(zeta(mujoco_poles), zeta(numpy_poles), rtol=0.02)
     # plausibility: body bounce about 1-1.5 Hz, wheel hop about 8-12 Hz
     f, vec = bus_modes.modal_frequencies(m, c, k)
     dominant = [int(np.argmax(np.abs(vec[:, i]) * np.sqrt(np.diag(m)))) for i in range(7)]
