@@ -34,6 +34,11 @@ class Measurement:
     x_v: np.ndarray | None = None  # spool position [m] (valve-aware control only)
     v_v: np.ndarray | None = None  # spool velocity [m/s]
 
+    def select(self, index) -> "Measurement":
+        """The record of the actuators ``index`` (last axis)."""
+        return Measurement(**{name: None if value is None else value[..., index]
+                              for name, value in vars(self).items()})
+
 
 def _positive(name: str, value) -> float:
     value = float(value)

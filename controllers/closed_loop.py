@@ -60,13 +60,13 @@ def run(rig, controller, reference, t_end: float, *, x_p0: float = 0.0, measurem
     out = np.zeros((8, n))
     for k in tqdm(range(n), disable=not progress, desc="closed loop"):
         t = k * rig.timestep
+        ref = reference(t)
         if controller.due(t):  # measure only when the controller samples
             mujoco.mj_forward(model, data)
-            ref = reference(t)[:, None]
-            current = controller(t, chain(measure(rig, model, data, act)), ref)
+            current = controller(t, chain(measure(rig, model, data, act)), ref[:, None])
             act.set_currents(data, current)
         p = act.chamber_pressures(data)[0]
-        out[:, k] = (t, data.qpos[0], reference(t)[0], data.ctrl[0], p[0], p[1],
+        out[:, k] = (t, data.qpos[0], ref[0], data.ctrl[0], p[0], p[1],
                      rig.params.area_bottom * p[0] - rig.params.area_top * p[1],
                      rig.specimen_stiffness * data.qpos[0] + rig.specimen_damping * data.qvel[0])
         mujoco.mj_step(model, data)

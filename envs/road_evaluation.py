@@ -93,9 +93,7 @@ def evaluate(kind: str, speed_mph: float, road="default", t_end: float | None = 
                         x_v=spool[:, 0], v_v=spool[:, 1])
         cur = np.empty(4)
         for ctrl, idx in ((front, [0, 1]), (rear, [2, 3])):
-            sub = Measurement(**{f: (None if getattr(m, f) is None else getattr(m, f)[idx])
-                                 for f in m.__dataclass_fields__})
-            cur[idx] = ctrl(t, sub, ref[:, idx])
+            cur[idx] = ctrl(t, m.select(idx), ref[:, idx])
         act.set_currents(data, cur)
         x_log[k] = data.qpos[:4]
         ref_log[k] = ref[0]

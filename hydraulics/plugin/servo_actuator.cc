@@ -58,7 +58,7 @@ int ReadModes(const mjModel* m, int instance) {
   const char* text = mj_getPluginConfig(m, instance, "line_modes");
   if (!(text && text[0])) return 6;
   const double value = std::strtod(text, nullptr);
-  return (std::isfinite(value) && value >= 1 && value <= 20) ? static_cast<int>(value) : 1;
+  return (std::isfinite(value) && value >= 1 && value <= kMaxLineModes) ? static_cast<int>(value) : 1;
 }
 
 // Reads numeric attributes and records the first violation as a readable message.
@@ -219,8 +219,8 @@ std::optional<Config> Config::FromModel(const mjModel* m, int instance, std::str
   lc.layout = ReadLayout(m, instance);
   if (lc.layout != LineLayout::kNone) {
     const double modes = r.Read("line_modes", "-", 1, false, 6);
-    r.Check(modes == std::floor(modes) && modes <= 20,
-            "attribute 'line_modes' must be an integer in [1, 20]");
+    r.Check(modes == std::floor(modes) && modes <= kMaxLineModes,
+            "attribute 'line_modes' must be an integer in [1, " + std::to_string(kMaxLineModes) + "]");
     lc.modes = static_cast<int>(modes);
     const char* corr = mj_getPluginConfig(m, instance, "line_correction");
     const std::string correction = (corr && corr[0]) ? corr : "dissipative";
@@ -659,7 +659,8 @@ bool ServoActuator::StepWithLines(const LinePlant* const sides[2], mjtNum* s, do
   x[0] = s + kLineStateOffset;
   x[1] = x[0] + sides[0]->sys.n;
   double p_src[2], p_gas[2], a_full[2], a_h1[2], c_y2[2], b_full[2], b_half[2];
-  std::vector<double> y1[2], y2[2];
+  // free responses over h/2 and h; fixed-size, so the step allocates nothing
+  double y1[2][kMaxSideStates], y2[2][kMaxSideStates];
   for (int k = 0; k < 2; ++k) {
     const LinePlant& p = *sides[k];
     const int n = p.sys.n;
@@ -671,8 +672,6 @@ bool ServoActuator::StepWithLines(const LinePlant* const sides[2], mjtNum* s, do
     for (int i = 0; i < n; ++i) q_acc += p.sys.c[2 * n + i] * x[k][i];
     const double v_charged = acc.capacity * acc.precharge / p_src[k];
     p_gas[k] = p_src[k] * std::pow(v_charged / (s[7 + k] - 0.5 * h * q_acc), acc.polytropic);
-    y1[k].assign(n, 0.0);
-    y2[k].assign(n, 0.0);
     for (int i = 0; i < n; ++i) {
       double v = 0;
       for (int j = 0; j < n; ++j) v += p.phi_half[i * n + j] * x[k][j];

@@ -46,6 +46,8 @@ namespace roadsim::hydraulics {
 
 inline constexpr int kStateSize = 5;       // without lines
 inline constexpr int kLineStateOffset = 11;  // first modal line state
+inline constexpr int kMaxLineModes = 20;     // modes per hose section
+inline constexpr int kMaxSideStates = 2 * 2 * kMaxLineModes + 2;  // per supply/return side
 inline constexpr int kSensorSize = 10;
 
 // Fault bits in plugin_state[4].
