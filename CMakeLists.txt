@@ -29,6 +29,7 @@ message(STATUS "roadsim: building against MuJoCo ${MUJOCO_VERSION} in ${MUJOCO_D
 add_library(roadsim_hydraulics SHARED
   hydraulics/plugin/register.cc
   hydraulics/plugin/servo_actuator.cc
+  hydraulics/plugin/inner_controller.cc
   hydraulics/plugin/servovalve.cc
   hydraulics/plugin/line_modes.cc
   hydraulics/plugin/suspension.cc)

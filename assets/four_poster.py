@@ -27,6 +27,7 @@ from roadsim.assets.vehicles import (
     vehicle_spec,
     wheel_positions,
 )
+from roadsim.controllers import native
 from roadsim.hydraulics.mjcf import attach_servo_actuator
 from roadsim.hydraulics.parameters import ROAD_SIMULATOR_ACTUATOR, ServoActuatorParams
 
@@ -40,6 +41,11 @@ class FourPosterRig:
     actuator: ServoActuatorParams = field(default_factory=lambda: ROAD_SIMULATOR_ACTUATOR)
     plate_mass: float = 63.5  # m_p of Table E-1 (piston and load plate)
     timestep: float = 2e-4
+    controllers: tuple = ()  # one controller per post (FL, FR, RR, RL) run natively, or none
+
+    def reference_address(self, k: int) -> int:
+        """userdata address of post k's reference block (t_ref, then x_d and 3 derivatives)."""
+        return native.REFERENCE_SIZE * k
 
     def _spec(self, load_pressures=None) -> mujoco.MjSpec:
         spec = mujoco.MjSpec.from_file(str(asset_path("four_poster.xml")))
@@ -47,6 +53,9 @@ class FourPosterRig:
         vehicle = vehicle_spec(self.vehicle)
         frame = spec.worldbody.add_frame(pos=[0.0, 0.0, 0.0])
         spec.attach(vehicle, prefix=VEHICLE_PREFIX, frame=frame)
+        if self.controllers and len(self.controllers) != len(CORNERS):
+            raise ValueError(f"controllers: give one per post ({len(CORNERS)}), or none")
+        spec.nuserdata = native.REFERENCE_SIZE * len(CORNERS) if self.controllers else 0
         for k, (c, (x, y)) in enumerate(wheel_positions(self.vehicle).items()):
             post = spec.body(f"post_{c}")
             post.pos = [x, y, 0.0]
@@ -54,7 +63,12 @@ class FourPosterRig:
             params = self.actuator
             if load_pressures is not None:
                 params = params.replace(initial_load_pressure=float(load_pressures[k]))
-            attach_servo_actuator(spec, f"post_{c}", params, f"actuator_{c}")
+            loop = None
+            if self.controllers:
+                loop = native.loop_config(self.controllers[k], params, reference_address=self.reference_address(k),
+                                          load_site=f"{VEHICLE_PREFIX}wheel_{c}",
+                                          load_stiffness=self.vehicle.tire_stiffness[k])
+            attach_servo_actuator(spec, f"post_{c}", params, f"actuator_{c}", loop)
         add_suspension(spec, self.vehicle, prefix=VEHICLE_PREFIX)
         add_tires(spec, self.vehicle, {c: f"plate_{c}" for c in CORNERS}, prefix=VEHICLE_PREFIX)
         return spec
@@ -92,13 +106,16 @@ def rest_currents(params: ServoActuatorParams, load_pressures) -> np.ndarray:
 
 def reset(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
     """Puts ``data`` at the rig's static equilibrium: vehicle at rest on the plates, each
-    spool at the opening that feeds its piston's leakage; returns those currents [A]."""
+    spool at the opening that feeds its piston's leakage; returns those currents [A]. They
+    go to ``ctrl`` unless the posts run inner loops (a model with reference userdata), whose
+    ``ctrl`` is a residual and stays 0."""
     from roadsim.hydraulics.accessor import ServoActuators
 
     mujoco.mj_resetDataKeyframe(model, data, model.key(KEYFRAME).id)
     act = ServoActuators(model)
     currents = rest_currents(ROAD_SIMULATOR_ACTUATOR, act.load_pressures(data))
     act.set_spool(data, ROAD_SIMULATOR_ACTUATOR.valve.gain * (currents - ROAD_SIMULATOR_ACTUATOR.valve.current_offset))
-    act.set_currents(data, currents)
+    if model.nuserdata == 0:
+        act.set_currents(data, currents)
     mujoco.mj_forward(model, data)
     return currents

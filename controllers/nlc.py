@@ -78,6 +78,7 @@ class _Nonlinear(Controller):
             raise ValueError(f"g_floor = {g_floor!r} must lie in (0, 1)")
         super().__init__(params, rate_hz, current_max)
         self.form = form
+        self.g_floor = g_floor
         self.cv = float(np.mean(params.valve.cv))  # single nominal C_v (App. B)
         self.friction = FrictionEstimate(params.friction, friction, friction_smoothing)
         self.use_measured_supply = use_measured_supply
@@ -262,7 +263,7 @@ class ValveAwareNLC(NLCPosition):
         super().__init__(params, rate_hz, mass, **kw)
         self.omega = 2 * np.pi * _gain("valve_frequency", valve_frequency)
         self.zeta = _gain("valve_damping", valve_damping)
-        w_s = _gain("spool_bandwidth", spool_bandwidth)
+        w_s = self.spool_bandwidth = _gain("spool_bandwidth", spool_bandwidth)
         self.c0, self.c1 = w_s**2, 2 * w_s
         self._history = []
 

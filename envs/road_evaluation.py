@@ -5,8 +5,9 @@ Each post tracks its wheel's road elevation (relative to the start, rear wheels 
 by the wheelbase) under decentralized controllers with the thesis's gains: the NLC
 position controller with poles at -1000 (front) and -900 (rear), or PID+Delta p with
 P = 18 mA/cm, Delta p = 0.004 mA/MPa (front) and 3.5 mA/cm, 0.005 mA/MPa (rear); or the
-valve-aware NLC (same poles). The controllers run at every physics step, 5 kHz: a
-calibration run found the front PID+Delta p gain unstable at 1 kHz. Metrics: the
+valve-aware NLC (same poles). The controllers run natively inside the plugin
+(``roadsim.controllers.native``) at every physics step, 5 kHz: a calibration run found the
+front PID+Delta p gain unstable at 1 kHz. Metrics: the
 Euclidean position error per post (Eq 5.15), rms vertical accelerations (Eq 5.14) of the
 sprung mass and the front and rear axles on the rig and on the road, the sprung-mass
 acceleration PSD (Welch) and the Euclidean error between the two PSDs.
@@ -14,6 +15,7 @@ acceleration PSD (Welch) and the Euclidean error between the two PSDs.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 
 import mujoco
@@ -22,9 +24,9 @@ from scipy import signal
 
 from roadsim.assets import four_poster
 from roadsim.assets.vehicles import CORNERS, TRANSIT_BUS, run_on_road
-from roadsim.controllers import Measurement, NLCPosition, PIDDeltaP, ValveAwareNLC
+from roadsim.controllers import NLCPosition, PIDDeltaP, ValveAwareNLC
 from roadsim.envs.road_profile import WHEELS, WheelInputs, load
-from roadsim.hydraulics import ROAD_SIMULATOR_ACTUATOR, ServoActuators
+from roadsim.hydraulics import ROAD_SIMULATOR_ACTUATOR
 from roadsim.hydraulics import units as u
 
 MPH = 0.44704  # m/s
@@ -54,58 +56,78 @@ def _rms(x):
     return float(np.sqrt(np.mean(np.square(x))))
 
 
-def evaluate(kind: str, speed_mph: float, road="default", t_end: float | None = None,
-             rig: four_poster.FourPosterRig | None = None, progress: bool = False) -> dict:
-    """Runs the road on the rig and on the road; returns the Table 5-1/5-2/5-3 metrics."""
+def rig_for(kind: str, spool_frequency: float | None = None, rig: four_poster.FourPosterRig | None = None):
+    """The four-poster running ``kind``'s loops natively at 5 kHz, optionally with another
+    spool natural frequency [Hz] (plant and the controllers' nominal model alike)."""
+    rig = four_poster.FourPosterRig() if rig is None else rig
+    params = rig.actuator
+    if spool_frequency is not None:
+        params = params.replace(valve=dataclasses.replace(params.valve, frequency=float(spool_frequency)))
+    front, rear = make_controllers(kind, 1.0 / rig.timestep, params, rig.plate_mass)
+    return dataclasses.replace(rig, actuator=params, controllers=(front, front, rear, rear))
+
+
+def run_on_rig(rig: four_poster.FourPosterRig, inputs: WheelInputs, n: int, progress: bool = False,
+               desc: str = "rig"):
+    """Drives the rig's native loops along ``inputs`` for n steps from equilibrium with
+    ``mujoco.rollout`` (the reference of each step written to userdata, no Python in the
+    loop), in chunks for the progress bar. Returns (model, x [m] of the posts after each
+    step, sensordata of each step, wall time [s]); raises if the rig diverges."""
+    from mujoco import rollout
     from tqdm import tqdm
 
-    rig = four_poster.FourPosterRig() if rig is None else rig
-    vehicle = rig.vehicle
-    speed = speed_mph * MPH
-    inputs = WheelInputs(load(road), speed, vehicle.wheelbase)
-    duration = inputs.duration if t_end is None else min(t_end, inputs.duration)
     model = rig.model()
     data = mujoco.MjData(model)
     four_poster.reset(model, data)
-    act = ServoActuators(model)
     dt = model.opt.timestep
-    n = int(duration / dt)
-    front, rear = make_controllers(kind, 1.0 / dt, rig.actuator, rig.plate_mass)
-    z0 = inputs(np.zeros(1))[0][:, 0]
-    tires = [model.sensor(f"tire_{c}_suspension").adr[0] for c in CORNERS]
-    acc = {k: model.sensor(f"{four_poster.VEHICLE_PREFIX}acc_{s}").adr[0] + 2
-           for k, s in (("sprung", "body"), ("front_unsprung", "axle_front"), ("rear_unsprung", "axle_rear"))}
-    x_log, ref_log = np.zeros((n, 4)), np.zeros((n, 4))
-    acc_log = {k: np.zeros(n) for k in acc}
-    g = -model.opt.gravity[2]
+    t = np.arange(n) * dt
+    z0 = inputs(np.zeros(1))[:, :, 0]
+    physics = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    state = np.empty(mujoco.mj_stateSize(model, physics))
+    mujoco.mj_getState(model, data, state, physics)
+    qpos = mujoco.mj_stateSize(model, mujoco.mjtState.mjSTATE_TIME)
+    posts = [qpos + model.jnt_qposadr[model.actuator_trnid[i, 0]] for i in range(4)]
+    x, sens = np.empty((n, 4)), np.empty((n, model.nsensordata))
+    chunk = max(1, int(round(0.5 / dt)))
     start = time.perf_counter()
-    for k in tqdm(range(n), disable=not progress, desc=f"{kind} {speed_mph:g} mph"):
-        t = k * dt
-        mujoco.mj_forward(model, data)
-        ref = inputs(np.array([t]))[:, :, 0]
-        ref[0] -= z0
-        p = act.chamber_pressures(data)
-        spool = act.spool(data)
-        tire = data.sensordata[np.array(tires)[:, None] + np.arange(3)]
-        m = Measurement(x_p=act.piston_positions(data), v_p=act.piston_velocities(data),
-                        a_p=data.qacc[:4].copy(), p_b=p[:, 0], p_t=p[:, 1],
-                        load_force=tire[:, 2], load_force_rate=np.array(rig.vehicle.tire_stiffness) * tire[:, 1],
-                        x_v=spool[:, 0], v_v=spool[:, 1])
-        cur = np.empty(4)
-        for ctrl, idx in ((front, [0, 1]), (rear, [2, 3])):
-            cur[idx] = ctrl(t, m.select(idx), ref[:, idx])
-        act.set_currents(data, cur)
-        x_log[k] = data.qpos[:4]
-        ref_log[k] = ref[0]
-        for key, adr in acc.items():
-            acc_log[key][k] = data.sensordata[adr] - g
-        mujoco.mj_step(model, data)
-        if not np.all(np.isfinite(data.qpos)):
-            raise RuntimeError(f"the rig diverged at t = {t:.3f} s")
-    wall = time.perf_counter() - start
-    t_road, s_road, road_model = run_on_road(vehicle, inputs, n * dt, dt)
-    road_acc = {k: s_road[:, road_model.sensor(f"acc_{s}").adr[0] + 2] - g
-                for k, s in (("sprung", "body"), ("front_unsprung", "axle_front"), ("rear_unsprung", "axle_rear"))}
+    with tqdm(total=n, disable=not progress, desc=desc, unit="step", unit_scale=True) as bar:
+        for k in range(0, n, chunk):
+            tk = t[k:k + chunk]
+            ref = inputs(tk)  # (4 derivatives, 4 wheels, steps)
+            ref[0] -= z0[0][:, None]
+            block = np.concatenate([np.broadcast_to(tk, (1, 4, tk.size)), ref], axis=0)  # (5, 4, steps)
+            control = block.transpose(2, 1, 0).reshape(1, tk.size, -1)
+            states, sensors = rollout.rollout(model, data, state, control,
+                                              control_spec=mujoco.mjtState.mjSTATE_USERDATA)
+            if not np.all(np.isfinite(states)):
+                bad = k + int(np.argmax(~np.all(np.isfinite(states[0]), axis=1)))
+                raise RuntimeError(f"the rig diverged at t = {bad * dt:.4f} s")
+            x[k:k + tk.size] = states[0][:, posts]
+            sens[k:k + tk.size] = sensors[0]
+            state = states[0, -1]
+            bar.update(tk.size)
+    return model, x, sens, time.perf_counter() - start
+
+
+def evaluate(kind: str, speed_mph: float, road="default", t_end: float | None = None,
+             rig: four_poster.FourPosterRig | None = None, progress: bool = False,
+             spool_frequency: float | None = None) -> dict:
+    """Runs the road on the rig and on the road; returns the Table 5-1/5-2/5-3 metrics."""
+    rig = rig_for(kind, spool_frequency, rig)
+    vehicle = rig.vehicle
+    inputs = WheelInputs(load(road), speed_mph * MPH, vehicle.wheelbase)
+    duration = inputs.duration if t_end is None else min(t_end, inputs.duration)
+    dt = rig.timestep
+    n = int(duration / dt)
+    model, x_log, sens, wall = run_on_rig(rig, inputs, n, progress, f"{kind} {speed_mph:g} mph")
+    t_after = np.arange(1, n + 1) * dt  # x_log[k] is the state after step k
+    ref_log = (inputs(t_after)[0] - inputs(np.zeros(1))[0][:, :1]).T
+    g = -model.opt.gravity[2]
+    sensors = (("sprung", "body"), ("front_unsprung", "axle_front"), ("rear_unsprung", "axle_rear"))
+    acc_log = {k: sens[:, model.sensor(f"{four_poster.VEHICLE_PREFIX}acc_{s}").adr[0] + 2] - g
+               for k, s in sensors}
+    _, s_road, road_model = run_on_road(vehicle, inputs, n * dt, dt)
+    road_acc = {k: s_road[:, road_model.sensor(f"acc_{s}").adr[0] + 2] - g for k, s in sensors}
     skip = int(0.5 / dt)  # the first 0.5 s, while the loops pick up the road
     eucl = {w: 1e3 * _rms(x_log[skip:, i] - ref_log[skip:, i]) for i, w in enumerate(WHEELS)}
     fs = 1.0 / dt
@@ -114,6 +136,7 @@ def evaluate(kind: str, speed_mph: float, road="default", t_end: float | None = 
     band = f <= 50.0
     return {
         "controller": kind, "speed_mph": speed_mph, "duration_s": n * dt,
+        "spool_frequency_hz": rig.actuator.valve.frequency,
         "euclidean_position_error_mm": eucl,
         "rms_accel_g": {k: _rms(v[skip:]) / g for k, v in acc_log.items()},
         "rms_accel_on_road_g": {k: _rms(v[skip:]) / g for k, v in road_acc.items()},
@@ -121,7 +144,7 @@ def evaluate(kind: str, speed_mph: float, road="default", t_end: float | None = 
         "realtime_factor": n * dt / wall,
         "thesis_euclidean_position_error_mm": dict(zip(WHEELS, THESIS_TABLE_5_1.get((int(speed_mph), kind), (None,) * 4))),
         "psd": {"f_hz": f[band].tolist(), "rig": psd_rig[band].tolist(), "road": psd_road[band].tolist()},
-        "_trace": (np.arange(n) * dt, x_log, ref_log),
+        "_trace": (t_after, x_log, ref_log),
     }
 
 

@@ -79,6 +79,11 @@ class ServoActuators:
                 "; add <sensor><plugin instance=... name=.../></sensor> for each actuator")
         return data.sensordata[self._sensor + k]
 
+    def valve_currents(self, data) -> np.ndarray:
+        """Valve currents i_v [A] (saturated): with an inner loop the one applied over the
+        last step, else ``ctrl`` (sensor)."""
+        return self._sensors(data, 10)
+
     def currents(self, data) -> np.ndarray:
         """Commanded valve currents i_v [A] (``ctrl``), shape (n,)."""
         return data.ctrl[self._ctrl].copy()

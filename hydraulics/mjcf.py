@@ -12,18 +12,20 @@ SENSOR_SUFFIX = "_hydraulics"
 
 
 def attach_servo_actuator(
-    spec: mujoco.MjSpec, joint: str, params: ServoActuatorParams, name: str
+    spec: mujoco.MjSpec, joint: str, params: ServoActuatorParams, name: str,
+    loop: dict[str, str] | None = None,
 ) -> mujoco.MjsActuator:
     """Adds a ``roadsim.servoactuator`` instance driving ``joint``, with its sensor.
 
     The joint's coordinate is the piston position x_p [m] (0 at mid-stroke, positive
     extending, i.e. growing the bottom chamber); ``ctrl`` of the actuator is the
-    valve current [A].
+    valve current [A], or with ``loop`` (the inner-loop attributes of
+    ``roadsim.controllers.native.loop_config``) a residual current added to the loop's.
     """
     load_plugin()
     spec.activate_plugin(PLUGIN_NAME)
     instance = spec.add_plugin(name=name, plugin_name=PLUGIN_NAME, active=True)
-    instance.config = params.plugin_config()
+    instance.config = {**params.plugin_config(), **(loop or {})}
     actuator = spec.add_actuator(
         name=name, trntype=mujoco.mjtTrn.mjTRN_JOINT, target=joint,
     )

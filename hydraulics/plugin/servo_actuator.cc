@@ -10,6 +10,7 @@
 
 #include <mujoco/mujoco.h>
 
+#include "attribute_reader.h"
 #include "servovalve.h"
 
 namespace roadsim::hydraulics {
@@ -42,7 +43,20 @@ const char* const kAttributes[] = {
     "return_accumulator_line_length", "return_accumulator_line_diameter",
     "return_accumulator_capacity", "return_accumulator_precharge",
     "return_accumulator_polytropic", "return_hsm_resistance",
+    // inner position loop (inner_controller.h)
+    "controller", "controller_rate", "controller_gains", "controller_mass", "controller_g_floor",
+    "controller_spool_bandwidth", "controller_reference", "controller_load_site",
+    "controller_load_stiffness", "nominal_bulk_modulus", "nominal_flow_coefficient",
+    "nominal_leakage_internal", "nominal_supply_pressure", "nominal_return_pressure",
+    "nominal_friction_scale",
 };
+
+// Whether the instance runs an inner loop (an unknown value is reported by FromModel).
+bool HasLoop(const mjModel* m, int instance) {
+  const char* text = mj_getPluginConfig(m, instance, "controller");
+  const std::string value = (text && text[0]) ? text : "none";
+  return value == "nlc" || value == "nlc_valve" || value == "pid_dp";
+}
 
 // Reads the line layout; an unknown value counts as "none" here and is reported by FromModel.
 LineLayout ReadLayout(const mjModel* m, int instance) {
@@ -61,80 +75,19 @@ int ReadModes(const mjModel* m, int instance) {
   return (std::isfinite(value) && value >= 1 && value <= kMaxLineModes) ? static_cast<int>(value) : 1;
 }
 
-// Reads numeric attributes and records the first violation as a readable message.
-class AttributeReader {
- public:
-  AttributeReader(const mjModel* m, int instance) : m_(m), instance_(instance) {}
-
-  // value > lo (strict) or value >= lo; a missing attribute takes fallback if given.
-  double Read(const char* name, const char* unit, double lo, bool strict,
-              std::optional<double> fallback = std::nullopt) {
-    const char* text = mj_getPluginConfig(m_, instance_, name);
-    if (text == nullptr || text[0] == '\0') {
-      if (fallback.has_value()) return *fallback;
-      Fail(name, "is required", lo, strict, unit);
-      return 0;
-    }
-    char* end = nullptr;
-    const double value = std::strtod(text, &end);
-    while (end && (*end == ' ' || *end == '\t')) ++end;
-    if (end == text || (end && *end != '\0') || !std::isfinite(value)) {
-      Fail(name, (std::string("= '") + text + "' is not a finite number").c_str(), lo, strict,
-           unit);
-      return 0;
-    }
-    if (strict ? !(value > lo) : !(value >= lo)) {
-      Fail(name, (std::string("= ") + text + " is out of range").c_str(), lo, strict, unit);
-    }
-    return value;
-  }
-
-  // Any finite value.
-  double ReadAny(const char* name, const char* unit, double fallback) {
-    return Read(name, unit, -HUGE_VAL, false, fallback);
-  }
-
-  void Check(bool condition, const std::string& message) {
-    if (!condition && error_.empty()) error_ = Prefix() + message;
-  }
-
-  const std::string& error() const { return error_; }
-
- private:
-  std::string Prefix() const {
-    const char* name = mj_id2name(m_, mjOBJ_PLUGIN, instance_);
-    return std::string(kPluginName) + " instance '" + (name ? name : std::to_string(instance_)) +
-           "': ";
-  }
-
-  void Fail(const char* name, const char* what, double lo, bool strict, const char* unit) {
-    if (!error_.empty()) return;
-    char range[96];
-    if (std::isinf(lo)) {
-      std::snprintf(range, sizeof(range), "any finite value [%s]", unit);
-    } else {
-      std::snprintf(range, sizeof(range), "%s %g [%s]", strict ? ">" : ">=", lo, unit);
-    }
-    error_ = Prefix() + "attribute '" + name + "' " + what + "; allowed: " + range;
-  }
-
-  const mjModel* m_;
-  int instance_;
-  std::string error_;
-};
-
 }  // namespace
 
 int StateSize(const mjModel* m, int instance) {
   const LineLayout layout = ReadLayout(m, instance);
-  if (layout == LineLayout::kNone) return kStateSize;
+  const int loop = HasLoop(m, instance) ? kControllerStateSize : 0;
+  if (layout == LineLayout::kNone) return kStateSize + loop;
   const int modes = ReadModes(m, instance);
   const int per_side = 2 * modes * (layout == LineLayout::kFull ? 2 : 1) + 2;
-  return kLineStateOffset + 2 * per_side;
+  return kLineStateOffset + 2 * per_side + loop;
 }
 
 std::optional<Config> Config::FromModel(const mjModel* m, int instance, std::string* error) {
-  AttributeReader r(m, instance);
+  AttributeReader r(m, instance, kPluginName);
   Config c;
   Chambers& ch = c.chambers;
   ch.area_b = r.Read("area_bottom", "m^2", 0, true);
@@ -270,6 +223,24 @@ std::optional<Config> Config::FromModel(const mjModel* m, int instance, std::str
     read_side("return", tank, &lc.ret);
   }
 
+  NominalModel plant;
+  plant.area_b = ch.area_b;
+  plant.area_t = ch.area_t;
+  plant.volume_b = ch.volume_b;
+  plant.volume_t = ch.volume_t;
+  plant.bulk_modulus = ch.bulk_modulus;
+  plant.leak_internal = ch.leak_internal;
+  plant.cv = 0;
+  for (int k = 0; k < 4; ++k) plant.cv += 0.25 * c.valve_gain * c.orifices.kv[k];  // App. B
+  plant.supply_pressure = c.source.supply_pressure;
+  plant.return_pressure = c.source.return_pressure;
+  plant.friction = c.friction;
+  plant.friction_scale = 1;
+  plant.valve_gain = c.valve_gain;
+  plant.valve_omega = c.valve_omega;
+  plant.valve_damping = c.valve_damping;
+  c.loop = LoopConfig::FromModel(m, instance, plant, &r);
+
   if (!r.error().empty()) {
     *error = r.error();
     return std::nullopt;
@@ -317,8 +288,10 @@ std::unique_ptr<ServoActuator> ServoActuator::Create(const mjModel* m, int insta
       sensor_adr.push_back(m->sensor_adr[s]);
     }
   }
-  std::unique_ptr<ServoActuator> plant(
-      new ServoActuator(std::move(*config), actuator, std::move(sensor_adr), m->opt.timestep));
+  const int loop_state = m->plugin_statenum[instance] -
+                         (config->loop.kind != LoopKind::kNone ? kControllerStateSize : 0);
+  std::unique_ptr<ServoActuator> plant(new ServoActuator(
+      std::move(*config), actuator, std::move(sensor_adr), m->opt.timestep, loop_state));
   const LineConfig& lc = plant->config_.lines;
   if (lc.layout != LineLayout::kNone) {
     const bool cc = lc.layout == LineLayout::kCloseCoupled;
@@ -329,9 +302,9 @@ std::unique_ptr<ServoActuator> ServoActuator::Create(const mjModel* m, int insta
       mju_warning("%s: %s", kPluginName, err.c_str());
       return nullptr;
     }
-    if (m->plugin_statenum[instance] != kLineStateOffset + supply.n + ret.n) {
+    if (plant->loop_state_ != kLineStateOffset + supply.n + ret.n) {
       mju_warning("%s: plugin state size %d does not match the line model (%d)", kPluginName,
-                  m->plugin_statenum[instance], kLineStateOffset + supply.n + ret.n);
+                  plant->loop_state_, kLineStateOffset + supply.n + ret.n);
       return nullptr;
     }
     const double h = m->opt.timestep / plant->config_.substeps;
@@ -368,8 +341,10 @@ ServoActuator::LinePlant ServoActuator::DiscretiseLines(const SideSystem& sys, d
 }
 
 ServoActuator::ServoActuator(Config config, int actuator, std::vector<int> sensor_adr,
-                             double timestep)
+                             double timestep, int loop_state)
     : config_(std::move(config)),
+      loop_(config_.loop),
+      loop_state_(loop_state),
       actuator_(actuator),
       sensor_adr_(std::move(sensor_adr)),
       timestep_(timestep) {
@@ -388,6 +363,7 @@ void ServoActuator::Reset(mjtNum* state) const {
   state[2] = -config_.valve_gain * config_.current_offset;     // spool at rest, zero current
   state[3] = 0;
   state[4] = 0;
+  if (config_.loop.kind != LoopKind::kNone) loop_.Reset(state + loop_state_);
   if (!lines) return;
   // lines at rest with the valve closed (Eq 3.15): every pressure equals its source's, the
   // accumulators charged slowly (isothermally) to it from their precharge
@@ -408,14 +384,37 @@ void ServoActuator::Reset(mjtNum* state) const {
   }
 }
 
-double ServoActuator::Current(const mjModel* m, const mjData* d, int* flags) const {
+double ServoActuator::Current(const mjModel* m, const mjData* d, mjtNum* s, int* flags) const {
   double i = d->ctrl[m->actuator_ctrladr[actuator_]];
   if (!std::isfinite(i)) {
     *flags |= kFaultNonFiniteCurrent;
     i = 0;
   }
+  if (config_.loop.kind != LoopKind::kNone) {
+    // the measurements at the step's start: positions and velocities of its forward pass,
+    // this step's acceleration, the states before Advance updates them
+    const int out = m->actuator_outadr[actuator_];
+    double a = 0;
+    const int adr = d->moment_rowadr[out];
+    for (int j = 0; j < d->moment_rownnz[out]; ++j) {
+      a += d->actuator_moment[adr + j] * d->qacc[d->moment_colind[adr + j]];
+    }
+    const double v = d->actuator_velocity[out];
+    const LoopMeasurement y{d->actuator_length[out], v, a, s[0], s[1], s[2], s[3],
+                            loop_.LoadRate(m, d, v)};
+    const double t = d->time - m->opt.timestep;  // Advance runs after the time update
+    double r[4];
+    loop_.Reference(d, t, r);
+    i = loop_.Step(t, y, r, i, config_.current_max, config_.current_offset, s + loop_state_);
+  }
   i = std::fmin(config_.current_max, std::fmax(-config_.current_max, i));
   return i - config_.current_offset;
+}
+
+double ServoActuator::AppliedCurrent(const mjModel* m, const mjData* d, const mjtNum* s) const {
+  if (config_.loop.kind != LoopKind::kNone) return s[loop_state_];
+  const double i = d->ctrl[m->actuator_ctrladr[actuator_]];
+  return std::isfinite(i) ? std::fmin(config_.current_max, std::fmax(-config_.current_max, i)) : 0.0;
 }
 
 double ServoActuator::EndStopForce(double x, double v) const {
@@ -543,7 +542,8 @@ void ServoActuator::ComputeSensors(const mjModel* m, mjData* d, int instance) co
   const Chambers& ch = config_.chambers;
   const double values[kSensorSize] = {
       s[0], s[1], s[2], s[3], ps, pr, q.q_b(), q.q_t(),
-      ch.area_b * s[0] - ch.area_t * s[1], config_.friction.Force(d->actuator_velocity[out])};
+      ch.area_b * s[0] - ch.area_t * s[1], config_.friction.Force(d->actuator_velocity[out]),
+      AppliedCurrent(m, d, s)};
   for (int adr : sensor_adr_) {
     std::memcpy(d->sensordata + adr, values, sizeof(values));
   }
@@ -555,7 +555,7 @@ void ServoActuator::Advance(const mjModel* m, mjData* d, int instance) const {
   const int out = m->actuator_outadr[actuator_];
 
   // valve current, held over the step; its steady spool position
-  const double x_ss = config_.valve_gain * Current(m, d, &flags);
+  const double x_ss = config_.valve_gain * Current(m, d, s, &flags);
 
   // piston velocity before (v0) and after (v1) MuJoCo's velocity update; over the step
   // the velocity is taken as linear in time and the position as its integral

@@ -19,10 +19,13 @@
 //   [10] V_tank  oil returned to the tank since reset [m^3]
 //   [11 ...]     modal states of the supply side, then of the return side
 //                (SECTION I modes, SECTION II modes if full, accumulator branch)
+// With controller = nlc, nlc_valve or pid_dp the inner loop's kControllerStateSize states
+// close the layout (inner_controller.h) and ctrl is a residual current added to the loop's.
 //
-// Sensor (<sensor><plugin instance=.../>), 10 values:
+// Sensor (<sensor><plugin instance=.../>), 11 values:
 //   p_b, p_t [Pa], x_v [m], v_v [m/s], p_S, p_R at the valve [Pa],
-//   q_b (into bottom), q_t (out of top) [m^3/s], F_p = A_b p_b - A_t p_t [N], F_f [N].
+//   q_b (into bottom), q_t (out of top) [m^3/s], F_p = A_b p_b - A_t p_t [N], F_f [N],
+//   i_v [A], the valve current (saturated; with an inner loop, the one of the last step).
 //
 // Config attributes are SI; see Config::FromModel for names, defaults and ranges.
 
@@ -38,6 +41,7 @@
 
 #include "chamber.h"
 #include "friction.h"
+#include "inner_controller.h"
 #include "line_modes.h"
 #include "servovalve.h"
 #include "source.h"
@@ -48,7 +52,7 @@ inline constexpr int kStateSize = 5;       // without lines
 inline constexpr int kLineStateOffset = 11;  // first modal line state
 inline constexpr int kMaxLineModes = 20;     // modes per hose section
 inline constexpr int kMaxSideStates = 2 * 2 * kMaxLineModes + 2;  // per supply/return side
-inline constexpr int kSensorSize = 10;
+inline constexpr int kSensorSize = 11;
 
 // Fault bits in plugin_state[4].
 inline constexpr int kFaultNonFiniteCurrent = 1;  // ctrl was NaN/inf: zero current applied
@@ -84,6 +88,7 @@ struct Config {
   double initial_load_pressure;  // p_L at reset [Pa]
   int substeps;             // pressure sub-steps per MuJoCo step
   LineConfig lines;
+  LoopConfig loop;          // the inner position loop, if any
 
   // Reads and validates the instance's attributes; on a bad value writes a message
   // naming the attribute and its allowed range to *error and returns nullopt.
@@ -104,10 +109,15 @@ class ServoActuator {
   void Advance(const mjModel* m, mjData* d, int instance) const;
 
  private:
-  ServoActuator(Config config, int actuator, std::vector<int> sensor_adr, double timestep);
+  ServoActuator(Config config, int actuator, std::vector<int> sensor_adr, double timestep,
+                int loop_state);
 
-  // Saturated valve current minus the offset, i_v - i_voff [A]; a non-finite ctrl is 0.
-  double Current(const mjModel* m, const mjData* d, int* flags) const;
+  // Saturated valve current minus the offset, i_v - i_voff [A], over the step that starts
+  // now; a non-finite ctrl is 0. With an inner loop, its sample (which updates its states
+  // in s) plus ctrl.
+  double Current(const mjModel* m, const mjData* d, mjtNum* s, int* flags) const;
+  // The valve current [A] the sensor reports: the inner loop's of the last step, or ctrl.
+  double AppliedCurrent(const mjModel* m, const mjData* d, const mjtNum* s) const;
   double EndStopForce(double x, double v) const;
   // Unknowns of one implicit step: chamber pressures and the valve-port pressures, with
   // the valve's supply draw q_s and return delivery q_r at the solution.
@@ -147,6 +157,8 @@ class ServoActuator {
   SpoolSteps DiscretiseSpoolSteps(double h) const;
 
   Config config_;
+  InnerLoop loop_;
+  int loop_state_;               // first state of the inner loop
   int actuator_;                 // actuator id
   std::vector<int> sensor_adr_;  // sensordata addresses of this instance's sensors
   double timestep_;              // timestep the spool discretisation was built for

@@ -1,0 +1,193 @@
+#include "inner_controller.h"
+
+#include <cmath>
+#include <string>
+
+#include <mujoco/mujoco.h>
+
+namespace roadsim::hydraulics {
+namespace {
+
+double SignedRoot(double dp) { return dp >= 0 ? std::sqrt(dp) : -std::sqrt(-dp); }
+
+}  // namespace
+
+LoopConfig LoopConfig::FromModel(const mjModel* m, int instance, const NominalModel& plant,
+                                 AttributeReader* r) {
+  LoopConfig c;
+  const char* kind = mj_getPluginConfig(m, instance, "controller");
+  const std::string name = (kind && kind[0]) ? kind : "none";
+  r->Check(name == "none" || name == "nlc" || name == "nlc_valve" || name == "pid_dp",
+           "attribute 'controller' = '" + name +
+               "' is not one of the allowed values 'none', 'nlc', 'nlc_valve', 'pid_dp'");
+  if (name == "nlc") c.kind = LoopKind::kNLC;
+  if (name == "nlc_valve") c.kind = LoopKind::kNLCValve;
+  if (name == "pid_dp") c.kind = LoopKind::kPIDDeltaP;
+  if (c.kind == LoopKind::kNone) return c;
+
+  c.rate = r->Read("controller_rate", "Hz", 0, true, 1.0 / m->opt.timestep);
+  const bool nlc = c.kind != LoopKind::kPIDDeltaP;
+  const std::vector<double> gains =
+      r->ReadList("controller_gains", nlc ? "1/s^3 1/s^2 1/s" : "A/m A/(m s) A s/m A/Pa",
+                  nlc ? 3 : 4, true);
+  for (size_t k = 0; k < gains.size(); ++k) c.gains[k] = gains[k];
+  if (nlc && gains.size() == 3) {
+    // Routh-Hurwitz for s^3 + k3 s^2 + k2 s + k1 (Eq 4.33)
+    r->Check(gains[0] > 0 && gains[1] > 0 && gains[2] > 0 && gains[2] * gains[1] > gains[0],
+             "attribute 'controller_gains' (k1 k2 k3) must be positive with k3 k2 > k1 "
+             "(poles of Eq 4.33 in the left half-plane)");
+  }
+  if (!nlc && gains.size() == 4) {
+    r->Check(gains[0] > 0 && gains[1] >= 0 && gains[2] >= 0 && gains[3] >= 0,
+             "attribute 'controller_gains' (K_p K_I K_D K_dp) needs K_p > 0 and the others >= 0");
+  }
+  if (nlc) {
+    c.mass = r->Read("controller_mass", "kg", 0, true);
+    c.g_floor = r->Read("controller_g_floor", "-", 0, true, 1e-3);
+    r->Check(c.g_floor < 1, "attribute 'controller_g_floor' must lie in (0, 1)");
+    r->Check(plant.friction.smoothing > 0,
+             "the NLC's friction estimate needs a differentiable law: 'friction_smoothing' > 0");
+  }
+  if (c.kind == LoopKind::kNLCValve) {
+    c.spool_bandwidth = r->Read("controller_spool_bandwidth", "rad/s", 0, true);
+    r->Check(plant.valve_omega > 0,
+             "controller 'nlc_valve' needs valve_model = 'second_order' (a spool to invert)");
+  }
+  const double ref = r->Read("controller_reference", "-", 0, false);
+  r->Check(ref == std::floor(ref) && ref + kReferenceSize <= m->nuserdata,
+           "attribute 'controller_reference' must be an integer userdata address with 5 "
+           "entries (t_ref, x_d, x_d', x_d'', x_d''') inside nuserdata = " +
+               std::to_string(m->nuserdata));
+  c.reference = static_cast<int>(ref);
+  const char* site = mj_getPluginConfig(m, instance, "controller_load_site");
+  if (site && site[0]) {
+    c.load_site = mj_name2id(m, mjOBJ_SITE, site);
+    r->Check(c.load_site >= 0,
+             std::string("attribute 'controller_load_site' = '") + site + "' names no site");
+  }
+  c.load_stiffness = r->Read("controller_load_stiffness", "N/m", 0, false, 0.0);
+
+  NominalModel& n = c.nominal;
+  n = plant;
+  n.bulk_modulus = r->Read("nominal_bulk_modulus", "Pa", 0, true, plant.bulk_modulus);
+  n.cv = r->Read("nominal_flow_coefficient", "m^3/(s A sqrt(Pa))", 0, true, plant.cv);
+  n.leak_internal = r->Read("nominal_leakage_internal", "m^3/(s Pa)", 0, false, plant.leak_internal);
+  n.supply_pressure = r->Read("nominal_supply_pressure", "Pa", 0, true, plant.supply_pressure);
+  n.return_pressure = r->Read("nominal_return_pressure", "Pa", 0, false, plant.return_pressure);
+  r->Check(n.supply_pressure > n.return_pressure,
+           "attribute 'nominal_supply_pressure' must exceed 'nominal_return_pressure'");
+  n.friction_scale = r->Read("nominal_friction_scale", "-", 0, false, 1.0);
+  return c;
+}
+
+InnerLoop::InnerLoop(const LoopConfig& config) : config_(config), period_(1.0 / config.rate) {
+  // the guard of Sec. 4.1.4.1: g_F at mid-stroke with zero load (p_b = p_t = (p_S + p_R)/2)
+  const double mid = 0.5 * (config_.nominal.supply_pressure + config_.nominal.return_pressure);
+  LoopMeasurement y{0, 0, 0, mid, mid, 0, 0, 0};
+  double f, g;
+  g_min_ = 0;
+  ForceRates(y, 1.0, &f, &g);
+  g_min_ = config_.g_floor * g;
+}
+
+void InnerLoop::Reset(mjtNum* state) const {
+  for (int k = 0; k < kControllerStateSize; ++k) state[k] = 0;
+}
+
+void InnerLoop::Reference(const mjData* d, double t, double r[4]) const {
+  const mjtNum* u = d->userdata + config_.reference;
+  const double tau = t - u[0];
+  r[0] = u[1] + tau * (u[2] + tau * (0.5 * u[3] + tau * u[4] / 6.0));
+  r[1] = u[2] + tau * (u[3] + 0.5 * tau * u[4]);
+  r[2] = u[3] + tau * u[4];
+  r[3] = u[4];
+}
+
+double InnerLoop::LoadRate(const mjModel* m, const mjData* d, double v) const {
+  if (config_.load_site < 0) return 0;
+  mjtNum vel[6];
+  mj_objectVelocity(m, d, mjOBJ_SITE, config_.load_site, vel, 0);
+  return config_.load_stiffness * (v - vel[5]);
+}
+
+void InnerLoop::ForceRates(const LoopMeasurement& y, double sign, double* f, double* g) const {
+  const NominalModel& n = config_.nominal;
+  const double v_b = n.volume_b + n.area_b * y.x, v_t = n.volume_t - n.area_t * y.x;
+  const double beta = n.bulk_modulus, a_b = n.area_b, a_t = n.area_t;
+  // Eq 4.7
+  *f = -y.v * beta * (a_b * a_b / v_b + a_t * a_t / v_t) +
+       a_b * beta * n.leak_internal * (y.p_t - y.p_b) / v_b +
+       a_t * beta * n.leak_internal * (y.p_t - y.p_b) / v_t;
+  // Eq 4.8, the branch of the current's sign
+  const double ps = n.supply_pressure, pr = n.return_pressure;
+  const double gb = a_b * beta * n.cv / v_b, gt = a_t * beta * n.cv / v_t;
+  const double value = sign >= 0 ? gb * SignedRoot(ps - y.p_b) + gt * SignedRoot(y.p_t - pr)
+                                 : gb * SignedRoot(y.p_b - pr) + gt * SignedRoot(ps - y.p_t);
+  *g = std::fmax(value, g_min_);
+}
+
+double InnerLoop::FrictionSlope(double v) const {
+  // central difference of the smooth law, as controllers/friction_estimate.py
+  const double dv = 1e-7;
+  const Friction& fr = config_.nominal.friction;
+  return config_.nominal.friction_scale * (fr.Force(v + dv) - fr.Force(v - dv)) / (2 * dv);
+}
+
+double InnerLoop::NLC(const LoopMeasurement& y, const double r[4], double sign) const {
+  const double e = y.x - r[0], de = y.v - r[1], dde = y.a - r[2];
+  double f, g;
+  ForceRates(y, sign, &f, &g);
+  const double* k = config_.gains;
+  const double command = r[3] - k[2] * dde - k[1] * de - k[0] * e;  // Eq 4.33-4.34
+  const double mass = config_.mass;
+  return mass / g * (command - (f - FrictionSlope(y.v) * y.a - y.load_rate) / mass);  // Eq 4.37
+}
+
+double InnerLoop::Law(const LoopMeasurement& y, const double r[4], mjtNum* state) const {
+  const bool first = state[3] == 0;
+  switch (config_.kind) {
+    case LoopKind::kNLC:
+      return NLC(y, r, first || state[4] >= 0 ? 1.0 : -1.0);
+    case LoopKind::kNLCValve: {
+      const NominalModel& n = config_.nominal;
+      // the g_F branch follows the static-valve demand x_v*
+      const double target = n.valve_gain * NLC(y, r, first || state[6] >= 0 ? 1.0 : -1.0);
+      const double d1 = first ? 0.0 : (target - state[6]) / period_;
+      state[6] = target;
+      const double c0 = config_.spool_bandwidth * config_.spool_bandwidth;
+      const double c1 = 2 * config_.spool_bandwidth;
+      const double accel = -c1 * (y.v_v - d1) - c0 * (y.x_v - target);
+      const double w = n.valve_omega;
+      return (y.x_v + 2 * n.valve_damping / w * y.v_v + accel / (w * w)) / n.valve_gain;
+    }
+    case LoopKind::kPIDDeltaP: {
+      const double e = r[0] - y.x, de = r[1] - y.v;
+      state[5] += e * period_;
+      const double* k = config_.gains;
+      return k[0] * e + k[1] * state[5] + k[2] * de - k[3] * (y.p_b - y.p_t);  // Eq D.19
+    }
+    case LoopKind::kNone:
+      break;
+  }
+  return 0;
+}
+
+double InnerLoop::Step(double t, const LoopMeasurement& y, const double r[4], double residual,
+                       double current_max, double current_offset, mjtNum* state) const {
+  const double samples = state[3];
+  const bool due = samples == 0 || t >= state[2] + samples * period_ - 1e-6 * period_;
+  auto clip = [&](double i) { return std::fmin(current_max, std::fmax(-current_max, i)); };
+  if (due) {
+    const double i_bar = Law(y, r, state);
+    state[1] = clip(i_bar + current_offset);
+    if (samples == 0) state[2] = t;
+    // the next grid point after t (a late step does not bunch samples up)
+    state[3] = std::floor((t - state[2]) / period_ + 1e-6) + 1;
+  }
+  const double applied = clip(state[1] + residual);
+  if (due) state[4] = applied - current_offset;
+  state[0] = applied;
+  return applied;
+}
+
+}  // namespace roadsim::hydraulics
