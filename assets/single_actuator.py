@@ -32,6 +32,8 @@ class SingleActuatorRig:
         piston and frame (Sec. 4.2.1.2.2: 950e3, 500); 0 for the free piston.
       gravity: g [m/s^2].
       timestep: MuJoCo timestep [s].
+      controller: a Python controller (NLCPosition, ValveAwareNLC, PIDDeltaP) the plugin
+        runs natively; ctrl is then a residual current.
     """
 
     params: ServoActuatorParams = field(default_factory=lambda: TEST_ACTUATOR)
@@ -40,6 +42,7 @@ class SingleActuatorRig:
     specimen_damping: float = 0.0
     gravity: float = 9.81
     timestep: float = 1e-4
+    controller: object = None  # a controller run natively (roadsim.controllers.native), or None
 
     def mechanics_spec(self) -> mujoco.MjSpec:
         """The rig's mechanics (frame, piston, specimen) as an ``MjSpec``, without actuator."""
@@ -53,9 +56,17 @@ class SingleActuatorRig:
         return spec
 
     def spec(self) -> mujoco.MjSpec:
-        """The rig as an editable ``MjSpec`` with the servo-actuator plugin attached."""
+        """The rig as an editable ``MjSpec`` with the servo-actuator plugin attached (running
+        ``controller`` natively, its reference at userdata[0:5], if one is given)."""
         spec = self.mechanics_spec()
-        attach_servo_actuator(spec, "piston", self.params, ACTUATOR)
+        loop = None
+        if self.controller is not None:
+            from roadsim.controllers import native
+
+            spec.nuserdata = native.REFERENCE_SIZE
+            loop = native.loop_config(self.controller, self.params, reference_address=0,
+                                      load_stiffness=self.specimen_stiffness)
+        attach_servo_actuator(spec, "piston", self.params, ACTUATOR, loop)
         return spec
 
     def model(self) -> mujoco.MjModel:

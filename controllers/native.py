@@ -9,9 +9,9 @@ loop: the speed a 500 m road run and RL need. The Python controller stays the re
 
 The native law takes the chamber form of f_F, g_F (Eq 4.7-4.8) with the nonlinear friction
 estimate, the nominal p_S, p_R (not measured ones), and the plant's areas, volumes, friction
-law and spool model; the controller's own beta_e, C_v, C_L, p_S and p_R are written as the
-``nominal_*`` attributes, so a controller built on other parameters than the plant's
-reproduces a model mismatch.
+law (up to a scale) and spool model; the controller's own beta_e, C_v, C_L, p_S, p_R and
+friction scale are written as the ``nominal_*`` attributes, so a controller built on other
+parameters than the plant's reproduces a model mismatch (hydraulics/uncertainty.py).
 """
 
 from __future__ import annotations
@@ -20,6 +20,7 @@ import numpy as np
 
 from roadsim.controllers.linear import PIDDeltaP
 from roadsim.controllers.nlc import NLCPosition, ValveAwareNLC
+from roadsim.hydraulics.uncertainty import friction_ratio
 
 KINDS = {ValveAwareNLC: "nlc_valve", NLCPosition: "nlc", PIDDeltaP: "pid_dp"}
 REFERENCE_SIZE = 5
@@ -41,7 +42,7 @@ def loop_config(controller, plant, *, reference_address: int, load_site: str | N
     load-force rate k_L (v_p - v_z) of a spring ``load_stiffness`` [N/m] to ``load_site``."""
     kind = kind_of(controller)
     nominal = controller.params
-    for name in ("area_bottom", "area_top", "volume_bottom", "volume_top", "friction"):
+    for name in ("area_bottom", "area_top", "volume_bottom", "volume_top"):
         if getattr(nominal, name) != getattr(plant, name):
             raise ValueError(f"the native loop takes {name} from the plant; the controller's differs")
     if nominal.valve.gain != plant.valve.gain or controller.current_max != plant.valve.current_max:
@@ -52,7 +53,8 @@ def loop_config(controller, plant, *, reference_address: int, load_site: str | N
              "nominal_flow_coefficient": float(np.mean(nominal.valve.cv)),
              "nominal_leakage_internal": nominal.leakage_internal,
              "nominal_supply_pressure": nominal.supply_pressure,
-             "nominal_return_pressure": nominal.return_pressure}
+             "nominal_return_pressure": nominal.return_pressure,
+             "nominal_friction_scale": friction_ratio(nominal.friction, plant.friction)}
     if load_site is not None:
         attrs["controller_load_site"] = load_site
     if kind == "pid_dp":
@@ -61,7 +63,7 @@ def loop_config(controller, plant, *, reference_address: int, load_site: str | N
     else:
         if controller.form != "chamber" or controller.use_measured_supply:
             raise ValueError("the native NLC uses the chamber form with nominal p_S, p_R")
-        if controller.friction.kind != "nonlinear" or controller.friction.gamma != plant.friction.smoothing:
+        if controller.friction.kind != "nonlinear" or controller.friction.gamma != nominal.friction.smoothing:
             raise ValueError("the native NLC uses the nonlinear friction estimate with the plant's smoothing")
         attrs["controller_gains"] = " ".join(repr(float(k)) for k in controller.k)
         attrs["controller_mass"] = controller.mass

@@ -104,7 +104,7 @@ void InnerLoop::Reference(const mjData* d, double t, double r[4]) const {
 }
 
 double InnerLoop::LoadRate(const mjModel* m, const mjData* d, double v) const {
-  if (config_.load_site < 0) return 0;
+  if (config_.load_site < 0) return config_.load_stiffness * v;  // a spring to the ground
   mjtNum vel[6];
   mj_objectVelocity(m, d, mjOBJ_SITE, config_.load_site, vel, 0);
   return config_.load_stiffness * (v - vel[5]);

@@ -24,7 +24,8 @@
 //   between updates the reference is the cubic x_d(t_ref + tau) = sum x_d^(k) tau^k / k!.
 // Measurements: piston position, velocity and acceleration (this step's qacc), chamber
 // pressures and spool states, and the load-force rate dF_L/dt = k_L (v_p - v_z,site) of a
-// spring of stiffness controller_load_stiffness to controller_load_site (a tire, Eq 5.2).
+// spring of stiffness controller_load_stiffness to controller_load_site (a tire, Eq 5.2;
+// without a site, to the ground: k_L v_p).
 //
 // Plugin state of the loop (after the actuator's own states, see servo_actuator.h):
 //   [0] applied valve current over the last step [A]
@@ -82,7 +83,7 @@ struct LoopConfig {
   double g_floor = 1e-3;       // |g_F| guard, fraction of the mid-stroke value (nlc)
   double spool_bandwidth = 0;  // w_s [rad/s] (nlc_valve)
   int reference = -1;          // userdata address of the reference block
-  int load_site = -1;          // site id, or -1: dF_L/dt = 0
+  int load_site = -1;          // site id, or -1: the spring ends at the ground
   double load_stiffness = 0;   // k_L [N/m]
   NominalModel nominal;
 

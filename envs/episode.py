@@ -1,0 +1,90 @@
+"""One episode's road: which profile, at what speed, and the posts' references on the
+agent's time grid (with the preview the observation shows).
+
+``road`` is ``"default"`` (the bundled IRI-170 road), a profile file (CSV or ERD,
+``road_profile.load``), or ``"iso8608:<classes>"`` with classes a letter (``"iso8608:C"``)
+or a range (``"iso8608:B-D"``), one class drawn per episode, synthesized with a seed drawn
+from the episode's generator. ``speed_mph`` is a number or a (low, high) range drawn per
+episode. References are the wheel-base elevations relative to the start (rear wheels one
+wheelbase behind), with three time derivatives (``road_profile.WheelInputs``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+
+from roadsim.envs import iso8608
+from roadsim.envs.road_profile import RoadProfile, WheelInputs, load
+
+MPH = 0.44704  # m/s
+_SPACING = 0.05  # m, synthesized roads
+_TRACK_WIDTH = 2.1  # m, left/right coherence of synthesized roads
+
+
+def parse_road(road: str) -> tuple[str, ...] | str:
+    """Validates ``road``; returns the ISO classes, or the road itself."""
+    if not isinstance(road, str) or not road:
+        raise ValueError(f"road = {road!r}; allowed: 'default', a profile path, 'iso8608:<A-H or range>'")
+    if road.startswith("iso8608:"):
+        spec = road.split(":", 1)[1].upper()
+        letters = "ABCDEFGH"
+        if len(spec) == 1 and spec in letters:
+            return (spec,)
+        if len(spec) == 3 and spec[1] == "-" and spec[0] in letters and spec[2] in letters and spec[0] <= spec[2]:
+            return tuple(letters[letters.index(spec[0]):letters.index(spec[2]) + 1])
+        raise ValueError(f"road = {road!r}: ISO 8608 classes must be a letter A-H or a range like B-D")
+    return road
+
+
+def parse_speed(speed_mph) -> tuple[float, float]:
+    lo, hi = (speed_mph, speed_mph) if np.isscalar(speed_mph) else tuple(speed_mph)
+    lo, hi = float(lo), float(hi)
+    if not (np.isfinite(lo) and np.isfinite(hi) and 0 < lo <= hi <= 150):
+        raise ValueError(f"speed_mph = {speed_mph!r}; allowed: a number or (low, high) in (0, 150] mph")
+    return lo, hi
+
+
+@lru_cache(maxsize=8)
+def _file_profile(road: str) -> RoadProfile:
+    return load(road)
+
+
+@dataclass
+class Episode:
+    """The references of one episode on the agent grid t_k = k * period."""
+
+    road_name: str
+    speed: float  # m/s
+    period: float  # agent step [s]
+    steps: int  # agent steps until truncation
+    reference: np.ndarray  # (steps + preview + 1, 4 derivatives, n posts)
+
+    @classmethod
+    def draw(cls, rng: np.random.Generator, road, speed_range, *, period: float, wheelbase: float,
+             wheels: tuple[int, ...], preview: int, episode_length: float | None) -> "Episode":
+        classes = parse_road(road)
+        speed = float(rng.uniform(*speed_range)) if speed_range[0] != speed_range[1] else speed_range[0]
+        speed *= MPH
+        if isinstance(classes, tuple):
+            road_class = classes[int(rng.integers(len(classes)))]
+            seed = int(rng.integers(2**31))
+            duration = 20.0 if episode_length is None else episode_length
+            length = wheelbase + speed * (duration + (preview + 2) * period) + 5.0
+            x, left, right = iso8608.synthesize(length, _SPACING, iso8608.class_psd(road_class), seed=seed,
+                                                track_width=_TRACK_WIDTH, harmonics=800)
+            profile = RoadProfile(x, left, right, name=f"iso8608_{road_class}_{seed}")
+        else:
+            profile = _file_profile(classes)
+        inputs = WheelInputs(profile, speed, wheelbase)
+        available = inputs.duration - (preview + 1) * period
+        duration = available if episode_length is None else min(episode_length, available)
+        steps = int(np.floor(duration / period + 1e-9))
+        if steps < 1:
+            raise ValueError(f"road {profile.name!r} is too short for one agent step at {speed / MPH:g} mph")
+        t = np.arange(steps + preview + 1) * period
+        z = inputs(t)  # (4 derivatives, 4 wheels, n)
+        z[0] -= inputs(np.zeros(1))[0]
+        return cls(profile.name, speed, period, steps, np.ascontiguousarray(z[:, list(wheels)].transpose(2, 0, 1)))
