@@ -1,12 +1,32 @@
 """roadsim: an electrohydraulic four-post road simulator in MuJoCo.
 
 Subpackages: ``roadsim.hydraulics`` (the servo-actuator plugin, its NumPy reference and
-accessor), ``roadsim.assets`` (MJCF mechanics and model builders), ``roadsim.benchmarks``.
+accessor), ``roadsim.assets`` (MJCF mechanics and model builders), ``roadsim.controllers``,
+``roadsim.envs`` (roads, the Ch. 5 evaluation, Gymnasium environments), ``roadsim.train``,
+``roadsim.benchmarks``.
+
+Importing roadsim registers the Gymnasium environments ``roadsim/FourPost-v0`` and
+``roadsim/SingleActuator-v0`` (Gymnasium 1.x has no entry-point discovery).
 """
 
 from roadsim.assets import load_model
 from roadsim.hydraulics.plugin import PluginLoadError, load_plugin
 
 __version__ = "0.1.0"
+
+
+def _register_envs() -> None:
+    import gymnasium
+
+    for name, entry in (("FourPost-v0", "four_post"), ("SingleActuator-v0", "single_actuator")):
+        env_id = f"roadsim/{name}"
+        if env_id not in gymnasium.registry:
+            cls = "FourPostEnv" if entry == "four_post" else "SingleActuatorEnv"
+            gymnasium.register(id=env_id, entry_point=f"roadsim.envs.rig_env:{cls}",
+                               vector_entry_point=f"roadsim.envs.vector:{entry}",
+                               disable_env_checker=False)
+
+
+_register_envs()
 
 __all__ = ["load_model", "load_plugin", "PluginLoadError", "__version__"]

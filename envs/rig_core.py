@@ -296,8 +296,10 @@ class RigCore:
         self.backend.forward(rows)
 
     def _reference(self, rows, offset=0):
-        """x_d and its derivatives of each row at agent step k + offset, (rows, 4, n)."""
-        return np.stack([self.episodes[r].reference[self.k[r] + offset] for r in rows])
+        """x_d and its derivatives of each row at agent step k + offset, (rows, 4, n); a row
+        stepped past its end (a vector env's discarded step) holds the last entry."""
+        return np.stack([self.episodes[r].reference[min(self.k[r] + offset, len(self.episodes[r].reference) - 1)]
+                         for r in rows])
 
     def _write_references(self, rows):
         if self.cfg.controller == "none" or len(rows) == 0:
@@ -307,7 +309,7 @@ class RigCore:
 
     def apply(self, actions) -> None:
         """Validates (n, n_posts) actions in [-1, 1] and writes them as currents."""
-        a = np.asarray(actions, dtype=float)
+        a = np.array(actions, dtype=float)  # a copy: the caller's array is never aliased
         if a.size != self.n * self.cfg.n_posts:
             raise ValueError(f"action of shape {a.shape}; allowed: {self.cfg.n_posts} values per simulation")
         a = a.reshape(self.n, self.cfg.n_posts)

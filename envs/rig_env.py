@@ -49,6 +49,7 @@ Argument                  Default                Meaning
                                                  ``{"bulk_modulus": -0.5}`` (model mismatch)
 ``stroke_margin``         0.0                    terminate this fraction short of the stroke end
 ``render_mode``           None                   ``"rgb_array"`` (offscreen) or ``"human"``
+                                                 (viewer; offered where a display exists)
 ``width``, ``height``     640, 360               image size of ``rgb_array``
 ========================  =====================  =============================================
 
@@ -83,6 +84,8 @@ running metrics: ``time``, ``euclidean_position_error_mm`` per actuator (Eq 5.15
 
 from __future__ import annotations
 
+import os
+
 import gymnasium as gym
 import mujoco
 import numpy as np
@@ -90,15 +93,22 @@ import numpy as np
 from roadsim.envs.rig_core import RigCore, RigEnvConfig, SingleBackend
 
 
+def _has_display() -> bool:
+    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+
+
 class RigEnv(gym.Env):
     """A rig with inner position loops and a residual agent; see the module docstring."""
 
-    metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 50}
+    # "human" (the MuJoCo viewer) only where a display exists; rgb_array renders offscreen
+    # (headless: MUJOCO_GL=egl or osmesa)
+    metadata = {"render_modes": ["rgb_array"] + (["human"] if _has_display() else []), "render_fps": 50}
 
     def __init__(self, rig: str = "four_post", *, render_mode: str | None = None, width: int = 640,
                  height: int = 360, **kwargs):
         if render_mode not in (None, *self.metadata["render_modes"]):
-            raise ValueError(f"render_mode = {render_mode!r}; allowed: None, 'rgb_array', 'human'")
+            raise ValueError(f"render_mode = {render_mode!r}; allowed: None, "
+                             + ", ".join(repr(m) for m in self.metadata["render_modes"]))
         self.config = RigEnvConfig(rig=rig, **kwargs)
         self.core = RigCore(self.config, SingleBackend, 1)
         n, size = self.config.n_posts, self.config.observation_size

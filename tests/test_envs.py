@@ -1,0 +1,128 @@
+"""The Gymnasium environments: registration, the env checker, spaces and errors,
+determinism, the batched vector env against single envs, and physical termination."""
+
+import subprocess
+import sys
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import roadsim  # noqa: F401  (registers the environments)
+from roadsim.envs.rig_env import FourPostEnv, SingleActuatorEnv
+
+SHORT = dict(episode_length=0.1)
+
+
+@pytest.mark.parametrize("form", ["import roadsim, gymnasium; gymnasium.make('roadsim/FourPost-v0')",
+                                  "import gymnasium; gymnasium.make('roadsim:roadsim/SingleActuator-v0')"])
+def test_envs_are_made_in_a_fresh_interpreter(form):
+    subprocess.run([sys.executable, "-c", form], check=True, timeout=120)
+
+
+@pytest.mark.parametrize("env_id", ["roadsim/FourPost-v0", "roadsim/SingleActuator-v0"])
+def test_gymnasium_env_checker_passes(env_id):
+    check_env(gym.make(env_id, **SHORT).unwrapped, skip_render_check=False)
+
+
+@pytest.mark.parametrize("action, message", [([np.nan, 0, 0, 0], "non-finite"), ([0, 1.5, 0, 0], "outside"),
+                                             ([0, 0], "shape")])
+def test_bad_actions_are_refused_clearly(action, message):
+    env = FourPostEnv(**SHORT)
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match=message):
+        env.step(np.array(action, dtype=float))
+
+
+def test_bad_constructor_arguments_name_the_parameter():
+    with pytest.raises(ValueError, match="controller = 'lqr'"):
+        FourPostEnv(controller="lqr")
+    with pytest.raises(ValueError, match="agent_rate_hz"):
+        FourPostEnv(agent_rate_hz=333.0)
+    with pytest.raises(ValueError, match="road"):
+        FourPostEnv(road="iso8608:Z")
+    with pytest.raises(ValueError, match="randomize"):
+        FourPostEnv(randomize={"mass": 0.1})
+
+
+def _rollout(env, seed, steps, rng_seed=1):
+    actions = np.random.default_rng(rng_seed).uniform(-1, 1, (steps,) + env.action_space.shape)
+    out = [env.reset(seed=seed)[0]]
+    for a in actions:
+        obs, reward, term, trunc, _ = env.step(a)
+        out.append(np.append(obs, reward))
+        if term or trunc:
+            break
+    return np.concatenate(out)
+
+
+def test_seeded_resets_reproduce_bit_for_bit():
+    kw = dict(road="iso8608:B-D", speed_mph=(20, 60), episode_length=0.1, observation_noise=0.01,
+              randomize={"bulk_modulus": 0.4, "friction": 1.0})
+    a, b = FourPostEnv(**kw), FourPostEnv(**kw)
+    first = _rollout(a, 11, 40)
+    assert np.array_equal(first, _rollout(b, 11, 40))
+    assert np.array_equal(first, _rollout(a, 11, 40))  # the same env, again
+    assert not np.array_equal(first, _rollout(a, 12, 40))
+
+
+def test_sixteen_vectorized_simulations_equal_sixteen_single_envs_bit_for_bit():
+    n, steps = 16, 70
+    kw = dict(road="iso8608:B-D", speed_mph=(20, 60), episode_length=0.05, controller="pid_dp")
+    venv = gym.make_vec("roadsim/FourPost-v0", num_envs=n, **kw)
+    actions = np.random.default_rng(3).uniform(-1, 1, (steps, n, 4))
+    obs0, _ = venv.reset(seed=100)
+    vec = [(obs0, np.zeros(n))]
+    for a in actions:
+        obs, reward, *_ = venv.step(a)
+        vec.append((obs, reward))
+    for i in range(n):
+        env = FourPostEnv(**kw)
+        obs, _ = env.reset(seed=100 + i)
+        assert np.array_equal(obs, vec[0][0][i])
+        pending = False
+        for k, a in enumerate(actions):
+            if pending:  # NEXT_STEP autoreset, as the vector env does
+                (obs, _), reward, pending = env.reset(), 0.0, False
+            else:
+                obs, reward, term, trunc, _ = env.step(a[i])
+                pending = term or trunc
+            assert np.array_equal(obs, vec[k + 1][0][i]) and reward == vec[k + 1][1][i], (i, k)
+
+
+def test_full_current_drives_the_piston_into_the_stroke_end():
+    env = SingleActuatorEnv(controller="none", episode_length=2.0)
+    env.reset(seed=0)
+    for _ in range(1000):
+        _, _, term, trunc, info = env.step(np.ones(1))
+        if term:
+            break
+    assert term and info["termination_reason"] == "stroke"
+    # the piston moved at the valve's no-load velocity order, not instantly: >= 10 ms
+    assert info["time"] > 0.01
+
+
+def test_zero_residual_reproduces_the_native_road_run():
+    from roadsim.envs.road_evaluation import rig_for, run_on_rig
+    from roadsim.envs.road_profile import WheelInputs, load
+    from roadsim.assets.vehicles import TRANSIT_BUS
+
+    env = FourPostEnv(agent_rate_hz=5000.0, episode_length=0.2)
+    env.reset(seed=0)
+    x_env = [env.core.physics.plate_positions()[0]]
+    for _ in range(999):
+        env.step(np.zeros(4))
+        x_env.append(env.core.physics.plate_positions()[0])
+    inputs = WheelInputs(load("default"), 35 * 0.44704, TRANSIT_BUS.wheelbase)
+    _, x_rig, _, _ = run_on_rig(rig_for("nlc"), inputs, 999)
+    np.testing.assert_array_equal(np.array(x_env[1:]), x_rig)
+    assert np.ptp(x_rig) > 1e-4  # the plates followed the road
+
+
+def test_rgb_array_rendering_gives_an_image():
+    env = FourPostEnv(render_mode="rgb_array", width=160, height=90, **SHORT)
+    env.reset(seed=0)
+    image = env.render()
+    assert image.shape == (90, 160, 3) and image.dtype == np.uint8 and image.std() > 0
+    env.close()
