@@ -189,25 +189,104 @@ def _road_info(args) -> int:
     return 0
 
 
-def _road(args) -> int:
-    from roadsim.envs import road_evaluation
-
-    result = road_evaluation.evaluate(args.controller, args.speed_mph, road=args.road,
-                                      progress=not args.quiet)
-    if args.plot_dir:
-        road_evaluation.plot(result, args.plot_dir)
+def _print_road(result) -> None:
     thesis = result["thesis_euclidean_position_error_mm"]
-    print(f"{args.controller} at {args.speed_mph:g} mph over {result['duration_s']:.1f} s "
-          f"(real-time factor {result['realtime_factor']:.2f})")
+    print(f"{result['controller']} at {result['speed_mph']:g} mph, spool {result['spool_frequency_hz']:g} Hz, "
+          f"over {result['duration_s']:.1f} s (real-time factor {result['realtime_factor']:.1f})")
     print(f"{'post':>5s} {'Euclidean error [mm]':>21s} {'thesis [mm]':>12s}")
     for wheel, value in result["euclidean_position_error_mm"].items():
         ref = thesis[wheel]
         print(f"{wheel:>5s} {value:21.4f} {('%.3f' % ref) if ref is not None else '-':>12s}")
-    print(f"{'rms accel [g]':>16s} {'rig':>8s} {'road':>8s}")
+    print(f"{'rms accel [g]':>16s} {'rig':>8s} {'road':>8s} {'thesis rig':>11s} {'thesis road':>12s}")
     for key, value in result["rms_accel_g"].items():
-        print(f"{key:>16s} {value:8.4f} {result['rms_accel_on_road_g'][key]:8.4f}")
-    print(f"sprung-mass PSD Euclidean error {result['psd_euclidean_error']:.3e} (m/s^2)^2/Hz")
-    _write({k: v for k, v in result.items() if not k.startswith("_")}, args.json)
+        t_rig, t_road = result["thesis_rms_accel_g"][key], result["thesis_rms_accel_on_road_g"][key]
+        print(f"{key:>16s} {value:8.4f} {result['rms_accel_on_road_g'][key]:8.4f} "
+              f"{('%.4f' % t_rig) if t_rig is not None else '-':>11s} {('%.4f' % t_road) if t_road is not None else '-':>12s}")
+    t_psd = result["thesis_psd_euclidean_error"]
+    print(f"sprung-mass PSD Euclidean error {result['psd_euclidean_error'] * 1e6:.4f} x 1e-6 g^2/Hz"
+          f" (thesis {('%.4f' % (t_psd * 1e6)) if t_psd else '-'})")
+
+
+def _road(args) -> int:
+    from roadsim.envs import road_evaluation, video
+
+    stride = video.frame_stride(2e-4) if args.video else None
+    result = road_evaluation.evaluate(args.controller, args.speed_mph, road=args.road, progress=not args.quiet,
+                                      spool_frequency=args.spool_frequency, state_every=stride)
+    if args.plot_dir:
+        road_evaluation.plot(result, args.plot_dir)
+    _print_road(result)
+    if args.video:
+        frames = video.write(result, args.video, seconds=args.video_seconds, progress=not args.quiet)
+        print(f"wrote {args.video} ({frames} frames)")
+    _write(road_evaluation._public(result), args.json)
+    return 0
+
+
+def _tables(args) -> int:
+    from roadsim.envs import road_evaluation
+
+    result = road_evaluation.tables(args.speeds, road=args.road, progress=not args.quiet, plot_dir=args.plot_dir)
+    runs = result["runs"]
+    print("Table 5-1: Euclidean position error [mm] (ours / thesis)")
+    print(f"{'mph':>4s} {'controller':>10s} " + " ".join(f"{w:>15s}" for w in ("FL", "FR", "RR", "RL")))
+    for name, r in runs.items():
+        thesis = r["thesis_euclidean_position_error_mm"]
+        cells = [f"{r['euclidean_position_error_mm'][w]:7.4f}/{('%.3f' % thesis[w]) if thesis[w] is not None else '  -  ':>7s}"
+                 for w in ("FL", "FR", "RR", "RL")]
+        print(f"{r['speed_mph']:4g} {r['controller']:>10s} " + " ".join(f"{c:>15s}" for c in cells))
+    print("Table 5-2: rms accelerations [g] (ours / thesis), rig and road")
+    for name, r in runs.items():
+        row = []
+        for k in ("sprung", "front_unsprung", "rear_unsprung"):
+            t = r["thesis_rms_accel_g"][k]
+            row.append(f"{k} {r['rms_accel_g'][k]:.4f}/{('%.4f' % t) if t is not None else '-'}")
+        print(f"{r['speed_mph']:4g} {r['controller']:>10s}  " + "  ".join(row))
+    for speed in args.speeds:
+        r = runs[f"pid_dp_{speed:g}mph"]
+        row = [f"{k} {r['rms_accel_on_road_g'][k]:.4f}/{r['thesis_rms_accel_on_road_g'][k]:.4f}"
+               for k in ("sprung", "front_unsprung", "rear_unsprung")]
+        print(f"{speed:4g} {'road':>10s}  " + "  ".join(row))
+    print("Table 5-3: Euclidean error of the sprung-mass acceleration PSD [1e-6 g^2/Hz] (ours / thesis)")
+    for name, r in runs.items():
+        t = r["thesis_psd_euclidean_error"]
+        print(f"{r['speed_mph']:4g} {r['controller']:>10s} {r['psd_euclidean_error'] * 1e6:10.4f} / "
+              f"{('%.4f' % (t * 1e6)) if t else '-'}")
+    print("NLC against PID+Delta p (thesis: position error -62..89 % at 35 mph, -55..80 % at 55 mph; PSD -52/-73 %)")
+    for name, c in result["claims"].items():
+        red = " ".join(f"{w} {v:+.0f}%" for w, v in c["position_error_reduction_pct"].items())
+        print(f"{name:>18s}: position error reduction {red}; PSD error reduction {c['psd_error_reduction_pct']:+.0f}%;"
+              f" sprung rms closer to road: {c['sprung_rms_closer_to_road']}")
+    _write(result, args.json)
+    return 0
+
+
+def _spool_sweep(args) -> int:
+    from roadsim.envs import road_evaluation
+
+    result = road_evaluation.spool_sweep(args.frequencies, args.speed_mph, road=args.road, progress=not args.quiet)
+    if args.plot_dir:
+        road_evaluation.plot_spool_sweep(result, args.plot_dir)
+    print(f"Euclidean position error [mm] at {args.speed_mph:g} mph against the spool natural frequency")
+    print(f"{'controller':>10s} {'spool [Hz]':>10s} " + " ".join(f"{w:>8s}" for w in ("FL", "FR", "RR", "RL")))
+    for r in result["rows"]:
+        print(f"{r['controller']:>10s} {r['spool_frequency_hz']:10g} "
+              + " ".join(f"{v:8.4f}" for v in r["euclidean_position_error_mm"].values()))
+    _write(result, args.json)
+    return 0
+
+
+def _rga(args) -> int:
+    from roadsim.envs import interaction
+
+    result = interaction.run(args.controller, args.output, progress=not args.quiet)
+    if args.plot_dir:
+        interaction.plot(result, args.plot_dir)
+    stats = interaction.summary(result)
+    print(f"RGA of {args.controller} with {args.output} outputs (80 mm smooth steps, T = 0.05 s, one post at a time)")
+    for key, value in stats.items():
+        print(f"  {key}: {value}")
+    _write({**result, "summary": stats}, args.json)
     return 0
 
 
@@ -233,6 +312,9 @@ EXPERIMENTS = {
     "force-step": (_force_step, "force steps on the specimen: NLC, PI, LSFI, sliding mode (Sec. 4.2.1)", True, False),
     "road": (_road, "the bus on the rig tracking a road, against the bus on the road (Sec. 5.5)", True, True),
     "valve-aware": (_valve_aware, "the thesis's NLC against the valve-aware NLC with a 140 Hz spool", False, False),
+    "tables": (_tables, "Tables 5-1 to 5-3: NLC, valve-aware NLC and PID+Delta p on the road at 35 and 55 mph", True, True),
+    "spool-sweep": (_spool_sweep, "road tracking against the spool natural frequency (66, 132, 264 Hz)", True, True),
+    "rga": (_rga, "time-domain RGA of the decentralized post loops (Sec. 5.3-5.4, Eq 5.10-5.13)", True, True),
 }
 
 
@@ -264,6 +346,17 @@ def build_parser() -> argparse.ArgumentParser:
     commands["road"].add_argument("--controller", required=True, choices=["nlc", "nlc_valve", "pid_dp"])
     commands["road"].add_argument("--speed-mph", type=float, default=35.0, help="vehicle speed (default 35)")
     commands["road"].add_argument("--road", default="default", help="'default' or a profile file")
+    commands["road"].add_argument("--spool-frequency", type=float, default=None,
+                                  help="spool natural frequency of plant and controllers [Hz] (default 66)")
+    commands["road"].add_argument("--video", metavar="PATH", help="write an MP4 of the bus on the rig (needs MUJOCO_GL=egl headless)")
+    commands["road"].add_argument("--video-seconds", type=float, default=10.0, help="length of the video [s] (default 10)")
+    for name in ("tables", "spool-sweep"):
+        commands[name].add_argument("--road", default="default", help="'default' or a profile file")
+    commands["tables"].add_argument("--speeds", type=float, nargs="+", default=[35.0, 55.0], help="speeds [mph]")
+    commands["spool-sweep"].add_argument("--speed-mph", type=float, default=35.0)
+    commands["spool-sweep"].add_argument("--frequencies", type=float, nargs="+", default=[66.0, 132.0, 264.0])
+    commands["rga"].add_argument("--controller", required=True, choices=["nlc", "pid_dp"])
+    commands["rga"].add_argument("--output", default="position", choices=["position", "spindle_accel"])
 
     road = sub.add_parser("road", help="road profiles")
     roads = road.add_subparsers(dest="road", required=True)

@@ -115,7 +115,7 @@ def test_zero_residual_reproduces_the_native_road_run():
         env.step(np.zeros(4))
         x_env.append(env.core.physics.plate_positions()[0])
     inputs = WheelInputs(load("default"), 35 * 0.44704, TRANSIT_BUS.wheelbase)
-    _, x_rig, _, _ = run_on_rig(rig_for("nlc"), inputs, 999)
+    x_rig = run_on_rig(rig_for("nlc"), inputs, 999).x
     np.testing.assert_array_equal(np.array(x_env[1:]), x_rig)
     assert np.ptp(x_rig) > 1e-4  # the plates followed the road
 
