@@ -20,9 +20,11 @@ $(STAMP): $(BIN)/python $(SOURCES)
 	$(BIN)/python -m pip install --quiet ".[test,train]"
 	touch $@
 
+RESULTS ?= results
+
+# the headline: Tables 5-1 to 5-3 on the bundled IRI-170 road at 35 and 55 mph
 run: $(STAMP)
-	$(BIN)/roadsim experiment open-loop-step --lines none full close_coupled --json $(OUT)/open_loop_step.json --plot-dir $(OUT)
-	$(BIN)/roadsim experiment line-frf --json $(OUT)/line_frf.json --plot-dir $(OUT)
+	$(BIN)/roadsim experiment tables --json $(RESULTS)/ch5_tables.json --plot-dir $(RESULTS)
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q tests
@@ -31,4 +33,4 @@ bench: $(STAMP)
 	$(BIN)/roadsim bench --json $(OUT)/bench.json
 
 clean:
-	rm -rf $(VENV) build $(OUT)
+	rm -rf $(VENV) build $(OUT) $(RESULTS)

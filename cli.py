@@ -291,9 +291,9 @@ def _rga(args) -> int:
 
 
 def _bench(args) -> int:
-    from roadsim.benchmarks import plugin_step
+    from roadsim.benchmarks import env_step, plugin_step
 
-    result = plugin_step.run(steps=args.steps, repeats=args.repeats)
+    result = {**plugin_step.run(steps=args.steps, repeats=args.repeats), **env_step.run()}
     for key, value in result.items():
         print(f"{key:28s} {value:.4g}" if isinstance(value, float) else f"{key:28s} {value}")
     _write(result, args.json)
@@ -313,7 +313,7 @@ EXPERIMENTS = {
     "road": (_road, "the bus on the rig tracking a road, against the bus on the road (Sec. 5.5)", True, True),
     "valve-aware": (_valve_aware, "the thesis's NLC against the valve-aware NLC with a 140 Hz spool", False, False),
     "tables": (_tables, "Tables 5-1 to 5-3: NLC, valve-aware NLC and PID+Delta p on the road at 35 and 55 mph", True, True),
-    "spool-sweep": (_spool_sweep, "road tracking against the spool natural frequency (66, 132, 264 Hz)", True, True),
+    "spool-sweep": (_spool_sweep, "road tracking against the spool natural frequency (66 to 1056 Hz)", True, True),
     "rga": (_rga, "time-domain RGA of the decentralized post loops (Sec. 5.3-5.4, Eq 5.10-5.13)", True, True),
 }
 
@@ -354,7 +354,8 @@ def build_parser() -> argparse.ArgumentParser:
         commands[name].add_argument("--road", default="default", help="'default' or a profile file")
     commands["tables"].add_argument("--speeds", type=float, nargs="+", default=[35.0, 55.0], help="speeds [mph]")
     commands["spool-sweep"].add_argument("--speed-mph", type=float, default=35.0)
-    commands["spool-sweep"].add_argument("--frequencies", type=float, nargs="+", default=[66.0, 132.0, 264.0])
+    commands["spool-sweep"].add_argument("--frequencies", type=float, nargs="+",
+                                         default=[66.0, 132.0, 264.0, 528.0, 1056.0])
     commands["rga"].add_argument("--controller", required=True, choices=["nlc", "pid_dp"])
     commands["rga"].add_argument("--output", default="position", choices=["position", "spindle_accel"])
 
@@ -365,7 +366,7 @@ def build_parser() -> argparse.ArgumentParser:
     info_road.add_argument("--json", metavar="PATH", help="write the results as JSON")
     info_road.set_defaults(func=_road_info)
 
-    bench = sub.add_parser("bench", help="plugin overhead and speed against the SciPy reference")
+    bench = sub.add_parser("bench", help="plugin overhead, speed against the SciPy reference, road-run and env speed")
     bench.add_argument("--json", metavar="PATH", help="write the results as JSON")
     bench.add_argument("--steps", type=int, default=20000, help="mj_step calls per timing")
     bench.add_argument("--repeats", type=int, default=5, help="timings per model (best is kept)")

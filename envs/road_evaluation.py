@@ -250,13 +250,13 @@ def tables(speeds=(35, 55), controllers=("pid_dp", "nlc", "nlc_valve"), road="de
             claims[f"{kind}_{speed:g}mph"] = {
                 "position_error_reduction_pct": {w: 100 * (1 - e1[w] / e0[w]) for w in WHEELS},
                 "psd_error_reduction_pct": 100 * (1 - other["psd_euclidean_error"] / base["psd_euclidean_error"]),
-                "sprung_rms_closer_to_road": abs(other["rms_accel_g"]["sprung"] - road_rms)
-                < abs(base["rms_accel_g"]["sprung"] - road_rms),
+                "sprung_rms_closer_to_road": bool(abs(other["rms_accel_g"]["sprung"] - road_rms)
+                                                  < abs(base["rms_accel_g"]["sprung"] - road_rms)),
             }
     return {"road": str(road), "runs": runs, "claims": claims}
 
 
-def spool_sweep(frequencies=(66.0, 132.0, 264.0), speed_mph: float = 35.0,
+def spool_sweep(frequencies=(66.0, 132.0, 264.0, 528.0, 1056.0), speed_mph: float = 35.0,
                 controllers=("pid_dp", "nlc", "nlc_valve"), road="default", progress: bool = False) -> dict:
     """The Euclidean position error of each controller with the plant's (and the
     controllers' nominal) spool natural frequency at each of ``frequencies`` [Hz]."""

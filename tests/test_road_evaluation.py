@@ -27,3 +27,22 @@ def test_metrics_have_the_documented_keys(valve_aware):
 def test_unknown_controller_is_refused():
     with pytest.raises(ValueError, match="controller"):
         evaluate("lqg", 35, t_end=0.1)
+
+
+def test_thesis_nlc_needs_a_spool_well_above_its_poles():
+    """Why the thesis's NLC (poles -1000/-900 rad/s, static-valve design) loses to PID+Delta p
+    here: with the 66 Hz spool (415 rad/s, below the poles) its loop settles into a
+    limit cycle; with a 1 kHz spool (6300 rad/s) the same law tracks to micrometres."""
+    slow = evaluate("nlc", 35, t_end=3.0)
+    fast = evaluate("nlc", 35, t_end=3.0, spool_frequency=1000.0)
+    assert min(slow["euclidean_position_error_mm"].values()) > 0.3
+    assert max(fast["euclidean_position_error_mm"].values()) < 0.01
+
+
+def test_pid_dp_tracks_the_road_near_the_thesis_table_5_1():
+    r = evaluate("pid_dp", 35, t_end=6.0)
+    e = r["euclidean_position_error_mm"]
+    # thesis Table 5-1 (whole 500 m road): 0.166, 0.189 front, 0.645, 0.640 rear; the rear
+    # posts' error is ~4x the front's with the softer rear gain (3.5 against 18 mA/cm)
+    assert 0.05 < e["FL"] < 0.4 and 0.05 < e["FR"] < 0.4
+    assert 2.0 < e["RR"] / e["FL"] < 8.0
