@@ -300,6 +300,34 @@ def _bench(args) -> int:
     return 0
 
 
+def _train(args) -> int:
+    from roadsim.train import residual
+
+    config = residual.train(args.base, args.algo, args.timesteps, args.out, n_envs=args.n_envs, seed=args.seed,
+                            randomize=args.randomize, mismatch=args.mismatch, eval_every=args.eval_every,
+                            progress=not args.quiet)
+    print(f"trained {args.algo} residual on {args.base} for {args.timesteps} steps in {config['wall_s']:.0f} s; "
+          f"wrote {args.out}/policy.zip, config.json, logs/, eval/, checkpoints/, learning_curve.png")
+    return 0
+
+
+def _evaluate(args) -> int:
+    from roadsim.train import evaluation
+
+    result = evaluation.evaluate(args.policy, args.base, args.speed_mph, args.road, progress=not args.quiet,
+                                 plot_dir=args.plot_dir, seconds=args.seconds)
+    print(f"{result['base_controller']} alone against + residual {args.policy} on {args.road} at "
+          f"{args.speed_mph:g} mph" + (f", plant {result['plant']}" if result["plant"] else ""))
+    print(f"{'post':>5s} {'base [mm]':>10s} {'residual [mm]':>14s} {'change':>8s}")
+    for w in result["base"]["euclidean_position_error_mm"]:
+        b, r = result["base"]["euclidean_position_error_mm"][w], result["residual"]["euclidean_position_error_mm"][w]
+        print(f"{w:>5s} {b:10.4f} {r:14.4f} {100 * (r / b - 1):+7.0f}%")
+    print(f"sprung PSD error [1e-6 g^2/Hz]: base {result['base']['psd_euclidean_error'] * 1e6:.4f}, "
+          f"residual {result['residual']['psd_euclidean_error'] * 1e6:.4f}")
+    _write(result, args.json)
+    return 0
+
+
 # experiment name: (handler, help, writes plots, has a progress bar)
 EXPERIMENTS = {
     "open-loop-step": (_open_loop_step, "open-loop current steps, blocked-actuator ringing, line ripple (Sec. 3.4.1)", True, True),
@@ -365,6 +393,30 @@ def build_parser() -> argparse.ArgumentParser:
     info_road.add_argument("profile", help="'default', a CSV/whitespace table or an ERD file")
     info_road.add_argument("--json", metavar="PATH", help="write the results as JSON")
     info_road.set_defaults(func=_road_info)
+
+    train = sub.add_parser("train", help="train a residual policy on the batched four-poster (extra 'train')")
+    train.add_argument("--base", required=True, choices=["pid_dp", "nlc"])
+    train.add_argument("--algo", default="sac", choices=["sac", "td3", "ppo"])
+    train.add_argument("--timesteps", type=int, required=True, help="environment steps, all simulations counted")
+    train.add_argument("--out", required=True, metavar="DIR")
+    train.add_argument("--n-envs", type=int, default=8, help="batched simulations (default 8)")
+    train.add_argument("--seed", type=int, default=0)
+    train.add_argument("--eval-every", type=int, default=25000, help="steps between evaluations on the held-out road")
+    train.add_argument("--randomize", action="store_true", help="randomize beta_e, C_v, C_L, friction (Ch. 4 ranges)")
+    train.add_argument("--mismatch", action="store_true", help="plant beta_e -50 %%, C_v +15 %% against the controller")
+    train.add_argument("--quiet", action="store_true", help="no progress bar")
+    train.set_defaults(func=_train)
+
+    evaluate = sub.add_parser("evaluate", help="base loop alone against base + residual on the held-out road")
+    evaluate.add_argument("--policy", required=True, help="a training DIR or bundled:<name> (pid_dp, nlc_mismatch)")
+    evaluate.add_argument("--base", default=None, choices=["pid_dp", "nlc"], help="default: the policy's")
+    evaluate.add_argument("--speed-mph", type=float, default=35.0)
+    evaluate.add_argument("--road", default="default")
+    evaluate.add_argument("--seconds", type=float, default=None, help="only the road's first seconds (default: all)")
+    evaluate.add_argument("--json", metavar="PATH", help="write the results as JSON")
+    evaluate.add_argument("--plot-dir", metavar="DIR", help="write PNG plots here")
+    evaluate.add_argument("--quiet", action="store_true", help="no progress bar")
+    evaluate.set_defaults(func=_evaluate)
 
     bench = sub.add_parser("bench", help="plugin overhead, speed against the SciPy reference, road-run and env speed")
     bench.add_argument("--json", metavar="PATH", help="write the results as JSON")

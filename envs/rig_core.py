@@ -24,7 +24,8 @@ from roadsim.hydraulics.uncertainty import PARAMETERS, draw, perturbed
 
 RIGS = ("four_post", "single_actuator")
 CONTROLLERS = ("nlc", "nlc_valve", "pid_dp", "none")
-POSITION_SCALE = 0.01  # m: x_p, e, preview in the observation
+POSITION_SCALE = 0.01  # m: x_p in the observation
+ERROR_SCALE = 1e-3  # m: tracking error and preview
 VELOCITY_SCALE = 0.1  # m/s
 FORCE_SCALE = 5e4  # N: load (tire) force
 ACCEL_SCALE = 9.81  # m/s^2
@@ -179,7 +180,7 @@ class RigEnvConfig:
     @property
     def observation_size(self) -> int:
         extra = len(ACCELERATIONS) if (self.vehicle_accelerations and self.rig == "four_post") else 0
-        return self.n_posts * (5 + self.preview) + extra
+        return self.n_posts * (6 + self.preview) + extra
 
     @property
     def action_scale(self) -> float:
@@ -345,10 +346,10 @@ class RigCore:
         ref = self._reference(rows)
         p_s = np.array([self.params[r].supply_pressure for r in rows])[:, None]
         parts = [x / POSITION_SCALE, phys.plate_velocities()[rows] / VELOCITY_SCALE,
-                 phys.load_pressures()[rows] / p_s, (x - ref[:, 0]) / POSITION_SCALE,
-                 phys.load_forces()[rows] / FORCE_SCALE]
+                 phys.load_pressures()[rows] / p_s, (x - ref[:, 0]) / ERROR_SCALE,
+                 phys.load_forces()[rows] / FORCE_SCALE, ref[:, 1] / VELOCITY_SCALE]
         for j in range(1, cfg.preview + 1):
-            parts.append((self._reference(rows, j)[:, 0] - x) / POSITION_SCALE)
+            parts.append((self._reference(rows, j)[:, 0] - x) / ERROR_SCALE)
         obs = np.stack(parts, axis=-1).reshape(rows.size, -1)  # post-major: post 0's features first
         if cfg.vehicle_accelerations and cfg.rig == "four_post":
             obs = np.concatenate([obs, phys.vehicle_accelerations()[rows] / ACCEL_SCALE], axis=1)

@@ -1,0 +1,59 @@
+"""Residual RL end to end, short: train, save, load in a fresh interpreter, evaluate; and
+the zero-initialized residual reproduces the base loop exactly. (Learning itself is shown
+by the benchmark runs of the bundled policies, not here.)"""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+pytest.importorskip("stable_baselines3")
+
+from roadsim.envs.rig_env import FourPostEnv  # noqa: E402
+from roadsim.train import evaluation, residual  # noqa: E402
+
+
+def test_zero_initialized_residual_reproduces_the_base_loop_exactly():
+    from stable_baselines3 import SAC
+
+    env = FourPostEnv(controller="pid_dp", episode_length=0.3)
+    model = SAC("MlpPolicy", env, seed=0, device="cpu", policy_kwargs={"net_arch": [16, 16]})
+    residual.zero_output_layer(model)
+    with_policy = evaluation.run_env(env, model)
+    alone = evaluation.run_env(env, None)
+    np.testing.assert_array_equal(with_policy["error_m"], alone["error_m"])
+    np.testing.assert_array_equal(with_policy["sprung_g"], alone["sprung_g"])
+    assert np.ptp(alone["error_m"]) > 0
+
+
+@pytest.fixture(scope="module")
+def trained(tmp_path_factory):
+    out = tmp_path_factory.mktemp("policy")
+    residual.train("pid_dp", "sac", 600, out, n_envs=2, eval_every=300, progress=False)
+    return out
+
+
+def test_smoke_training_writes_policy_logs_and_curve(trained):
+    for name in ("policy.zip", "config.json", "learning_curve.png", "logs/progress.csv"):
+        assert (trained / name).exists(), name
+    assert json.loads((trained / "config.json").read_text())["base"] == "pid_dp"
+
+
+def test_policy_loads_in_a_fresh_interpreter_and_runs_deterministically(trained):
+    code = ("import json, sys; from roadsim.train import evaluation as e; "
+            "r = e.evaluate(sys.argv[1], seconds=0.6); print(json.dumps(r['residual']))")
+    runs = [json.loads(subprocess.run([sys.executable, "-c", code, str(trained)], check=True, capture_output=True,
+                                      text=True, timeout=300).stdout.strip().splitlines()[-1]) for _ in range(2)]
+    assert runs[0] == runs[1]
+    here = evaluation.evaluate(str(trained), seconds=0.6)
+    assert here["residual"] == runs[0]
+    assert set(here["base"]["euclidean_position_error_mm"]) == {"FL", "FR", "RR", "RL"}
+
+
+def test_unknown_policy_and_base_are_refused(tmp_path):
+    with pytest.raises(ValueError, match="policy"):
+        evaluation.load(str(tmp_path))
+    with pytest.raises(ValueError, match="base"):
+        residual.env_kwargs("lqr")

@@ -1,0 +1,152 @@
+"""Base loop alone against base + residual policy on the held-out road (Table 5-1, 5-3).
+
+Both runs go through the same environment (``FourPostEnv``, agent 500 Hz, the base loop
+natively at 5 kHz) over the whole road: the base run with a zero residual, the other with
+the policy's deterministic action. Metrics after the first 0.5 s: the Euclidean plate
+error per post (Eq 5.15, sampled at the agent rate) and the Euclidean error between the
+sprung-mass acceleration PSDs on the rig and on the road (Welch at the agent rate, band
+0-50 Hz, [g^2/Hz]). A policy is a directory with ``policy.zip`` and ``config.json``
+(``residual.train``'s output) or ``bundled:<name>`` (``train/policies/<name>``).
+"""
+
+from __future__ import annotations
+
+import json
+import pathlib
+
+import numpy as np
+from scipy import signal
+
+from roadsim.envs.road_profile import WHEELS
+
+POLICY_DIR = pathlib.Path(__file__).resolve().parent / "policies"
+SKIP_S = 0.5
+
+
+def bundled() -> list[str]:
+    """Names of the bundled policies."""
+    return sorted(p.name for p in POLICY_DIR.iterdir() if (p / "policy.zip").exists()) if POLICY_DIR.exists() else []
+
+
+def policy_path(spec: str) -> pathlib.Path:
+    if spec.startswith("bundled:"):
+        name = spec.split(":", 1)[1]
+        path = POLICY_DIR / name
+        if not (path / "policy.zip").exists():
+            raise ValueError(f"policy {spec!r}; bundled: {', '.join('bundled:' + b for b in bundled()) or 'none'}")
+        return path
+    path = pathlib.Path(spec)
+    if not (path / "policy.zip").exists() or not (path / "config.json").exists():
+        raise ValueError(f"policy {spec!r}: a directory with policy.zip and config.json, or bundled:<name>")
+    return path
+
+
+def load(spec: str):
+    """(SB3 model, its training config) of a policy directory or ``bundled:<name>``."""
+    from stable_baselines3 import PPO, SAC, TD3
+
+    path = policy_path(spec)
+    config = json.loads((path / "config.json").read_text())
+    cls = {"sac": SAC, "td3": TD3, "ppo": PPO}[config["algo"]]
+    return cls.load(path / "policy.zip", device="cpu"), config
+
+
+def run_env(env, policy=None, progress: bool = False, desc: str = "") -> dict:
+    """Drives ``env`` (reset with seed 0) to the end of its road: zero residual, or the
+    policy's deterministic action. Returns the plate errors [m], (steps, n), and the sprung
+    acceleration [g] after each agent step, and the termination reason if any."""
+    from tqdm import tqdm
+
+    obs, _ = env.reset(seed=0)
+    core = env.unwrapped.core
+    errors, accel = [], []
+    steps = core.episodes[0].steps
+    reason = None
+    zero = np.zeros(env.action_space.shape)
+    for _ in tqdm(range(steps), disable=not progress, desc=desc, unit="step", unit_scale=True):
+        action = zero if policy is None else policy.predict(obs, deterministic=True)[0]
+        obs, _, terminated, truncated, info = env.step(action)
+        errors.append(core.physics.plate_positions()[0] - core._reference([0])[0, 0])
+        accel.append(core.physics.vehicle_accelerations()[0, 0] / 9.81)
+        if terminated or truncated:
+            reason = info.get("termination_reason")
+            break
+    return {"error_m": np.array(errors), "sprung_g": np.array(accel), "period_s": core.episodes[0].period,
+            "termination_reason": reason}
+
+
+def _metrics(run: dict, road_sprung_g: np.ndarray) -> dict:
+    skip = int(round(SKIP_S / run["period_s"]))
+    err = run["error_m"][skip:]
+    fs = 1.0 / run["period_s"]
+    n = min(len(run["sprung_g"]), len(road_sprung_g))
+    nperseg = min(4096, n - skip)
+    f, p_rig = signal.welch(run["sprung_g"][skip:n], fs=fs, nperseg=nperseg)
+    _, p_road = signal.welch(road_sprung_g[skip:n], fs=fs, nperseg=nperseg)
+    band = f <= 50.0
+    return {"euclidean_position_error_mm": {w: float(1e3 * np.sqrt(np.mean(err[:, i] ** 2))) for i, w in enumerate(WHEELS)},
+            "psd_euclidean_error": float(np.sqrt(np.mean((p_rig[band] - p_road[band]) ** 2))),
+            "termination_reason": run["termination_reason"], "steps": int(len(run["error_m"]))}
+
+
+def evaluate(spec: str, base: str | None = None, speed_mph: float = 35.0, road: str = "default",
+             progress: bool = False, plot_dir=None, seconds: float | None = None) -> dict:
+    """The ``evaluate`` JSON: {"base": metrics, "residual": metrics, "policy", "config"};
+    over the whole road, or its first ``seconds``."""
+    from roadsim.assets.vehicles import TRANSIT_BUS, run_on_road
+    from roadsim.envs.episode import MPH
+    from roadsim.envs.rig_env import FourPostEnv
+    from roadsim.envs.road_profile import WheelInputs, load as load_road
+
+    policy, config = load(spec)
+    base = config["base"] if base is None else base
+    kwargs = {"controller": base, "road": road, "speed_mph": speed_mph, "episode_length": seconds}
+    if config["env"].get("plant"):
+        kwargs["plant"] = config["env"]["plant"]
+    env = FourPostEnv(**kwargs)
+    runs = {"base": run_env(env, None, progress, f"{base} alone"),
+            "residual": run_env(env, policy, progress, f"{base} + residual")}
+    period = runs["base"]["period_s"]
+    inputs = WheelInputs(load_road(road), speed_mph * MPH, TRANSIT_BUS.wheelbase)
+    n = len(runs["base"]["sprung_g"])
+    stride = env.unwrapped.config.substeps
+    _, sensors, road_model = run_on_road(TRANSIT_BUS, inputs, (n + 1) * period)
+    adr = road_model.sensor("acc_body").adr[0] + 2
+    road_sprung = (sensors[stride::stride, adr] - 9.81) / 9.81  # at t = k T, k = 1, 2, ...
+    result = {"policy": spec, "base_controller": base, "speed_mph": speed_mph, "road": road,
+              "plant": kwargs.get("plant"), "config": config}
+    for name, run in runs.items():
+        result[name] = _metrics(run, road_sprung[:n])
+    result["position_error_reduction_pct"] = {
+        w: 100 * (1 - result["residual"]["euclidean_position_error_mm"][w] / result["base"]["euclidean_position_error_mm"][w])
+        for w in WHEELS}
+    if plot_dir is not None:
+        plot(runs, result, plot_dir)
+    return result
+
+
+def plot(runs: dict, result: dict, plot_dir) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    plot_dir = pathlib.Path(plot_dir)
+    plot_dir.mkdir(parents=True, exist_ok=True)
+    period = runs["base"]["period_s"]
+    n = len(runs["base"]["error_m"])
+    window = slice(n // 2, n // 2 + int(2.0 / period))
+    t = np.arange(n) * period
+    fig, axes = plt.subplots(4, 1, figsize=(8, 7), sharex=True)
+    for i, (ax, w) in enumerate(zip(axes, WHEELS)):
+        for name, run in runs.items():
+            ax.plot(t[window], 1e3 * run["error_m"][window, i], lw=0.8, label=name)
+        ax.set_ylabel(f"{w} [mm]")
+        ax.grid(True, alpha=0.3)
+    axes[0].legend(fontsize=8)
+    axes[0].set_title(f"Plate error, {result['base_controller']} alone and + residual ({result['policy']})")
+    axes[-1].set_xlabel("time [s]")
+    fig.tight_layout()
+    name = result["policy"].replace(":", "_").replace("/", "_").strip("_")
+    fig.savefig(plot_dir / f"evaluate_{name}_errors.png", dpi=120)
+    plt.close(fig)

@@ -1,0 +1,140 @@
+"""Training a residual policy with stable-baselines3 (SAC, TD3 or PPO).
+
+The agent adds a residual current to the base loop (``pid_dp`` or ``nlc``) of each post of
+the batched four-poster (``envs/sb3.py``). Training roads are ISO 8608 classes A-C with
+random seeds and speeds 20-60 mph (``TRAIN_ENV``); the bundled IRI-170 road is never
+trained on: periodic evaluation runs on its first seconds, the final evaluation
+(``evaluation.py``) on all of it. Optional: randomization of beta_e, C_v, C_L and friction
+per episode within the Ch. 4 ranges (beta_e +-40 %, C_v +-16 %, C_L +-200 %, friction
++-100 %; the controllers keep the nominal values), and a fixed plant mismatch (beta_e
+-50 %, C_v +15 %). The policy's output layer starts at zero, so training starts from the
+base loop exactly (residual RL practice). Writes ``policy.zip``, ``config.json``, CSV and
+TensorBoard logs, checkpoints, the periodic evaluations and a learning-curve PNG to DIR.
+"""
+
+from __future__ import annotations
+
+import json
+import pathlib
+import time
+
+import numpy as np
+
+from roadsim.hydraulics.uncertainty import THESIS_RANGES
+
+ALGOS = ("sac", "td3", "ppo")
+BASES = ("pid_dp", "nlc")
+TRAIN_ENV = {"road": "iso8608:A-C", "speed_mph": (20.0, 60.0), "episode_length": 4.0}
+EVAL_ENV = {"road": "default", "speed_mph": 35.0, "episode_length": 4.0}
+MISMATCH = {"bulk_modulus": -0.5, "flow_coefficient": 0.15}
+HYPERPARAMETERS = {
+    "sac": {"learning_rate": 3e-4, "buffer_size": 300_000, "batch_size": 256, "gamma": 0.95, "tau": 0.01,
+            "train_freq": 1, "gradient_steps": 2, "learning_starts": 2000, "policy_kwargs": {"net_arch": [128, 128]}},
+    "td3": {"learning_rate": 3e-4, "buffer_size": 300_000, "batch_size": 256, "gamma": 0.95, "tau": 0.01,
+            "train_freq": 1, "gradient_steps": 2, "learning_starts": 2000, "policy_kwargs": {"net_arch": [128, 128]}},
+    "ppo": {"learning_rate": 3e-4, "n_steps": 512, "batch_size": 512, "gamma": 0.95, "gae_lambda": 0.9,
+            "n_epochs": 5, "policy_kwargs": {"net_arch": [128, 128]}},
+}
+
+
+def env_kwargs(base: str, *, randomize: bool = False, mismatch: bool = False) -> dict:
+    """The environment arguments of a training run (without road and speed)."""
+    if base not in BASES:
+        raise ValueError(f"base = {base!r}; allowed: {', '.join(BASES)}")
+    kwargs = {"controller": base}
+    if randomize:
+        kwargs["randomize"] = dict(THESIS_RANGES)
+    if mismatch:
+        kwargs["plant"] = dict(MISMATCH)
+    return kwargs
+
+
+def zero_output_layer(model) -> None:
+    """Sets the policy's action output (mean) layer to zero: the residual starts at 0."""
+    import torch
+
+    policy = model.policy
+    layers = []
+    if hasattr(policy, "actor") and hasattr(policy.actor, "mu"):  # SAC, TD3
+        mu = policy.actor.mu
+        layers.append(mu if isinstance(mu, torch.nn.Linear) else [m for m in mu if isinstance(m, torch.nn.Linear)][-1])
+        target = getattr(policy, "actor_target", None)
+        if target is not None:
+            t_mu = target.mu
+            layers.append(t_mu if isinstance(t_mu, torch.nn.Linear) else [m for m in t_mu if isinstance(m, torch.nn.Linear)][-1])
+    elif hasattr(policy, "action_net"):  # PPO
+        layers.append(policy.action_net)
+    if not layers:
+        raise ValueError(f"no action output layer found in {type(policy).__name__}")
+    with torch.no_grad():
+        for layer in layers:
+            layer.weight.zero_()
+            layer.bias.zero_()
+
+
+def train(base: str, algo: str, timesteps: int, out, *, n_envs: int = 8, seed: int = 0, randomize: bool = False,
+          mismatch: bool = False, eval_every: int = 20_000, progress: bool = True) -> dict:
+    """Trains a residual on ``base`` for ``timesteps`` environment steps (all simulations
+    counted); returns the run's config with its wall time."""
+    import torch
+    from stable_baselines3 import PPO, SAC, TD3
+    from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
+    from stable_baselines3.common.logger import configure
+    from stable_baselines3.common.vec_env import VecMonitor
+
+    from roadsim.envs.sb3 import RigSB3VecEnv
+
+    if algo not in ALGOS:
+        raise ValueError(f"algo = {algo!r}; allowed: {', '.join(ALGOS)}")
+    if not (isinstance(timesteps, int) and timesteps > 0):
+        raise ValueError(f"timesteps = {timesteps!r}; allowed: an integer > 0")
+    out = pathlib.Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    torch.set_num_threads(1)
+    kwargs = env_kwargs(base, randomize=randomize, mismatch=mismatch)
+    venv = VecMonitor(RigSB3VecEnv.make(n_envs, **TRAIN_ENV, **kwargs))  # episode stats in the logs
+    venv.seed(seed)
+    eval_kwargs = {k: v for k, v in kwargs.items() if k != "randomize"}
+    eval_env = VecMonitor(RigSB3VecEnv.make(1, **EVAL_ENV, **eval_kwargs))
+    cls = {"sac": SAC, "td3": TD3, "ppo": PPO}[algo]
+    model = cls("MlpPolicy", venv, seed=seed, verbose=0, device="cpu", **HYPERPARAMETERS[algo])
+    zero_output_layer(model)
+    model.set_logger(configure(str(out / "logs"), ["csv", "tensorboard"]))
+    callbacks = [
+        EvalCallback(eval_env, n_eval_episodes=1, eval_freq=max(1, eval_every // n_envs), deterministic=True,
+                     log_path=str(out / "eval"), best_model_save_path=None, verbose=0),
+        CheckpointCallback(save_freq=max(1, 5 * eval_every // n_envs), save_path=str(out / "checkpoints"),
+                           name_prefix="policy"),
+    ]
+    start = time.perf_counter()
+    model.learn(total_timesteps=timesteps, callback=callbacks, progress_bar=progress)
+    wall = time.perf_counter() - start
+    model.save(out / "policy.zip")
+    config = {"base": base, "algo": algo, "timesteps": timesteps, "n_envs": n_envs, "seed": seed,
+              "randomize": randomize, "mismatch": mismatch, "env": {**TRAIN_ENV, **kwargs},
+              "hyperparameters": HYPERPARAMETERS[algo], "wall_s": wall}
+    (out / "config.json").write_text(json.dumps(config, indent=2))
+    plot_learning_curve(out)
+    return config
+
+
+def plot_learning_curve(out) -> None:
+    """Mean evaluation reward on the held-out road against environment steps."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out = pathlib.Path(out)
+    path = out / "eval" / "evaluations.npz"
+    if not path.exists():
+        return
+    data = np.load(path)
+    fig, ax = plt.subplots(figsize=(7, 4))
+    ax.plot(data["timesteps"], data["results"].mean(axis=1), "o-", ms=3)
+    ax.set(xlabel="environment steps", ylabel="episode reward, held-out road (4 s)",
+           title="Residual policy: learning curve")
+    ax.grid(True, alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(out / "learning_curve.png", dpi=120)
+    plt.close(fig)
