@@ -92,13 +92,9 @@ def plot(result: dict, plot_dir) -> None:
     """Fig 5.6 / 5.10 style: diagonal RGA elements and the RGA number against time."""
     import pathlib
 
-    import matplotlib
+    from roadsim import plotting
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    plot_dir = pathlib.Path(plot_dir)
-    plot_dir.mkdir(parents=True, exist_ok=True)
+    plt = plotting.pyplot()
     t = np.array(result["time_s"])
     fig, (ax_d, ax_n) = plt.subplots(2, 1, figsize=(7, 5.5), sharex=True)
     for w, values in result["rga_diagonal"].items():
@@ -108,9 +104,6 @@ def plot(result: dict, plot_dir) -> None:
     ax_n.semilogy(t, np.maximum(result["rga_number"], 1e-6), "k", lw=0.9)
     ax_n.axhline(0.1, color="r", lw=0.6, ls="--")
     ax_n.set(xlabel="time after the step's centre [s]", ylabel="RGA number")
-    for ax in (ax_d, ax_n):
-        ax.grid(True, which="both", alpha=0.3)
     ax_d.legend(fontsize=8, ncol=4)
-    fig.tight_layout()
-    fig.savefig(plot_dir / f"rga_{result['controller']}_{result['output']}.png", dpi=120)
-    plt.close(fig)
+    plotting.save(fig, pathlib.Path(plot_dir) / f"rga_{result['controller']}_{result['output']}.png",
+                  (ax_d, ax_n), legend=False)

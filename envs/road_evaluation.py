@@ -23,6 +23,7 @@ import mujoco
 import numpy as np
 from scipy import signal
 
+from roadsim import plotting
 from roadsim.assets import four_poster
 from roadsim.assets.vehicles import CORNERS, TRANSIT_BUS, run_on_road
 from roadsim.controllers import NLCPosition, PIDDeltaP, ValveAwareNLC
@@ -187,13 +188,8 @@ def plot(result: dict, plot_dir) -> None:
     """Fig 5.11-style rear-left plate tracking (a 2 s window) and the sprung-mass PSDs."""
     import pathlib
 
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = plotting.pyplot()
     plot_dir = pathlib.Path(plot_dir)
-    plot_dir.mkdir(parents=True, exist_ok=True)
     t, x, ref = result["_trace"]
     name = f"road_{result['controller']}_{result['speed_mph']:g}mph"
     window = (t >= t[-1] / 2) & (t <= t[-1] / 2 + 2.0)
@@ -203,23 +199,14 @@ def plot(result: dict, plot_dir) -> None:
     ax_e.plot(t[window], 1e3 * (x[window, 3] - ref[window, 3]), lw=0.9)
     ax_x.set(ylabel="position [mm]", title=f"Rear-left load plate, {result['speed_mph']:g} mph (cf. Fig 5.11)")
     ax_e.set(ylabel="error [mm]", xlabel="time [s]")
-    for ax in (ax_x, ax_e):
-        ax.grid(True, alpha=0.3)
-    ax_x.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(plot_dir / f"{name}_tracking.png", dpi=120)
-    plt.close(fig)
+    plotting.save(fig, plot_dir / f"{name}_tracking.png", (ax_x, ax_e))
     psd = result["psd"]
     fig, ax = plt.subplots(figsize=(7, 4))
     ax.semilogy(psd["f_hz"], psd["road"], "k", lw=1, label="on the road")
     ax.semilogy(psd["f_hz"], psd["rig"], lw=0.9, label=f"on the rig, {result['controller']}")
     ax.set(xlabel="frequency [Hz]", ylabel="PSD [g^2/Hz]",
            title=f"Sprung-mass vertical acceleration, {result['speed_mph']:g} mph (cf. Fig 5.12)")
-    ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(plot_dir / f"{name}_psd.png", dpi=120)
-    plt.close(fig)
+    plotting.save(fig, plot_dir / f"{name}_psd.png", [ax])
 
 
 def _public(result: dict) -> dict:
@@ -274,13 +261,7 @@ def spool_sweep(frequencies=(66.0, 132.0, 264.0, 528.0, 1056.0), speed_mph: floa
 def plot_spool_sweep(result: dict, plot_dir) -> None:
     import pathlib
 
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    plot_dir = pathlib.Path(plot_dir)
-    plot_dir.mkdir(parents=True, exist_ok=True)
+    plt = plotting.pyplot()
     fig, ax = plt.subplots(figsize=(7, 4))
     for kind in dict.fromkeys(r["controller"] for r in result["rows"]):
         rows = [r for r in result["rows"] if r["controller"] == kind]
@@ -288,8 +269,4 @@ def plot_spool_sweep(result: dict, plot_dir) -> None:
         ax.loglog(f, [max(r["euclidean_position_error_mm"].values()) for r in rows], "o-", label=kind)
     ax.set(xlabel="spool natural frequency [Hz]", ylabel="largest Euclidean position error [mm]",
            title=f"Road tracking against spool bandwidth, {result['speed_mph']:g} mph")
-    ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(plot_dir / f"spool_sweep_{result['speed_mph']:g}mph.png", dpi=120)
-    plt.close(fig)
+    plotting.save(fig, pathlib.Path(plot_dir) / f"spool_sweep_{result['speed_mph']:g}mph.png", [ax])

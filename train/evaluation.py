@@ -126,13 +126,9 @@ def evaluate(spec: str, base: str | None = None, speed_mph: float = 35.0, road: 
 
 
 def plot(runs: dict, result: dict, plot_dir) -> None:
-    import matplotlib
+    from roadsim import plotting
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    plot_dir = pathlib.Path(plot_dir)
-    plot_dir.mkdir(parents=True, exist_ok=True)
+    plt = plotting.pyplot()
     period = runs["base"]["period_s"]
     n = len(runs["base"]["error_m"])
     window = slice(n // 2, n // 2 + int(2.0 / period))
@@ -142,11 +138,7 @@ def plot(runs: dict, result: dict, plot_dir) -> None:
         for name, run in runs.items():
             ax.plot(t[window], 1e3 * run["error_m"][window, i], lw=0.8, label=name)
         ax.set_ylabel(f"{w} [mm]")
-        ax.grid(True, alpha=0.3)
-    axes[0].legend(fontsize=8)
     axes[0].set_title(f"Plate error, {result['base_controller']} alone and + residual ({result['policy']})")
     axes[-1].set_xlabel("time [s]")
-    fig.tight_layout()
     name = result["policy"].replace(":", "_").replace("/", "_").strip("_")
-    fig.savefig(plot_dir / f"evaluate_{name}_errors.png", dpi=120)
-    plt.close(fig)
+    plotting.save(fig, pathlib.Path(plot_dir) / f"evaluate_{name}_errors.png", axes)

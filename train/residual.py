@@ -120,11 +120,9 @@ def train(base: str, algo: str, timesteps: int, out, *, n_envs: int = 8, seed: i
 
 def plot_learning_curve(out) -> None:
     """Mean evaluation reward on the held-out road against environment steps."""
-    import matplotlib
+    from roadsim import plotting
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = plotting.pyplot()
     out = pathlib.Path(out)
     path = out / "eval" / "evaluations.npz"
     if not path.exists():
@@ -134,7 +132,4 @@ def plot_learning_curve(out) -> None:
     ax.plot(data["timesteps"], data["results"].mean(axis=1), "o-", ms=3)
     ax.set(xlabel="environment steps", ylabel="episode reward, held-out road (4 s)",
            title="Residual policy: learning curve")
-    ax.grid(True, alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(out / "learning_curve.png", dpi=120)
-    plt.close(fig)
+    plotting.save(fig, out / "learning_curve.png", [ax])
