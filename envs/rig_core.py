@@ -180,7 +180,7 @@ class RigEnvConfig:
     @property
     def observation_size(self) -> int:
         extra = len(ACCELERATIONS) if (self.vehicle_accelerations and self.rig == "four_post") else 0
-        return self.n_posts * (6 + self.preview) + extra
+        return self.n_posts * (7 + self.preview) + extra
 
     @property
     def action_scale(self) -> float:
@@ -296,11 +296,19 @@ class RigCore:
         self._write_references(rows)
         self.backend.forward(rows)
 
-    def _reference(self, rows, offset=0):
-        """x_d and its derivatives of each row at agent step k + offset, (rows, 4, n); a row
-        stepped past its end (a vector env's discarded step) holds the last entry."""
-        return np.stack([self.episodes[r].reference[min(self.k[r] + offset, len(self.episodes[r].reference) - 1)]
-                         for r in rows])
+    def _reference(self, rows, offset=0, count=1):
+        """x_d and its derivatives of each row at agent steps k + offset .. + count - 1,
+        (rows, count, 4, n) (count 1: (rows, 4, n)); a row stepped past its end (a vector
+        env's discarded step) holds the last entry."""
+        out = []
+        for r in rows:
+            table, k = self.episodes[r].reference, self.k[r] + offset
+            window = table[k:k + count]
+            if len(window) < count:
+                window = table[np.minimum(np.arange(k, k + count), len(table) - 1)]
+            out.append(window)
+        out = np.stack(out)
+        return out[:, 0] if count == 1 else out
 
     def _write_references(self, rows):
         if self.cfg.controller == "none" or len(rows) == 0:
@@ -327,8 +335,7 @@ class RigCore:
         self.backend.step(self.cfg.substeps)
         self.k += 1
         rows = np.arange(self.n)
-        obs = self.observe(rows)
-        err = self.physics.plate_positions() - self._reference(rows)[:, 0]
+        obs, err = self._observe(rows)
         self.sq_error += err**2
         tracking = np.mean((err / (1e-3 * self.cfg.tracking_scale_mm)) ** 2, axis=1)
         reward = -tracking - self.cfg.effort_weight * np.mean(self.last_action**2, axis=1)
@@ -340,28 +347,34 @@ class RigCore:
 
     def observe(self, rows) -> np.ndarray:
         """Observations of ``rows`` (``RigEnv`` documents the layout)."""
+        return self._observe(rows)[0]
+
+    def _observe(self, rows):
+        """(observations, tracking errors x_p - x_d [m]) of ``rows``."""
         cfg, phys = self.cfg, self.physics
         rows = np.asarray(rows, dtype=int)
         x = phys.plate_positions()[rows]
-        ref = self._reference(rows)
+        window = self._reference(rows, 0, cfg.preview + 1)  # (rows, 1 + preview, 4, n)
+        err = x - window[:, 0, 0]
         p_s = np.array([self.params[r].supply_pressure for r in rows])[:, None]
-        parts = [x / POSITION_SCALE, phys.plate_velocities()[rows] / VELOCITY_SCALE,
-                 phys.load_pressures()[rows] / p_s, (x - ref[:, 0]) / ERROR_SCALE,
-                 phys.load_forces()[rows] / FORCE_SCALE, ref[:, 1] / VELOCITY_SCALE]
-        for j in range(1, cfg.preview + 1):
-            parts.append((self._reference(rows, j)[:, 0] - x) / ERROR_SCALE)
-        obs = np.stack(parts, axis=-1).reshape(rows.size, -1)  # post-major: post 0's features first
+        features = np.stack([x / POSITION_SCALE, phys.plate_velocities()[rows] / VELOCITY_SCALE,
+                             phys.load_pressures()[rows] / p_s, err / ERROR_SCALE,
+                             phys.load_forces()[rows] / FORCE_SCALE, window[:, 0, 1] / VELOCITY_SCALE,
+                             phys.valve_currents()[rows] / cfg.nominal.valve.current_max], axis=-1)
+        preview = (window[:, 1:, 0] - x[:, None]) / ERROR_SCALE  # (rows, preview, n)
+        obs = np.concatenate([features, preview.transpose(0, 2, 1)], axis=-1).reshape(rows.size, -1)
         if cfg.vehicle_accelerations and cfg.rig == "four_post":
             obs = np.concatenate([obs, phys.vehicle_accelerations()[rows] / ACCEL_SCALE], axis=1)
         if cfg.observation_noise > 0:
             obs = obs + np.stack([self.rngs[r].normal(0.0, cfg.observation_noise, obs.shape[1]) for r in rows])
-        return obs
+        return obs, err
 
     def check(self, rows) -> list:
         """The termination reason of each row (``TERMINATIONS``), or None."""
         arrays = self.backend.arrays
-        state = np.concatenate([arrays("qpos"), arrays("qvel"), arrays("plugin_state")], axis=1)[rows]
-        finite = np.all(np.isfinite(state), axis=1)
+        finite = np.ones(len(rows), dtype=bool)
+        for name in ("qpos", "qvel", "plugin_state"):
+            finite &= np.isfinite(np.asarray(arrays(name))[rows]).all(axis=1)
         x = self.physics.plate_positions()[rows]
         p = self.physics.chamber_pressures()[rows]
         faults = self.physics.faults()[rows]

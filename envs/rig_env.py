@@ -62,9 +62,10 @@ agent step. NaN or out-of-range actions raise ``ValueError``.
 
 Observation space
 =================
-``Box(-inf, inf, (n * (6 + preview) [+ 3],), float64)``. Per actuator, in order: plate
+``Box(-inf, inf, (n * (7 + preview) [+ 3],), float64)``. Per actuator, in order: plate
 position x_p / 1 cm, velocity / 0.1 m/s, load pressure p_L / p_S, tracking error
-(x_p - x_d) / 1 mm, load (tire) force / 50 kN, reference velocity x_d' / 0.1 m/s, then
+(x_p - x_d) / 1 mm, load (tire) force / 50 kN, reference velocity x_d' / 0.1 m/s, the
+valve current applied over the last physics step / i_max, then
 the preview (x_d(t + j T) - x_p) / 1 mm for j = 1..preview (T the agent period); with
 ``vehicle_accelerations`` the sprung mass and front and rear axle vertical accelerations
 / g close the vector.

@@ -101,6 +101,9 @@ def evaluate(spec: str, base: str | None = None, speed_mph: float = 35.0, road: 
     policy, config = load(spec)
     base = config["base"] if base is None else base
     kwargs = {"controller": base, "road": road, "speed_mph": speed_mph, "episode_length": seconds}
+    for key in ("agent_rate_hz", "residual_fraction"):
+        if key in config["env"]:
+            kwargs[key] = config["env"][key]
     if config["env"].get("plant"):
         kwargs["plant"] = config["env"]["plant"]
     env = FourPostEnv(**kwargs)

@@ -1,7 +1,8 @@
 """Training a residual policy with stable-baselines3 (SAC, TD3 or PPO).
 
 The agent adds a residual current to the base loop (``pid_dp`` or ``nlc``) of each post of
-the batched four-poster (``envs/sb3.py``). Training roads are ISO 8608 classes A-C with
+the batched four-poster (``envs/sb3.py``), at the agent rate (500 Hz by default; up to the
+loops' 5 kHz) with up to ``residual_fraction`` of i_max. Training roads are ISO 8608 classes A-C with
 random seeds and speeds 20-60 mph (``TRAIN_ENV``); the bundled IRI-170 road is never
 trained on: periodic evaluation runs on its first seconds, the final evaluation
 (``evaluation.py``) on all of it. Optional: randomization of beta_e, C_v, C_L and friction
@@ -37,11 +38,12 @@ HYPERPARAMETERS = {
 }
 
 
-def env_kwargs(base: str, *, randomize: bool = False, mismatch: bool = False) -> dict:
+def env_kwargs(base: str, *, randomize: bool = False, mismatch: bool = False, agent_rate_hz: float = 500.0,
+               residual_fraction: float = 0.1) -> dict:
     """The environment arguments of a training run (without road and speed)."""
     if base not in BASES:
         raise ValueError(f"base = {base!r}; allowed: {', '.join(BASES)}")
-    kwargs = {"controller": base}
+    kwargs = {"controller": base, "agent_rate_hz": agent_rate_hz, "residual_fraction": residual_fraction}
     if randomize:
         kwargs["randomize"] = dict(THESIS_RANGES)
     if mismatch:
@@ -49,12 +51,18 @@ def env_kwargs(base: str, *, randomize: bool = False, mismatch: bool = False) ->
     return kwargs
 
 
-def zero_output_layer(model) -> None:
-    """Sets the policy's action output (mean) layer to zero: the residual starts at 0."""
+def zero_output_layer(model, exploration_std: float = 0.1) -> None:
+    """Sets the policy's action output (mean) layer to zero: the residual starts at 0; a
+    SAC policy's log-std layer starts at log(exploration_std) for every state."""
     import torch
 
     policy = model.policy
     layers = []
+    log_std = getattr(getattr(policy, "actor", None), "log_std", None)
+    if isinstance(log_std, torch.nn.Linear):
+        with torch.no_grad():
+            log_std.weight.zero_()
+            log_std.bias.fill_(float(np.log(exploration_std)))
     if hasattr(policy, "actor") and hasattr(policy.actor, "mu"):  # SAC, TD3
         mu = policy.actor.mu
         layers.append(mu if isinstance(mu, torch.nn.Linear) else [m for m in mu if isinstance(m, torch.nn.Linear)][-1])
@@ -73,7 +81,8 @@ def zero_output_layer(model) -> None:
 
 
 def train(base: str, algo: str, timesteps: int, out, *, n_envs: int = 8, seed: int = 0, randomize: bool = False,
-          mismatch: bool = False, eval_every: int = 20_000, progress: bool = True) -> dict:
+          mismatch: bool = False, eval_every: int = 20_000, progress: bool = True, agent_rate_hz: float = 500.0,
+          residual_fraction: float = 0.1) -> dict:
     """Trains a residual on ``base`` for ``timesteps`` environment steps (all simulations
     counted); returns the run's config with its wall time."""
     import torch
@@ -91,7 +100,8 @@ def train(base: str, algo: str, timesteps: int, out, *, n_envs: int = 8, seed: i
     out = pathlib.Path(out)
     out.mkdir(parents=True, exist_ok=True)
     torch.set_num_threads(1)
-    kwargs = env_kwargs(base, randomize=randomize, mismatch=mismatch)
+    kwargs = env_kwargs(base, randomize=randomize, mismatch=mismatch, agent_rate_hz=agent_rate_hz,
+                        residual_fraction=residual_fraction)
     venv = VecMonitor(RigSB3VecEnv.make(n_envs, **TRAIN_ENV, **kwargs))  # episode stats in the logs
     venv.seed(seed)
     eval_kwargs = {k: v for k, v in kwargs.items() if k != "randomize"}
