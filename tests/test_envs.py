@@ -126,3 +126,22 @@ def test_rgb_array_rendering_gives_an_image():
     image = env.render()
     assert image.shape == (90, 160, 3) and image.dtype == np.uint8 and image.std() > 0
     env.close()
+
+
+def test_a_damping_residual_stops_the_mismatched_nlc_limit_cycle():
+    """With beta_e -50 % and C_v +15 % the thesis NLC (66 Hz spool) rings at ~150 Hz with
+    a saturated current; the residual path at the loop's rate, -0.7 times the last valve
+    current, lowers its loop gain and removes the limit cycle (errors fall ~10x)."""
+    plant = {"bulk_modulus": -0.5, "flow_coefficient": 0.15}
+    rms = []
+    for alpha in (0.0, 0.7):
+        env = FourPostEnv(controller="nlc", agent_rate_hz=5000.0, residual_fraction=1.0, plant=plant,
+                          episode_length=1.5)
+        env.reset(seed=0)
+        errors = []
+        for _ in range(7500):
+            action = np.clip(-alpha * env.core.physics.valve_currents()[0] / 0.009, -1, 1)
+            env.step(action)
+            errors.append(env.core.physics.plate_positions()[0] - env.core._reference([0])[0, 0])
+        rms.append(np.sqrt(np.mean(np.square(errors[2500:]), axis=0)))
+    assert np.all(rms[0] > 1e-3) and np.all(rms[1] < 0.3 * rms[0])
