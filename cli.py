@@ -306,8 +306,8 @@ def _train(args) -> int:
     config = residual.train(args.base, args.algo, args.timesteps, args.out, n_envs=args.n_envs, seed=args.seed,
                             randomize=args.randomize, mismatch=args.mismatch, eval_every=args.eval_every,
                             progress=not args.quiet, agent_rate_hz=args.agent_rate_hz,
-                            residual_fraction=args.residual_fraction)
-    print(f"trained {args.algo} residual on {args.base} for {args.timesteps} steps in {config['wall_s']:.0f} s; "
+                            residual_fraction=args.residual_fraction, minutes=args.minutes)
+    print(f"trained {args.algo} residual on {args.base} for {config['timesteps']} steps in {config['wall_s']:.0f} s; "
           f"wrote {args.out}/policy.zip, config.json, logs/, eval/, checkpoints/, learning_curve.png")
     return 0
 
@@ -407,6 +407,7 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument("--mismatch", action="store_true", help="plant beta_e -50 %%, C_v +15 %% against the controller")
     train.add_argument("--agent-rate-hz", type=float, default=500.0, help="agent steps per second (default 500)")
     train.add_argument("--residual-fraction", type=float, default=0.1, help="residual range as a fraction of i_max")
+    train.add_argument("--minutes", type=float, default=None, help="stop after this much wall time")
     train.add_argument("--quiet", action="store_true", help="no progress bar")
     train.set_defaults(func=_train)
 

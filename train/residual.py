@@ -82,12 +82,13 @@ def zero_output_layer(model, exploration_std: float = 0.1) -> None:
 
 def train(base: str, algo: str, timesteps: int, out, *, n_envs: int = 8, seed: int = 0, randomize: bool = False,
           mismatch: bool = False, eval_every: int = 20_000, progress: bool = True, agent_rate_hz: float = 500.0,
-          residual_fraction: float = 0.1) -> dict:
+          residual_fraction: float = 0.1, minutes: float | None = None) -> dict:
     """Trains a residual on ``base`` for ``timesteps`` environment steps (all simulations
-    counted); returns the run's config with its wall time."""
+    counted), or until ``minutes`` of wall time have passed; returns the run's config with
+    its wall time and the steps it took."""
     import torch
     from stable_baselines3 import PPO, SAC, TD3
-    from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
+    from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback, EvalCallback
     from stable_baselines3.common.logger import configure
     from stable_baselines3.common.vec_env import VecMonitor
 
@@ -117,10 +118,16 @@ def train(base: str, algo: str, timesteps: int, out, *, n_envs: int = 8, seed: i
                            name_prefix="policy"),
     ]
     start = time.perf_counter()
+    if minutes is not None:
+        class WallClock(BaseCallback):
+            def _on_step(self) -> bool:
+                return time.perf_counter() - start < 60.0 * minutes
+
+        callbacks.append(WallClock())
     model.learn(total_timesteps=timesteps, callback=callbacks, progress_bar=progress)
     wall = time.perf_counter() - start
     model.save(out / "policy.zip")
-    config = {"base": base, "algo": algo, "timesteps": timesteps, "n_envs": n_envs, "seed": seed,
+    config = {"base": base, "algo": algo, "timesteps": int(model.num_timesteps), "n_envs": n_envs, "seed": seed,
               "randomize": randomize, "mismatch": mismatch, "env": {**TRAIN_ENV, **kwargs},
               "hyperparameters": HYPERPARAMETERS[algo], "wall_s": wall}
     (out / "config.json").write_text(json.dumps(config, indent=2))
