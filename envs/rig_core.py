@@ -59,7 +59,7 @@ class RigEnvConfig:
     preview: int = 5
     vehicle_accelerations: bool = True
     residual_fraction: float = 0.1
-    tracking_scale_mm: float = 1.0
+    tracking_scale_mm: float | tuple = 1.0
     effort_weight: float = 0.01
     observation_noise: float = 0.0
     randomize: dict | None = None
@@ -87,7 +87,9 @@ class RigEnvConfig:
             check("episode_length", np.isfinite(self.episode_length) and self.episode_length > 0, "> 0 s or None")
         check("preview", isinstance(self.preview, int) and 0 <= self.preview <= 100, "an integer in [0, 100]")
         check("residual_fraction", np.isfinite(self.residual_fraction) and 0 < self.residual_fraction <= 1, "(0, 1]")
-        check("tracking_scale_mm", np.isfinite(self.tracking_scale_mm) and self.tracking_scale_mm > 0, "> 0")
+        scale = np.atleast_1d(np.asarray(self.tracking_scale_mm, dtype=float))
+        check("tracking_scale_mm", scale.size in (1, self.n_posts) and np.all(np.isfinite(scale)) and np.all(scale > 0),
+              f"a number > 0 or one per actuator ({self.n_posts})")
         check("effort_weight", np.isfinite(self.effort_weight) and self.effort_weight >= 0, ">= 0")
         check("observation_noise", np.isfinite(self.observation_noise) and self.observation_noise >= 0, ">= 0")
         check("stroke_margin", np.isfinite(self.stroke_margin) and 0 <= self.stroke_margin < 0.5, "[0, 0.5)")
@@ -337,7 +339,7 @@ class RigCore:
         rows = np.arange(self.n)
         obs, err = self._observe(rows)
         self.sq_error += err**2
-        tracking = np.mean((err / (1e-3 * self.cfg.tracking_scale_mm)) ** 2, axis=1)
+        tracking = np.mean((err / (1e-3 * np.asarray(self.cfg.tracking_scale_mm, dtype=float))) ** 2, axis=1)
         reward = -tracking - self.cfg.effort_weight * np.mean(self.last_action**2, axis=1)
         reasons = self.check(rows)
         terminated = np.array([r is not None for r in reasons])

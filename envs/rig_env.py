@@ -37,7 +37,8 @@ Argument                  Default                Meaning
 ``vehicle_accelerations`` True                   append the sprung / front / rear axle
                                                  accelerations (four-poster)
 ``residual_fraction``     0.1                    action 1 = this fraction of i_max
-``tracking_scale_mm``     1.0                    tracking error that costs 1 reward unit
+``tracking_scale_mm``     1.0                    tracking error that costs 1 reward unit [mm],
+                                                 one number or one per actuator
 ``effort_weight``         0.01                   weight of the residual effort in the reward
 ``observation_noise``     0.0                    std of Gaussian noise on each observation entry
 ``randomize``             None                   {parameter: relative half-width}, drawn per
@@ -72,7 +73,7 @@ the preview (x_d(t + j T) - x_p) / 1 mm for j = 1..preview (T the agent period);
 
 Reward
 ======
-``-mean_i ((x_p,i - x_d,i) / tracking_scale)^2 - effort_weight * mean_i action_i^2``.
+``-mean_i ((x_p,i - x_d,i) / tracking_scale_i)^2 - effort_weight * mean_i action_i^2``.
 
 Episode end
 ===========

@@ -3,8 +3,9 @@
 The agent adds a residual current to the base loop (``pid_dp`` or ``nlc``) of each post of
 the batched four-poster (``envs/sb3.py``), at the agent rate (500 Hz by default; up to the
 loops' 5 kHz) with up to ``residual_fraction`` of i_max. Training roads are ISO 8608 classes A-C with
-random seeds and speeds 20-60 mph (``TRAIN_ENV``); the bundled IRI-170 road is never
-trained on: periodic evaluation runs on its first seconds, the final evaluation
+random seeds and speeds 20-60 mph (``TRAIN_ENV``); the reward counts each post's error
+relative to the base loop's own rms error on training roads (``base_error_scale``); the
+bundled IRI-170 road is never trained on: periodic evaluation runs on its first seconds, the final evaluation
 (``evaluation.py``) on all of it. Optional: randomization of beta_e, C_v, C_L and friction
 per episode within the Ch. 4 ranges (beta_e +-40 %, C_v +-16 %, C_L +-200 %, friction
 +-100 %; the controllers keep the nominal values), and a fixed plant mismatch (beta_e
@@ -49,6 +50,28 @@ def env_kwargs(base: str, *, randomize: bool = False, mismatch: bool = False, ag
     if mismatch:
         kwargs["plant"] = dict(MISMATCH)
     return kwargs
+
+
+def base_error_scale(kwargs: dict, episodes: int = 4, seconds: float = 2.0) -> list[float]:
+    """Each post's rms tracking error [mm] of the base loop alone on training roads
+    (``TRAIN_ENV``, seeds 10000 + k): the reward's per-post scale, so that every post's
+    error counts relative to what the base loop achieves there (the front PID+Delta p
+    posts track ~4x better than the rear ones and would otherwise hardly count)."""
+    from roadsim.envs.rig_env import FourPostEnv
+
+    env_args = {k: v for k, v in kwargs.items() if k != "randomize"}
+    env = FourPostEnv(**{**TRAIN_ENV, "episode_length": seconds}, **env_args)
+    squares, count = np.zeros(env.config.n_posts), 0
+    for k in range(episodes):
+        env.reset(seed=10_000 + k)
+        while True:
+            _, _, terminated, truncated, _ = env.step(np.zeros(env.config.n_posts))
+            err = env.core.physics.plate_positions()[0] - env.core._reference([0])[0, 0]
+            squares += err**2
+            count += 1
+            if terminated or truncated:
+                break
+    return [float(v) for v in 1e3 * np.sqrt(squares / count)]
 
 
 def zero_output_layer(model, exploration_std: float = 0.1) -> None:
@@ -103,6 +126,7 @@ def train(base: str, algo: str, timesteps: int, out, *, n_envs: int = 8, seed: i
     torch.set_num_threads(1)
     kwargs = env_kwargs(base, randomize=randomize, mismatch=mismatch, agent_rate_hz=agent_rate_hz,
                         residual_fraction=residual_fraction)
+    kwargs["tracking_scale_mm"] = tuple(base_error_scale(kwargs))
     venv = VecMonitor(RigSB3VecEnv.make(n_envs, **TRAIN_ENV, **kwargs))  # episode stats in the logs
     venv.seed(seed)
     eval_kwargs = {k: v for k, v in kwargs.items() if k != "randomize"}
