@@ -44,6 +44,18 @@ def test_bad_constructor_arguments_name_the_parameter():
         FourPostEnv(road="iso8608:Z")
     with pytest.raises(ValueError, match="randomize"):
         FourPostEnv(randomize={"mass": 0.1})
+    with pytest.raises(ValueError, match="tracking_scale_mm"):
+        FourPostEnv(tracking_scale_mm=(1.0, 2.0))
+
+
+def test_reward_is_the_documented_normalized_error_and_effort():
+    scale = np.array([0.1, 0.2, 0.4, 0.8])
+    env = FourPostEnv(tracking_scale_mm=tuple(scale), effort_weight=0.5, **SHORT)
+    env.reset(seed=0)
+    action = np.array([0.2, -0.4, 0.0, 0.6])
+    _, reward, *_ = env.step(action)
+    err_mm = 1e3 * (env.core.physics.plate_positions()[0] - env.core._reference([0])[0, 0])
+    assert reward == pytest.approx(-np.mean((err_mm / scale) ** 2) - 0.5 * np.mean(action**2), rel=1e-12)
 
 
 def _rollout(env, seed, steps, rng_seed=1):
