@@ -325,6 +325,11 @@ def _evaluate(args) -> int:
         print(f"{w:>5s} {b:10.4f} {r:14.4f} {100 * (r / b - 1):+7.0f}%")
     print(f"sprung PSD error [1e-6 g^2/Hz]: base {result['base']['psd_euclidean_error'] * 1e6:.4f}, "
           f"residual {result['residual']['psd_euclidean_error'] * 1e6:.4f}")
+    if "mismatch_recovery_pct" in result:
+        nominal = result["base_nominal_plant"]["euclidean_position_error_mm"]
+        print("base on the nominal plant [mm]: " + ", ".join(f"{w} {v:.4f}" for w, v in nominal.items()))
+        print("share of the mismatch's error increase recovered: "
+              + ", ".join(f"{w} {v:.0f}%" for w, v in result["mismatch_recovery_pct"].items()))
     _write(result, args.json)
     return 0
 

@@ -31,25 +31,31 @@ def test_zero_initialized_residual_reproduces_the_base_loop_exactly():
 @pytest.fixture(scope="module")
 def trained(tmp_path_factory):
     out = tmp_path_factory.mktemp("policy")
-    residual.train("pid_dp", "sac", 600, out, n_envs=2, eval_every=300, progress=False)
+    residual.train("nlc", "sac", 600, out, n_envs=2, eval_every=300, progress=False, mismatch=True)
     return out
 
 
 def test_smoke_training_writes_policy_logs_and_curve(trained):
     for name in ("policy.zip", "config.json", "learning_curve.png", "logs/progress.csv"):
         assert (trained / name).exists(), name
-    assert json.loads((trained / "config.json").read_text())["base"] == "pid_dp"
+    config = json.loads((trained / "config.json").read_text())
+    assert config["base"] == "nlc" and config["env"]["plant"] == residual.MISMATCH
+    assert len(config["env"]["tracking_scale_mm"]) == 4
 
 
 def test_policy_loads_in_a_fresh_interpreter_and_runs_deterministically(trained):
     code = ("import json, sys; from roadsim.train import evaluation as e; "
-            "r = e.evaluate(sys.argv[1], seconds=0.6); print(json.dumps(r['residual']))")
+            "r = e.evaluate(sys.argv[1], seconds=1.0); print(json.dumps(r['residual']))")
     runs = [json.loads(subprocess.run([sys.executable, "-c", code, str(trained)], check=True, capture_output=True,
                                       text=True, timeout=300).stdout.strip().splitlines()[-1]) for _ in range(2)]
     assert runs[0] == runs[1]
-    here = evaluation.evaluate(str(trained), seconds=0.6)
+    here = evaluation.evaluate(str(trained), seconds=1.0)
     assert here["residual"] == runs[0]
     assert set(here["base"]["euclidean_position_error_mm"]) == {"FL", "FR", "RR", "RL"}
+    # the mismatched plant tracks worse than the nominal one under the same base loop
+    nominal = here["base_nominal_plant"]["euclidean_position_error_mm"]
+    assert all(here["base"]["euclidean_position_error_mm"][w] > nominal[w] for w in nominal)
+    assert set(here["mismatch_recovery_pct"]) == set(nominal)
 
 
 def test_unknown_policy_and_base_are_refused(tmp_path):

@@ -92,7 +92,8 @@ def _metrics(run: dict, road_sprung_g: np.ndarray) -> dict:
 def evaluate(spec: str, base: str | None = None, speed_mph: float = 35.0, road: str = "default",
              progress: bool = False, plot_dir=None, seconds: float | None = None) -> dict:
     """The ``evaluate`` JSON: {"base": metrics, "residual": metrics, "policy", "config"};
-    over the whole road, or its first ``seconds``."""
+    over the whole road, or its first ``seconds``. For a policy trained against a plant
+    mismatch also the base loop on the nominal plant and ``mismatch_recovery_pct``."""
     from roadsim.assets.vehicles import TRANSIT_BUS, run_on_road
     from roadsim.envs.episode import MPH
     from roadsim.envs.rig_env import FourPostEnv
@@ -120,9 +121,17 @@ def evaluate(spec: str, base: str | None = None, speed_mph: float = 35.0, road: 
               "plant": kwargs.get("plant"), "config": config}
     for name, run in runs.items():
         result[name] = _metrics(run, road_sprung[:n])
-    result["position_error_reduction_pct"] = {
-        w: 100 * (1 - result["residual"]["euclidean_position_error_mm"][w] / result["base"]["euclidean_position_error_mm"][w])
-        for w in WHEELS}
+    err = {name: result[name]["euclidean_position_error_mm"] for name in ("base", "residual")}
+    result["position_error_reduction_pct"] = {w: 100 * (1 - err["residual"][w] / err["base"][w]) for w in WHEELS}
+    if "plant" in kwargs:
+        # the same base loop on the nominal plant: how much of the mismatch's error increase
+        # the residual recovers, (e_mismatch - e_residual) / (e_mismatch - e_nominal)
+        nominal_env = FourPostEnv(**{k: v for k, v in kwargs.items() if k != "plant"})
+        result["base_nominal_plant"] = _metrics(run_env(nominal_env, None, progress, f"{base} alone, nominal plant"),
+                                                road_sprung[:n])
+        e_nom = result["base_nominal_plant"]["euclidean_position_error_mm"]
+        result["mismatch_recovery_pct"] = {w: 100 * (err["base"][w] - err["residual"][w]) / (err["base"][w] - e_nom[w])
+                                           for w in WHEELS}
     if plot_dir is not None:
         plot(runs, result, plot_dir)
     return result
