@@ -8,6 +8,7 @@
   <option timestep="2e-4" integrator="Euler" gravity="0 0 -9.81"/>
   <visual>
     <global offwidth="960" offheight="540"/>
+    <headlight ambient="0.35 0.35 0.35" diffuse="0.5 0.5 0.5"/>
   </visual>
   <default>
     <geom contype="0" conaffinity="0"/>
