@@ -14,22 +14,26 @@ from roadsim.envs.vector import RigVectorEnv
 
 
 class RigSB3VecEnv(VecEnv):
-    """``RigSB3VecEnv(RigVectorEnv(...))`` or ``RigSB3VecEnv.make(num_envs, rig, **kwargs)``."""
+    """``RigSB3VecEnv(RigVectorEnv(...))`` or ``RigSB3VecEnv.make(num_envs, rig, **kwargs)``;
+    with ``seed`` every ``reset`` starts from it (a fixed validation episode)."""
 
-    def __init__(self, env: RigVectorEnv):
+    def __init__(self, env: RigVectorEnv, seed: int | None = None):
         self.env = env
+        self.fixed_seed = seed
         self.render_mode = None
         super().__init__(env.num_envs, env.single_observation_space, env.single_action_space)
         self._actions = None
         self._started = False
 
     @classmethod
-    def make(cls, num_envs: int, rig: str = "four_post", **kwargs) -> "RigSB3VecEnv":
-        return cls(RigVectorEnv(num_envs, rig, **kwargs))
+    def make(cls, num_envs: int, rig: str = "four_post", seed: int | None = None, **kwargs) -> "RigSB3VecEnv":
+        return cls(RigVectorEnv(num_envs, rig, **kwargs), seed)
 
     def reset(self):
         seeds = self._seeds
         seed = None if seeds[0] is None else [int(s) for s in seeds]
+        if self.fixed_seed is not None:
+            seed = self.fixed_seed
         obs, _ = self.env.reset(seed=seed if seed is not None else None)
         self._reset_seeds()
         self._started = True

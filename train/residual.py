@@ -5,8 +5,9 @@ the batched four-poster (``envs/sb3.py``), at the agent rate (500 Hz by default;
 loops' 5 kHz) with up to ``residual_fraction`` of i_max. Training roads are ISO 8608 classes A-C with
 random seeds and speeds 20-60 mph (``TRAIN_ENV``); the reward counts each post's error
 relative to the base loop's own rms error on training roads (``base_error_scale``); the
-bundled IRI-170 road is never trained on: periodic evaluation runs on its first seconds, the final evaluation
-(``evaluation.py``) on all of it. Optional: randomization of beta_e, C_v, C_L and friction
+bundled IRI-170 road is never trained on nor selected on: periodic evaluation runs on a fixed validation road (class B,
+seed 1, 35 mph, 4 s), ``policy.zip`` is the policy that did best there (the last one is
+``last_policy.zip``), and the final evaluation (``evaluation.py``) runs on the bundled road. Optional: randomization of beta_e, C_v, C_L and friction
 per episode within the Ch. 4 ranges (beta_e +-40 %, C_v +-16 %, C_L +-200 %, friction
 +-100 %; the controllers keep the nominal values), and a fixed plant mismatch (beta_e
 -50 %, C_v +15 %). The policy's output layer starts at zero, so training starts from the
@@ -18,6 +19,7 @@ from __future__ import annotations
 
 import json
 import pathlib
+import shutil
 import time
 
 import numpy as np
@@ -27,7 +29,8 @@ from roadsim.hydraulics.uncertainty import THESIS_RANGES
 ALGOS = ("sac", "td3", "ppo")
 BASES = ("pid_dp", "nlc")
 TRAIN_ENV = {"road": "iso8608:A-C", "speed_mph": (20.0, 60.0), "episode_length": 4.0}
-EVAL_ENV = {"road": "default", "speed_mph": 35.0, "episode_length": 4.0}
+VALIDATION_ENV = {"road": "iso8608:B", "speed_mph": 35.0, "episode_length": 4.0}
+VALIDATION_SEED = 1  # one fixed class-B road: periodic evaluation and the kept policy
 MISMATCH = {"bulk_modulus": -0.5, "flow_coefficient": 0.15}
 HYPERPARAMETERS = {
     "sac": {"learning_rate": 3e-4, "buffer_size": 300_000, "batch_size": 256, "gamma": 0.95, "tau": 0.01,
@@ -130,14 +133,14 @@ def train(base: str, algo: str, timesteps: int, out, *, n_envs: int = 8, seed: i
     venv = VecMonitor(RigSB3VecEnv.make(n_envs, **TRAIN_ENV, **kwargs))  # episode stats in the logs
     venv.seed(seed)
     eval_kwargs = {k: v for k, v in kwargs.items() if k != "randomize"}
-    eval_env = VecMonitor(RigSB3VecEnv.make(1, **EVAL_ENV, **eval_kwargs))
+    eval_env = VecMonitor(RigSB3VecEnv.make(1, seed=VALIDATION_SEED, **VALIDATION_ENV, **eval_kwargs))
     cls = {"sac": SAC, "td3": TD3, "ppo": PPO}[algo]
     model = cls("MlpPolicy", venv, seed=seed, verbose=0, device="cpu", **HYPERPARAMETERS[algo])
     zero_output_layer(model)
     model.set_logger(configure(str(out / "logs"), ["csv", "tensorboard"]))
     callbacks = [
         EvalCallback(eval_env, n_eval_episodes=1, eval_freq=max(1, eval_every // n_envs), deterministic=True,
-                     log_path=str(out / "eval"), best_model_save_path=None, verbose=0),
+                     log_path=str(out / "eval"), best_model_save_path=str(out / "best"), verbose=0),
         CheckpointCallback(save_freq=max(1, 5 * eval_every // n_envs), save_path=str(out / "checkpoints"),
                            name_prefix="policy"),
     ]
@@ -150,7 +153,9 @@ def train(base: str, algo: str, timesteps: int, out, *, n_envs: int = 8, seed: i
         callbacks.append(WallClock())
     model.learn(total_timesteps=timesteps, callback=callbacks, progress_bar=progress)
     wall = time.perf_counter() - start
-    model.save(out / "policy.zip")
+    model.save(out / "last_policy.zip")
+    best = out / "best" / "best_model.zip"
+    shutil.copyfile(best if best.exists() else out / "last_policy.zip", out / "policy.zip")
     config = {"base": base, "algo": algo, "timesteps": int(model.num_timesteps), "n_envs": n_envs, "seed": seed,
               "randomize": randomize, "mismatch": mismatch, "env": {**TRAIN_ENV, **kwargs},
               "hyperparameters": HYPERPARAMETERS[algo], "wall_s": wall}
@@ -171,6 +176,6 @@ def plot_learning_curve(out) -> None:
     data = np.load(path)
     fig, ax = plt.subplots(figsize=(7, 4))
     ax.plot(data["timesteps"], data["results"].mean(axis=1), "o-", ms=3)
-    ax.set(xlabel="environment steps", ylabel="episode reward, held-out road (4 s)",
+    ax.set(xlabel="environment steps", ylabel="episode reward, validation road (4 s)",
            title="Residual policy: learning curve")
     plotting.save(fig, out / "learning_curve.png", [ax])
