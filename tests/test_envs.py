@@ -80,8 +80,12 @@ def test_seeded_resets_reproduce_bit_for_bit():
 
 
 def test_sixteen_vectorized_simulations_equal_sixteen_single_envs_bit_for_bit():
+    # per-episode plant draws (each simulation its own model in the batch) and a fixed
+    # mismatch included: the plugin must follow each simulation's model
     n, steps = 16, 70
-    kw = dict(road="iso8608:B-D", speed_mph=(20, 60), episode_length=0.05, controller="pid_dp")
+    kw = dict(road="iso8608:B-D", speed_mph=(20, 60), episode_length=0.05, controller="pid_dp",
+              randomize={"bulk_modulus": 0.4, "flow_coefficient": 0.16, "friction": 1.0},
+              plant={"leakage_internal": 1.0})
     venv = gym.make_vec("roadsim/FourPost-v0", num_envs=n, **kw)
     actions = np.random.default_rng(3).uniform(-1, 1, (steps, n, 4))
     obs0, _ = venv.reset(seed=100)
@@ -101,6 +105,26 @@ def test_sixteen_vectorized_simulations_equal_sixteen_single_envs_bit_for_bit():
                 obs, reward, term, trunc, _ = env.step(a[i])
                 pending = term or trunc
             assert np.array_equal(obs, vec[k + 1][0][i]) and reward == vec[k + 1][1][i], (i, k)
+
+
+def test_the_vector_env_runs_the_plant_it_is_given():
+    from roadsim.envs.vector import RigVectorEnv
+
+    plant = {"bulk_modulus": -0.5, "flow_coefficient": 0.15}
+    errors = []
+    for kw in ({}, {"plant": plant}):
+        venv = RigVectorEnv(2, controller="nlc", episode_length=1.0, **kw)
+        venv.reset(seed=0)
+        for _ in range(499):
+            *_, info = venv.step(np.zeros((2, 4)))
+        single = FourPostEnv(controller="nlc", episode_length=1.0, **kw)
+        single.reset(seed=0)
+        for _ in range(499):
+            *_, single_info = single.step(np.zeros(4))
+        np.testing.assert_array_equal(info["euclidean_position_error_mm"][0],
+                                      list(single_info["euclidean_position_error_mm"].values()))
+        errors.append(info["euclidean_position_error_mm"][0])
+    assert np.all(errors[1] > 1.3 * errors[0])  # the mismatched NLC rings harder (Sec. 4.2 / Table 5-1 runs)
 
 
 def test_full_current_drives_the_piston_into_the_stroke_end():

@@ -11,6 +11,7 @@
 #include <mujoco/mujoco.h>
 
 #include "attribute_reader.h"
+#include "bound_instance.h"
 #include "servovalve.h"
 
 namespace roadsim::hydraulics {
@@ -759,26 +760,19 @@ void ServoActuator::RegisterPlugin() {
   plugin.nsensordata = +[](const mjModel* m, int instance, int sensor_id) {
     return kSensorSize;
   };
-  plugin.init = +[](const mjModel* m, mjData* d, int instance) {
-    std::unique_ptr<ServoActuator> actuator = ServoActuator::Create(m, instance);
-    if (actuator == nullptr) return -1;
-    d->plugin_data[instance] = reinterpret_cast<uintptr_t>(actuator.release());
-    return 0;
-  };
-  plugin.destroy = +[](mjData* d, int instance) {
-    delete reinterpret_cast<ServoActuator*>(d->plugin_data[instance]);
-    d->plugin_data[instance] = 0;
-  };
+  using Bound = BoundInstance<ServoActuator>;  // follows per-simulation models
+  plugin.init = +[](const mjModel* m, mjData* d, int instance) { return Bound::Init(m, d, instance); };
+  plugin.destroy = +[](mjData* d, int instance) { Bound::Destroy(d, instance); };
   plugin.reset = +[](const mjModel* m, mjtNum* plugin_state, void* plugin_data, int instance) {
-    reinterpret_cast<const ServoActuator*>(plugin_data)->Reset(plugin_state);
+    Bound::Of(m, reinterpret_cast<uintptr_t>(plugin_data), instance)->Reset(plugin_state);
   };
   plugin.compute = +[](const mjModel* m, mjData* d, int instance, int capability_bit) {
-    const auto* actuator = reinterpret_cast<const ServoActuator*>(d->plugin_data[instance]);
+    const ServoActuator* actuator = Bound::Of(m, d->plugin_data[instance], instance);
     if (capability_bit & mjPLUGIN_ACTUATOR) actuator->ComputeForce(m, d, instance);
     if (capability_bit & mjPLUGIN_SENSOR) actuator->ComputeSensors(m, d, instance);
   };
   plugin.advance = +[](const mjModel* m, mjData* d, int instance) {
-    reinterpret_cast<const ServoActuator*>(d->plugin_data[instance])->Advance(m, d, instance);
+    Bound::Of(m, d->plugin_data[instance], instance)->Advance(m, d, instance);
   };
   mjp_registerPlugin(&plugin);
 }

@@ -10,6 +10,8 @@
 
 #include <mujoco/mujoco.h>
 
+#include "bound_instance.h"
+
 namespace roadsim::hydraulics {
 namespace {
 
@@ -150,19 +152,12 @@ void Suspension::RegisterPlugin() {
   plugin.nattribute = sizeof(kAttributes) / sizeof(kAttributes[0]);
   plugin.attributes = kAttributes;
   plugin.nstate = +[](const mjModel* m, int instance) { return 0; };
-  plugin.init = +[](const mjModel* m, mjData* d, int instance) {
-    std::unique_ptr<Suspension> s = Suspension::Create(m, instance);
-    if (s == nullptr) return -1;
-    d->plugin_data[instance] = reinterpret_cast<uintptr_t>(s.release());
-    return 0;
-  };
-  plugin.destroy = +[](mjData* d, int instance) {
-    delete reinterpret_cast<Suspension*>(d->plugin_data[instance]);
-    d->plugin_data[instance] = 0;
-  };
+  using Bound = BoundInstance<Suspension>;  // follows per-simulation models
+  plugin.init = +[](const mjModel* m, mjData* d, int instance) { return Bound::Init(m, d, instance); };
+  plugin.destroy = +[](mjData* d, int instance) { Bound::Destroy(d, instance); };
   plugin.reset = +[](const mjModel* m, mjtNum* plugin_state, void* plugin_data, int instance) {};
   plugin.compute = +[](const mjModel* m, mjData* d, int instance, int capability_bit) {
-    const auto* s = reinterpret_cast<const Suspension*>(d->plugin_data[instance]);
+    const Suspension* s = Bound::Of(m, d->plugin_data[instance], instance);
     if (capability_bit & mjPLUGIN_PASSIVE) s->Compute(m, d, instance);
     if (capability_bit & mjPLUGIN_SENSOR) s->Sense(m, d, instance);
   };
