@@ -77,6 +77,22 @@ def base_error_scale(kwargs: dict, episodes: int = 4, seconds: float = 2.0) -> l
     return [float(v) for v in 1e3 * np.sqrt(squares / count)]
 
 
+def validation_base_reward(kwargs: dict) -> float:
+    """Episode reward of the base loop alone (zero residual) on the validation road: the
+    level the learning curve starts from."""
+    from roadsim.envs.sb3 import RigSB3VecEnv
+
+    env = RigSB3VecEnv.make(1, seed=VALIDATION_SEED, **VALIDATION_ENV,
+                            **{k: v for k, v in kwargs.items() if k != "randomize" and k not in VALIDATION_ENV})
+    env.reset()
+    total = 0.0
+    while True:
+        _, reward, done, _ = env.step(np.zeros((1, env.action_space.shape[0])))
+        total += float(reward[0])
+        if done[0]:
+            return total
+
+
 def zero_output_layer(model, exploration_std: float = 0.1) -> None:
     """Sets the policy's action output (mean) layer to zero: the residual starts at 0; a
     SAC policy's log-std layer starts at log(exploration_std) for every state."""
@@ -158,7 +174,8 @@ def train(base: str, algo: str, timesteps: int, out, *, n_envs: int = 8, seed: i
     shutil.copyfile(best if best.exists() else out / "last_policy.zip", out / "policy.zip")
     config = {"base": base, "algo": algo, "timesteps": int(model.num_timesteps), "n_envs": n_envs, "seed": seed,
               "randomize": randomize, "mismatch": mismatch, "env": {**TRAIN_ENV, **kwargs},
-              "hyperparameters": HYPERPARAMETERS[algo], "wall_s": wall}
+              "hyperparameters": HYPERPARAMETERS[algo], "wall_s": wall,
+              "validation_base_reward": validation_base_reward(kwargs)}
     (out / "config.json").write_text(json.dumps(config, indent=2))
     plot_learning_curve(out)
     return config
@@ -174,8 +191,11 @@ def plot_learning_curve(out) -> None:
     if not path.exists():
         return
     data = np.load(path)
+    config = json.loads((out / "config.json").read_text()) if (out / "config.json").exists() else {}
     fig, ax = plt.subplots(figsize=(7, 4))
-    ax.plot(data["timesteps"], data["results"].mean(axis=1), "o-", ms=3)
+    ax.plot(data["timesteps"], data["results"].mean(axis=1), "o-", ms=3, label="base + residual")
+    if "validation_base_reward" in config:
+        ax.axhline(config["validation_base_reward"], color="k", ls="--", lw=0.8, label=f"{config['base']} alone")
     ax.set(xlabel="environment steps", ylabel="episode reward, validation road (4 s)",
            title="Residual policy: learning curve")
     plotting.save(fig, out / "learning_curve.png", [ax])
