@@ -306,7 +306,8 @@ def _train(args) -> int:
     config = residual.train(args.base, args.algo, args.timesteps, args.out, n_envs=args.n_envs, seed=args.seed,
                             randomize=args.randomize, mismatch=args.mismatch, eval_every=args.eval_every,
                             progress=not args.quiet, agent_rate_hz=args.agent_rate_hz,
-                            residual_fraction=args.residual_fraction, minutes=args.minutes)
+                            residual_fraction=args.residual_fraction, minutes=args.minutes,
+                            tracking_scale_mm=args.tracking_scale_mm)
     print(f"trained {args.algo} residual on {args.base} for {config['timesteps']} steps in {config['wall_s']:.0f} s; "
           f"wrote {args.out}/policy.zip, config.json, logs/, eval/, checkpoints/, learning_curve.png")
     return 0
@@ -413,6 +414,8 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument("--agent-rate-hz", type=float, default=500.0, help="agent steps per second (default 500)")
     train.add_argument("--residual-fraction", type=float, default=0.1, help="residual range as a fraction of i_max")
     train.add_argument("--minutes", type=float, default=None, help="stop after this much wall time")
+    train.add_argument("--tracking-scale-mm", type=float, default=None,
+                       help="reward error scale [mm] (default: each post's base-loop error on training roads)")
     train.add_argument("--quiet", action="store_true", help="no progress bar")
     train.set_defaults(func=_train)
 

@@ -124,10 +124,12 @@ def zero_output_layer(model, exploration_std: float = 0.1) -> None:
 
 def train(base: str, algo: str, timesteps: int, out, *, n_envs: int = 8, seed: int = 0, randomize: bool = False,
           mismatch: bool = False, eval_every: int = 20_000, progress: bool = True, agent_rate_hz: float = 500.0,
-          residual_fraction: float = 0.1, minutes: float | None = None) -> dict:
+          residual_fraction: float = 0.1, minutes: float | None = None,
+          tracking_scale_mm: float | None = None) -> dict:
     """Trains a residual on ``base`` for ``timesteps`` environment steps (all simulations
     counted), or until ``minutes`` of wall time have passed; returns the run's config with
-    its wall time and the steps it took."""
+    its wall time and the steps it took. The reward's error scale is ``tracking_scale_mm``,
+    or by default each post's base-loop error on training roads (``base_error_scale``)."""
     import torch
     from stable_baselines3 import PPO, SAC, TD3
     from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback, EvalCallback
@@ -145,7 +147,7 @@ def train(base: str, algo: str, timesteps: int, out, *, n_envs: int = 8, seed: i
     torch.set_num_threads(1)
     kwargs = env_kwargs(base, randomize=randomize, mismatch=mismatch, agent_rate_hz=agent_rate_hz,
                         residual_fraction=residual_fraction)
-    kwargs["tracking_scale_mm"] = tuple(base_error_scale(kwargs))
+    kwargs["tracking_scale_mm"] = tuple(base_error_scale(kwargs)) if tracking_scale_mm is None else tracking_scale_mm
     venv = VecMonitor(RigSB3VecEnv.make(n_envs, **TRAIN_ENV, **kwargs))  # episode stats in the logs
     venv.seed(seed)
     eval_kwargs = {k: v for k, v in kwargs.items() if k != "randomize"}
