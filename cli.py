@@ -402,7 +402,7 @@ def build_parser() -> argparse.ArgumentParser:
     info_road.set_defaults(func=_road_info)
 
     train = sub.add_parser("train", help="train a residual policy on the batched four-poster (extra 'train')")
-    train.add_argument("--base", required=True, choices=["pid_dp", "nlc"])
+    train.add_argument("--base", required=True, choices=["pid_dp", "nlc", "nlc_valve"])
     train.add_argument("--algo", default="sac", choices=["sac", "td3", "ppo"])
     train.add_argument("--timesteps", type=int, required=True, help="environment steps, all simulations counted")
     train.add_argument("--out", required=True, metavar="DIR")
@@ -421,7 +421,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     evaluate = sub.add_parser("evaluate", help="base loop alone against base + residual on the held-out road")
     evaluate.add_argument("--policy", required=True, help="a training DIR or bundled:<name> (pid_dp, nlc_mismatch)")
-    evaluate.add_argument("--base", default=None, choices=["pid_dp", "nlc"], help="default: the policy's")
+    evaluate.add_argument("--base", default=None, choices=["pid_dp", "nlc", "nlc_valve"], help="default: the policy's")
     evaluate.add_argument("--speed-mph", type=float, default=35.0)
     evaluate.add_argument("--road", default="default")
     evaluate.add_argument("--seconds", type=float, default=None, help="only the road's first seconds (default: all)")

@@ -1,6 +1,6 @@
 """Training a residual policy with stable-baselines3 (SAC, TD3 or PPO).
 
-The agent adds a residual current to the base loop (``pid_dp`` or ``nlc``) of each post of
+The agent adds a residual current to the base loop (``pid_dp``, ``nlc`` or ``nlc_valve``) of each post of
 the batched four-poster (``envs/sb3.py``), at the agent rate (500 Hz by default; up to the
 loops' 5 kHz) with up to ``residual_fraction`` of i_max. Training roads are ISO 8608 classes A-C with
 random seeds and speeds 20-60 mph (``TRAIN_ENV``); the reward counts each post's error
@@ -27,7 +27,7 @@ import numpy as np
 from roadsim.hydraulics.uncertainty import THESIS_RANGES
 
 ALGOS = ("sac", "td3", "ppo")
-BASES = ("pid_dp", "nlc")
+BASES = ("pid_dp", "nlc", "nlc_valve")
 TRAIN_ENV = {"road": "iso8608:A-C", "speed_mph": (20.0, 60.0), "episode_length": 4.0}
 VALIDATION_ENV = {"road": "iso8608:B", "speed_mph": 35.0, "episode_length": 4.0}
 VALIDATION_SEED = 1  # one fixed class-B road: periodic evaluation and the kept policy
