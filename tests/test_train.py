@@ -63,3 +63,10 @@ def test_unknown_policy_and_base_are_refused(tmp_path):
         evaluation.load(str(tmp_path))
     with pytest.raises(ValueError, match="base"):
         residual.env_kwargs("lqr")
+
+
+def test_bundled_policies_ship_and_the_pid_dp_residual_lowers_every_posts_error():
+    assert {"pid_dp", "nlc_mismatch"} <= set(evaluation.bundled())
+    r = evaluation.evaluate("bundled:pid_dp", seconds=5.0)
+    # the claim of the bundled policy (whole held-out road: -46...-63 %), on its first 5 s
+    assert all(v >= 30.0 for v in r["position_error_reduction_pct"].values()), r["position_error_reduction_pct"]
