@@ -3,7 +3,8 @@
 Modules: ``nlc`` (Near IO linearizing force, load-force, position and cascade controllers,
 Eq 4.13-4.43), ``sliding_mode`` (Eq 4.51-4.57), ``linear`` (PID, PID+Delta p, LSFI, App. D),
 ``friction_estimate`` (Eq 4.47-4.48), ``references`` (sine, chirp, smooth steps Eq 4.70),
-``measurement`` (ideal or filtered measurement chains), ``closed_loop`` (runs on the rig).
+``measurement`` (ideal or filtered measurement chains), ``closed_loop`` (runs on the rig),
+``native`` (a controller's law run inside the servo-actuator plugin).
 """
 
 from roadsim.controllers.base import Controller, Measurement
