@@ -9,12 +9,14 @@ import sys
 
 
 def _info(args) -> int:
+    import gymnasium
     import mujoco
     import numpy
     import scipy
 
     import roadsim
     from roadsim.assets import bundled_models
+    from roadsim.train import evaluation
     from roadsim.hydraulics import plugin
 
     path = plugin.load_plugin()
@@ -28,6 +30,8 @@ def _info(args) -> int:
         "plugins": list(plugin.PLUGINS),
         "plugin_library": str(path),
         "bundled_models": sorted(bundled_models()),
+        "environments": sorted(k for k in gymnasium.registry if k.startswith("roadsim/")),
+        "bundled_policies": ["bundled:" + p for p in evaluation.bundled()],
     }
     if args.json:
         print(json.dumps(info, indent=2))
