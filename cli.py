@@ -223,7 +223,7 @@ def _road(args) -> int:
     if args.video:
         frames = video.write(result, args.video, seconds=args.video_seconds, progress=not args.quiet)
         print(f"wrote {args.video} ({frames} frames)")
-    _write(road_evaluation._public(result), args.json)
+    _write(road_evaluation.without_traces(result), args.json)
     return 0
 
 

@@ -104,6 +104,12 @@ def rest_currents(params: ServoActuatorParams, load_pressures) -> np.ndarray:
     return params.leakage_internal * p_l / (c_eff * np.sqrt((span - p_l) / 2)) + params.valve.current_offset
 
 
+def rest_state(params: ServoActuatorParams, load_pressures) -> tuple[np.ndarray, np.ndarray]:
+    """(rest_currents [A], the spool positions they hold [m], G_v (i - i_voff))."""
+    currents = rest_currents(params, load_pressures)
+    return currents, params.valve.gain * (currents - params.valve.current_offset)
+
+
 def reset(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
     """Puts ``data`` at the rig's static equilibrium: vehicle at rest on the plates, each
     spool at the opening that feeds its piston's leakage; returns those currents [A]. They
@@ -113,8 +119,8 @@ def reset(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
 
     mujoco.mj_resetDataKeyframe(model, data, model.key(KEYFRAME).id)
     act = ServoActuators(model)
-    currents = rest_currents(ROAD_SIMULATOR_ACTUATOR, act.load_pressures(data))
-    act.set_spool(data, ROAD_SIMULATOR_ACTUATOR.valve.gain * (currents - ROAD_SIMULATOR_ACTUATOR.valve.current_offset))
+    currents, spools = rest_state(ROAD_SIMULATOR_ACTUATOR, act.load_pressures(data))
+    act.set_spool(data, spools)
     if model.nuserdata == 0:
         act.set_currents(data, currents)
     mujoco.mj_forward(model, data)

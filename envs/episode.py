@@ -17,9 +17,8 @@ from functools import lru_cache
 import numpy as np
 
 from roadsim.envs import iso8608
-from roadsim.envs.road_profile import RoadProfile, WheelInputs, load
+from roadsim.envs.road_profile import MPH, RoadProfile, WheelInputs, load
 
-MPH = 0.44704  # m/s
 _SPACING = 0.05  # m, synthesized roads
 _TRACK_WIDTH = 2.1  # m, left/right coherence of synthesized roads
 

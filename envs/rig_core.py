@@ -7,7 +7,7 @@ two give bit-identical trajectories.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import mujoco
 import numpy as np
@@ -16,8 +16,9 @@ from roadsim.assets import four_poster
 from roadsim.assets.single_actuator import SingleActuatorRig
 from roadsim.assets.vehicles import CORNERS, TRANSIT_BUS
 from roadsim.controllers import NLCPosition, PIDDeltaP, ValveAwareNLC
-from roadsim.envs.episode import MPH, Episode, parse_road, parse_speed
+from roadsim.envs.episode import Episode, parse_road, parse_speed
 from roadsim.envs.physics import ACCELERATIONS, RigPhysics
+from roadsim.envs.road_profile import MPH, WHEELS
 from roadsim.hydraulics import ROAD_SIMULATOR_ACTUATOR, TEST_ACTUATOR
 from roadsim.hydraulics import units as u
 from roadsim.hydraulics.uncertainty import PARAMETERS, draw, perturbed
@@ -65,7 +66,6 @@ class RigEnvConfig:
     randomize: dict | None = None
     plant: dict | None = None
     stroke_margin: float = 0.0
-    _speeds: tuple = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
         def check(name, ok, allowed):
@@ -82,7 +82,7 @@ class RigEnvConfig:
             check("controller_rate_hz", np.isfinite(self.controller_rate_hz) and 0 < self.controller_rate_hz <= 1 / timestep,
                   f"(0, {1 / timestep:g}] Hz")
         parse_road(self.road)
-        object.__setattr__(self, "_speeds", parse_speed(self.speed_mph))
+        parse_speed(self.speed_mph)
         if self.episode_length is not None:
             check("episode_length", np.isfinite(self.episode_length) and self.episode_length > 0, "> 0 s or None")
         check("preview", isinstance(self.preview, int) and 0 <= self.preview <= 100, "an integer in [0, 100]")
@@ -118,7 +118,7 @@ class RigEnvConfig:
 
     @property
     def speeds(self) -> tuple[float, float]:
-        return self._speeds
+        return parse_speed(self.speed_mph)
 
     def gains(self) -> dict:
         return {**DEFAULT_GAINS[self.rig], **(self.controller_gains or {})}
@@ -261,6 +261,7 @@ class RigCore:
         self.episodes: list = [None] * n
         self.k = np.zeros(n, dtype=int)
         self.sq_error = np.zeros((n, config.n_posts))
+        self.last_error = np.zeros((n, config.n_posts))  # x_p - x_d after the last step [m]
         self.scale = config.action_scale
         self.last_action = np.zeros((n, config.n_posts))
 
@@ -285,15 +286,16 @@ class RigCore:
         if cfg.rig == "four_post":
             # each spool at the opening that feeds its piston's leakage (four_poster.reset)
             p_l = self.physics.load_pressures()[rows]
-            currents = np.stack([four_poster.rest_currents(self.params[r], p_l[i]) for i, r in enumerate(rows)])
-            valve = cfg.nominal.valve
-            self.physics.set_spools(valve.gain * (currents - valve.current_offset), rows)
+            currents, spools = (np.stack(v) for v in zip(*(four_poster.rest_state(self.params[r], p_l[i])
+                                                           for i, r in enumerate(rows))))
+            self.physics.set_spools(spools, rows)
             if cfg.controller == "none":
                 self.physics.set_residuals(currents, rows)
         if cfg.controller != "none":
             self.physics.set_residuals(np.zeros((rows.size, cfg.n_posts)), rows)
         self.k[rows] = 0
         self.sq_error[rows] = 0.0
+        self.last_error[rows] = 0.0
         self.last_action[rows] = 0.0
         self._write_references(rows)
         self.backend.forward(rows)
@@ -312,11 +314,13 @@ class RigCore:
         out = np.stack(out)
         return out[:, 0] if count == 1 else out
 
-    def _write_references(self, rows):
+    def _write_references(self, rows, reference=None):
+        """The plugin's reference blocks of ``rows`` at their agent step k (``reference``:
+        those entries, if already looked up)."""
         if self.cfg.controller == "none" or len(rows) == 0:
             return
         t = np.array([self.k[r] * self.episodes[r].period for r in rows])
-        self.physics.set_references(t, self._reference(rows), rows)
+        self.physics.set_references(t, self._reference(rows) if reference is None else reference, rows)
 
     def apply(self, actions) -> None:
         """Validates (n, n_posts) actions in [-1, 1] and writes them as currents."""
@@ -337,14 +341,16 @@ class RigCore:
         self.backend.step(self.cfg.substeps)
         self.k += 1
         rows = np.arange(self.n)
-        obs, err = self._observe(rows)
+        obs, err, reference = self._observe(rows)
+        self.last_error = err
         self.sq_error += err**2
         tracking = np.mean((err / (1e-3 * np.asarray(self.cfg.tracking_scale_mm, dtype=float))) ** 2, axis=1)
         reward = -tracking - self.cfg.effort_weight * np.mean(self.last_action**2, axis=1)
         reasons = self.check(rows)
         terminated = np.array([r is not None for r in reasons])
         truncated = ~terminated & np.array([self.k[r] >= self.episodes[r].steps for r in rows])
-        self._write_references(rows[~(terminated | truncated)])
+        live = ~(terminated | truncated)
+        self._write_references(rows[live], reference[live])
         return obs, reward, terminated, truncated, reasons
 
     def observe(self, rows) -> np.ndarray:
@@ -352,7 +358,7 @@ class RigCore:
         return self._observe(rows)[0]
 
     def _observe(self, rows):
-        """(observations, tracking errors x_p - x_d [m]) of ``rows``."""
+        """(observations, tracking errors x_p - x_d [m], references now) of ``rows``."""
         cfg, phys = self.cfg, self.physics
         rows = np.asarray(rows, dtype=int)
         x = phys.plate_positions()[rows]
@@ -369,7 +375,7 @@ class RigCore:
             obs = np.concatenate([obs, phys.vehicle_accelerations()[rows] / ACCEL_SCALE], axis=1)
         if cfg.observation_noise > 0:
             obs = obs + np.stack([self.rngs[r].normal(0.0, cfg.observation_noise, obs.shape[1]) for r in rows])
-        return obs, err
+        return obs, err, window[:, 0]
 
     def check(self, rows) -> list:
         """The termination reason of each row (``TERMINATIONS``), or None."""
@@ -396,12 +402,20 @@ class RigCore:
                 out.append(None)
         return out
 
+    def running_metrics(self) -> dict:
+        """Running metrics of every row: time [s], the Euclidean position error so far per
+        post [mm] (Eq 5.15), the last valve currents [A]; arrays with a row axis."""
+        period = np.array([e.period for e in self.episodes])
+        return {"time": self.k * period,
+                "euclidean_position_error_mm": 1e3 * np.sqrt(self.sq_error / np.maximum(self.k, 1)[:, None]),
+                "valve_current_a": self.physics.valve_currents()}
+
     def metrics(self, r) -> dict:
-        """Running metrics of row r: the Euclidean position error so far per post [mm]."""
-        names = ("FL", "FR", "RR", "RL") if self.cfg.rig == "four_post" else ("piston",)
-        k = max(int(self.k[r]), 1)
+        """``running_metrics`` of row r as a dict by post name, with its road and speed."""
+        names = WHEELS if self.cfg.rig == "four_post" else ("piston",)
+        m = self.running_metrics()
         episode = self.episodes[r]
-        return {"time": float(self.k[r] * episode.period),
-                "euclidean_position_error_mm": dict(zip(names, (1e3 * np.sqrt(self.sq_error[r] / k)).tolist())),
-                "valve_current_a": self.physics.valve_currents()[r].tolist(),
+        return {"time": float(m["time"][r]),
+                "euclidean_position_error_mm": dict(zip(names, m["euclidean_position_error_mm"][r].tolist())),
+                "valve_current_a": m["valve_current_a"][r].tolist(),
                 "road": episode.road_name, "speed_mph": episode.speed / MPH}

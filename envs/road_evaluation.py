@@ -27,11 +27,10 @@ from roadsim import plotting
 from roadsim.assets import four_poster
 from roadsim.assets.vehicles import CORNERS, TRANSIT_BUS, run_on_road
 from roadsim.controllers import NLCPosition, PIDDeltaP, ValveAwareNLC
-from roadsim.envs.road_profile import WHEELS, WheelInputs, load
+from roadsim.envs.road_profile import MPH, WHEELS, WheelInputs, load
 from roadsim.hydraulics import ROAD_SIMULATOR_ACTUATOR
 from roadsim.hydraulics import units as u
 
-MPH = 0.44704  # m/s
 ACCELS = ("sprung", "front_unsprung", "rear_unsprung")
 CONTROLLERS = ("nlc", "nlc_valve", "pid_dp")
 NLC_POLES = (-1000.0, -900.0)  # front, rear
@@ -209,7 +208,8 @@ def plot(result: dict, plot_dir) -> None:
     plotting.save(fig, plot_dir / f"{name}_psd.png", [ax])
 
 
-def _public(result: dict) -> dict:
+def without_traces(result: dict) -> dict:
+    """The result's JSON part: without the time series and states kept for plots and video."""
     return {k: v for k, v in result.items() if not k.startswith("_")}
 
 
@@ -224,7 +224,7 @@ def tables(speeds=(35, 55), controllers=("pid_dp", "nlc", "nlc_valve"), road="de
             result = evaluate(kind, speed, road=road, progress=progress)
             if plot_dir is not None:
                 plot(result, plot_dir)
-            runs[f"{kind}_{speed:g}mph"] = _public(result)
+            runs[f"{kind}_{speed:g}mph"] = without_traces(result)
     claims = {}
     for speed in speeds:
         base = runs.get(f"pid_dp_{speed:g}mph")

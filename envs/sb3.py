@@ -30,11 +30,8 @@ class RigSB3VecEnv(VecEnv):
         return cls(RigVectorEnv(num_envs, rig, **kwargs), seed)
 
     def reset(self):
-        seeds = self._seeds
-        seed = None if seeds[0] is None else [int(s) for s in seeds]
-        if self.fixed_seed is not None:
-            seed = self.fixed_seed
-        obs, _ = self.env.reset(seed=seed if seed is not None else None)
+        seed = None if self._seeds[0] is None else [int(s) for s in self._seeds]
+        obs, _ = self.env.reset(seed=self.fixed_seed if self.fixed_seed is not None else seed)
         self._reset_seeds()
         self._started = True
         return obs

@@ -77,10 +77,7 @@ class RigVectorEnv(VectorEnv):
         return self.core.observe(np.arange(self.num_envs))
 
     def _infos(self, rows, reasons) -> dict:
-        metrics = [self.core.metrics(r) for r in rows]
-        info = {"time": np.array([m["time"] for m in metrics]),
-                "euclidean_position_error_mm": np.array([list(m["euclidean_position_error_mm"].values()) for m in metrics]),
-                "valve_current_a": np.array([m["valve_current_a"] for m in metrics])}
+        info = {k: v[rows] for k, v in self.core.running_metrics().items()}
         ended = np.array([r is not None for r in reasons])
         if ended.any():
             info["termination_reason"] = np.array([r or "" for r in reasons], dtype=object)

@@ -178,6 +178,6 @@ def test_a_damping_residual_stops_the_mismatched_nlc_limit_cycle():
         for _ in range(7500):
             action = np.clip(-alpha * env.core.physics.valve_currents()[0] / 0.009, -1, 1)
             env.step(action)
-            errors.append(env.core.physics.plate_positions()[0] - env.core._reference([0])[0, 0])
+            errors.append(env.core.last_error[0].copy())
         rms.append(np.sqrt(np.mean(np.square(errors[2500:]), axis=0)))
     assert np.all(rms[0] > 1e-3) and np.all(rms[1] < 0.3 * rms[0])

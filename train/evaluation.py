@@ -17,7 +17,7 @@ import pathlib
 import numpy as np
 from scipy import signal
 
-from roadsim.envs.road_profile import WHEELS
+from roadsim.envs.road_profile import MPH, WHEELS
 
 POLICY_DIR = pathlib.Path(__file__).resolve().parent / "policies"
 SKIP_S = 0.5
@@ -66,7 +66,7 @@ def run_env(env, policy=None, progress: bool = False, desc: str = "") -> dict:
     for _ in tqdm(range(steps), disable=not progress, desc=desc, unit="step", unit_scale=True):
         action = zero if policy is None else policy.predict(obs, deterministic=True)[0]
         obs, _, terminated, truncated, info = env.step(action)
-        errors.append(core.physics.plate_positions()[0] - core._reference([0])[0, 0])
+        errors.append(core.last_error[0].copy())
         accel.append(core.physics.vehicle_accelerations()[0, 0] / 9.81)
         if terminated or truncated:
             reason = info.get("termination_reason")
@@ -95,7 +95,6 @@ def evaluate(spec: str, base: str | None = None, speed_mph: float = 35.0, road: 
     over the whole road, or its first ``seconds``. For a policy trained against a plant
     mismatch also the base loop on the nominal plant and ``mismatch_recovery_pct``."""
     from roadsim.assets.vehicles import TRANSIT_BUS, run_on_road
-    from roadsim.envs.episode import MPH
     from roadsim.envs.rig_env import FourPostEnv
     from roadsim.envs.road_profile import WheelInputs, load as load_road
 

@@ -69,8 +69,7 @@ def base_error_scale(kwargs: dict, episodes: int = 4, seconds: float = 2.0) -> l
         env.reset(seed=10_000 + k)
         while True:
             _, _, terminated, truncated, _ = env.step(np.zeros(env.config.n_posts))
-            err = env.core.physics.plate_positions()[0] - env.core._reference([0])[0, 0]
-            squares += err**2
+            squares += env.core.last_error[0] ** 2
             count += 1
             if terminated or truncated:
                 break
