@@ -107,6 +107,30 @@ def _road_info(args) -> int:
     return 0
 
 
+def _drive_info(args) -> int:
+    from roadsim.envs import time_history
+
+    summary = time_history.read(args.file).summary()
+    print(f"{args.file}: {summary['points']} points at {summary['rate_hz']:g} Hz, {summary['duration_s']:g} s")
+    print(f"{'channel':24s} {'unit':8s} {'min':>12s} {'max':>12s} {'rms':>12s}")
+    for c in summary["channels"]:
+        print(f"{c['name']:24s} {c['unit']:8s} {c['min']:12.6g} {c['max']:12.6g} {c['rms']:12.6g}")
+    _write(summary, args.json)
+    return 0
+
+
+def _add_drive_commands(sub, command) -> None:
+    """``roadsim drive ACTION``: time-history (drive and response) files."""
+    drive = command(sub, "drive", "rig drive and response time histories (RPC III .rsp/.drv/.tim, CSV)",
+                    example=["roadsim drive info run.rsp"])
+    drives = drive.add_subparsers(dest="drive", required=True, metavar="ACTION", parser_class=Parser)
+    info = command(drives, "info", "channels (name, unit, min, max, rms), rate, points and duration of a "
+                                   "time-history file", example=["roadsim drive info drive.drv --json out/drive.json"])
+    info.add_argument("file", metavar="FILE", help="an RPC III (.rsp, .drv, .tim) or CSV (time_s,name [unit],...) file")
+    info.add_argument("--json", metavar="PATH", help="write the summary as JSON")
+    info.set_defaults(func=_drive_info)
+
+
 def _option_type(annotation) -> dict:
     """argparse keywords for a ``Settings`` field's annotation: bool a flag, tuple[X, ...]
     one or more X, X | None an X."""
@@ -361,6 +385,8 @@ def build_parser() -> argparse.ArgumentParser:
     info_road.add_argument("profile", help="'default', a CSV/whitespace table or an ERD file")
     info_road.add_argument("--json", metavar="PATH", help="write the results as JSON")
     info_road.set_defaults(func=_road_info)
+
+    _add_drive_commands(sub, command)
 
     train = command(sub, "train", "train a residual policy on the batched four-poster (extra 'train')",
                     "Train a residual policy (stable-baselines3) added to a base loop on the batched four-poster: "

@@ -1,0 +1,307 @@
+"""Time histories as the trade stores them: MTS RPC III files (.rsp, .drv, .tim) and CSV.
+
+A ``TimeHistory`` is a (samples, channels) array at one sample rate with a name and a unit
+per channel: a rig drive (post displacements) or a measured response. ``read(path)`` and
+``write(path, history)`` pick the format by the file's suffix.
+
+**RPC III** (MTS Systems' time-history format; layout as MTS documents it, read from the
+public readers of the format, e.g. openfedem's FiRPC3File and the rpc3-file package):
+
+* The header is ``NUM_HEADER_BLOCKS`` records of 512 bytes, each four 128-byte entries of a
+  32-byte keyword and a 96-byte value, ASCII, NUL padded. The first three entries are
+  ``FORMAT``, ``NUM_HEADER_BLOCKS`` and ``NUM_PARAMS`` (the number of entries in use); the
+  rest in any order. Numbers are written as text.
+* ``FILE_TYPE`` = TIME_HISTORY; ``DATA_TYPE`` = SHORT_INTEGER (int16, value = int16 *
+  ``SCALE.CHAN_n``) or FLOATING_POINT (float32, taken as is); ``DELTA_T`` [s];
+  ``CHANNELS``; ``PTS_PER_FRAME`` (a power of 2, 256-2048), ``PTS_PER_GROUP`` (a whole
+  number of frames), ``FRAMES``; ``HALF_FRAMES``; per channel ``DESC.CHAN_n``,
+  ``UNITS.CHAN_n``, ``SCALE.CHAN_n``, ``LOWER_LIMIT.CHAN_n``, ``UPPER_LIMIT.CHAN_n``,
+  ``MAP.CHAN_n``.
+* The data follow the header in groups: each group holds ``PTS_PER_GROUP`` points of
+  channel 1, then of channel 2, ...; the file holds ``FRAMES * PTS_PER_FRAME`` points per
+  channel, the last group padded to its full size. ``SAMPLES`` (written by rpc3-file and by
+  us; readers that do not know it ignore it) gives the number of points that are data; our
+  writer pads the last frame and group by holding the last value, so that a reader that
+  plays the padding drives the rig to no new position.
+
+Read: FORMAT BINARY or BINARY_IEEE_LITTLE_END (little-endian IEEE), one partition and no
+half frames; anything else is refused in one line. Write: FORMAT BINARY_IEEE_LITTLE_END,
+``PTS_PER_FRAME`` 1024, ``PTS_PER_GROUP`` 2048 (the defaults of MTS's programs as openfedem
+writes them), and no DATE entry, so that the same history gives the same bytes.
+
+SHORT_INTEGER's scale maps each channel's largest magnitude to +-32767
+(``INT_FULL_SCALE``): scale = max|x| / 32767 and int16 = round(x / scale), so a value is
+stored to within scale / 2 = max|x| / 65534 (about 15 ppm of full scale).
+
+**CSV**: a header line ``time_s,name [unit],...``, then one row per sample; times must be
+uniform, the rate is their reciprocal spacing.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import pathlib
+import re
+
+import numpy as np
+
+RPC_SUFFIXES = (".rsp", ".drv", ".tim")
+"""RPC III time histories: response, drive, and a time history of either kind."""
+SUFFIXES = RPC_SUFFIXES + (".csv",)
+DATA_TYPES = ("SHORT_INTEGER", "FLOATING_POINT")
+
+BLOCK, ENTRY, KEY = 512, 128, 32
+"""RPC III header: 512-byte records of 128-byte entries, of which 32 bytes keyword."""
+VALUE = ENTRY - KEY
+LITTLE_ENDIAN_FORMATS = ("BINARY", "BINARY_IEEE_LITTLE_END")
+INT_FULL_SCALE = 32767
+"""int16 code of a channel's full scale (the largest magnitude in the history)."""
+PTS_PER_FRAME, PTS_PER_GROUP = 1024, 2048
+"""Written frame and group sizes [points] (MTS defaults; PTS_PER_GROUP = 2 frames)."""
+_CSV_COLUMN = re.compile(r"^(?P<name>.*?)\s*\[(?P<unit>[^\[\]]*)\]$")
+
+
+class TimeHistoryFormatError(ValueError):
+    """A time-history file that cannot be read or written, with the file in the message."""
+
+
+@dataclasses.dataclass(frozen=True)
+class TimeHistory:
+    """``data`` [samples, channels] in each channel's ``units``, sampled at ``rate_hz``."""
+
+    data: np.ndarray
+    rate_hz: float
+    names: tuple[str, ...]
+    units: tuple[str, ...]
+
+    def __post_init__(self):
+        data = np.array(self.data, dtype=float)
+        if data.ndim != 2 or data.shape[0] < 1 or data.shape[1] < 1:
+            raise ValueError(f"data shape {data.shape} must be (samples >= 1, channels >= 1)")
+        if not np.all(np.isfinite(data)):
+            bad = np.argwhere(~np.isfinite(data))[0]
+            raise ValueError(f"data[{bad[0]}, {bad[1]}] = {data[tuple(bad)]!r} must be finite")
+        try:
+            rate = float(self.rate_hz)
+        except (TypeError, ValueError):
+            rate = math.nan
+        if not (math.isfinite(rate) and rate > 0):
+            raise ValueError(f"rate_hz = {self.rate_hz!r} must be a finite number > 0")
+        for field in ("names", "units"):
+            value = tuple(getattr(self, field))
+            if len(value) != data.shape[1] or not all(isinstance(v, str) for v in value):
+                raise ValueError(f"{field} = {value!r} must be {data.shape[1]} strings, one per channel")
+            object.__setattr__(self, field, value)
+        data.flags.writeable = False
+        object.__setattr__(self, "data", data)
+        object.__setattr__(self, "rate_hz", rate)
+
+    @property
+    def points(self) -> int:
+        return self.data.shape[0]
+
+    @property
+    def duration_s(self) -> float:
+        """Time from the first sample to the last [s]."""
+        return (self.points - 1) / self.rate_hz
+
+    def summary(self) -> dict:
+        """Rate, points, duration and per channel its unit, min, max and rms."""
+        return {"rate_hz": self.rate_hz, "points": self.points, "duration_s": self.duration_s,
+                "channels": [{"name": n, "unit": u, "min": float(c.min()), "max": float(c.max()),
+                              "rms": float(np.sqrt(np.mean(c**2)))}
+                             for n, u, c in zip(self.names, self.units, self.data.T)]}
+
+
+def read(path) -> TimeHistory:
+    """The time history in ``path`` (.rsp/.drv/.tim: RPC III; .csv)."""
+    path = pathlib.Path(path)
+    suffix = _suffix(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"time history {path} does not exist")
+    return _read_csv(path) if suffix == ".csv" else _read_rpc(path)
+
+
+def write(path, history: TimeHistory, *, data_type: str = "SHORT_INTEGER") -> None:
+    """Writes ``history`` to ``path`` by its suffix; ``data_type`` (RPC III only):
+    SHORT_INTEGER (int16 per-channel scales, within max|x| / 65534) or FLOATING_POINT."""
+    path = pathlib.Path(path)
+    suffix = _suffix(path)
+    if data_type not in DATA_TYPES:
+        raise ValueError(f"data_type = {data_type!r}; allowed: {', '.join(DATA_TYPES)}")
+    if suffix == ".csv":
+        _write_csv(path, history)
+    else:
+        path.write_bytes(rpc_bytes(history, data_type, "DRIVE" if suffix == ".drv" else "RESPONSE"))
+
+
+def _suffix(path: pathlib.Path) -> str:
+    suffix = path.suffix.lower()
+    if suffix not in SUFFIXES:
+        raise ValueError(f"{path}: suffix {path.suffix!r}; allowed: {', '.join(SUFFIXES)}")
+    return suffix
+
+
+# --- RPC III ---------------------------------------------------------------------------
+
+def rpc_bytes(history: TimeHistory, data_type: str = "SHORT_INTEGER", time_type: str = "RESPONSE") -> bytes:
+    """The RPC III file of ``history`` (module docstring), TIME_TYPE ``time_type``."""
+    n, channels = history.data.shape
+    frames = -(-n // PTS_PER_FRAME)
+    groups = -(-frames * PTS_PER_FRAME // PTS_PER_GROUP)
+    padded = np.pad(history.data, ((0, groups * PTS_PER_GROUP - n), (0, 0)), mode="edge")
+    if data_type == "SHORT_INTEGER":
+        peak = np.abs(history.data).max(axis=0)
+        scales = np.where(peak > 0, peak / INT_FULL_SCALE, 1.0)
+        codes = np.clip(np.rint(padded / scales), -INT_FULL_SCALE, INT_FULL_SCALE).astype("<i2")
+    else:
+        scales = np.ones(channels)
+        codes = padded.astype("<f4")
+    entries = [("FORMAT", LITTLE_ENDIAN_FORMATS[1]), ("NUM_HEADER_BLOCKS", None), ("NUM_PARAMS", None),
+               ("FILE_TYPE", "TIME_HISTORY"), ("TIME_TYPE", time_type), ("DATA_TYPE", data_type),
+               ("DELTA_T", repr(1.0 / history.rate_hz)), ("CHANNELS", channels),
+               ("PTS_PER_FRAME", PTS_PER_FRAME), ("PTS_PER_GROUP", PTS_PER_GROUP), ("FRAMES", frames),
+               ("SAMPLES", n), ("HALF_FRAMES", 0), ("REPEATS", 1), ("BYPASS_FILTER", 0),
+               ("INT_FULL_SCALE", INT_FULL_SCALE), ("PARTITIONS", 1), ("PART.CHAN_1", 1),
+               ("PART.NCHAN_1", channels), ("OPERATION", "roadsim")]
+    for c, (name, unit) in enumerate(zip(history.names, history.units), start=1):
+        entries += [(f"DESC.CHAN_{c}", name), (f"UNITS.CHAN_{c}", unit), (f"MAP.CHAN_{c}", c),
+                    (f"SCALE.CHAN_{c}", repr(float(scales[c - 1]))),
+                    (f"LOWER_LIMIT.CHAN_{c}", repr(float(history.data[:, c - 1].min()))),
+                    (f"UPPER_LIMIT.CHAN_{c}", repr(float(history.data[:, c - 1].max())))]
+    blocks = -(-len(entries) // (BLOCK // ENTRY))
+    entries[1:3] = [("NUM_HEADER_BLOCKS", blocks), ("NUM_PARAMS", len(entries))]
+    header = b"".join(_entry(k, str(v)) for k, v in entries).ljust(blocks * BLOCK, b"\0")
+    # group g: PTS_PER_GROUP points of channel 1, then of channel 2, ...
+    body = codes.reshape(groups, PTS_PER_GROUP, channels).transpose(0, 2, 1)
+    return header + body.tobytes()
+
+
+def _entry(key: str, value: str) -> bytes:
+    for what, text, size in (("keyword", key, KEY), ("value", value, VALUE)):
+        if len(text) >= size or not text.isascii():
+            raise ValueError(f"RPC III {what} {text!r}: must be ASCII of at most {size - 1} characters")
+    return key.encode().ljust(KEY, b"\0") + value.encode().ljust(VALUE, b"\0")
+
+
+def _read_rpc(path: pathlib.Path) -> TimeHistory:
+    with path.open("rb") as f:
+        first = f.read(3 * ENTRY)
+        params = _entries(first, path)
+        if list(params)[:3] != ["FORMAT", "NUM_HEADER_BLOCKS", "NUM_PARAMS"]:
+            raise TimeHistoryFormatError(f"{path}: not an RPC III file (the first entries are not FORMAT, "
+                                         "NUM_HEADER_BLOCKS, NUM_PARAMS)")
+        blocks, count = _int(params, "NUM_HEADER_BLOCKS", path), _int(params, "NUM_PARAMS", path)
+        if not 3 <= count <= blocks * BLOCK // ENTRY:
+            raise TimeHistoryFormatError(f"{path}: NUM_PARAMS = {count} does not fit NUM_HEADER_BLOCKS = {blocks}")
+        params = _entries(first + f.read(count * ENTRY - len(first)), path)
+        _require(params, path, FORMAT=LITTLE_ENDIAN_FORMATS, FILE_TYPE=("TIME_HISTORY",), DATA_TYPE=DATA_TYPES,
+                 HALF_FRAMES=("0",), PARTITIONS=("1",))
+        channels, frames = _int(params, "CHANNELS", path), _int(params, "FRAMES", path)
+        per_frame, per_group = _int(params, "PTS_PER_FRAME", path), _int(params, "PTS_PER_GROUP", path)
+        if min(channels, frames, per_frame) < 1 or per_group % per_frame:
+            raise TimeHistoryFormatError(f"{path}: CHANNELS = {channels}, FRAMES = {frames}, PTS_PER_FRAME = "
+                                         f"{per_frame}, PTS_PER_GROUP = {per_group}: need >= 1 and whole frames "
+                                         "per group")
+        points = frames * per_frame
+        samples = _int(params, "SAMPLES", path) if "SAMPLES" in params else points
+        if not 1 <= samples <= points:
+            raise TimeHistoryFormatError(f"{path}: SAMPLES = {samples} must be 1..FRAMES * PTS_PER_FRAME = {points}")
+        dt = _float(params, "DELTA_T", path)
+        if not (math.isfinite(dt) and dt > 0):
+            raise TimeHistoryFormatError(f"{path}: DELTA_T = {dt!r} must be > 0")
+        groups = -(-points // per_group)
+        dtype = np.dtype("<i2" if params.get("DATA_TYPE", "SHORT_INTEGER") == "SHORT_INTEGER" else "<f4")
+        f.seek(blocks * BLOCK)
+        raw = np.fromfile(f, dtype=dtype, count=groups * per_group * channels)
+    if raw.size < groups * per_group * channels:
+        raise TimeHistoryFormatError(f"{path}: truncated: {raw.size} of the {groups * per_group * channels} "
+                                     "values the header announces")
+    data = raw.reshape(groups, channels, per_group).transpose(0, 2, 1).reshape(-1, channels)[:samples]
+    names, units = [], []
+    scales = np.ones(channels)
+    for c in range(1, channels + 1):
+        names.append(params.get(f"DESC.CHAN_{c}", f"channel {c}").strip('"'))
+        units.append(params.get(f"UNITS.CHAN_{c}", ""))
+        if dtype.kind == "i":
+            scales[c - 1] = _float(params, f"SCALE.CHAN_{c}", path)
+    try:
+        return TimeHistory(data * scales, 1.0 / dt, tuple(names), tuple(units))
+    except ValueError as err:
+        raise TimeHistoryFormatError(f"{path}: {err}") from None
+
+
+def _entries(raw: bytes, path) -> dict[str, str]:
+    """Keyword -> value of the 128-byte header entries in ``raw`` (empty keywords skipped)."""
+    out = {}
+    for k in range(0, len(raw) - ENTRY + 1, ENTRY):
+        try:
+            key = raw[k:k + KEY].split(b"\0")[0].decode("ascii").strip().upper()
+            value = raw[k + KEY:k + ENTRY].split(b"\0")[0].decode("ascii").strip()
+        except UnicodeDecodeError:
+            raise TimeHistoryFormatError(f"{path}: header entry {k // ENTRY + 1} is not ASCII "
+                                         "(not an RPC III file)") from None
+        if key:
+            out[key] = value
+    return out
+
+
+def _require(params, path, **allowed) -> None:
+    for key, values in allowed.items():
+        if key in params and params[key].upper() not in values:
+            raise TimeHistoryFormatError(f"{path}: {key} = {params[key]}; allowed: {', '.join(values)}")
+
+
+def _float(params, key, path) -> float:
+    try:
+        return float(params[key])
+    except KeyError:
+        raise TimeHistoryFormatError(f"{path}: header lacks {key}") from None
+    except ValueError:
+        raise TimeHistoryFormatError(f"{path}: {key} = {params[key]!r} is not a number") from None
+
+
+def _int(params, key, path) -> int:
+    value = _float(params, key, path)
+    if value != int(value):
+        raise TimeHistoryFormatError(f"{path}: {key} = {params[key]!r} is not an integer")
+    return int(value)
+
+
+# --- CSV -------------------------------------------------------------------------------
+
+def _write_csv(path: pathlib.Path, history: TimeHistory) -> None:
+    for text in history.names + history.units:
+        if any(c in text for c in ",[]\n"):
+            raise ValueError(f"{path}: channel name or unit {text!r} must not hold , [ ] or a line break")
+    header = ",".join(["time_s"] + [f"{n} [{u}]" for n, u in zip(history.names, history.units)])
+    t = np.arange(history.points) / history.rate_hz
+    np.savetxt(path, np.column_stack([t, history.data]), delimiter=",", header=header, comments="",
+               fmt="%.17g")
+
+
+def _read_csv(path: pathlib.Path) -> TimeHistory:
+    with path.open(encoding="ascii", errors="replace") as f:
+        header = f.readline().strip().split(",")
+    if header[0].strip() != "time_s" or len(header) < 2:
+        raise TimeHistoryFormatError(f"{path}:1: header {','.join(header)!r} must be time_s,name [unit],...")
+    columns = [_CSV_COLUMN.match(h.strip()) for h in header[1:]]
+    names = tuple(m["name"] if m else h.strip() for m, h in zip(columns, header[1:]))
+    units = tuple(m["unit"] if m else "" for m in columns)
+    try:
+        table = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    except ValueError as err:
+        raise TimeHistoryFormatError(f"{path}: {err}") from None
+    if table.shape[1] != len(header) or table.shape[0] < 2:
+        raise TimeHistoryFormatError(f"{path}: {table.shape[0]} rows of {table.shape[1]} columns; need >= 2 rows "
+                                     f"of the header's {len(header)}")
+    t = table[:, 0]
+    dt = (t[-1] - t[0]) / (t.size - 1)
+    if not (dt > 0 and np.allclose(np.diff(t), dt, rtol=1e-6, atol=1e-9)):
+        line = 2 + 1 + int(np.argmax(~np.isclose(np.diff(t), dt, rtol=1e-6, atol=1e-9))) if dt > 0 else 2
+        raise TimeHistoryFormatError(f"{path}:{line}: time_s must increase uniformly (mean step {dt!r} s)")
+    try:
+        return TimeHistory(table[:, 1:], 1.0 / dt, names, units)
+    except ValueError as err:
+        raise TimeHistoryFormatError(f"{path}: {err}") from None

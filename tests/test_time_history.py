@@ -1,0 +1,147 @@
+"""Time-history files: RPC III against bytes laid out here by the published format (MTS's
+header of 128-byte keyword/value entries in 512-byte records, data in channel groups),
+our writer's files parsed here at the byte level, CSV, and bad files."""
+
+import json
+import struct
+
+import numpy as np
+import pytest
+
+from roadsim import cli
+from roadsim.envs import time_history as th
+
+
+def _header(entries: list[tuple[str, str]]) -> bytes:
+    """FORMAT, NUM_HEADER_BLOCKS, NUM_PARAMS, then ``entries``, in 512-byte records."""
+    count = len(entries) + 3
+    blocks = -(-count // 4)
+    records = [("FORMAT", "BINARY"), ("NUM_HEADER_BLOCKS", str(blocks)), ("NUM_PARAMS", str(count))] + entries
+    raw = b"".join(struct.pack("32s96s", k.encode(), v.encode()) for k, v in records)
+    return raw + b"\0" * (blocks * 512 - len(raw))
+
+
+def _parse(raw: bytes) -> tuple[dict, dict]:
+    """The header entries and per channel the values of an RPC III file, by the format."""
+    count = int(struct.unpack_from("96s", raw, 2 * 128 + 32)[0].rstrip(b"\0"))
+    head = {}
+    for k in range(count):
+        key, value = struct.unpack_from("32s96s", raw, 128 * k)
+        head[key.rstrip(b"\0").decode()] = value.rstrip(b"\0").decode()
+    chans, group = int(head["CHANNELS"]), int(head["PTS_PER_GROUP"])
+    points = int(head["FRAMES"]) * int(head["PTS_PER_FRAME"])
+    code = "h" if head["DATA_TYPE"] == "SHORT_INTEGER" else "f"
+    size = struct.calcsize(code)
+    values = {c: [] for c in range(1, chans + 1)}
+    offset = int(head["NUM_HEADER_BLOCKS"]) * 512
+    while len(values[chans]) < points:
+        for c in range(1, chans + 1):
+            values[c] += struct.unpack_from(f"<{group}{code}", raw, offset)
+            offset += group * size
+    return head, {c: np.array(v[:points]) for c, v in values.items()}
+
+
+@pytest.mark.parametrize("data_type", ["SHORT_INTEGER", "FLOATING_POINT"])
+def test_reader_reads_bytes_laid_out_by_the_format(tmp_path, data_type):
+    per_frame, per_group, frames, chans = 256, 512, 3, 3  # 2 groups, the second half padding
+    rng = np.random.default_rng(0)
+    codes = rng.integers(-32767, 32768, size=(frames * per_frame, chans))
+    scales = (1e-5, 2.5e-3, 0.125)
+    entries = [("FILE_TYPE", "TIME_HISTORY"), ("DATA_TYPE", data_type), ("DELTA_T", "2.0E-03"),
+               ("CHANNELS", str(chans)), ("PTS_PER_FRAME", str(per_frame)), ("PTS_PER_GROUP", str(per_group)),
+               ("FRAMES", str(frames)), ("HALF_FRAMES", "0")]
+    for c in range(chans):
+        entries += [(f"DESC.CHAN_{c + 1}", f"post {c + 1}"), (f"UNITS.CHAN_{c + 1}", "mm"),
+                    (f"SCALE.CHAN_{c + 1}", repr(scales[c])), (f"LOWER_LIMIT.CHAN_{c + 1}", "-1"),
+                    (f"UPPER_LIMIT.CHAN_{c + 1}", "1")]
+    body = b""
+    padded = np.vstack([codes, np.full((per_group * 2 - codes.shape[0], chans), 7777)])
+    for g in range(2):
+        for c in range(chans):
+            block = padded[g * per_group:(g + 1) * per_group, c]
+            body += struct.pack(f"<{per_group}h", *block) if data_type == "SHORT_INTEGER" else \
+                struct.pack(f"<{per_group}f", *block)
+    path = tmp_path / "measured.rsp"
+    path.write_bytes(_header(entries) + body)
+    history = th.read(path)
+    assert history.rate_hz == pytest.approx(500.0) and history.names == ("post 1", "post 2", "post 3")
+    assert history.units == ("mm",) * 3 and history.points == frames * per_frame
+    expected = codes * np.array(scales) if data_type == "SHORT_INTEGER" else codes  # float32: scale unused
+    np.testing.assert_array_equal(history.data, expected)
+
+
+def test_written_rpc_file_parsed_by_the_format_channel_for_channel(tmp_path):
+    t = np.arange(3001) / 1000.0
+    data = np.column_stack([0.05 * np.sin(2 * np.pi * 1.3 * t), -0.02 + 0.001 * t, 1e4 * np.cos(t)])
+    history = th.TimeHistory(data, 1000.0, ("FL", "FR", "load"), ("m", "m", "N"))
+    for data_type in th.DATA_TYPES:
+        path = tmp_path / f"{data_type}.drv"
+        th.write(path, history, data_type=data_type)
+        raw = path.read_bytes()
+        head, values = _parse(raw)
+        assert len(raw) % 512 == 0 and head["FORMAT"] == "BINARY_IEEE_LITTLE_END"
+        assert float(head["DELTA_T"]) == 1e-3 and head["TIME_TYPE"] == "DRIVE"
+        n = int(head["SAMPLES"])
+        assert n == 3001 and int(head["FRAMES"]) == 3  # 3 frames of 1024 points
+        for c in (1, 2, 3):
+            assert (head[f"DESC.CHAN_{c}"], head[f"UNITS.CHAN_{c}"]) == (history.names[c - 1], history.units[c - 1])
+            x = data[:, c - 1]
+            if data_type == "SHORT_INTEGER":
+                scale = float(head[f"SCALE.CHAN_{c}"])
+                assert scale == np.abs(x).max() / 32767  # full scale -> +-32767
+                assert np.abs(values[c]).max() == 32767
+                assert np.abs(values[c][:n] * scale - x).max() <= scale / 2 * (1 + 1e-9)
+            else:
+                np.testing.assert_array_equal(values[c][:n], x.astype(np.float32))
+            assert np.all(values[c][n:] == values[c][n - 1])  # padding holds the last value
+        back = th.read(path)
+        assert back.points == 3001 and back.names == history.names
+        tol = np.abs(data).max(axis=0) / 65534 if data_type == "SHORT_INTEGER" else np.abs(data).max(axis=0) * 6e-8
+        assert np.all(np.abs(back.data - data).max(axis=0) <= tol * (1 + 1e-9))
+
+
+def test_csv_round_trip_and_drive_info(tmp_path, capsys):
+    t = np.arange(2000) / 200.0
+    history = th.TimeHistory(np.column_stack([0.01 * np.sin(2 * np.pi * t), 0.003 + 0 * t]), 200.0,
+                             ("FL disp", "FR disp"), ("m", "m"))
+    path = tmp_path / "drive.csv"
+    th.write(path, history)
+    assert path.read_text().splitlines()[0] == "time_s,FL disp [m],FR disp [m]"
+    back = th.read(path)
+    np.testing.assert_array_equal(back.data, history.data)
+    assert back.names == history.names and back.rate_hz == pytest.approx(200.0, rel=1e-12)
+    out = tmp_path / "info.json"
+    assert cli.main(["drive", "info", str(path), "--json", str(out)]) == 0
+    info = json.loads(out.read_text())
+    assert info["points"] == 2000 and info["duration_s"] == pytest.approx(1999 / 200.0)
+    sine = info["channels"][0]
+    assert sine["rms"] == pytest.approx(0.01 / np.sqrt(2), rel=1e-12)  # whole periods: A / sqrt 2
+    assert sine["max"] == pytest.approx(0.01, rel=1e-6) and info["channels"][1]["rms"] == pytest.approx(0.003)
+
+
+@pytest.mark.parametrize("raw,match", [
+    (b"\x00\xff" * 700, "not an RPC III file"),
+    (_header([("FILE_TYPE", "TIME_HISTORY")]).replace(b"BINARY\0", b"ASCII\0\0"), "FORMAT = ASCII; allowed"),
+    (_header([("FILE_TYPE", "TIME_HISTORY"), ("DATA_TYPE", "SHORT_INTEGER"), ("DELTA_T", "0.001"),
+              ("CHANNELS", "1"), ("PTS_PER_FRAME", "256"), ("PTS_PER_GROUP", "256"), ("FRAMES", "2"),
+              ("SCALE.CHAN_1", "1")]) + b"\0" * 512, "truncated"),
+])
+def test_bad_rpc_files_are_one_line_errors(tmp_path, capsys, raw, match):
+    path = tmp_path / "bad.rsp"
+    path.write_bytes(raw)
+    with pytest.raises(th.TimeHistoryFormatError, match=match):
+        th.read(path)
+    assert cli.main(["drive", "info", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and match.split(";")[0] in err
+
+
+def test_time_history_validation():
+    with pytest.raises(ValueError, match="finite"):
+        th.TimeHistory(np.array([[0.0], [np.inf]]), 100.0, ("a",), ("m",))
+    with pytest.raises(ValueError, match="rate_hz"):
+        th.TimeHistory(np.zeros((3, 1)), 0.0, ("a",), ("m",))
+    with pytest.raises(ValueError, match="names"):
+        th.TimeHistory(np.zeros((3, 2)), 10.0, ("a",), ("m", "m"))
+    with pytest.raises(ValueError, match="suffix"):
+        th.write("x.txt", th.TimeHistory(np.zeros((3, 1)), 10.0, ("a",), ("m",)))
