@@ -15,7 +15,7 @@ import pathlib
 import numpy as np
 from scipy import interpolate, signal
 
-from roadsim.envs.iri import iri
+from roadsim.envs.iri import base_samples, iri, iri_segments
 
 DATA_DIR = pathlib.Path(__file__).with_name("data")
 DEFAULT_ROAD = DATA_DIR / "default_road.csv"
@@ -63,90 +63,288 @@ class RoadProfile:
         """(left, right) IRI [m/km] (ASTM E1926)."""
         return iri(self.left, self.spacing), iri(self.right, self.spacing)
 
+    def iri_segments(self, segment_m: float) -> list[dict]:
+        """IRI per segment of ``segment_m`` [m] from the first sample, the quarter car
+        carried on through the segment ends (``iri.iri_segments``); distances [m] as the
+        profile's."""
+        start, end, left = iri_segments(self.left, self.spacing, segment_m)
+        right = iri_segments(self.right, self.spacing, segment_m)[2]
+        return [{"start_m": float(self.x[0] + a), "end_m": float(self.x[0] + b), "iri_left_m_per_km": float(l),
+                 "iri_right_m_per_km": float(r)} for a, b, l, r in zip(start, end, left, right)]
+
     def to_csv(self, path) -> None:
         header = "distance_m,left_m,right_m"
         np.savetxt(path, np.column_stack([self.x, self.left, self.right]), delimiter=",",
                    header=header, comments="", fmt="%.6f")
 
 
-def load(path) -> RoadProfile:
+UNITS = {"mm": 1e-3, "cm": 1e-2, "m": 1.0, "in": 0.0254, "ft": 0.3048}
+"""Metres per unit of a profile file's distances and elevations (inch and foot exact)."""
+
+# Plausibility of a profile in metres (``check_plausible``): each bound is one a road on
+# Earth cannot break, so that a profile beyond it was read in the wrong unit.
+MAX_ALTITUDE = 9000.0
+"""|elevation| [m]: Mount Everest is 8849 m; the highest roads lie near 5800 m, the lowest
+(Dead Sea shore) at -430 m."""
+MAX_SLOPE = 1.0
+"""99th percentile of |dz/dx| between samples: a 45 degree slope; the steepest streets
+have grades near 0.35, and a rough road's local slopes are a few per cent (the measured
+profile in shared/ has 0.02 at 0.25 m)."""
+IRI_RANGE = (0.5, 25.0)
+"""m/km: from smooth new pavement to the end of the World Bank IRI scale (about 24 m/km
+for rough unpaved roads, Sayers et al. 1986, World Bank Technical Paper 46); above it is
+refused, the range picks the units to suggest."""
+IRI_SAMPLES = 100_000
+"""The IRI check uses the profile's first samples (2.5 km at 25 mm) to stay cheap."""
+SPACING_RANGE = (0.005, 1.0)
+"""m: above 1 m a profile cannot describe the wheel-hop wavelengths (10 Hz at 35 mph is
+1.6 m, two samples a wave need 0.8 m); profilers report every 25-300 mm. The range picks
+the units to suggest for the distances."""
+JITTER = 0.01
+"""Distances may sit off the uniform grid by this share of the spacing (rounding of the
+printed digits); farther is a jittered profile, to be resampled first."""
+
+
+def load(path, elevation_unit: str = "m", distance_unit: str = "m") -> RoadProfile:
     """Reads a profile: ``default``, an ERD file (.erd) or a CSV / whitespace table with
-    columns distance [m], left elevation [m] and optionally right elevation [m] (a single
-    track is used for both wheels). A header line of names is skipped."""
+    columns distance, left elevation and optionally right elevation (a single track is used
+    for both wheels), in ``distance_unit`` and ``elevation_unit`` (``UNITS``; an ERD file's
+    XUNITS/YUNITS, where it has them, take precedence and must agree with a unit given).
+
+    Table: lines blank or starting with # are skipped; the first other line is a header
+    when none of its fields is a number, data when all are, and an error otherwise; fields
+    are separated by commas, semicolons or whitespace, as in the first data line. A bad
+    row (text, NaN, infinity, a count of columns other than the first row's) is reported
+    as PATH:LINE, as are distances that do not increase or sit off a uniform grid (more
+    than ``JITTER`` of the spacing). The profile is then checked for plausibility in
+    metres (``check_plausible``)."""
+    for name, unit in (("elevation_unit", elevation_unit), ("distance_unit", distance_unit)):
+        if unit not in UNITS:
+            raise ValueError(f"{name} = {unit!r}; allowed: {', '.join(UNITS)}")
     if str(path) == "default":
+        if (elevation_unit, distance_unit) != ("m", "m"):
+            raise ValueError("the bundled road is in metres: elevation_unit and distance_unit must be 'm'")
         path = DEFAULT_ROAD
     path = pathlib.Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"road profile {path} does not exist")
+    _require_text(path)
     if path.suffix.lower() == ".erd":
-        return _load_erd(path)
-    return _load_table(path)
+        profile = _load_erd(path, elevation_unit, distance_unit)
+    else:
+        profile = _load_table(path, UNITS[elevation_unit], UNITS[distance_unit])
+    check_plausible(profile, path, elevation_unit, distance_unit)
+    return profile
 
 
-def _load_table(path: pathlib.Path) -> RoadProfile:
-    rows = []
-    for lineno, line in enumerate(path.read_text().splitlines(), start=1):
-        text = line.strip()
-        if not text or text.startswith("#"):
-            continue
-        fields = text.replace(",", " ").replace(";", " ").split()
-        try:
-            values = [float(f) for f in fields]
-        except ValueError:
-            if not rows:
-                continue  # a header of column names
-            raise ProfileFormatError(f"{path}:{lineno}: not a number in {text!r}") from None
-        if len(values) not in (2, 3):
-            raise ProfileFormatError(f"{path}:{lineno}: expected 2 or 3 columns "
-                                     "(distance, left[, right]), found {len(values)}")
-        if rows and len(values) != len(rows[0]):
-            raise ProfileFormatError(f"{path}:{lineno}: {len(values)} columns after {len(rows[0])}")
-        rows.append(values)
-    if len(rows) < 3:
-        raise ProfileFormatError(f"{path}: fewer than 3 data rows")
-    data = np.array(rows)
-    right = data[:, 2] if data.shape[1] == 3 else data[:, 1]
+def check_plausible(profile: RoadProfile, source, elevation_unit: str = "m", distance_unit: str = "m") -> None:
+    """Raises ProfileFormatError, suggesting a unit, unless ``profile`` (read from
+    ``source`` in the units given) is a road in metres: spacing within
+    ``SPACING_RANGE``, |elevation| <= ``MAX_ALTITUDE``, and over the first
+    ``IRI_SAMPLES`` the 99th percentile of the sample slopes <= ``MAX_SLOPE`` and IRI <=
+    ``IRI_RANGE[1]``."""
+    spacing = profile.spacing
+    if not SPACING_RANGE[0] <= spacing <= SPACING_RANGE[1]:
+        raise ProfileFormatError(
+            f"{source}: spacing {spacing:g} m (distances read in {distance_unit}) is implausible for a road "
+            f"profile, allowed {SPACING_RANGE[0]:g}-{SPACING_RANGE[1]:g} m"
+            + _suggest("distance_unit", distance_unit, lambda f: SPACING_RANGE[0] <= spacing * f <= SPACING_RANGE[1]))
+    n = min(profile.x.size, IRI_SAMPLES)
+    altitude = max(np.abs(profile.left).max(), np.abs(profile.right).max())
+    slope = max(np.percentile(np.abs(np.diff(z[:n])), 99) / spacing for z in (profile.left, profile.right))
+    rough = max(iri(z[:n], spacing) for z in (profile.left, profile.right)) if n > base_samples(spacing) + 1 else 0.0
+
+    def plausible(f):
+        return altitude * f <= MAX_ALTITUDE and slope * f <= MAX_SLOPE and IRI_RANGE[0] <= rough * f <= IRI_RANGE[1]
+
+    for what, value, limit in (("|elevation|", altitude, MAX_ALTITUDE), ("99th-percentile slope", slope, MAX_SLOPE),
+                               ("IRI [m/km]", rough, IRI_RANGE[1])):
+        if value > limit:
+            raise ProfileFormatError(
+                f"{source}: {what} {value:.4g} (elevations read in {elevation_unit}) is implausible for a road, "
+                f"allowed up to {limit:g}" + _suggest("elevation_unit", elevation_unit, plausible))
+
+
+def _suggest(name: str, unit: str, plausible) -> str:
+    """'; are they in X? pass NAME=X (--NAME X)' for the units that would make it plausible."""
+    fits = [u for u in UNITS if u != unit and plausible(UNITS[u] / UNITS[unit])]
+    if not fits:
+        return ""
+    option = name.replace("_", "-")
+    return f"; in {' or '.join(fits)}? pass {name}={fits[0]!r} (--{option} {fits[0]})"
+
+
+def require_length(profile: RoadProfile, needed_m: float, why: str) -> None:
+    """Raises ValueError unless ``profile`` is at least ``needed_m`` [m] long; ``why``
+    names what needs that length (e.g. 'the wheelbase 6.2 m and the 0.5 s settling skip at
+    15.6 m/s')."""
+    if profile.length < needed_m:
+        raise ValueError(f"road {profile.name}: {profile.length:.3f} m long, shorter than the {needed_m:.3f} m "
+                         f"that {why} needs")
+
+
+def _require_text(path: pathlib.Path, chunk: int = 1 << 24) -> None:
+    """Raises ProfileFormatError for a binary (a NUL byte) or non-UTF-8 file."""
+    import codecs
+
+    decoder = codecs.getincrementaldecoder("utf-8")()
+    offset = 0
+    with path.open("rb") as f:
+        while block := f.read(chunk):
+            if (nul := block.find(b"\0")) >= 0:
+                raise ProfileFormatError(f"{path}: a binary file (NUL byte at offset {offset + nul}), "
+                                         "not a text profile")
+            try:
+                decoder.decode(block)
+            except UnicodeDecodeError as err:
+                raise ProfileFormatError(f"{path}: not UTF-8 text (byte 0x{block[err.start]:02x} at offset "
+                                         f"{offset + err.start})") from None
+            offset += len(block)
+
+
+def _numbers(fields: list[str]) -> list[float] | None:
+    """The fields as numbers, or None where one is not a number."""
     try:
-        return RoadProfile(data[:, 0], data[:, 1], right, name=path.stem)
+        return [float(f) for f in fields]
+    except ValueError:
+        return None
+
+
+def _fields(line: str) -> list[str]:
+    return line.split("#")[0].replace(",", " ").replace(";", " ").split()
+
+
+def _first_data_line(path: pathlib.Path, start: int = 0) -> tuple[int, str | None, str]:
+    """(lines before the first data line, the header line or None, the first data line)
+    from line ``start`` on (0-based)."""
+    header = None
+    with path.open(encoding="utf-8") as f:
+        for lineno, line in enumerate(f):
+            if lineno < start or not _fields(line):
+                continue
+            fields = _fields(line)
+            values = _numbers(fields)
+            if values is not None:
+                return lineno, header, line
+            if header is not None or any(_numbers([v]) is not None for v in fields):
+                raise ProfileFormatError(f"{path}:{lineno + 1}: not a number in {line.strip()!r} (a header line "
+                                         "has no numeric field, a data line no text field)")
+            header = line
+    raise ProfileFormatError(f"{path}: no data rows")
+
+
+def _read_rows(path: pathlib.Path, skip: int, first_line: str) -> np.ndarray:
+    """The numbers of the data lines from line ``skip`` (0-based) on, one row a line, by
+    ``np.loadtxt``; where it fails, the slow per-line parse names the bad line."""
+    delimiter = "," if "," in first_line else ";" if ";" in first_line else None
+    try:
+        return np.loadtxt(path, delimiter=delimiter, skiprows=skip, ndmin=2, encoding="utf-8")
     except ValueError as err:
+        columns = None
+        for lineno, row in _data_lines(path, skip):
+            values = _numbers(row)
+            if values is None:
+                raise ProfileFormatError(f"{path}:{lineno}: not a number in {' '.join(row)!r}") from None
+            if columns is not None and len(values) != columns:
+                raise ProfileFormatError(f"{path}:{lineno}: {len(values)} columns after {columns}") from None
+            columns = len(values)
         raise ProfileFormatError(f"{path}: {err}") from None
 
 
-def _load_erd(path: pathlib.Path) -> RoadProfile:
+def _data_lines(path: pathlib.Path, skip: int):
+    """(line number, fields) of each data line from line ``skip`` (0-based) on."""
+    with path.open(encoding="utf-8") as f:
+        for lineno, line in enumerate(f, start=1):
+            if lineno > skip and (fields := _fields(line)):
+                yield lineno, fields
+
+
+def _line_of_row(path: pathlib.Path, skip: int, row: int) -> int:
+    for k, (lineno, _) in enumerate(_data_lines(path, skip)):
+        if k == row:
+            return lineno
+    raise IndexError(row)
+
+
+def _grid(path: pathlib.Path, skip: int, data: np.ndarray, x: np.ndarray | None = None) -> np.ndarray:
+    """The uniform distances of ``data``'s rows (its first column, or ``x``), after
+    finite values and distances that increase on a uniform grid are checked, a bad row
+    named by its line."""
+    bad = ~np.isfinite(data).all(axis=1)
+    if bad.any():
+        row = int(np.argmax(bad))
+        raise ProfileFormatError(f"{path}:{_line_of_row(path, skip, row)}: {data[row].tolist()} is not finite")
+    if x is None:
+        x = data[:, 0]
+    step = np.diff(x)
+    if (step <= 0).any():
+        row = int(np.argmax(step <= 0)) + 1
+        kind = "repeats" if step[row - 1] == 0 else "decreases from"
+        raise ProfileFormatError(f"{path}:{_line_of_row(path, skip, row)}: distance {x[row]:g} {kind} "
+                                 f"{x[row - 1]:g}: distances must increase")
+    spacing = (x[-1] - x[0]) / (x.size - 1)
+    grid = x[0] + np.arange(x.size) * spacing
+    off = np.abs(x - grid) > JITTER * spacing
+    if off.any():
+        row = int(np.argmax(off))
+        raise ProfileFormatError(f"{path}:{_line_of_row(path, skip, row)}: distance {x[row]:g} is "
+                                 f"{x[row] - grid[row]:+.3g} off the uniform grid of {spacing:g} (more than "
+                                 f"{JITTER:.0%} of the spacing): resample the profile to a uniform spacing")
+    return grid
+
+
+def _load_table(path: pathlib.Path, elevation_scale: float, distance_scale: float) -> RoadProfile:
+    skip, _, first_line = _first_data_line(path)
+    data = _read_rows(path, skip, first_line)
+    if data.shape[1] not in (2, 3):
+        raise ProfileFormatError(f"{path}:{skip + 1}: expected 2 or 3 columns (distance, left[, right]), "
+                                 f"found {data.shape[1]}")
+    if data.shape[0] < 3:
+        raise ProfileFormatError(f"{path}: fewer than 3 data rows")
+    x = _grid(path, skip, data) * distance_scale
+    left = data[:, 1] * elevation_scale
+    right = data[:, 2] * elevation_scale if data.shape[1] == 3 else left
+    del data
+    return RoadProfile(x, left, right, name=path.stem)
+
+
+def _load_erd(path: pathlib.Path, elevation_unit: str, distance_unit: str) -> RoadProfile:
     """University of Michigan ERD: header keyword lines up to ENDHEADER (NCHAN, DX or
     DXORDT, XUNITS/YUNITS in m, mm, ft or in), then one row of channel values per sample."""
-    lines = path.read_text().splitlines()
-    try:
-        end = next(k for k, line in enumerate(lines) if line.strip().upper().startswith("ENDHEADER"))
-    except StopIteration:
-        raise ProfileFormatError(f"{path}: no ENDHEADER line (not an ERD file)") from None
-    header = {}
-    for line in lines[1:end]:
-        if "," in line:
-            key, _, value = line.partition(",")
-            header[key.strip().upper()] = value.strip()
+    header, end = {}, None
+    with path.open(encoding="utf-8") as f:
+        for lineno, line in enumerate(f):
+            if line.strip().upper().startswith("ENDHEADER"):
+                end = lineno
+                break
+            if lineno > 0 and "," in line:
+                key, _, value = line.partition(",")
+                header[key.strip().upper()] = value.strip()
+    if end is None:
+        raise ProfileFormatError(f"{path}: no ENDHEADER line (not an ERD file)")
     try:
         dx = float((header.get("DXORDT") or header["DX"]).split(",")[0])
     except (KeyError, ValueError):
         raise ProfileFormatError(f"{path}: header lacks a numeric DX (or DXORDT)") from None
-    scale = {"M": 1.0, "MM": 1e-3, "FT": 0.3048, "IN": 0.0254, "FEET": 0.3048}
-    units = header.get("YUNITS", "M").split(",")[0].strip().upper()
-    x_units = header.get("XUNITS", "M").split(",")[0].strip().upper()
-    if units not in scale or x_units not in scale:
-        raise ProfileFormatError(f"{path}: unknown units {units!r}/{x_units!r}; allowed: {', '.join(scale)}")
-    rows = []
-    for lineno, line in enumerate(lines[end + 1:], start=end + 2):
-        if line.strip():
-            try:
-                rows.append([float(v) for v in line.replace(",", " ").split()])
-            except ValueError:
-                raise ProfileFormatError(f"{path}:{lineno}: not a number in {line.strip()!r}") from None
-    if len(rows) < 3 or len({len(r) for r in rows}) != 1:
-        raise ProfileFormatError(f"{path}: need >= 3 data rows with one number of channels")
-    data = np.array(rows) * scale[units]
-    x = np.arange(len(rows)) * dx * scale[x_units]
-    right = data[:, 1] if data.shape[1] > 1 else data[:, 0]
-    return RoadProfile(x, data[:, 0], right, name=path.stem)
+    if not (np.isfinite(dx) and dx > 0):
+        raise ProfileFormatError(f"{path}: DX = {dx!r} must be a finite spacing > 0")
+    erd_units = {"M": "m", "MM": "mm", "FT": "ft", "FEET": "ft", "IN": "in"}
+    units = []
+    for key, given in (("YUNITS", elevation_unit), ("XUNITS", distance_unit)):
+        stated = header.get(key, "").split(",")[0].strip().upper()
+        if stated and stated not in erd_units:
+            raise ProfileFormatError(f"{path}: {key} = {stated!r}; allowed: {', '.join(erd_units)}")
+        if stated and given != "m" and erd_units[stated] != given:
+            raise ProfileFormatError(f"{path}: {key} = {stated} disagrees with the unit given, {given!r}")
+        units.append(UNITS[erd_units[stated]] if stated else UNITS[given])
+    skip, _, first_line = _first_data_line(path, start=end + 1)
+    data = _read_rows(path, skip, first_line)
+    if data.shape[0] < 3:
+        raise ProfileFormatError(f"{path}: need >= 3 data rows")
+    x = _grid(path, skip, data, x=np.arange(data.shape[0]) * dx) * units[1]
+    left = data[:, 0] * units[0]
+    right = data[:, 1] * units[0] if data.shape[1] > 1 else left
+    return RoadProfile(x, left, right, name=path.stem)
 
 
 class WheelInputs:
