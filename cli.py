@@ -96,15 +96,32 @@ def _road_info(args) -> int:
     from roadsim.envs.iri import IN_PER_MI
     from roadsim.envs.road_profile import load
 
-    profile = load(args.profile)
+    _output_path(args.json)
+    profile = load(args.profile, elevation_unit=args.elevation_unit, distance_unit=args.distance_unit)
     left, right = profile.iri()
     result = {"length_m": profile.length, "iri_left_m_per_km": left, "iri_right_m_per_km": right,
               "spacing_m": profile.spacing, "name": profile.name}
     print(f"{profile.name}: {profile.length:.1f} m at {profile.spacing:g} m spacing; IRI left "
           f"{left:.3f} m/km ({left / IN_PER_MI:.1f} in/mi), right {right:.3f} m/km "
           f"({right / IN_PER_MI:.1f} in/mi)")
+    if args.segment_m is not None:
+        result["segments"] = profile.iri_segments(args.segment_m)
+        print(f"{'start [m]':>10s} {'end [m]':>10s} {'left [m/km]':>12s} {'right [m/km]':>12s}")
+        for seg in result["segments"]:
+            print(f"{seg['start_m']:10.1f} {seg['end_m']:10.1f} {seg['iri_left_m_per_km']:12.3f} "
+                  f"{seg['iri_right_m_per_km']:12.3f}")
     _write(result, args.json)
     return 0
+
+
+def _add_unit_options(parser) -> None:
+    """``--elevation-unit`` and ``--distance-unit`` of a profile file (road_profile.UNITS)."""
+    from roadsim.envs.road_profile import UNITS
+
+    for what in ("elevation", "distance"):
+        parser.add_argument(f"--{what}-unit", default="m", choices=list(UNITS),
+                            help=f"unit of the profile file's {what}s ('default' is in m; an ERD file's header "
+                                 "units, where it states them, must agree)")
 
 
 def _drive_info(args) -> int:
@@ -384,6 +401,9 @@ def build_parser() -> argparse.ArgumentParser:
                         example=["roadsim road info default --json out/road.json"])
     info_road.add_argument("profile", help="'default', a CSV/whitespace table or an ERD file")
     info_road.add_argument("--json", metavar="PATH", help="write the results as JSON")
+    _add_unit_options(info_road)
+    info_road.add_argument("--segment-m", type=float, metavar="L",
+                           help="also the IRI of each L-metre segment, the quarter car carried on through them")
     info_road.set_defaults(func=_road_info)
 
     _add_drive_commands(sub, command)

@@ -25,6 +25,56 @@ def test_iri_of_a_sinusoid_matches_the_golden_car_gain():
     assert numeric == pytest.approx(analytic, rel=0.005)
 
 
+@pytest.mark.parametrize("dx,lam,k", [(0.1, 1.0137, 3), (0.02, 0.5137, 13), (0.05, 0.7137, 5)])
+def test_iri_base_is_the_standards_nint(dx, lam, k):
+    """The moving average spans NINT(0.25 / dx) intervals, halves away from zero (0.25 / 0.1
+    = 2.5 -> 3, 12.5 -> 13): the IRI of a sine is the Golden Car's gain times the slope's
+    amplitude after that base's difference, times sinc(dx / lam) for the input held over
+    each step, times 2/pi for the mean of |sin|."""
+    a = 0.002
+    x = np.arange(0.0, 20000 * dx, dx)
+    numeric = iri.iri(a * np.sin(2 * np.pi * x / lam), dx)
+
+    def analytic(base):
+        slope = 2 * a * np.sin(np.pi * base / lam) / base
+        return 1000 * (2 / np.pi) * iri.response(1 / lam)[0] * slope * np.sinc(dx / lam)
+
+    assert iri.base_samples(dx) == k
+    assert numeric == pytest.approx(analytic(k * dx), rel=0.01)
+    assert abs(numeric / analytic((k - 1) * dx) - 1) > 0.03  # Python's round(2.5) = 2 would miss
+
+
+def test_iri_equals_the_per_sample_state_transition():
+    from scipy import linalg
+
+    rng = np.random.default_rng(4)
+    dx = 0.1
+    z = np.cumsum(rng.normal(size=20000)) * 1e-4
+    a, b, c = iri.golden_car()
+    st = linalg.expm(a * dx / (80 / 3.6))
+    pr = np.linalg.solve(a, (st - np.eye(4)) @ b)
+    y0 = (z[110] - z[0]) / 11.0  # slope over the first 11 m
+    state, total = np.array([y0, 0, y0, 0]), 0.0
+    for u in (z[3:] - z[:-3]) / 0.3:  # Sayers' loop, base 0.3 m
+        state = st @ state + pr * u
+        total += abs(c @ state)
+    assert iri.iri(z, dx) == pytest.approx(1000 * total / (z.size - 3), rel=1e-12)
+
+
+def test_segment_iris_average_to_the_whole_profile(tmp_path):
+    out = tmp_path / "road.json"
+    assert cli.main(["road", "info", "default", "--segment-m", "100", "--json", str(out)]) == 0
+    info = json.loads(out.read_text())
+    segments = info["segments"]
+    assert [s["start_m"] for s in segments] == pytest.approx([0, 100, 200, 300, 400])
+    assert segments[-1]["end_m"] == pytest.approx(499.8)  # the last step ends 2 spacings short (base 3)
+    for side in ("left", "right"):
+        lengths = np.array([s["end_m"] - s["start_m"] for s in segments])
+        values = np.array([s[f"iri_{side}_m_per_km"] for s in segments])
+        assert np.sum(lengths * values) / lengths.sum() == pytest.approx(info[f"iri_{side}_m_per_km"], rel=1e-12)
+        assert np.ptp(values) > 0.1  # the segments differ: not one number repeated
+
+
 @pytest.mark.parametrize("road_class", ["B", "C", "D"])
 def test_iso_8608_roads_follow_the_iri_psd_relation(road_class):
     gd = iso8608.class_psd(road_class)
@@ -89,22 +139,89 @@ def test_loaders(tmp_path):
 
 
 @pytest.mark.parametrize("text,match", [
-    ("0,0\n1,x\n2,0\n", "not a number"),
-    ("0,0\n1,0,0\n2,0\n", "columns"),
-    ("0,0\n1,0\n3,0\n4,0\n", "uniform"),
+    ("0,0\n1,x\n2,0\n", ":2: not a number"),
+    ("0,0\n1,0,0\n2,0\n", ":2: 3 columns after 2"),
+    ("0,0\n1,0\n3,0\n4,0\n", ":2: distance 1 is -0.333 off the uniform grid"),
+    ("0,0\n0.1,0\n0.2,0\n0.303,0\n0.4,0\n", ":4: distance 0.303 is \\+0.003 off the uniform grid"),  # jitter 3 %
     ("0,0\n", "fewer than 3"),
+    ("d,z\n# note\n\n0,0\n0.1,nan\n0.2,0\n", ":5: \\[0.1, nan\\] is not finite"),
+    ("0,0\n0.1,0\n0.2,inf\n", ":3: .* is not finite"),
+    ("0,0\n0.1,0\n0.1,0\n0.2,0\n", ":3: distance 0.1 repeats 0.1"),
+    ("0,0\n0.2,0\n0.1,0\n0.3,0\n", ":3: distance 0.1 decreases from 0.2"),
+    ("0,x\n0.1,0\n0.2,0\n", ":1: not a number in '0,x' \\(a header line has no numeric field"),
+    ("distance,1.5\n0,0\n0.1,0\n", ":1: not a number"),
+    ("d,l,r,extra\n0,0,0,0\n0.1,0,0,0\n0.2,0,0,0\n", ":2: expected 2 or 3 columns \\(distance, left\\[, right\\]\\), found 4"),
 ])
 def test_malformed_profiles_are_refused_with_the_line(tmp_path, text, match):
     bad = tmp_path / "bad.csv"
     bad.write_text(text)
-    with pytest.raises(ProfileFormatError, match=match):
+    with pytest.raises(ProfileFormatError, match=f"bad.csv{match}" if match.startswith(":") else match):
         load(bad)
 
 
-def test_erd_without_endheader_is_refused(tmp_path):
+@pytest.mark.parametrize("raw,match", [(b"0,0\n0.1,\x00\x01\n", "binary file \\(NUL byte at offset 8\\)"),
+                                       (b"0,0\n0.1,\xff\n0.2,0\n", "not UTF-8 text \\(byte 0xff at offset 8\\)")])
+def test_binary_profiles_are_one_line_errors(tmp_path, capsys, raw, match):
+    bad = tmp_path / "bad.csv"
+    bad.write_bytes(raw)
+    with pytest.raises(ProfileFormatError, match=match):
+        load(bad)
+    assert cli.main(["road", "info", str(bad)]) == 2
+    assert capsys.readouterr().err.count("\n") == 1
+
+
+def _scaled_shared_profile(tmp_path, distance=1.0, elevation=1.0):
+    if not SHARED_PROFILE.is_file():
+        pytest.skip(f"{SHARED_PROFILE} (shared/ beside the checkout) is not here")
+    data = np.loadtxt(SHARED_PROFILE)
+    path = tmp_path / "scaled.txt"
+    np.savetxt(path, np.column_stack([data[:, 0] * distance, data[:, 1] * elevation]), fmt="%.6f")
+    return path
+
+
+def test_units_are_suggested_for_implausible_profiles(tmp_path, capsys):
+    metres = load(SHARED_PROFILE) if SHARED_PROFILE.is_file() else pytest.skip("shared/ is not here")
+    mm = _scaled_shared_profile(tmp_path, elevation=1000.0)  # 583 137 'm': above Everest
+    with pytest.raises(ProfileFormatError, match=r"\|elevation\| 5\.83.e\+05 .* in mm\? pass elevation_unit='mm'"):
+        load(mm)
+    assert cli.main(["road", "info", str(mm)]) == 2
+    assert "--elevation-unit mm" in capsys.readouterr().err
+    np.testing.assert_allclose(load(mm, elevation_unit="mm").left, metres.left, atol=1e-9)
+    spacing_mm = _scaled_shared_profile(tmp_path, distance=1000.0)  # 0.25 m written as 250
+    with pytest.raises(ProfileFormatError, match=r"spacing 250 m .* in mm\? pass distance_unit='mm'"):
+        load(spacing_mm)
+    assert load(spacing_mm, distance_unit="mm").spacing == pytest.approx(0.25)
+    # the bundled road in mm relative to zero: altitude plausible, its IRI (2.7 m/km) is not
+    road = load("default")
+    flat_mm = tmp_path / "flat_mm.csv"
+    RoadProfile(road.x, road.left * 1000, road.right * 1000).to_csv(flat_mm)
+    with pytest.raises(ProfileFormatError, match=r"99th-percentile slope 1[0-9]\.. .* in mm\?"):
+        load(flat_mm)
+    with pytest.raises(ValueError, match="elevation_unit = 'furlong'; allowed: mm, cm, m, in, ft"):
+        load(flat_mm, elevation_unit="furlong")
+
+
+def test_short_profile_refused_with_both_lengths():
+    from roadsim.assets.vehicles import TRANSIT_BUS
+    from roadsim.envs.road_profile import require_length
+
+    short = RoadProfile(np.arange(0.0, 5.0, 0.1), np.zeros(50), np.zeros(50), name="short")
+    needed = TRANSIT_BUS.wheelbase + 0.5 * 15.6464
+    with pytest.raises(ValueError, match=rf"4\.900 m long, shorter than the {needed:.3f} m that the wheelbase"):
+        require_length(short, needed, "the wheelbase and the 0.5 s settling skip at 35 mph")
+    require_length(load("default"), needed, "the wheelbase")
+
+
+@pytest.mark.parametrize("text,match", [
+    ("ERD FILE\nDX,0.25\n1 2\n", "no ENDHEADER"),
+    ("ERD FILE\nDX,-0.25\nENDHEADER\n1 2\n1 2\n1 2\n", "DX = -0.25 must be a finite spacing > 0"),
+    ("ERD FILE\nDX,nan\nENDHEADER\n1 2\n1 2\n1 2\n", "DX = nan must be"),
+    ("ERD FILE\nDX,0.25\nYUNITS,MM\nENDHEADER\n1 2\nnan 2\n1 2\n", "bad.erd:6: \\[nan, 2.0\\] is not finite"),
+])
+def test_bad_erd_files_are_refused_in_one_line(tmp_path, text, match):
     bad = tmp_path / "bad.erd"
-    bad.write_text("ERD FILE\nDX,0.25\n1 2\n")
-    with pytest.raises(ProfileFormatError, match="ENDHEADER"):
+    bad.write_text(text)
+    with pytest.raises(ProfileFormatError, match=match):
         load(bad)
 
 
