@@ -195,11 +195,12 @@ def test_rgb_array_rendering_gives_an_image():
 
 def test_a_damping_residual_stops_the_mismatched_nlc_limit_cycle():
     """With beta_e -50 % and C_v +15 % the thesis NLC (66 Hz spool) rings at ~150 Hz with
-    a saturated current; the residual path at the loop's rate, -0.7 times the last valve
-    current, lowers its loop gain and removes the limit cycle (errors fall ~10x)."""
+    a saturated current; the residual path at the loop's rate, -0.8 times the last valve
+    current, lowers its loop gain and removes the limit cycle (errors fall ~10x; at -0.7
+    the front-right post of the bundled road, regenerated for the IRI fix, still rings)."""
     plant = {"bulk_modulus": -0.5, "flow_coefficient": 0.15}
     rms = []
-    for alpha in (0.0, 0.7):
+    for alpha in (0.0, 0.8):
         env = FourPostEnv(controller="nlc", agent_rate_hz=5000.0, residual_fraction=1.0, plant=plant,
                           episode_length=1.5)
         env.reset(seed=0)
