@@ -98,14 +98,15 @@ def _road_info(args) -> int:
 
     _output_path(args.json)
     profile = load(args.profile, elevation_unit=args.elevation_unit, distance_unit=args.distance_unit)
+    segments = None if args.segment_m is None else profile.iri_segments(args.segment_m)
     left, right = profile.iri()
     result = {"length_m": profile.length, "iri_left_m_per_km": left, "iri_right_m_per_km": right,
               "spacing_m": profile.spacing, "name": profile.name}
     print(f"{profile.name}: {profile.length:.1f} m at {profile.spacing:g} m spacing; IRI left "
           f"{left:.3f} m/km ({left / IN_PER_MI:.1f} in/mi), right {right:.3f} m/km "
           f"({right / IN_PER_MI:.1f} in/mi)")
-    if args.segment_m is not None:
-        result["segments"] = profile.iri_segments(args.segment_m)
+    if segments is not None:
+        result["segments"] = segments
         print(f"{'start [m]':>10s} {'end [m]':>10s} {'left [m/km]':>12s} {'right [m/km]':>12s}")
         for seg in result["segments"]:
             print(f"{seg['start_m']:10.1f} {seg['end_m']:10.1f} {seg['iri_left_m_per_km']:12.3f} "

@@ -90,16 +90,18 @@ MAX_SLOPE = 1.0
 """99th percentile of |dz/dx| between samples: a 45 degree slope; the steepest streets
 have grades near 0.35, and a rough road's local slopes are a few per cent (the measured
 profile in shared/ has 0.02 at 0.25 m)."""
-IRI_RANGE = (0.5, 25.0)
-"""m/km: from smooth new pavement to the end of the World Bank IRI scale (about 24 m/km
-for rough unpaved roads, Sayers et al. 1986, World Bank Technical Paper 46); above it is
-refused, the range picks the units to suggest."""
+MAX_IRI = 25.0
+"""m/km: the World Bank IRI scale ends near 24 m/km for rough unpaved roads (Sayers et al.
+1986, World Bank Technical Paper 46)."""
 IRI_SAMPLES = 100_000
-"""The IRI check uses the profile's first samples (2.5 km at 25 mm) to stay cheap."""
-SPACING_RANGE = (0.005, 1.0)
-"""m: above 1 m a profile cannot describe the wheel-hop wavelengths (10 Hz at 35 mph is
-1.6 m, two samples a wave need 0.8 m); profilers report every 25-300 mm. The range picks
-the units to suggest for the distances."""
+"""The slope and IRI checks use the profile's first samples (2.5 km at 25 mm) to stay cheap."""
+MAX_SPACING = 1.0
+"""m: a coarser profile cannot describe the wheel-hop wavelengths (10 Hz at 35 mph is 1.6
+m; two samples a wave need 0.8 m); profilers report every 25-300 mm."""
+TYPICAL_IRI, TYPICAL_SPACING = 3.0, 0.1
+"""m/km, m: a paved road's (the bundled 2.7, the measured one in shared/ 3.3 m/km) and a
+profiler's; of the units that make a refused profile plausible, the one nearest these is
+suggested first."""
 JITTER = 0.01
 """Distances may sit off the uniform grid by this share of the spacing (rounding of the
 printed digits); farther is a jittered profile, to be resampled first."""
@@ -139,37 +141,39 @@ def load(path, elevation_unit: str = "m", distance_unit: str = "m") -> RoadProfi
 
 def check_plausible(profile: RoadProfile, source, elevation_unit: str = "m", distance_unit: str = "m") -> None:
     """Raises ProfileFormatError, suggesting a unit, unless ``profile`` (read from
-    ``source`` in the units given) is a road in metres: spacing within
-    ``SPACING_RANGE``, |elevation| <= ``MAX_ALTITUDE``, and over the first
-    ``IRI_SAMPLES`` the 99th percentile of the sample slopes <= ``MAX_SLOPE`` and IRI <=
-    ``IRI_RANGE[1]``."""
+    ``source`` in the units given) is a road in metres: spacing <= ``MAX_SPACING``,
+    |elevation| <= ``MAX_ALTITUDE``, and over the first ``IRI_SAMPLES`` the 99th
+    percentile of the sample slopes <= ``MAX_SLOPE`` and IRI <= ``MAX_IRI``."""
     spacing = profile.spacing
-    if not SPACING_RANGE[0] <= spacing <= SPACING_RANGE[1]:
+    if spacing > MAX_SPACING:
         raise ProfileFormatError(
             f"{source}: spacing {spacing:g} m (distances read in {distance_unit}) is implausible for a road "
-            f"profile, allowed {SPACING_RANGE[0]:g}-{SPACING_RANGE[1]:g} m"
-            + _suggest("distance_unit", distance_unit, lambda f: SPACING_RANGE[0] <= spacing * f <= SPACING_RANGE[1]))
+            f"profile, allowed up to {MAX_SPACING:g} m"
+            + _suggest("distance_unit", distance_unit, lambda f: spacing * f <= MAX_SPACING, spacing / TYPICAL_SPACING))
     n = min(profile.x.size, IRI_SAMPLES)
     altitude = max(np.abs(profile.left).max(), np.abs(profile.right).max())
     slope = max(np.percentile(np.abs(np.diff(z[:n])), 99) / spacing for z in (profile.left, profile.right))
     rough = max(iri(z[:n], spacing) for z in (profile.left, profile.right)) if n > base_samples(spacing) + 1 else 0.0
 
     def plausible(f):
-        return altitude * f <= MAX_ALTITUDE and slope * f <= MAX_SLOPE and IRI_RANGE[0] <= rough * f <= IRI_RANGE[1]
+        return altitude * f <= MAX_ALTITUDE and slope * f <= MAX_SLOPE and rough * f <= MAX_IRI
 
     for what, value, limit in (("|elevation|", altitude, MAX_ALTITUDE), ("99th-percentile slope", slope, MAX_SLOPE),
-                               ("IRI [m/km]", rough, IRI_RANGE[1])):
+                               ("IRI [m/km]", rough, MAX_IRI)):
         if value > limit:
             raise ProfileFormatError(
                 f"{source}: {what} {value:.4g} (elevations read in {elevation_unit}) is implausible for a road, "
-                f"allowed up to {limit:g}" + _suggest("elevation_unit", elevation_unit, plausible))
+                f"allowed up to {limit:g}" + _suggest("elevation_unit", elevation_unit, plausible, rough / TYPICAL_IRI))
 
 
-def _suggest(name: str, unit: str, plausible) -> str:
-    """'; are they in X? pass NAME=X (--NAME X)' for the units that would make it plausible."""
+def _suggest(name: str, unit: str, plausible, ratio: float) -> str:
+    """'; in X or Y? pass NAME='X' (--NAME X)' for the units in which the profile would be
+    ``plausible`` (a function of their factor to ``unit``), the one that brings ``ratio``
+    (value / typical value) nearest 1 first."""
     fits = [u for u in UNITS if u != unit and plausible(UNITS[u] / UNITS[unit])]
     if not fits:
         return ""
+    fits.sort(key=lambda u: abs(np.log(max(ratio * UNITS[u] / UNITS[unit], 1e-300))))
     option = name.replace("_", "-")
     return f"; in {' or '.join(fits)}? pass {name}={fits[0]!r} (--{option} {fits[0]})"
 
