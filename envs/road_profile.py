@@ -1,5 +1,11 @@
 """Road profiles: two wheel tracks on a distance grid, loaders for CSV and ERD files, the
-bundled default road, IRI per track, and smooth time signals for the wheels at a speed.
+bundled default road, IRI per track and per segment, and smooth time signals for the
+wheels at a speed.
+
+Files (``load``): distances and elevations in a unit of ``UNITS``; a bad row is reported as
+PATH:LINE; a profile that no road in metres could be (``check_plausible``: spacing,
+altitude, slope, IRI; each bound's provenance beside it) is refused with the unit it
+looks like. ``require_length`` refuses a profile shorter than what a run needs.
 
 Time signals: each track is low-passed in space by a zero-phase 2nd-order Butterworth
 (applied forward and backward, so 4th-order magnitude, no phase) at the wavenumber that a
@@ -9,6 +15,7 @@ derivatives up to the third (what the NLC needs, Eq 4.37) are continuous. d/dt =
 
 from __future__ import annotations
 
+import codecs
 import dataclasses
 import pathlib
 
@@ -111,7 +118,7 @@ def load(path, elevation_unit: str = "m", distance_unit: str = "m") -> RoadProfi
     """Reads a profile: ``default``, an ERD file (.erd) or a CSV / whitespace table with
     columns distance, left elevation and optionally right elevation (a single track is used
     for both wheels), in ``distance_unit`` and ``elevation_unit`` (``UNITS``; an ERD file's
-    XUNITS/YUNITS, where it has them, take precedence and must agree with a unit given).
+    XUNITS/YUNITS, where it states them, hold, and a unit other than m given must agree).
 
     Table: lines blank or starting with # are skipped; the first other line is a header
     when none of its fields is a number, data when all are, and an error otherwise; fields
@@ -189,8 +196,6 @@ def require_length(profile: RoadProfile, needed_m: float, why: str) -> None:
 
 def _require_text(path: pathlib.Path, chunk: int = 1 << 24) -> None:
     """Raises ProfileFormatError for a binary (a NUL byte) or non-UTF-8 file."""
-    import codecs
-
     decoder = codecs.getincrementaldecoder("utf-8")()
     offset = 0
     with path.open("rb") as f:
