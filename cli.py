@@ -228,9 +228,9 @@ def _sweep(args) -> int:
 
 
 def _bench(args) -> int:
-    from roadsim.benchmarks import env_step, plugin_step
+    from roadsim.benchmarks import env_step, plugin_step, rig_step
 
-    result = {**plugin_step.run(steps=args.steps, repeats=args.repeats), **env_step.run()}
+    result = {**plugin_step.run(steps=args.steps, repeats=args.repeats), **rig_step.run(), **env_step.run()}
     for key, value in result.items():
         print(f"{key:28s} {value:.4g}" if isinstance(value, float) else f"{key:28s} {value}")
     _write(result, args.json)

@@ -32,7 +32,7 @@ from roadsim.assets.vehicles import (
 )
 from roadsim.controllers import native
 from roadsim.hydraulics import schema
-from roadsim.hydraulics.mjcf import attach_servo_actuator
+from roadsim.hydraulics.mjcf import attach_servo_actuator, set_joint_friction
 from roadsim.hydraulics.parameters import ROAD_SIMULATOR_ACTUATOR, ServoActuatorParams
 from roadsim.setups import ROAD_SIMULATOR
 
@@ -53,8 +53,9 @@ class FourPosterRig:
         """userdata address of post k's reference block (t_ref, then x_d and 3 derivatives)."""
         return native.REFERENCE_SIZE * k
 
-    def _spec(self, load_pressures=None) -> mujoco.MjSpec:
-        """The rig; without ``load_pressures`` (one per post [Pa]) its mechanics alone."""
+    def _spec(self, load_pressures=None, plain: bool = False) -> mujoco.MjSpec:
+        """The rig; without ``load_pressures`` (one per post [Pa]) its mechanics alone, with
+        ``plain`` its mechanics on MuJoCo's own actuators and springs (``plain_model``)."""
         spec = mujoco.MjSpec.from_file(str(asset_path("four_poster.xml")))
         spec.option.timestep = self.timestep
         vehicle = vehicle_spec(self.vehicle)
@@ -67,6 +68,9 @@ class FourPosterRig:
             post = spec.body(f"post_{c}")
             post.pos = [x, y, 0.0]
             post.mass = self.plate_mass
+            if plain:
+                _add_plain_post(spec, c, self.actuator)
+                continue
             if load_pressures is None:
                 continue  # the mechanics alone
             params = self.actuator.replace(reset_spool="leakage_balance",
@@ -77,6 +81,9 @@ class FourPosterRig:
                                           load_site=f"{VEHICLE_PREFIX}wheel_{c}",
                                           load_stiffness=self.vehicle.tire_stiffness[k])
             attach_servo_actuator(spec, f"post_{c}", params, f"actuator_{c}", loop)
+        if plain:
+            _add_plain_springs(spec, self.vehicle)
+            return spec
         add_suspension(spec, self.vehicle, prefix=VEHICLE_PREFIX)
         add_tires(spec, self.vehicle, {c: f"plate_{c}" for c in CORNERS}, prefix=VEHICLE_PREFIX)
         return spec
@@ -103,6 +110,42 @@ class FourPosterRig:
 
     def model(self) -> mujoco.MjModel:
         return self.spec().compile()
+
+    def plain_model(self) -> mujoco.MjModel:
+        """The same bodies, joints and post friction with MuJoCo's own elements in place of
+        the plugins: a position actuator per post (kp 1e6 N/m, kv 2e4 N s/m: stiff and well
+        damped under the 5 kHz Euler step) and each suspension element and tire a spatial
+        tendon spring-damper at its table's slope through zero, at rest in the design pose (no
+        preload: the bus settles lower on them).
+        The baseline ``roadsim bench`` times the rig's step against (``benchmarks/rig_step.py``)."""
+        spec = self._spec(plain=True)
+        return spec.compile()
+
+
+def _add_plain_post(spec: mujoco.MjSpec, corner: str, params: ServoActuatorParams) -> None:
+    """Post ``corner`` on a position actuator, its joint with the servo-actuator's friction."""
+    set_joint_friction(spec, f"post_{corner}", params)
+    kp, kv = 1e6, 2e4
+    spec.add_actuator(name=f"actuator_{corner}", trntype=mujoco.mjtTrn.mjTRN_JOINT, target=f"post_{corner}",
+                      gaintype=mujoco.mjtGain.mjGAIN_FIXED, gainprm=[kp] + [0.0] * 9,
+                      biastype=mujoco.mjtBias.mjBIAS_AFFINE, biasprm=[0.0, -kp, -kv] + [0.0] * 7)
+
+
+def _slope(table: np.ndarray, d: float) -> float:
+    """dF/dx of a (x, F) table through x = 0, over +-d."""
+    return float(np.diff(np.interp([-d, d], table[:, 0], table[:, 1]))[0] / (2 * d))
+
+
+def _add_plain_springs(spec: mujoco.MjSpec, p: VehicleParams) -> None:
+    """The suspension (body to axle) and tires (wheel to plate) as linear tendon springs."""
+    for k, c in enumerate(CORNERS):
+        for name, a, b, stiffness, damping in (
+                (f"suspension_{c}", f"{VEHICLE_PREFIX}body_{c}", f"{VEHICLE_PREFIX}axle_{c}",
+                 _slope(p.air_spring(k), 0.01), _slope(p.damper(k), 0.1)),
+                (f"tire_{c}", f"{VEHICLE_PREFIX}wheel_{c}", f"plate_{c}", p.tire_stiffness[k], p.tire_damping[k])):
+            tendon = spec.add_tendon(name=name, stiffness=[stiffness, 0.0, 0.0], damping=[damping, 0.0, 0.0])
+            tendon.wrap_site(a)
+            tendon.wrap_site(b)
 
 
 def reset(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:

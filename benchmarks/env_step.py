@@ -1,26 +1,37 @@
-"""Speed of the four-poster: the road run and the Gymnasium step, against bare MuJoCo.
+"""Speed of the four-poster: the road run, the Gymnasium step and the vector step against
+bare MuJoCo, and a reset on a synthesized road.
 
 * ``fourpost_realtime_factor``: simulated over wall time of the rig driving the whole
   bundled 500 m road at 35 mph under the NLC (native loops, 5 kHz, one core,
   ``road_evaluation.run_on_rig``).
 * ``env_vs_bare_mujoco_ratio``: wall time of ``FourPostEnv.step`` (agent 500 Hz, so 10
   physics steps, plus observation, reward and checks) over ``mj_step(nstep=10)`` followed
-  by ``mj_forward`` on the same model and data, the physics the step runs; the two are
-  timed interleaved in one process, best of several repeats.
+  by ``mj_forward`` on the same model and data, the physics the step runs.
+* ``vector_env_vs_batch_ratio``: {threads: ratio} for 1 and 2 threads, the throughput of
+  ``RigVectorEnv`` with 16 simulations over that of a bare ``mujoco.batch.Batch`` of the
+  same model, 16 simulations, stepping ``nstep=10`` then ``mjSTAGE_ACC`` (its physics).
 * ``env_steps_per_s``, ``vector_env_steps_per_s``: agent steps per second of one env and
   of 16 batched simulations (all of them counted) on one thread.
+* ``iso8608_reset_s``: median wall time of ``FourPostEnv.reset`` on a class C ISO 8608
+  road (a new road synthesized each time, ``iso8608.synthesize``).
+
+The ratios are medians over rounds of the env and its baseline timed in turn
+(``timing.interleaved``).
 """
 
 from __future__ import annotations
 
-import time
-
 import mujoco
 import numpy as np
+from mujoco import batch
 
+from roadsim.benchmarks.timing import interleaved, median_ratio, seconds
 from roadsim.envs.rig_env import FourPostEnv
 from roadsim.envs.road_evaluation import rig_for, run_on_rig
 from roadsim.envs.road_profile import MPH, WheelInputs, load
+
+VECTOR_SIMULATIONS = 16
+VECTOR_THREADS = (1, 2)
 
 
 def realtime_factor(speed_mph: float = 35.0) -> dict:
@@ -32,41 +43,67 @@ def realtime_factor(speed_mph: float = 35.0) -> dict:
             "fourpost_realtime_factor": n * rig.timestep / run.wall_s}
 
 
-def env_overhead(steps: int = 2000, repeats: int = 5) -> dict:
-    env = FourPostEnv()
+def env_overhead(steps: int = 200, rounds: int = 15) -> dict:
+    env = FourPostEnv(episode_length=(rounds + 1) * steps / 500.0 + 1.0)
     env.reset(seed=0)
     model, data, nsub = env.model, env.data, env.config.substeps
     zero = np.zeros(4)
-    env_times, bare_times = [], []
-    for _ in range(repeats):
-        env.reset(seed=0)
-        start = time.perf_counter()
+    bare = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, bare, env.core.keyframe)
+
+    def env_steps():
         for _ in range(steps):
             env.step(zero)
-        env_times.append((time.perf_counter() - start) / steps)
-        env.reset(seed=0)
-        start = time.perf_counter()
+
+    def bare_steps():
         for _ in range(steps):
-            mujoco.mj_step(model, data, nstep=nsub)
-            mujoco.mj_forward(model, data)
-        bare_times.append((time.perf_counter() - start) / steps)
-    env_s, bare_s = min(env_times), min(bare_times)
-    return {"env_step_s": env_s, "bare_mujoco_step_s": bare_s, "env_vs_bare_mujoco_ratio": env_s / bare_s,
-            "env_steps_per_s": 1.0 / env_s}
+            mujoco.mj_step(model, bare, nstep=nsub)
+            mujoco.mj_forward(model, bare)
+
+    t = interleaved({"env": env_steps, "bare": bare_steps}, rounds)
+    env_s = float(np.median(t["env"])) / steps
+    return {"env_step_s": env_s, "bare_mujoco_step_s": float(np.median(t["bare"])) / steps,
+            "env_vs_bare_mujoco_ratio": median_ratio(t, "env", "bare"), "env_steps_per_s": 1.0 / env_s}
 
 
-def vector_throughput(num_envs: int = 16, steps: int = 200) -> dict:
+def vector_against_batch(nthread: int, steps: int = 50, rounds: int = 9) -> tuple[float, float]:
+    """(ratio of throughputs, vector env agent steps per second) on ``nthread`` threads."""
     from roadsim.envs.vector import RigVectorEnv
 
-    venv = RigVectorEnv(num_envs, episode_length=steps / 500.0 + 1.0)
+    n = VECTOR_SIMULATIONS
+    venv = RigVectorEnv(n, nthread=nthread, episode_length=(rounds + 1) * steps / 500.0 + 1.0)
     venv.reset(seed=0)
-    actions = np.zeros((num_envs, 4))
-    start = time.perf_counter()
-    for _ in range(steps):
-        venv.step(actions)
-    wall = time.perf_counter() - start
-    return {"vector_env_num_envs": num_envs, "vector_env_steps_per_s": num_envs * steps / wall}
+    model, nsub = venv.core.base_model, venv.config.substeps
+    bare = batch.Batch(model, n, nthread, persistent=True)
+    bare.reset(keyframe=venv.core.keyframe, stage=mujoco.mjtStage.mjSTAGE_ACC)
+    actions = np.zeros((n, venv.config.n_posts))
+
+    def vector_steps():
+        for _ in range(steps):
+            venv.step(actions)
+
+    def batch_steps():
+        for _ in range(steps):
+            bare.step(nstep=nsub, stage=mujoco.mjtStage.mjSTAGE_ACC)
+
+    t = interleaved({"vector": vector_steps, "batch": batch_steps}, rounds)
+    return median_ratio(t, "batch", "vector"), n * steps / float(np.median(t["vector"]))
+
+
+def vector_throughput() -> dict:
+    ratios, rates = {}, {}
+    for nthread in VECTOR_THREADS:
+        ratios[str(nthread)], rates[str(nthread)] = vector_against_batch(nthread)
+    return {"vector_env_num_envs": VECTOR_SIMULATIONS, "vector_env_vs_batch_ratio": ratios,
+            "vector_env_steps_per_s": rates["1"]}
+
+
+def iso8608_reset(resets: int = 5) -> dict:
+    env = FourPostEnv(road="iso8608:C")
+    env.reset(seed=0)
+    times = [seconds(lambda: env.reset(seed=s)) for s in range(1, resets + 1)]
+    return {"iso8608_reset_s": float(np.median(times))}
 
 
 def run() -> dict:
-    return {**realtime_factor(), **env_overhead(), **vector_throughput()}
+    return {**realtime_factor(), **env_overhead(), **vector_throughput(), **iso8608_reset()}

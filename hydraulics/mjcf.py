@@ -12,6 +12,15 @@ SENSOR_SUFFIX = "_hydraulics"
 """The plugin sensor of actuator ``name`` is called ``name + SENSOR_SUFFIX``."""
 
 
+def set_joint_friction(spec: mujoco.MjSpec, joint: str, params: ServoActuatorParams) -> None:
+    """With the stiction model, the joint holds the dry part of the friction (friction.py)."""
+    if params.friction.model == "stiction":
+        j = spec.joint(joint)
+        j.frictionloss = joint_static_friction(params.friction)
+        j.solref_friction = list(STICTION_SOLREF)
+        j.solimp_friction = list(STICTION_SOLIMP)
+
+
 def attach_servo_actuator(
     spec: mujoco.MjSpec, joint: str, params: ServoActuatorParams, name: str,
     loop: dict[str, str] | None = None,
@@ -24,11 +33,7 @@ def attach_servo_actuator(
     ``roadsim.controllers.native.loop_config``) a residual current added to the loop's.
     """
     load_plugin()
-    if params.friction.model == "stiction":  # the joint holds the dry part (friction.py)
-        j = spec.joint(joint)
-        j.frictionloss = joint_static_friction(params.friction)
-        j.solref_friction = list(STICTION_SOLREF)
-        j.solimp_friction = list(STICTION_SOLIMP)
+    set_joint_friction(spec, joint, params)
     spec.activate_plugin(PLUGIN_NAME)
     instance = spec.add_plugin(name=name, plugin_name=PLUGIN_NAME, active=True)
     instance.config = {**params.plugin_config(), **(loop or {})}

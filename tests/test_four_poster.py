@@ -143,3 +143,18 @@ def test_on_the_road_the_body_rides_long_waves_one_to_one():
     pos = model.sensor("pos_body").adr[0]
     z = s[:, pos + 2] - s[0, pos + 2]
     assert np.ptp(z[t > 5.0]) == pytest.approx(0.04, rel=0.03)
+
+
+def test_plain_rig_is_the_same_mechanics_on_native_springs():
+    """The benchmarks' baseline: the rig's bodies and joints without plugins; at rest its
+    tire springs carry the vehicle's weight."""
+    rig = FourPosterRig()
+    plain, full = rig.plain_model(), rig.model()
+    assert plain.nplugin == 0 and (plain.nbody, plain.nv, plain.nu) == (full.nbody, full.nv, full.nu)
+    assert np.allclose(plain.body_mass, full.body_mass)
+    data = mujoco.MjData(plain)
+    mujoco.mj_step(plain, data, nstep=int(6.0 / plain.opt.timestep))
+    tires = [plain.tendon(f"tire_{c}").id for c in CORNERS]
+    carried = np.sum(plain.tendon_stiffness[tires] * (plain.tendon_lengthspring[tires, 0] - data.ten_length[tires]))
+    weight = (TRANSIT_BUS.sprung_mass + TRANSIT_BUS.front_unsprung_mass + TRANSIT_BUS.rear_unsprung_mass) * G
+    assert carried == pytest.approx(weight, rel=0.01)

@@ -1,0 +1,32 @@
+"""Interleaved timing: a candidate and its baseline run in turn, many times, in one process,
+and the median of the per-round ratios is kept, so a load that changes over the run (other
+processes on a shared machine) falls on both alike."""
+
+from __future__ import annotations
+
+import time
+from typing import Callable
+
+import numpy as np
+
+
+def seconds(run: Callable[[], None]) -> float:
+    start = time.perf_counter()
+    run()
+    return time.perf_counter() - start
+
+
+def interleaved(runs: dict[str, Callable[[], None]], rounds: int) -> dict[str, np.ndarray]:
+    """Each ``runs`` callable timed once per round, in turn, after one untimed warm-up round;
+    the wall times [s] by name, one per round."""
+    for run in runs.values():
+        run()
+    times = {name: np.empty(rounds) for name in runs}
+    for r in range(rounds):
+        for name, run in runs.items():
+            times[name][r] = seconds(run)
+    return times
+
+
+def median_ratio(times: dict[str, np.ndarray], numerator: str, denominator: str) -> float:
+    return float(np.median(times[numerator] / times[denominator]))
