@@ -16,13 +16,15 @@ LinePlant DiscretiseLines(const SideSystem& sys, double h) {
   LinePlant p;
   p.sys = sys;
   const int n = sys.n;
-  std::vector<double> phi_full;
-  Discretise(sys, 0.5 * h, &p.phi_half, &p.gam_half);
-  Discretise(sys, h, &phi_full, &p.gam_full);
+  std::vector<double> phi_half;
+  Discretise(sys, 0.5 * h, &phi_half, &p.gam_half);
+  Discretise(sys, h, &p.phi_full, &p.gam_full);  // = phi_half^2, the two half steps' free response
   p.phigam_half.assign(n * 3, 0.0);
+  p.c_phi_half.assign(n, 0.0);
   for (int i = 0; i < n; ++i) {
     for (int k = 0; k < n; ++k) {
-      for (int j = 0; j < 3; ++j) p.phigam_half[i * 3 + j] += p.phi_half[i * n + k] * p.gam_half[k * 3 + j];
+      for (int j = 0; j < 3; ++j) p.phigam_half[i * 3 + j] += phi_half[i * n + k] * p.gam_half[k * 3 + j];
+      p.c_phi_half[k] += sys.c[i] * phi_half[i * n + k];
     }
   }
   for (int j = 0; j < 3; ++j) {
@@ -50,8 +52,8 @@ bool StepWithLines(const ImplicitPressureStep& step, const LineSide* const sides
   x[0] = lines.modes();
   x[1] = x[0] + plants[0]->sys.n;
   double p_src[2], p_gas[2], a_full[2], a_h1[2], c_y2[2], b_full[2], b_half[2];
-  // free responses over h/2 and h; fixed-size, so the step allocates nothing
-  double y1[2][kMaxSideStates], y2[2][kMaxSideStates];
+  // free response over h; fixed-size, so the step allocates nothing
+  double y2[2][kMaxSideStates];
   for (int k = 0; k < 2; ++k) {
     const LinePlant& p = *plants[k];
     const int n = p.sys.n;
@@ -63,22 +65,15 @@ bool StepWithLines(const ImplicitPressureStep& step, const LineSide* const sides
     for (int i = 0; i < n; ++i) q_acc += p.sys.c[2 * n + i] * x[k][i];
     const double v_charged = acc.capacity * acc.precharge / p_src[k];
     p_gas[k] = p_src[k] * std::pow(v_charged / (lines.gas_volume(k) - 0.5 * h * q_acc), acc.polytropic);
-    for (int i = 0; i < n; ++i) {
-      double v = 0;
-      for (int j = 0; j < n; ++j) v += p.phi_half[i * n + j] * x[k][j];
-      y1[k][i] = v;
-    }
-    for (int i = 0; i < n; ++i) {
-      double v = 0;
-      for (int j = 0; j < n; ++j) v += p.phi_half[i * n + j] * y1[k][j];
-      y2[k][i] = v;
-    }
     double c_y1 = 0;
     c_y2[k] = 0;
     for (int i = 0; i < n; ++i) {
-      c_y1 += p.sys.c[i] * y1[k][i];
-      c_y2[k] += p.sys.c[i] * y2[k][i];
+      double v = 0;
+      for (int j = 0; j < n; ++j) v += p.phi_full[i * n + j] * x[k][j];
+      y2[k][i] = v;
+      c_y1 += p.c_phi_half[i] * x[k][i];
     }
+    for (int i = 0; i < n; ++i) c_y2[k] += p.sys.c[i] * y2[k][i];
     a_full[k] = c_y2[k] + p.cg_full[0] * p_src[k] + p.cg_full[1] * p_gas[k];
     a_h1[k] = c_y1 + p.cg_half[0] * p_src[k] + p.cg_half[1] * p_gas[k];
     b_full[k] = p.cg_full[2];

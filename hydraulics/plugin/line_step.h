@@ -17,10 +17,13 @@
 
 namespace roadsim::hydraulics {
 
-// One side's line system, discretised for the substep h (phi over h/2 twice gives h).
+// One side's line system, discretised for the substep h (phi over h/2 twice gives h). The
+// step needs the free response at h in full (phi_full x, one n*n product) but at h/2 only
+// its valve pressure, c phi_half x: the row c_phi_half is kept, not a second product.
 struct LinePlant {
   SideSystem sys;
-  std::vector<double> phi_half, gam_half, gam_full, phigam_half;  // n*n, n*3, n*3, n*3
+  std::vector<double> phi_full, gam_half, gam_full, phigam_half;  // n*n, n*3, n*3, n*3
+  std::vector<double> c_phi_half;  // n: the valve-pressure row of c times phi_half
   double cg_full[3], cg_half[3], cpg_half[3];  // valve-pressure row times gam (+ d)
 };
 
