@@ -6,12 +6,17 @@ z(x) = sum_k sqrt(2 G_d(n_k) dn) cos(2 pi n_k x + phi_k) with seeded uniform pha
 Left and right tracks share each harmonic with amplitude weight g(n) and carry an
 independent part with weight sqrt(1 - g(n)^2), so both keep the PSD G_d; g(n) = u K1(u),
 u = 2 pi n B (B: track width) is the isotropic-surface coherence for w = 2.
+
+The harmonics sit on a uniform grid n_k = n_1 + k dn and the profile on x_j = j dx, so the
+sum is Re[e^{i 2 pi n_1 x_j} sum_k c_k w^{jk}] with c_k = a_k e^{i phi_k}, w = e^{i 2 pi dn dx}:
+a chirp-z transform (Bluestein, ``scipy.signal.czt``), O((N + K) log(N + K)) instead of the
+direct O(N K) sum, equal to it to rounding (~1e-13 m on a 1 km road; tests/test_roads_synthesis.py).
 """
 
 from __future__ import annotations
 
 import numpy as np
-from scipy import special
+from scipy import signal, special
 
 N0 = 0.1  # cycles/m
 CLASSES = {c: 16e-6 * 4.0**k for k, c in enumerate("ABCDEFGH")}
@@ -53,17 +58,23 @@ def synthesize(length: float, spacing: float, gd_n0: float, *, seed: int, wavine
     amp = np.sqrt(2 * psd(n, gd_n0, waviness) * dn)
     x = np.arange(0.0, length + 0.5 * spacing, spacing)
     phase_l = rng.uniform(0, 2 * np.pi, n.size)
-    left = _superpose(x, n, amp, phase_l)
+    left = superpose(x.size, spacing, n[0], dn, amp, phase_l)
     if track_width is None:
         return x, left
     g = coherence(n, track_width)
     phase_i = rng.uniform(0, 2 * np.pi, n.size)
-    right = _superpose(x, n, amp * g, phase_l) + _superpose(x, n, amp * np.sqrt(1 - g**2), phase_i)
+    right = superpose(x.size, spacing, n[0], dn, amp * g * np.exp(1j * phase_l)
+                      + amp * np.sqrt(1 - g**2) * np.exp(1j * phase_i), 0.0)
     return x, left, right
 
 
-def _superpose(x, n, amp, phase):
-    """sum_k amp_k cos(2 pi n_k x + phase_k) at each x, summed by NumPy rather than BLAS,
-    whose threaded sums change the last bits with the number of threads (a seed's road is
-    the same bit for bit in any process)."""
-    return (np.cos(2 * np.pi * np.outer(x, n) + phase) * amp).sum(axis=1)
+def superpose(points: int, spacing: float, n_first: float, dn: float, amp, phase):
+    """sum_k amp_k cos(2 pi (n_first + k dn) x_j + phase_k) at x_j = j spacing, j < points
+    (amp may be complex, its argument adding to phase), by the chirp-z transform (module
+    docstring). SciPy's FFT runs on one thread unless asked, so a seed's road is the same
+    bit for bit in any process."""
+    c = np.asarray(amp) * np.exp(1j * np.asarray(phase))
+    s = signal.czt(c, points, np.exp(2j * np.pi * dn * spacing), 1.0)
+    j = np.arange(points)
+    # the carrier's phase reduced to one turn first, so it stays exact for long roads
+    return (np.exp(2j * np.pi * ((n_first * spacing * j) % 1.0)) * s).real
