@@ -79,19 +79,34 @@ void Suspension::Kinematics(const mjModel* m, const mjData* d, double* delta,
   mjtNum vel_b[6], vel_a[6];
   mj_objectVelocity(m, d, mjOBJ_SITE, body_site_, vel_b, 0);
   mj_objectVelocity(m, d, mjOBJ_SITE, axle_site_, vel_a, 0);
-  *delta = (d->site_xpos[3 * axle_site_ + 2] - d->site_xpos[3 * body_site_ + 2]) - reference_;
+  *delta = Compression(d);
   *rate = vel_a[5] - vel_b[5];  // linear z velocities
 }
 
+double Suspension::Compression(const mjData* d) const {
+  return (d->site_xpos[3 * axle_site_ + 2] - d->site_xpos[3 * body_site_ + 2]) - reference_;
+}
+
 void Suspension::Compute(const mjModel* m, mjData* d, int instance) const {
-  double delta, rate;
-  Kinematics(m, d, &delta, &rate);
-  const double force = spring_(delta) + damper_(rate);
-  mjtNum up[3] = {0, 0, force}, down[3] = {0, 0, -force}, zero[3] = {0, 0, 0};
-  mj_applyFT(m, d, up, zero, d->site_xpos + 3 * body_site_, m->site_bodyid[body_site_],
-             d->qfrc_passive);
-  mj_applyFT(m, d, down, zero, d->site_xpos + 3 * axle_site_, m->site_bodyid[axle_site_],
-             d->qfrc_passive);
+  // The element's vertical Jacobian row r = dz_axle/dq - dz_body/dq (1 x nv), computed once
+  // and used twice: the compression rate is r qvel, and the force pair (+F on the body, -F
+  // on the axle) is the generalised force -F r^T (what two mj_applyFT calls would add).
+  const int nv = m->nv;
+  mj_markStack(d);
+  mjtNum* jac_body = mj_stackAllocNum(d, 3 * nv);
+  mjtNum* jac_axle = mj_stackAllocNum(d, 3 * nv);
+  mj_jacSite(m, d, jac_body, nullptr, body_site_);
+  mj_jacSite(m, d, jac_axle, nullptr, axle_site_);
+  mjtNum* row = jac_axle + 2 * nv;  // the z rows
+  const mjtNum* row_body = jac_body + 2 * nv;
+  double rate = 0;
+  for (int j = 0; j < nv; ++j) {
+    row[j] -= row_body[j];
+    rate += row[j] * d->qvel[j];
+  }
+  const double force = spring_(Compression(d)) + damper_(rate);
+  for (int j = 0; j < nv; ++j) d->qfrc_passive[j] -= force * row[j];
+  mj_freeStack(d);
 }
 
 void Suspension::Sense(const mjModel* m, mjData* d, int instance) const {

@@ -42,7 +42,9 @@ class Suspension {
  private:
   Suspension(int body_site, int axle_site, double reference, Table spring, Table damper,
              std::vector<int> sensor_adr);
+  // delta and d delta/dt for the sensor (site velocities, no Jacobian: Compute has its own)
   void Kinematics(const mjModel* m, const mjData* d, double* delta, double* rate) const;
+  double Compression(const mjData* d) const;  // delta [m]
 
   int body_site_, axle_site_;
   double reference_;  // (z_axle - z_body) at zero compression [m]
