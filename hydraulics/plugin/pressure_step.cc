@@ -11,7 +11,7 @@ namespace roadsim::hydraulics {
 bool ImplicitPressureStep::operator()(double h, double x, double v, double x_v,
                                       const PortModel& ports, PortState* z) const {
   const Chambers& ch = chambers;
-  const double tolerance = 1e-12 * (ports.affine ? pump_pressure : supply_pressure);
+  const double tolerance = kNewtonTolerance * (ports.affine ? pump_pressure : supply_pressure);
   const double pb0 = z->p_b, pt0 = z->p_t;
   double u[4] = {z->p_b, z->p_t, z->p_s, z->p_r};
   for (int it = 0; it < 30; ++it) {

@@ -32,8 +32,15 @@ struct PortModel {
 // The chambers and valve of one actuator, stepped implicitly: a backward-Euler step of
 // length h [s] of the chamber pressures from *z for piston position x [m], velocity v
 // [m/s] and spool position x_v [m] at the step's end, by Newton's method until the update
-// is below 1e-12 of the supply pressure [Pa] (p_S for held ports, the pump's for affine
-// ones). Returns false (*z unchanged) if Newton fails.
+// is below kNewtonTolerance of the supply pressure [Pa] (p_S for held ports, the pump's for
+// affine ones). Returns false (*z unchanged) if Newton fails.
+//
+// kNewtonTolerance = 1e-6 (~20 Pa at 20.7 MPa): Newton converges quadratically on the
+// smoothed orifice law, so the last update leaves the iterate ~(1e-6)^2 p_S from the root.
+// Against a 1e-12 stop (measured, 1 s runs): the single actuator's open-loop signals move by
+// < 1e-12 of their range without lines and < 2e-8 with them, the four-post under PID + Delta p
+// by < 1e-11; the step costs 0.8x (roadsim bench, fourpost_step_vs_bare_mechanics_ratio).
+inline constexpr double kNewtonTolerance = 1e-6;
 struct ImplicitPressureStep {
   const Chambers& chambers;
   const ValveOrifices& orifices;
