@@ -7,18 +7,25 @@ simulation's ``mjSTATE_INTEGRATION`` row, plugin state included: what a copy of 
 carries instead of the MjData, whose ``plugin_data`` points at the plugin's C++ object).
 
 An agent step is ``nstep`` physics steps followed by a forward pass, so the sensors
-(valve currents, tire forces, accelerations) describe the state the agent observes.
+(valve currents, tire forces, accelerations) describe the state the agent observes. The
+physics steps run with the sensors disabled (``mjDSBL_SENSOR``): nothing in the dynamics
+reads ``sensordata`` (the plugins' loops measure the state, not their sensors), so the
+trajectory and what the final forward pass senses stay the same bit for bit
+(tests/test_envs.py), with one sensor pass per agent step instead of nstep + 1.
 ``reset_data`` and ``step_data`` are that on one MjData, shared with the dm_control
 ``Physics`` of ``envs/suite.py``.
 """
 
 from __future__ import annotations
 
+from contextlib import contextmanager
+
 import mujoco
 import numpy as np
 
 from roadsim.envs.physics import mjdata_array
 
+_SENSORS = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
 STATE = mujoco.mjtState.mjSTATE_INTEGRATION
 """The state a copy carries: time, qpos, qvel, act, warmstart, plugin state, ctrl,
 applied forces, mocap, userdata (the references): all that the next step reads."""
@@ -32,9 +39,24 @@ def reset_data(model: mujoco.MjModel, data: mujoco.MjData, keyframe: int) -> Non
         mujoco.mj_resetData(model, data)
 
 
+@contextmanager
+def sensors_disabled(models):
+    """``mjDSBL_SENSOR`` set in each model's options for the block, then restored."""
+    models = list({id(m): m for m in models}.values())
+    flags = [m.opt.disableflags for m in models]
+    for m, f in zip(models, flags):
+        m.opt.disableflags = f | _SENSORS
+    try:
+        yield
+    finally:
+        for m, f in zip(models, flags):
+            m.opt.disableflags = f
+
+
 def step_data(model: mujoco.MjModel, data: mujoco.MjData, nstep: int) -> None:
-    """``nstep`` physics steps, then a forward pass for the sensors."""
-    mujoco.mj_step(model, data, nstep=nstep)
+    """``nstep`` physics steps without sensors, then a forward pass with them."""
+    with sensors_disabled([model]):
+        mujoco.mj_step(model, data, nstep=nstep)
     mujoco.mj_forward(model, data)
 
 
@@ -70,16 +92,20 @@ class SingleBackend:
 
 
 class BatchBackend:
-    """n simulations of a ``mujoco.batch.Batch`` (persistent, one MjData per simulation)."""
+    """n simulations of a ``mujoco.batch.Batch`` (persistent, one MjData per simulation),
+    always on the caller's models (``set_models``: the batch's own copy would not see the
+    sensor switch of ``step``)."""
 
     def __init__(self, model, nsim, nthread):
         from mujoco import batch
 
         self.model = model
         self.batch = batch.Batch(model, nsim, nthread, persistent=True)
+        self.set_models([model] * nsim)
 
     def set_models(self, models):
-        self.batch.set_models(list(models))
+        self.models = list(models)
+        self.batch.set_models(self.models)
 
     def arrays(self, name):
         return self.batch.bind(name)
@@ -91,7 +117,9 @@ class BatchBackend:
         self.batch.forward(ids=np.asarray(rows))
 
     def step(self, nstep):
-        self.batch.step(nstep=nstep, stage=mujoco.mjtStage.mjSTAGE_ACC)
+        with sensors_disabled(self.models):
+            self.batch.step(nstep=nstep, stage=mujoco.mjtStage.mjSTAGE_NONE)
+        self.batch.forward()
 
     def get_state(self) -> np.ndarray:
         return np.array(self.batch.state)  # the batch's mjSTATE_INTEGRATION rows
