@@ -69,9 +69,13 @@ class SingleBackend:
     def set_models(self, models):
         self.model = models[0]
         self.data = mujoco.MjData(self.model)
+        self._arrays = {}
 
     def arrays(self, name):
-        return mjdata_array(self.data, name)
+        """The live view, made once per MjData."""
+        if name not in self._arrays:
+            self._arrays[name] = mjdata_array(self.data, name)
+        return self._arrays[name]
 
     def reset(self, rows, keyframe):
         reset_data(self.model, self.data, keyframe)
@@ -106,9 +110,13 @@ class BatchBackend:
     def set_models(self, models):
         self.models = list(models)
         self.batch.set_models(self.models)
+        self._arrays = {}
 
     def arrays(self, name):
-        return self.batch.bind(name)
+        """The live ``bind`` view, made once per set of models."""
+        if name not in self._arrays:
+            self._arrays[name] = self.batch.bind(name)
+        return self._arrays[name]
 
     def reset(self, rows, keyframe):
         self.batch.reset(ids=np.asarray(rows), keyframe=keyframe, stage=mujoco.mjtStage.mjSTAGE_NONE)

@@ -28,6 +28,8 @@ ACCEL_SCALE = 9.81  # m/s^2
 POST_FEATURES = 7  # observation entries per post before its preview
 TERMINATIONS = ("stroke", "non_finite", "pressure", "integration_failure", "diverged")
 _DIVERGED = schema.FAULTS["diverged"][0]  # the plugin's fault bit, kept across MuJoCo's reset
+_INTEGRATION = schema.FAULTS["integration_failure"][0]
+_CHECKED_REASONS = ("non_finite", "diverged", "integration_failure", "pressure", "stroke")  # checking order
 REWARD_TERMS = ("reward_tracking", "reward_effort")
 """The reward's terms, each also in ``info``; they sum to the reward."""
 
@@ -65,6 +67,9 @@ class TrackingTask:
         self.config, self.nsim = config, nsim
         n = config.n_posts
         self.params = [config.nominal] * nsim  # each simulation's plant
+        self._supply_pressures = np.full(nsim, config.nominal.supply_pressure)  # its p_S [Pa]
+        self._episode_steps = np.zeros(nsim, dtype=int)  # agent steps until truncation
+        self._references = np.zeros((nsim, 1, 4, n))  # the episodes' references, padded (reference)
         self.rngs: list = [None] * nsim
         self.episodes: list = [None] * nsim
         self.k = np.zeros(nsim, dtype=int)  # agent steps into the episode
@@ -132,9 +137,12 @@ class TrackingTask:
             self.rngs[r] = rng
             factors.append(cfg.plant_factors(rng))
             self.params[r] = cfg.plant_params(factors[-1])
+            self._supply_pressures[r] = self.params[r].supply_pressure
             self.episodes[r] = Episode.draw(rng, road, speeds, period=1 / cfg.agent_rate_hz,
                                             wheelbase=cfg.wheelbase, wheels=cfg.wheels, preview=cfg.preview,
                                             episode_length=cfg.episode_length, road_seed=options.get("road_seed"))
+            self._episode_steps[r] = self.episodes[r].steps
+            self._store_reference(r, self.episodes[r].reference)
         return factors
 
     def start_episodes(self, physics: RigPhysics, rows) -> None:
@@ -160,15 +168,22 @@ class TrackingTask:
         """x_d [m] and its three time derivatives of each row at agent steps k + offset ..
         + count - 1, (rows, count, 4, n_posts) (count 1: (rows, 4, n_posts)); a row stepped
         past its end (a vector env's discarded step) holds the last entry."""
-        out = []
-        for r in rows:
-            table, k = self.episodes[r].reference, self.k[r] + offset
-            window = table[k:k + count]
-            if len(window) < count:
-                window = table[np.minimum(np.arange(k, k + count), len(table) - 1)]
-            out.append(window)
-        out = np.stack(out)
+        rows = np.asarray(rows, dtype=int)
+        k = self.k[rows, None] + offset + np.arange(count)
+        out = self._references[rows[:, None], np.minimum(k, self._references.shape[1] - 1)]
         return out[:, 0] if count == 1 else out
+
+    def _store_reference(self, r: int, table: np.ndarray) -> None:
+        """Row r's episode references into the rows' common (nsim, longest, 4, n_posts)
+        table, each row padded with its last entry, so ``reference`` indexes all at once."""
+        held = self._references.shape[1]
+        if len(table) > held:
+            grown = np.empty((self.nsim, len(table)) + table.shape[1:])
+            grown[:, :held] = self._references
+            grown[:, held:] = self._references[:, -1:]
+            self._references = grown
+        self._references[r, :len(table)] = table
+        self._references[r, len(table):] = table[-1]
 
     def _write_references(self, physics, rows, reference=None):
         """The plugin's reference blocks of ``rows`` at their agent step k (``reference``:
@@ -214,7 +229,7 @@ class TrackingTask:
         x = physics.plate_positions()[rows]
         window = self.reference(rows, 0, cfg.preview + 1)  # (rows, 1 + preview, 4, n)
         err = x - window[:, 0, 0]
-        p_s = np.array([self.params[r].supply_pressure for r in rows])[:, None]
+        p_s = self._supply_pressures[rows][:, None]
         features = np.stack([x / POSITION_SCALE, physics.plate_velocities()[rows] / VELOCITY_SCALE,
                              physics.load_pressures()[rows] / p_s, err / ERROR_SCALE,
                              physics.load_forces()[rows] / FORCE_SCALE, window[:, 0, 1] / VELOCITY_SCALE,
@@ -240,26 +255,20 @@ class TrackingTask:
         return total_reward(self.reward_terms())
 
     def _termination_reasons(self, physics: RigPhysics) -> list:
-        finite = physics.state_is_finite()
-        x = physics.plate_positions()
-        p = physics.chamber_pressures()
+        """Each row's first reason in this order, or None: non-finite state, diverged
+        (MuJoCo reset the state: it looks finite), integration failure, pressure outside
+        (-0.1 p_S, 1.5 p_S), piston past the stroke margin. Checked over all rows at once."""
         faults = physics.faults()
+        p = physics.chamber_pressures()
+        p_s = self._supply_pressures[:, None, None]
         half = 0.5 * self.config.nominal.stroke * (1 - self.config.stroke_margin)
-        out = []
-        for r in range(self.nsim):
-            p_s = self.params[r].supply_pressure
-            if not finite[r]:
-                out.append("non_finite")
-            elif np.any(faults[r] & _DIVERGED):  # MuJoCo reset the state: it looks finite
-                out.append("diverged")
-            elif np.any(faults[r] & 2):
-                out.append("integration_failure")
-            elif np.any(p[r] < -0.1 * p_s) or np.any(p[r] > 1.5 * p_s):
-                out.append("pressure")
-            elif np.any(np.abs(x[r]) > half):
-                out.append("stroke")
-            else:
-                out.append(None)
+        checks = np.stack([~physics.state_is_finite(), np.any(faults & _DIVERGED, axis=1),
+                           np.any(faults & _INTEGRATION, axis=1),
+                           np.any((p < -0.1 * p_s) | (p > 1.5 * p_s), axis=(1, 2)),
+                           np.any(np.abs(physics.plate_positions()) > half, axis=1)])
+        out = [None] * self.nsim
+        for r in np.flatnonzero(checks.any(axis=0)):
+            out[r] = _CHECKED_REASONS[int(np.argmax(checks[:, r]))]
         return out
 
     def terminated(self) -> np.ndarray:
@@ -267,7 +276,7 @@ class TrackingTask:
 
     def truncated(self) -> np.ndarray:
         """At the end of the road (or ``episode_length``) and not terminated, (nsim,)."""
-        return ~self.terminated() & np.array([self.k[r] >= self.episodes[r].steps for r in range(self.nsim)])
+        return ~self.terminated() & (self.k >= self._episode_steps)
 
     # -- metrics ------------------------------------------------------------------------
 
