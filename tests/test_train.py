@@ -28,6 +28,22 @@ def test_zero_initialized_residual_reproduces_the_base_loop_exactly():
     assert np.ptp(alone["error_m"]) > 0
 
 
+def test_paired_runs_are_the_single_env_runs_bit_for_bit():
+    from stable_baselines3 import SAC
+
+    from roadsim.envs.vector import RigVectorEnv
+
+    kwargs = {"controller": "pid_dp", "episode_length": 0.2}
+    model = SAC("MlpPolicy", FourPostEnv(**kwargs), seed=1, device="cpu", policy_kwargs={"net_arch": [16, 16]})
+    pair = evaluation.run_pair(RigVectorEnv(2, **kwargs), model)
+    env = FourPostEnv(**kwargs)
+    for name, policy in (("base", None), ("residual", model)):
+        single = evaluation.run_env(env, policy)
+        for key in ("error_m", "sprung_g"):
+            np.testing.assert_array_equal(pair[name][key], single[key])
+    assert not np.array_equal(pair["base"]["error_m"], pair["residual"]["error_m"])  # the policy acts
+
+
 @pytest.fixture(scope="module")
 def trained(tmp_path_factory):
     out = tmp_path_factory.mktemp("policy")

@@ -2,7 +2,8 @@
 
 Both runs go through the same environment (``FourPostEnv``, agent 500 Hz, the base loop
 natively at 5 kHz) over the whole road: the base run with a zero residual, the other with
-the policy's deterministic action. Metrics after the first 0.5 s: the Euclidean plate
+the policy's deterministic action, stepped together as the two rows of one
+``RigVectorEnv`` (``run_pair``; each row the single env's run bit for bit). Metrics after the first 0.5 s: the Euclidean plate
 error per post (Eq 5.15, sampled at the agent rate) and the Euclidean error between the
 sprung-mass acceleration PSDs on the rig and on the road (Welch at the agent rate, band
 0-50 Hz, [g^2/Hz]). A policy is a directory with ``policy.zip`` and ``config.json``
@@ -42,13 +43,22 @@ def policy_path(spec: str) -> pathlib.Path:
 
 
 def load(spec: str):
-    """(SB3 model, its training config) of a policy directory or ``bundled:<name>``."""
+    """(SB3 model, its training config) of a policy directory or ``bundled:<name>``.
+
+    Torch runs on one thread, as in training (``residual.train``): the policy's small
+    layers at batch 1 gain nothing from more, and on a loaded machine their
+    synchronization made each ``predict`` ~5 ms instead of ~0.1 ms. The off-policy
+    algorithms' replay buffer, which evaluation never fills, is made with one entry
+    instead of the saved ``buffer_size`` (its allocation took ~10 s)."""
+    import torch
     from stable_baselines3 import PPO, SAC, TD3
 
     path = policy_path(spec)
     config = json.loads((path / "config.json").read_text())
     cls = {"sac": SAC, "td3": TD3, "ppo": PPO}[config["algo"]]
-    return cls.load(path / "policy.zip", device="cpu"), config
+    torch.set_num_threads(1)
+    unused = {"buffer_size": 1} if config["algo"] in ("sac", "td3") else None
+    return cls.load(path / "policy.zip", device="cpu", custom_objects=unused), config
 
 
 def run_env(env, policy=None, progress: bool = False, desc: str = "") -> dict:
@@ -75,6 +85,35 @@ def run_env(env, policy=None, progress: bool = False, desc: str = "") -> dict:
             "termination_reason": reason}
 
 
+def run_pair(venv, policy, progress: bool = False, desc: str = "") -> dict:
+    """``run_env``'s runs of the base alone (row 0, zero residual) and with the policy
+    (row 1) side by side in one two-simulation ``RigVectorEnv``, both reset with seed 0 and
+    stepped together: each row is the single env's run bit for bit (the vector env's rows
+    are), at one batched step for the two. Returns {"base": run, "residual": run}."""
+    from tqdm import tqdm
+
+    obs, _ = venv.reset(seed=[0, 0])
+    task, physics = venv.core.task, venv.core.physics
+    steps = task.episodes[0].steps
+    errors, accel, reasons, live = ([], []), ([], []), [None, None], [True, True]
+    action = np.zeros(venv.action_space.shape)
+    for _ in tqdm(range(steps), disable=not progress, desc=desc, unit="step"):
+        action[1] = policy.predict(obs[1], deterministic=True)[0] if live[1] else 0.0
+        obs, _, terminated, truncated, _ = venv.step(action)
+        sprung = physics.vehicle_accelerations()[:, 0] / 9.81
+        for r in (0, 1):
+            if live[r]:
+                errors[r].append(task.last_error[r].copy())
+                accel[r].append(sprung[r])
+                if terminated[r] or truncated[r]:
+                    reasons[r], live[r] = task.reasons[r], False
+        if not any(live):
+            break
+    period = task.episodes[0].period
+    return {name: {"error_m": np.array(errors[r]), "sprung_g": np.array(accel[r]), "period_s": period,
+                   "termination_reason": reasons[r]} for r, name in enumerate(("base", "residual"))}
+
+
 def _metrics(run: dict, road_sprung_g: np.ndarray) -> dict:
     skip = int(round(SKIP_S / run["period_s"]))
     err = run["error_m"][skip:]
@@ -97,6 +136,7 @@ def evaluate(spec: str, base: str | None = None, speed_mph: float = 35.0, road: 
     from roadsim.assets.vehicles import TRANSIT_BUS, run_on_road, vertical_acceleration_address
     from roadsim.envs.rig_env import FourPostEnv
     from roadsim.envs.road_profile import WheelInputs, load as load_road
+    from roadsim.envs.vector import RigVectorEnv
 
     policy, config = load(spec)
     base = config["base"] if base is None else base
@@ -106,13 +146,12 @@ def evaluate(spec: str, base: str | None = None, speed_mph: float = 35.0, road: 
             kwargs[key] = config["env"][key]
     if config["env"].get("plant"):
         kwargs["plant"] = config["env"]["plant"]
-    env = FourPostEnv(**kwargs)
-    runs = {"base": run_env(env, None, progress, f"{base} alone"),
-            "residual": run_env(env, policy, progress, f"{base} + residual")}
+    venv = RigVectorEnv(2, **kwargs)
+    runs = run_pair(venv, policy, progress, f"{base} alone and + residual")
     period = runs["base"]["period_s"]
     inputs = WheelInputs(load_road(road), speed_mph * MPH, TRANSIT_BUS.wheelbase)
     n = len(runs["base"]["sprung_g"])
-    stride = env.unwrapped.config.substeps
+    stride = venv.config.substeps
     _, sensors, road_model = run_on_road(TRANSIT_BUS, inputs, (n + 1) * period)
     adr = vertical_acceleration_address(road_model, "acc_body")
     road_sprung = (sensors[stride::stride, adr] - 9.81) / 9.81  # at t = k T, k = 1, 2, ...
