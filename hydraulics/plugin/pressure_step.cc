@@ -10,11 +10,21 @@ namespace roadsim::hydraulics {
 
 bool ImplicitPressureStep::operator()(double h, double x, double v, double x_v,
                                       const PortModel& ports, PortState* z) const {
+  return Solve(h, x, v, x_v, ports, 30, z);
+}
+
+bool ImplicitPressureStep::LinearlyImplicit(double h, double x, double v, double x_v,
+                                            const PortModel& ports, PortState* z) const {
+  return Solve(h, x, v, x_v, ports, 1, z);
+}
+
+bool ImplicitPressureStep::Solve(double h, double x, double v, double x_v, const PortModel& ports,
+                                 int iterations, PortState* z) const {
   const Chambers& ch = chambers;
   const double tolerance = kNewtonTolerance * (ports.affine ? pump_pressure : supply_pressure);
   const double pb0 = z->p_b, pt0 = z->p_t;
   double u[4] = {z->p_b, z->p_t, z->p_s, z->p_r};
-  for (int it = 0; it < 30; ++it) {
+  for (int it = 0; it < iterations; ++it) {
     const OrificeFlows f = ComputeOrificeFlows(orifices, x_v, u[0], u[1], u[2], u[3]);
     const PressureRates r = ComputePressureRates(ch, x, v, u[0], u[1], f.q_b(), f.q_t());
     // d(q_b, q_t, q_s, q_r) / d(p_b, p_t, p_s, p_r)
@@ -60,8 +70,9 @@ bool ImplicitPressureStep::operator()(double h, double x, double v, double x_v,
     if (!(std::isfinite(u[0]) && std::isfinite(u[1]) && std::isfinite(u[2]) && std::isfinite(u[3]))) {
       return false;
     }
-    if (step <= tolerance) {
-      // the flows of the last iterate: the update was below the tolerance
+    if (step <= tolerance || iterations == 1) {
+      // the flows of the last iterate: the update was below the tolerance (or is the
+      // linearly implicit step's one)
       *z = {u[0], u[1], u[2], u[3], f.q_s(), f.q_r()};
       return true;
     }

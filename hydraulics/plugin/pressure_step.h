@@ -49,6 +49,15 @@ struct ImplicitPressureStep {
 
   bool operator()(double h, double x, double v, double x_v, const PortModel& ports,
                   PortState* z) const;
+
+  // The linearly implicit Euler step: the first Newton iterate from *z, taken as it is (a
+  // prediction of the same first order; for the midpoint force of ComputeForce).
+  bool LinearlyImplicit(double h, double x, double v, double x_v, const PortModel& ports,
+                        PortState* z) const;
+
+ private:
+  bool Solve(double h, double x, double v, double x_v, const PortModel& ports, int iterations,
+             PortState* z) const;
 };
 
 }  // namespace roadsim::hydraulics

@@ -432,7 +432,7 @@ void ServoActuator::ComputeForce(const mjModel* m, mjData* d, int instance) cons
   }
   PortState z{st.p_b(), st.p_t(), 0, 0, 0, 0};
   PortPressures(s, &z.p_s, &z.p_r);
-  PressureStep()(half, x + half * v, v, xv_mid, PortModel::Held(), &z);
+  PressureStep().LinearlyImplicit(half, x + half * v, v, xv_mid, PortModel::Held(), &z);
   const Chambers& ch = config_.chambers;
   d->actuator_force[out] = ch.area_bottom * z.p_b - ch.area_top * z.p_t -
                            PluginFriction(v) + EndStopForce(x, v);
