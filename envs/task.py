@@ -69,6 +69,7 @@ class TrackingTask:
         self.params = [config.nominal] * nsim  # each simulation's plant
         self._supply_pressures = np.full(nsim, config.nominal.supply_pressure)  # its p_S [Pa]
         self._episode_steps = np.zeros(nsim, dtype=int)  # agent steps until truncation
+        self._periods = np.zeros(nsim)  # agent step [s]
         self._references = np.zeros((nsim, 1, 4, n))  # the episodes' references, padded (reference)
         self.rngs: list = [None] * nsim
         self.episodes: list = [None] * nsim
@@ -142,6 +143,7 @@ class TrackingTask:
                                             wheelbase=cfg.wheelbase, wheels=cfg.wheels, preview=cfg.preview,
                                             episode_length=cfg.episode_length, road_seed=options.get("road_seed"))
             self._episode_steps[r] = self.episodes[r].steps
+            self._periods[r] = self.episodes[r].period
             self._store_reference(r, self.episodes[r].reference)
         return factors
 
@@ -190,7 +192,7 @@ class TrackingTask:
         those entries, if already looked up)."""
         if self.config.controller == "none" or len(rows) == 0:
             return
-        t = np.array([self.k[r] * self.episodes[r].period for r in rows])
+        t = self.k[rows] * self._periods[rows]
         physics.set_references(t, self.reference(rows) if reference is None else reference, rows)
 
     # -- one agent step -----------------------------------------------------------------
@@ -283,8 +285,7 @@ class TrackingTask:
     def running_metrics(self, physics: RigPhysics) -> dict:
         """Running metrics of every simulation: time [s], the Euclidean position error so
         far per post [mm] (Eq 5.15), the last valve currents [A]; arrays with a leading axis."""
-        period = np.array([e.period for e in self.episodes])
-        return {"time": self.k * period,
+        return {"time": self.k * self._periods,
                 "euclidean_position_error_mm": 1e3 * np.sqrt(self.sq_error / np.maximum(self.k, 1)[:, None]),
                 "valve_current_a": physics.valve_currents()}
 
