@@ -1,0 +1,294 @@
+"""The drive: what the four posts play, prepared from a road and checked against the rig.
+
+A ``Drive`` is the four posts' displacement histories [m] (FL, FR, RR, RL,
+``road_profile.WHEELS``) as smooth functions of time: ``drive(t)`` is (4 derivatives,
+4 posts) + t.shape, z, z', z'', z''' (what the NLC needs, Eq 4.37), like
+``road_profile.WheelInputs``, and ``drive.duration`` [s] how long it lasts. It is built
+from samples (``Drive.from_samples``: an array (samples, 4) at ``rate_hz``, e.g. an
+iterated drive file; a quintic spline in time, whose derivatives up to the third are
+continuous) or from a road (``prepare``).
+
+A real road simulator never plays a raw profile. ``prepare`` removes the profile's offset
+and grade and its wavelengths longer than ``highpass_wavelength_m`` by a zero-phase
+high-pass in the distance domain (a 2nd-order Butterworth applied forward and backward, so
+4th-order magnitude 1 / (1 + (n_c / n)^4), no phase; the least-squares line is taken out
+first and the ends are extended oddly over three cut-off wavelengths, so that neither the
+grade nor the filter's start-up leaves a transient at the ends),
+then plays it at the speed through ``WheelInputs`` (the 30 Hz low-pass and the spline in
+distance; the rear posts one wheelbase behind) about mid-stroke, where the rig starts (the
+high-pass leaves the profile about zero), fades it in and out over ``TAPER_S``
+(``tapered``) and checks it against the rig (``check``). The taper is what rig software
+does with every drive: the rig starts at rest and ends at rest, and the filters' and
+splines' edges at the profile's ends (on the shared measured profile at 35 mph:
+1270 m/s^2 in the first and last 60 ms, 50 m/s^2 between) are not played.
+
+``DEFAULT_HIGHPASS_WAVELENGTH_M`` = 100 m: the long-wavelength end of ISO 8608's band
+(0.011 cycles/m, 91 m; inertial profilers filter at about 300 ft = 91 m too), so that the
+roughness a vehicle feels is kept. Measured on the shared profile
+``sroubek_sorel_profile_1.txt`` (544 m, 1.1 m fall, one track for both wheels; the filter
+is in distance, so the stroke a drive takes does not depend on the speed), the prepared
+drive spans, at 50 / 100 / 200 / 300 / 500 m: -15...+20 / -45...+29 / -104...+53 /
+-134...+66 / -183...+26 mm against the usable +-97.2 mm below: 200 m no longer fits, 100 m
+leaves half the stroke free. At 35 and 70 mph its peak velocity is 0.69 and 1.03 m/s
+(limit 2.32), its peak acceleration 51 and 102 m/s^2 (rear limit 122). On the bundled road
+(synthesized from 0.01 cycles/m up) the drive spans -14...+11 mm at 100 m, -17...+13 mm at
+500 m; its Tables 5-1/5-2 numbers are in the README, before and after.
+
+``RigLimits.of(rig)`` are the four-poster's limits, each from the model's parameters:
+
+* stroke: +-(1 - ``STROKE_MARGIN``) stroke / 2 about mid-stroke, where the end-stop
+  cushions begin (Table E-1: 21.6 cm, so +-108 mm, usable +-97.2 mm). The 10 % margin
+  (10.8 mm) is an assumption: it holds the tracking error (Table 5-1: under 1 mm) and the
+  plate's overshoot ten times over.
+* velocity: the no-load flow at full spool opening over the piston area. By the valve law
+  of Eq 3.39 (``hydraulics.orifice_flow.port_flows``) with p_b = p_t = (p_S + p_R) / 2
+  (no load) and x_v = min(G_v i_max, x_v,max): Q = K_v,1 x_v sqrt((p_S - p_R) / 2), and
+  v_max = Q / A_b (Eq 3.36 at steady pressure). Table E-1: 2.32 m/s.
+* acceleration: the force the actuator has left beyond the static load,
+  (p_S - p_R) A_b - W, over the mass it moves (Eq 3.45 with p_L at most p_S - p_R). W is
+  the post's static load (plate, the wheel's unsprung share and the body's corner share,
+  ``VehicleParams.static_corner_loads``); the moving mass is assumed to be the plate and
+  the wheel's unsprung share: above the body bounce (~1.2 Hz), where a road's
+  accelerations are, the air spring isolates the body, whose force on the post stays near
+  its static share (an assumption; it does not hold below the bounce, where accelerations
+  are small). Table E-1 and the bus: 320 / 328 m/s^2 front (FL / FR), 126 / 122 m/s^2 rear
+  (RR / RL).
+
+A drive beyond a limit is refused (``DriveLimitError``: the limit, the post, the time and
+both values); ``check(..., scale_to_fit=True)`` scales it down to fit instead and says so
+(the scale is in the report).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable
+
+import numpy as np
+from scipy import interpolate, signal
+
+from roadsim.envs.road_profile import WHEELS, RoadProfile, WheelInputs
+
+DEFAULT_HIGHPASS_WAVELENGTH_M = 100.0
+"""[m] Longest wavelength ``prepare`` keeps (-3 dB of the zero-phase pair: gain 1/2);
+see the module docstring."""
+
+STROKE_MARGIN = 0.1
+"""Fraction of the half stroke kept free of the drive (assumed; module docstring)."""
+
+CHECK_RATE_HZ = 5000.0
+"""Samples per second at which ``check`` looks for the peaks: the physics rate of the
+rig (``setups.ROAD_SIMULATOR``), so it sees the posts' references as the loops do."""
+
+TAPER_S = 0.5
+"""[s] Fade-in and fade-out of a prepared drive: the settling time the road metrics leave
+out at the start (``road_evaluation.SKIP_S``), so the metrics start where the drive is
+whole."""
+
+_SMOOTHSTEP = np.polynomial.Polynomial([0, 0, 0, 0, 35, -84, 70, -20])
+"""S(s) = 35 s^4 - 84 s^5 + 70 s^6 - 20 s^7: 0 at s = 0, 1 at s = 1, its first three
+derivatives 0 at both ends, so a drive times S keeps its third derivative continuous."""
+
+_CHECK_CHUNK_S = 10.0  # [s] evaluated at a time, so a long drive is checked in bounded memory
+
+
+class Drive:
+    """The posts' displacement histories (module docstring): ``drive(t)`` is (4 derivatives,
+    4 posts FL, FR, RR, RL) + t.shape [m, m/s, m/s^2, m/s^3]; ``duration`` [s]."""
+
+    def __init__(self, signals: Callable[[np.ndarray], np.ndarray], duration: float, name: str = "drive",
+                 scale: float = 1.0):
+        if not (np.isfinite(duration) and duration > 0):
+            raise ValueError(f"drive duration = {duration!r} s; allowed: a finite number > 0")
+        self._signals, self.duration, self.name, self.scale = signals, float(duration), name, float(scale)
+
+    @classmethod
+    def from_samples(cls, displacement, rate_hz: float, name: str = "drive") -> "Drive":
+        """A drive from post displacements [m], shape (samples, 4) in ``WHEELS`` order,
+        sampled at ``rate_hz``: a quintic interpolating spline in time."""
+        d = np.asarray(displacement, dtype=float)
+        if d.ndim != 2 or d.shape[1] != len(WHEELS) or d.shape[0] < 6:
+            raise ValueError(f"drive displacement of shape {d.shape}; allowed: (samples >= 6, {len(WHEELS)} posts "
+                             f"{', '.join(WHEELS)})")
+        if not np.all(np.isfinite(d)):
+            row = int(np.argmax(~np.all(np.isfinite(d), axis=1)))
+            raise ValueError(f"drive displacement not finite at sample {row}")
+        if not (np.isfinite(rate_hz) and rate_hz > 0):
+            raise ValueError(f"drive rate_hz = {rate_hz!r}; allowed: a finite number > 0")
+        t = np.arange(d.shape[0]) / rate_hz
+        spline = interpolate.make_interp_spline(t, d, k=5, axis=0)
+
+        def signals(time):
+            return np.stack([np.moveaxis(spline(time, nu=k), -1, 0) for k in range(4)])
+
+        return cls(signals, t[-1], name)
+
+    def __call__(self, t) -> np.ndarray:
+        """(4 derivatives, 4 posts) + t.shape: z, z', z'', z''' [m, m/s, m/s^2, m/s^3]."""
+        out = self._signals(np.asarray(t, dtype=float))
+        return out if self.scale == 1.0 else out * self.scale
+
+    def scaled(self, factor: float) -> "Drive":
+        """This drive times ``factor`` (displacements and their derivatives alike)."""
+        return Drive(self._signals, self.duration, self.name, self.scale * factor)
+
+    def samples(self, rate_hz: float) -> np.ndarray:
+        """The displacements [m] at t = k / rate_hz over the duration, shape (samples, 4)."""
+        t = np.arange(int(np.floor(self.duration * rate_hz + 1e-9)) + 1) / rate_hz
+        return np.concatenate([self(t[k:k + 100_000])[0].T for k in range(0, t.size, 100_000)])
+
+
+def tapered(drive: Drive, seconds: float = TAPER_S) -> Drive:
+    """``drive`` faded in over its first and out over its last ``seconds``: times the window
+    w(t) = S(t / T) at the start, S((D - t) / T) at the end (``_SMOOTHSTEP``), 1 between;
+    derivatives by Leibniz's rule, (w z)^(k) = sum_j C(k, j) w^(j) z^(k - j)."""
+    if drive.duration < 2 * seconds:
+        raise ValueError(f"drive {drive.name!r} lasts {drive.duration:.3g} s; allowed: at least twice the taper, "
+                         f"{2 * seconds:g} s")
+    fade = [_SMOOTHSTEP.deriv(j) if j else _SMOOTHSTEP for j in range(4)]
+    binomial = ((1,), (1, 1), (1, 2, 1), (1, 3, 3, 1))
+
+    def signals(t):
+        z = drive(t)
+        w = np.zeros((4,) + t.shape)
+        w[0] = 1.0
+        for s, sign, where in ((t / seconds, 1.0, t < seconds),
+                               ((drive.duration - t) / seconds, -1.0, t > drive.duration - seconds)):
+            s = np.clip(s, 0.0, 1.0)
+            for j in range(4):
+                w[j] = np.where(where, fade[j](s) * (sign / seconds) ** j, w[j])
+        return np.stack([sum(c * w[j] * z[k - j] for j, c in enumerate(binomial[k])) for k in range(4)])
+
+    return Drive(signals, drive.duration, drive.name)
+
+
+def highpass(profile: RoadProfile, wavelength_m: float) -> RoadProfile:
+    """``profile`` without its offset, grade and wavelengths longer than ``wavelength_m``:
+    the zero-phase 2nd-order Butterworth pair of the module docstring, per track."""
+    if not (np.isfinite(wavelength_m) and wavelength_m > 0):
+        raise ValueError(f"highpass_wavelength_m = {wavelength_m!r}; allowed: a finite number > 0")
+    if wavelength_m <= 2 * profile.spacing:
+        raise ValueError(f"highpass_wavelength_m = {wavelength_m:g} m; allowed: longer than two samples of the "
+                         f"profile ({2 * profile.spacing:g} m)")
+    sos = signal.butter(2, 1.0 / wavelength_m, btype="highpass", fs=1.0 / profile.spacing, output="sos")
+    # the least-squares line first (the filter's double zero would take it out too, but its
+    # start-up at the ends would not), and odd extensions of three cut-off wavelengths
+    pad = min(profile.x.size - 1, int(np.ceil(3 * wavelength_m / profile.spacing)))
+    left, right = (signal.sosfiltfilt(sos, signal.detrend(z), padlen=pad) for z in (profile.left, profile.right))
+    return RoadProfile(profile.x, left, right, name=profile.name)
+
+
+def from_road(profile: RoadProfile, speed_mps: float, wheelbase: float, cutoff_hz: float = 30.0) -> Drive:
+    """The drive of ``profile``'s elevations as they stand at ``speed_mps`` [m/s]
+    (``WheelInputs``: low-passed at ``cutoff_hz``, rear posts one wheelbase behind)."""
+    inputs = WheelInputs(profile, speed_mps, wheelbase, cutoff_hz)
+    return Drive(inputs, inputs.duration, profile.name)
+
+
+@dataclasses.dataclass(frozen=True)
+class RigLimits:
+    """What the posts can play (module docstring), per post in ``WHEELS`` order.
+
+    Attributes:
+      stroke_m: largest |displacement| from mid-stroke [m] (the margin taken off).
+      velocity_mps: largest |velocity| [m/s].
+      acceleration_mps2: largest |acceleration| [m/s^2], per post.
+    """
+
+    stroke_m: float
+    velocity_mps: float
+    acceleration_mps2: tuple[float, float, float, float]
+
+    @classmethod
+    def of(cls, rig=None, margin: float = STROKE_MARGIN) -> "RigLimits":
+        """The limits of ``rig`` (a ``FourPosterRig``; default the thesis's, Table E-1)."""
+        from roadsim.assets.four_poster import FourPosterRig
+        from roadsim.hydraulics.orifice_flow import port_flows
+
+        rig = FourPosterRig() if rig is None else rig
+        a, v, p = rig.actuator, rig.vehicle, rig.actuator.valve
+        x_v = p.gain * p.current_max if p.travel is None else min(p.gain * p.current_max, p.travel)
+        p_mid = 0.5 * (a.supply_pressure + a.return_pressure)  # no load: p_b = p_t
+        q_b, _ = port_flows(p, x_v, p_mid, p_mid, a.supply_pressure, a.return_pressure)  # Eq 3.39
+        g = 9.81
+        unsprung = np.array([v.front_unsprung_mass, v.front_unsprung_mass, v.rear_unsprung_mass,
+                             v.rear_unsprung_mass]) / 2
+        weight = v.static_corner_loads() + (unsprung + rig.plate_mass) * g  # static load of each post [N]
+        force = (a.supply_pressure - a.return_pressure) * a.area_bottom  # Eq 3.45, p_L = p_S - p_R
+        accel = (force - weight) / (rig.plate_mass + unsprung)
+        return cls((1.0 - margin) * 0.5 * a.stroke, float(q_b) / a.area_bottom, tuple(float(x) for x in accel))
+
+    def as_dict(self) -> dict:
+        return {"stroke_m": self.stroke_m, "velocity_mps": self.velocity_mps,
+                "acceleration_mps2": dict(zip(WHEELS, self.acceleration_mps2))}
+
+
+class DriveLimitError(ValueError):
+    """A drive beyond a rig limit: the limit, the post, the time and both values."""
+
+
+_QUANTITIES = (("stroke", "displacement", "m"), ("velocity", "velocity", "m/s"),
+               ("acceleration", "acceleration", "m/s^2"))
+
+
+def peaks(drive: Drive, rate_hz: float = CHECK_RATE_HZ) -> dict:
+    """Per quantity (displacement, velocity, acceleration) and post: the largest |value| and
+    its time [s], ``{"displacement": {"FL": (value, t), ...}, ...}``; the drive evaluated
+    on t = k / rate_hz chunk by chunk."""
+    n = int(np.floor(drive.duration * rate_hz + 1e-9)) + 1
+    chunk = int(_CHECK_CHUNK_S * rate_hz)
+    best = np.zeros((3, 4))
+    when = np.zeros((3, 4))
+    for k in range(0, n, chunk):
+        t = np.arange(k, min(n, k + chunk)) / rate_hz
+        z = np.abs(drive(t)[:3])  # (3 quantities, 4 posts, steps)
+        i = np.argmax(z, axis=2)
+        value = np.take_along_axis(z, i[..., None], axis=2)[..., 0]
+        better = value > best
+        best[better], when[better] = value[better], t[i][better]
+    return {q: {w: (float(best[j, p]), float(when[j, p])) for p, w in enumerate(WHEELS)}
+            for j, (_, q, _) in enumerate(_QUANTITIES)}
+
+
+def check(drive: Drive, limits: RigLimits, scale_to_fit: bool = False) -> tuple[Drive, dict]:
+    """(the drive to play, a JSON-ready report: ``limits``, ``peaks`` per quantity and post
+    as ``{"value", "t_s"}``, ``scale``). A drive beyond a limit raises ``DriveLimitError``
+    naming the limit, the post, the time and both values, unless ``scale_to_fit``: then the
+    drive is scaled by the largest factor <= 1 that fits every limit (the report's
+    ``scale``)."""
+    found = peaks(drive)
+    allowed = {"stroke": [limits.stroke_m] * 4, "velocity": [limits.velocity_mps] * 4,
+               "acceleration": list(limits.acceleration_mps2)}
+    worst = None  # (ratio, limit, quantity, unit, post)
+    for limit, quantity, unit in _QUANTITIES:
+        for p, w in enumerate(WHEELS):
+            ratio = found[quantity][w][0] / allowed[limit][p]
+            if worst is None or ratio > worst[0]:
+                worst = (ratio, limit, quantity, unit, p)
+    ratio, limit, quantity, unit, p = worst
+    scale = 1.0
+    if ratio > 1.0:
+        w = WHEELS[p]
+        value, t = found[quantity][w]
+        if not scale_to_fit:
+            raise DriveLimitError(
+                f"drive {drive.name!r} exceeds the rig's {limit} limit at post {w}, t = {t:.3f} s: |{quantity}| "
+                f"{value:.4g} {unit} against {allowed[limit][p]:.4g} {unit} (scale_to_fit would scale it by "
+                f"{1.0 / ratio:.3g})")
+        scale = 1.0 / ratio
+        drive = drive.scaled(scale)
+    report = {"limits": limits.as_dict(), "scale": scale,
+              "peaks": {q: {w: {"value": v * scale, "t_s": t} for w, (v, t) in posts.items()}
+                        for q, posts in found.items()}}
+    return drive, report
+
+
+def prepare(profile: RoadProfile, speed_mps: float, wheelbase: float,
+            highpass_wavelength_m: float = DEFAULT_HIGHPASS_WAVELENGTH_M, cutoff_hz: float = 30.0,
+            limits: RigLimits | None = None, scale_to_fit: bool = False) -> tuple[Drive, dict]:
+    """The prepared drive of ``profile`` at ``speed_mps`` [m/s] and its check report
+    (module docstring): ``highpass`` at ``highpass_wavelength_m``, ``from_road``, ``tapered``, ``check`` against ``limits`` (default ``RigLimits.of()``). The
+    report adds ``highpass_wavelength_m``."""
+    drive, report = check(tapered(from_road(highpass(profile, highpass_wavelength_m), speed_mps, wheelbase, cutoff_hz)),
+                          RigLimits.of() if limits is None else limits, scale_to_fit)
+    return drive, {"highpass_wavelength_m": highpass_wavelength_m, **report}

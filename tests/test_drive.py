@@ -1,0 +1,72 @@
+"""Drive preparation and the rig's limits (envs/drive.py)."""
+
+import numpy as np
+import pytest
+
+from roadsim.envs import drive
+from roadsim.envs.road_profile import RoadProfile
+from roadsim.hydraulics.parameters import ROAD_SIMULATOR_ACTUATOR
+
+
+def test_highpass_removes_grade_and_passes_short_wavelengths_with_the_filter_gain():
+    x = np.arange(0.0, 2000.0, 0.1)
+    cutoff = 100.0
+    graded = drive.highpass(RoadProfile(x, 583.0 + 0.002 * x, 583.0 - 0.001 * x), cutoff)
+    assert np.max(np.abs(graded.left)) < 1e-9 and np.max(np.abs(graded.right)) < 1e-9  # offset and grade gone
+    wave = 0.004 * np.sin(2 * np.pi * x / (cutoff / 4))  # four times the cut-off wavenumber
+    out = drive.highpass(RoadProfile(x, 583.0 + 0.002 * x + wave, wave), cutoff)
+    gain = 1.0 / (1.0 + (1.0 / 4.0) ** 4)  # |H|^2 of the 2nd-order Butterworth pair, 1 / (1 + (n_c / n)^4)
+    middle = (x > 200.0) & (x < 1800.0)
+    for track in (out.left, out.right):
+        assert np.max(np.abs(track - gain * wave)[middle]) < 2e-6  # 0.05 % of the wave
+
+
+def test_velocity_limit_is_the_no_load_flow_at_full_opening_over_the_area():
+    a = ROAD_SIMULATOR_ACTUATOR
+    x_v = min(a.valve.gain * a.valve.current_max, a.valve.travel)
+    flow = a.valve.kv[0] * x_v * np.sqrt((a.supply_pressure - a.return_pressure) / 2)  # Eq 3.39, p_L = 0
+    limits = drive.RigLimits.of()
+    assert limits.velocity_mps == pytest.approx(flow / a.area_bottom, rel=1e-12)
+    assert limits.stroke_m == pytest.approx(0.9 * 0.108, rel=1e-12)  # Table E-1, 21.6 cm, 10 % margin
+
+
+def _bump_drive(amplitude, post=2, at=1.5, rate=1000.0):
+    t = np.arange(0.0, 3.0, 1.0 / rate)
+    d = np.zeros((t.size, 4))
+    d[:, post] = amplitude * np.exp(-0.5 * ((t - at) / 0.2) ** 2)
+    return drive.Drive.from_samples(d, rate, name="bump")
+
+
+def test_a_drive_beyond_the_stroke_is_refused_naming_post_and_time_and_scaled_on_request():
+    too_far = _bump_drive(0.12)
+    with pytest.raises(drive.DriveLimitError, match=r"stroke limit at post RR, t = 1\.500 s: \|displacement\| 0\.12 m"):
+        drive.check(too_far, drive.RigLimits.of())
+    fitted, report = drive.check(too_far, drive.RigLimits.of(), scale_to_fit=True)
+    assert report["scale"] == pytest.approx(0.0972 / 0.12, rel=1e-9)
+    assert np.max(np.abs(fitted(np.linspace(1.4, 1.6, 201))[0])) == pytest.approx(0.0972, rel=1e-9)
+
+
+def test_a_drive_from_samples_has_the_derivatives_of_the_sampled_motion():
+    rate, f = 1000.0, 3.0
+    t = np.arange(0.0, 2.0, 1.0 / rate)
+    w = 2 * np.pi * f
+    d = drive.Drive.from_samples(np.tile(0.01 * np.sin(w * t)[:, None], (1, 4)), rate)
+    tt = np.linspace(0.5, 1.5, 101)
+    z = d(tt)
+    exact = 0.01 * np.stack([np.sin(w * tt), w * np.cos(w * tt), -w**2 * np.sin(w * tt), -w**3 * np.cos(w * tt)])
+    for k in range(4):
+        assert np.max(np.abs(z[k, 0] - exact[k])) < 1e-6 * w**k
+
+
+def test_the_taper_starts_and_ends_at_rest_and_leaves_the_middle():
+    raw = _bump_drive(0.05, post=0, at=1.5)
+    constant = drive.Drive.from_samples(np.full((3000, 4), 0.02), 1000.0)
+    tapered = drive.tapered(constant, 0.5)
+    ends = tapered(np.array([0.0, constant.duration]))
+    assert np.all(ends == 0.0)  # z and its three derivatives
+    assert np.allclose(tapered(np.array([1.0, 2.0]))[0], 0.02)
+    t = np.linspace(0.05, 0.45, 41)
+    h = 1e-5  # z' is the derivative of z, through the window's product rule
+    numeric = (tapered(t + h)[0] - tapered(t - h)[0]) / (2 * h)
+    assert np.allclose(tapered(t)[1], numeric, rtol=1e-6, atol=1e-9)
+    assert np.array_equal(drive.tapered(raw, 0.5)(np.array([1.5])), raw(np.array([1.5])))
