@@ -83,12 +83,14 @@ def _info(args) -> int:
 
 
 def _write(result, path) -> None:
-    """Writes ``result`` as JSON to ``path`` (nothing without a path); a NaN or infinity
-    raises ValueError instead of writing invalid JSON."""
+    """Writes ``result`` as JSON to ``path`` (nothing without a path), a NaN or infinity
+    as null with the reason beside it (``protocol.json_ready``)."""
+    from roadsim.experiments.protocol import json_ready
+
     if path:
         out = pathlib.Path(path)
         out.parent.mkdir(parents=True, exist_ok=True)
-        out.write_text(json.dumps(result, indent=2, allow_nan=False))
+        out.write_text(json.dumps(json_ready(result), indent=2, allow_nan=False))
         print(f"wrote {path}")
 
 
@@ -129,6 +131,58 @@ def _add_drive_commands(sub, command) -> None:
     info.add_argument("file", metavar="FILE", help="an RPC III (.rsp, .drv, .tim) or CSV (time_s,name [unit],...) file")
     info.add_argument("--json", metavar="PATH", help="write the summary as JSON")
     info.set_defaults(func=_drive_info)
+    _add_drive_prepare(drives, command)
+
+
+def _drive_prepare(args) -> int:
+    """``roadsim drive prepare``: a road profile's prepared drive (``envs.drive.prepare``)
+    written as a time history, its limit check on the console and in the JSON."""
+    import math
+
+    from roadsim.assets.four_poster import FourPosterRig
+    from roadsim.envs import drive, time_history
+    from roadsim.envs.road_profile import MPH, load
+    from roadsim.experiments.road import drive_line
+
+    if pathlib.Path(args.out).suffix.lower() not in time_history.SUFFIXES:
+        raise ValueError(f"--out = {args.out!r}; allowed: a file ending in {', '.join(time_history.SUFFIXES)}")
+    for name in ("speed_mph", "rate_hz", "highpass_wavelength_m"):
+        value = getattr(args, name)
+        if not (math.isfinite(value) and value > 0):
+            raise ValueError(f"--{name.replace('_', '-')} = {value!r}; allowed: a finite number > 0")
+    check_outputs(out=args.out, json=args.json)
+    rig = FourPosterRig()
+    prepared, report = drive.prepare(load(args.profile), args.speed_mph * MPH, rig.vehicle.wheelbase,
+                                     args.highpass_wavelength_m, limits=drive.RigLimits.of(rig),
+                                     scale_to_fit=args.scale_to_fit)
+    history = prepared.history(args.rate_hz)
+    time_history.write(args.out, history)
+    print(drive_line(report))
+    print(f"wrote {args.out} ({history.points} points at {history.rate_hz:g} Hz, {history.duration_s:.3f} s)")
+    _write({"profile": args.profile, "speed_mph": args.speed_mph, "out": args.out, "rate_hz": history.rate_hz,
+            "points": history.points, "duration_s": history.duration_s, **report}, args.json)
+    return 0
+
+
+def _add_drive_prepare(drives, command) -> None:
+    """``roadsim drive prepare``."""
+    from roadsim.envs.drive import DEFAULT_HIGHPASS_WAVELENGTH_M, FILE_RATE_HZ
+
+    prepare = command(drives, "prepare", "a road profile's drive for the rig: offset, grade and long wavelengths "
+                                         "removed, faded in and out, checked against the rig's stroke, velocity "
+                                         "and acceleration (envs.drive)",
+                      example=["roadsim drive prepare road.csv --speed-mph 35 --out road_35mph.drv --json out/drive.json"])
+    prepare.add_argument("profile", metavar="PROFILE", help="'default', a CSV/whitespace table or an ERD file")
+    prepare.add_argument("--speed-mph", type=float, required=True, help="vehicle speed [mph]")
+    prepare.add_argument("--out", required=True, metavar="DRIVE",
+                         help="the drive file (.drv, .rsp, .tim: RPC III; .csv), one channel per post in m")
+    prepare.add_argument("--highpass-wavelength-m", type=float, default=DEFAULT_HIGHPASS_WAVELENGTH_M,
+                         help="the longest road wavelength kept [m]")
+    prepare.add_argument("--rate-hz", type=float, default=FILE_RATE_HZ, help="samples per second in the file")
+    prepare.add_argument("--scale-to-fit", action="store_true",
+                         help="scale a drive beyond the rig's limits down to fit (reported) instead of refusing it")
+    prepare.add_argument("--json", metavar="PATH", help="write the limit check as JSON")
+    prepare.set_defaults(func=_drive_prepare)
 
 
 def _option_type(annotation) -> dict:
@@ -159,6 +213,7 @@ def add_settings(parser: argparse.ArgumentParser, settings_type) -> None:
     for f in dataclasses.fields(settings_type):
         meta = dict(f.metadata)
         help_text = meta.pop("help", "")
+        meta.pop("output", None)
         kwargs = _option_type(hints[f.name])
         if f.default is dataclasses.MISSING:
             kwargs["required"] = True
@@ -176,21 +231,43 @@ def settings_from(args: argparse.Namespace, settings_type):
 
 
 def _experiment(module):
-    """The handler of ``roadsim experiment`` for ``module``: run, print its table and what
-    it wrote, write its plots and JSON."""
+    """The handler of ``roadsim experiment`` for ``module``: its output paths checked, run,
+    print its table, write its JSON, then its plots and other outputs (a video); exit
+    status 3 if a run touched an end stop (``_fault_status``)."""
+    from roadsim.experiments.protocol import output_paths
 
     def handler(args) -> int:
-        result = module.run(settings_from(args, module.Settings), progress=not args.quiet)
+        settings = settings_from(args, module.Settings)
+        check_outputs(json=args.json, plot_dir=args.plot_dir, **output_paths(settings))
+        result = module.run(settings, progress=not args.quiet)
         print(module.table(result))
-        for path in result.files:
-            print(f"wrote {path}")
+        _write(result, args.json)
         if args.plot_dir:
             module.plots(result, args.plot_dir)
             print(f"plots in {args.plot_dir}")
-        _write(result, args.json)
-        return 0
+        for path in module.outputs(result, settings, progress=not args.quiet) if hasattr(module, "outputs") else ():
+            print(f"wrote {path}")
+        return _fault_status(args, result)
 
     return handler
+
+
+EXIT_END_STOP = 3
+"""Exit status of a command whose run touched an end stop (without ``--allow-faults``),
+after its JSON is written."""
+
+
+def _fault_status(args, record) -> int:
+    """0, or ``EXIT_END_STOP`` with one line on stderr naming the runs and posts that
+    touched an end stop, unless ``args.allow_faults``."""
+    from roadsim.envs.road_evaluation import end_stop_posts
+
+    found = end_stop_posts(record)
+    if not found or getattr(args, "allow_faults", True):
+        return 0
+    print(f"roadsim {args.command}: end-stop contact ({'; '.join(found)}): the rig could not follow the drive; "
+          "--allow-faults to exit 0", file=sys.stderr)
+    return EXIT_END_STOP
 
 
 def _fail(args, error: Exception) -> int:
@@ -201,14 +278,33 @@ def _fail(args, error: Exception) -> int:
     return 2
 
 
-def _output_path(path) -> None:
-    """Raises ValueError unless ``path``'s folder exists or can be made and be written."""
-    folder = pathlib.Path(path).parent if path else None
-    if folder is not None:
+FOLDER_OPTIONS = ("plot_dir",)
+"""Output options that name a folder; every other output option names a file."""
+
+
+def check_outputs(**paths) -> None:
+    """Raises ValueError (one line naming the option) unless every output path given
+    (``option=path``; None: not asked for) can be written: a file's folder exists or can be
+    made and is writable and the file is not a folder; a folder (``FOLDER_OPTIONS``) is not
+    a file and can be made and written. Run before any long work."""
+    import os
+
+    for name, path in paths.items():
+        if not path:
+            continue
+        option, target = "--" + name.replace("_", "-"), pathlib.Path(path)
+        folder = target if name in FOLDER_OPTIONS else target.parent
+        if name in FOLDER_OPTIONS and target.exists() and not target.is_dir():
+            raise ValueError(f"{option} = {str(path)!r}: a file, not a folder; allowed: a folder")
+        if name not in FOLDER_OPTIONS and target.is_dir():
+            raise ValueError(f"{option} = {str(path)!r}: a folder; allowed: a file path")
         try:
             folder.mkdir(parents=True, exist_ok=True)
         except OSError as e:
-            raise ValueError(f"--json = {str(path)!r}: {e.strerror}") from None
+            raise ValueError(f"{option} = {str(path)!r}: cannot make {str(folder)!r} ({e.strerror}); allowed: a "
+                             "writable path") from None
+        if not os.access(folder, os.W_OK | os.X_OK):
+            raise ValueError(f"{option} = {str(path)!r}: {str(folder)!r} is not writable; allowed: a writable path")
 
 
 def _run_sweep(spec, args, out, json_path=None):
@@ -236,19 +332,19 @@ def _sweep(args) -> int:
             raise ValueError("SPEC: a TOML file or a bundled spec (roadsim sweep --list)")
         spec = sweep.Spec.load(args.spec)
         sweep.check_installed(args.serial)
-        _output_path(args.json)
+        check_outputs(json=args.json)
         if args.out and pathlib.Path(args.out).exists() and not pathlib.Path(args.out).is_dir():
             raise ValueError(f"--out = {args.out!r}: not a folder")
     except (ValueError, ImportError) as e:
         return _fail(args, e)
     out = args.out or pathlib.Path("results", "sweeps", spec.name)
     try:
-        _run_sweep(spec, args, out, args.json)
+        results = _run_sweep(spec, args, out, args.json)
     except KeyboardInterrupt:
         print(f"roadsim sweep: interrupted; the finished cases are in {out}, the same command finishes the rest",
               file=sys.stderr)
         return 130
-    return 0
+    return _fault_status(args, {r["hash"]: r["record"] for r in results.records.values()})
 
 
 def _bench(args) -> int:
@@ -325,6 +421,14 @@ def _evaluate(args) -> int:
     return 0
 
 
+def _add_allow_faults(parser, reports_faults: bool) -> None:
+    """``--allow-faults`` on a command whose runs report faults."""
+    if reports_faults:
+        parser.add_argument("--allow-faults", action="store_true",
+                            help=f"exit 0 even when a run touched an end stop (else exit status {EXIT_END_STOP}, "
+                                 "after the JSON is written)")
+
+
 def _example(*lines: str) -> str:
     return "example" + ("s" if len(lines) > 1 else "") + ":\n" + "\n".join("  " + line for line in lines)
 
@@ -363,6 +467,7 @@ def build_parser() -> argparse.ArgumentParser:
         else:
             cmd.set_defaults(plot_dir=None)
         cmd.add_argument("--quiet", action="store_true", help="no progress bar")
+        _add_allow_faults(cmd, getattr(module, "REPORTS_FAULTS", False))
         cmd.set_defaults(func=_experiment(module))
 
     sweeps = command(sub, "sweep", "an experiment, evaluate or train over a grid or random sample of its "
@@ -376,6 +481,7 @@ def build_parser() -> argparse.ArgumentParser:
                                                     "(default results/sweeps/<name>)")
     sweeps.add_argument("--json", metavar="PATH", help="write every case's settings, hash, metrics and wall time as JSON")
     sweeps.add_argument("--quiet", action="store_true", help="no progress bar")
+    _add_allow_faults(sweeps, True)
     sweeps.set_defaults(func=_sweep)
 
     road = command(sub, "road", "road profiles", example=["roadsim road info default"])
@@ -446,12 +552,13 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Runs the command of ``argv``; bad input (ValueError, FileNotFoundError, ImportError)
-    is one line on stderr and exit status 2."""
+    """Runs the command of ``argv``; an error (bad input: ValueError, ImportError; a file:
+    OSError; a run that failed: RuntimeError) is one line on stderr and exit status 2
+    (``--debug``: the traceback)."""
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)
-    except (ValueError, FileNotFoundError, ImportError) as e:
+    except (ValueError, OSError, ImportError, RuntimeError) as e:
         return _fail(args, e)
 
 

@@ -267,12 +267,15 @@ class VehicleOnRoad:
         return on_road_spec(self.vehicle, self.timestep).compile()
 
 
-def run_on_road(p: VehicleParams, wheel_inputs, t_end: float, timestep: float = 2e-4):
+def rollout_on_road(p: VehicleParams, wheel_inputs, t_end: float, consume, timestep: float = 2e-4,
+                    chunk_s: float | None = None) -> mujoco.MjModel:
     """Drives the on-road vehicle (``on_road_spec``) with the wheel-base elevations of
-    ``wheel_inputs(t)`` (a ``roadsim.envs.road_profile.WheelInputs``: first row z, by wheel
-    FL, FR, RR, RL = corners fl, fr, rr, rl) for t_end [s] from static equilibrium, natively
-    (``mujoco.rollout`` with mocap positions as controls). Returns (t, sensordata, model):
-    sensordata[k] are the sensors after step k (see ``model.sensor``)."""
+    ``wheel_inputs(t)`` (a ``roadsim.envs.drive.Drive`` or ``road_profile.WheelInputs``:
+    first row z, by wheel FL, FR, RR, RL = corners fl, fr, rr, rl, relative to t = 0, each
+    held over its step) for t_end [s] from static equilibrium, natively (``mujoco.rollout``
+    with mocap positions as controls), ``chunk_s`` [s] at a time (None: at once):
+    ``consume(model, sensordata)`` gets each chunk's sensors after each step (see
+    ``model.sensor``). Returns the model."""
     from mujoco import rollout
 
     from roadsim.assets import equilibrium
@@ -282,15 +285,31 @@ def run_on_road(p: VehicleParams, wheel_inputs, t_end: float, timestep: float = 
     data = mujoco.MjData(model)
     equilibrium.solve(model, data)
     n = int(round(t_end / timestep))
-    t = np.arange(1, n + 1) * timestep
-    z = wheel_inputs(t - timestep)[0]  # held over each step, (4 wheels, n)
+    chunk = n if chunk_s is None else max(1, int(round(chunk_s / timestep)))
     z0 = wheel_inputs(np.zeros(1))[0][:, 0]
-    mocap = np.tile(data.mocap_pos, (n, 1, 1))
-    for w, c in enumerate(CORNERS):
-        mocap[:, model.body(f"base_{c}").mocapid[0], 2] = z[w] - z0[w]  # relative to t = 0
+    mocap_ids = [model.body(f"base_{c}").mocapid[0] for c in CORNERS]
+    rest = data.mocap_pos.copy()
     spec_ctrl = mujoco.mjtState.mjSTATE_MOCAP_POS
     physics = mujoco.mjtState.mjSTATE_FULLPHYSICS
-    state0 = np.empty(mujoco.mj_stateSize(model, physics))
-    mujoco.mj_getState(model, data, state0, physics)
-    _, sensordata = rollout.rollout(model, data, state0, mocap.reshape(1, n, -1), control_spec=spec_ctrl)
-    return t, sensordata[0], model
+    state = np.empty(mujoco.mj_stateSize(model, physics))
+    mujoco.mj_getState(model, data, state, physics)
+    for k in range(0, n, chunk):
+        steps = np.arange(k, min(n, k + chunk))
+        z = wheel_inputs(steps * timestep)[0]  # held over each step, (4 wheels, steps)
+        mocap = np.tile(rest, (steps.size, 1, 1))
+        for w, m in enumerate(mocap_ids):
+            mocap[:, m, 2] = z[w] - z0[w]  # relative to t = 0
+        states, sensordata = rollout.rollout(model, data, state, mocap.reshape(1, steps.size, -1),
+                                             control_spec=spec_ctrl)
+        consume(model, sensordata[0])
+        state = states[0, -1]
+    return model
+
+
+def run_on_road(p: VehicleParams, wheel_inputs, t_end: float, timestep: float = 2e-4):
+    """``rollout_on_road`` at once. Returns (t, sensordata, model): sensordata[k] are the
+    sensors after step k, at t[k] = (k + 1) timestep."""
+    chunks = []
+    model = rollout_on_road(p, wheel_inputs, t_end, lambda _, sensors: chunks.append(sensors), timestep)
+    sensordata = np.concatenate(chunks)
+    return np.arange(1, len(sensordata) + 1) * timestep, sensordata, model

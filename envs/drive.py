@@ -68,6 +68,7 @@ import numpy as np
 from scipy import interpolate, signal
 
 from roadsim.envs.road_profile import WHEELS, RoadProfile, WheelInputs
+from roadsim.envs.time_history import TimeHistory
 
 DEFAULT_HIGHPASS_WAVELENGTH_M = 100.0
 """[m] Longest wavelength ``prepare`` keeps (-3 dB of the zero-phase pair: gain 1/2);
@@ -88,6 +89,11 @@ whole."""
 _SMOOTHSTEP = np.polynomial.Polynomial([0, 0, 0, 0, 35, -84, 70, -20])
 """S(s) = 35 s^4 - 84 s^5 + 70 s^6 - 20 s^7: 0 at s = 0, 1 at s = 1, its first three
 derivatives 0 at both ends, so a drive times S keeps its third derivative continuous."""
+
+FILE_RATE_HZ = 1000.0
+"""Samples per second of a drive written to a file (``Drive.history``): over 30 times the
+30 Hz low-pass of a road drive; ``Drive.from_samples`` of it gives back z to about 1e-6 of
+its peak (tests/test_drive.py)."""
 
 _CHECK_CHUNK_S = 10.0  # [s] evaluated at a time, so a long drive is checked in bounded memory
 
@@ -136,6 +142,20 @@ class Drive:
         """The displacements [m] at t = k / rate_hz over the duration, shape (samples, 4)."""
         t = np.arange(int(np.floor(self.duration * rate_hz + 1e-9)) + 1) / rate_hz
         return np.concatenate([self(t[k:k + 100_000])[0].T for k in range(0, t.size, 100_000)])
+
+    def history(self, rate_hz: float = FILE_RATE_HZ) -> TimeHistory:
+        """The drive as a time history for a file (``envs.time_history.write``): one channel
+        per post (named ``WHEELS``, in m) sampled at ``rate_hz``."""
+        return TimeHistory(self.samples(rate_hz), rate_hz, WHEELS, ("m",) * len(WHEELS))
+
+    @classmethod
+    def from_history(cls, history: TimeHistory, name: str = "drive") -> "Drive":
+        """The drive of a time history of the four posts' displacements (channels in
+        ``WHEELS`` order, unit m; e.g. ``time_history.read`` of a .drv file)."""
+        if history.data.shape[1] != len(WHEELS) or any(u != "m" for u in history.units):
+            raise ValueError(f"drive channels {list(zip(history.names, history.units))}; allowed: "
+                             f"{len(WHEELS)} post displacements in m ({', '.join(WHEELS)})")
+        return cls.from_samples(history.data, history.rate_hz, name)
 
 
 def tapered(drive: Drive, seconds: float = TAPER_S) -> Drive:
@@ -273,7 +293,7 @@ def check(drive: Drive, limits: RigLimits, scale_to_fit: bool = False) -> tuple[
         if not scale_to_fit:
             raise DriveLimitError(
                 f"drive {drive.name!r} exceeds the rig's {limit} limit at post {w}, t = {t:.3f} s: |{quantity}| "
-                f"{value:.4g} {unit} against {allowed[limit][p]:.4g} {unit} (scale_to_fit would scale it by "
+                f"{value:.4g} {unit} against {allowed[limit][p]:.4g} {unit} (--scale-to-fit would scale it by "
                 f"{1.0 / ratio:.3g})")
         scale = 1.0 / ratio
         drive = drive.scaled(scale)
@@ -288,7 +308,14 @@ def prepare(profile: RoadProfile, speed_mps: float, wheelbase: float,
             limits: RigLimits | None = None, scale_to_fit: bool = False) -> tuple[Drive, dict]:
     """The prepared drive of ``profile`` at ``speed_mps`` [m/s] and its check report
     (module docstring): ``highpass`` at ``highpass_wavelength_m``, ``from_road``, ``tapered``, ``check`` against ``limits`` (default ``RigLimits.of()``). The
-    report adds ``highpass_wavelength_m``."""
+    report adds ``highpass_wavelength_m``. A profile too short for the wheelbase and the
+    fade-in and fade-out (which also cover the road metrics' settling skip) is refused
+    with both lengths."""
+    need = wheelbase + 2 * TAPER_S * speed_mps
+    if profile.length <= need:
+        raise ValueError(f"road {profile.name!r} is {profile.length:.4g} m long; allowed: longer than the wheelbase "
+                         f"and the drive's fade-in and fade-out at {speed_mps:.4g} m/s: {wheelbase:g} m + "
+                         f"{2 * TAPER_S:g} s x {speed_mps:.4g} m/s = {need:.4g} m")
     drive, report = check(tapered(from_road(highpass(profile, highpass_wavelength_m), speed_mps, wheelbase, cutoff_hz)),
                           RigLimits.of() if limits is None else limits, scale_to_fit)
     return drive, {"highpass_wavelength_m": highpass_wavelength_m, **report}

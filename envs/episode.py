@@ -5,8 +5,11 @@ agent's time grid (with the preview the observation shows).
 ``road_profile.load``), or ``"iso8608:<classes>"`` with classes a letter (``"iso8608:C"``)
 or a range (``"iso8608:B-D"``), one class drawn per episode, synthesized with a seed drawn
 from the episode's generator. ``speed_mph`` is a number or a (low, high) range drawn per
-episode. References are the wheel-base elevations relative to the start (rear wheels one
-wheelbase behind), with three time derivatives (``road_profile.WheelInputs``).
+episode. References are the road's prepared drive (``envs.drive.prepare``, as the road
+experiment plays it: high-passed, faded in and out, checked against the rig's limits), the
+posts' displacements relative to the start (rear wheels one wheelbase behind) with three
+time derivatives. An episode's drive beyond the rig's limits (a rough ISO class at a high
+speed) is scaled down to fit, and its road's name (``info["road"]``) says by how much.
 """
 
 from __future__ import annotations
@@ -16,8 +19,8 @@ from functools import lru_cache
 
 import numpy as np
 
-from roadsim.envs import iso8608
-from roadsim.envs.road_profile import MPH, RoadProfile, WheelInputs, load
+from roadsim.envs import drive, iso8608
+from roadsim.envs.road_profile import MPH, RoadProfile, load
 
 _SPACING = 0.05  # m, synthesized roads
 _TRACK_WIDTH = 2.1  # m, left/right coherence of synthesized roads
@@ -102,6 +105,12 @@ def file_profile(road: str) -> RoadProfile:
                          "'iso8608:<A-H or range>'") from None
 
 
+@lru_cache(maxsize=1)
+def _limits() -> drive.RigLimits:
+    """The thesis rig's limits, which every episode's drive is checked against."""
+    return drive.RigLimits.of()
+
+
 @dataclass
 class Episode:
     """The references of one episode on the agent grid t_k = k * period."""
@@ -125,12 +134,14 @@ class Episode:
             road_class = classes[int(rng.integers(len(classes)))]
             seed = int(rng.integers(2**31))
             seed = seed if road_seed is None else int(road_seed)
-            duration = 20.0 if episode_length is None else episode_length
-            length = wheelbase + speed * (duration + (preview + 2) * period) + 5.0
+            duration = max(drive.TAPER_S, 20.0 if episode_length is None else episode_length)
+            # the episode, the preview, and the drive's fade-out after them
+            length = wheelbase + speed * (duration + drive.TAPER_S + (preview + 2) * period) + 5.0
             profile = iso8608_profile(road_class, seed, length)
         else:
             profile = file_profile(classes)
-        inputs = WheelInputs(profile, speed, wheelbase)
+        inputs, report = drive.prepare(profile, speed, wheelbase, limits=_limits(), scale_to_fit=True)
+        name = profile.name if report["scale"] == 1.0 else f"{profile.name} (scaled {report['scale']:.4g} to the rig's limits)"
         available = inputs.duration - (preview + 1) * period
         duration = available if episode_length is None else min(episode_length, available)
         steps = int(np.floor(duration / period + 1e-9))
@@ -139,4 +150,4 @@ class Episode:
         t = np.arange(steps + preview + 1) * period
         z = inputs(t)  # (4 derivatives, 4 wheels, n)
         z[0] -= inputs(np.zeros(1))[0]
-        return cls(profile.name, speed, period, steps, np.ascontiguousarray(z[:, list(wheels)].transpose(2, 0, 1)))
+        return cls(name, speed, period, steps, np.ascontiguousarray(z[:, list(wheels)].transpose(2, 0, 1)))

@@ -10,21 +10,37 @@ returns the metrics of the thesis's Tables 5-1 to 5-3 after the first 0.5 s: the
 position error per post (Eq 5.15), rms vertical accelerations (Eq 5.14) of the sprung mass
 and the front and rear axles on the rig and on the road, the sprung-mass acceleration PSD
 (Welch, of the acceleration in g, 0-50 Hz) and the Euclidean error between the two PSDs
-[g^2/Hz], the thesis's unit in Table 5-3.
+[g^2/Hz], the thesis's unit in Table 5-3; and what the rig could not do (``faults``).
+
+A road is played as its prepared drive (``envs.drive.prepare``: high-passed, tapered,
+checked against the rig's limits; a drive beyond them is refused unless scaled to fit).
+
+The run streams: the rig and the on-road vehicle are rolled out chunk by chunk
+(``mujoco.rollout``, ``CHUNK_S`` at a time) and the metrics kept as running sums
+(``envs.streaming``: mean squares, Welch's PSD segment by segment, fault times), so memory
+does not grow with the road's length. Kept for plots and video: every ``stride``-th step
+of the whole run (at most ``TRACE_POINTS``), every step of the ``ZOOM_S`` from mid-run,
+and with ``state_every`` every step and every ``state_every``-th state of the first
+``video_seconds``.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import pathlib
 import time
 
 import mujoco
 import numpy as np
-from scipy import signal
 
 from roadsim.assets import four_poster
-from roadsim.assets.vehicles import run_on_road, vertical_acceleration_address
-from roadsim.envs.road_profile import MPH, WHEELS, RoadProfile, WheelInputs, load
+from roadsim.assets.vehicles import rollout_on_road, vertical_acceleration_address
+from roadsim.envs import drive as drives
+from roadsim.envs.road_profile import DEFAULT_ROAD, MPH, WHEELS, RoadProfile, load
+from roadsim.envs.streaming import MeanSquare, Welch
+from roadsim.hydraulics import schema
+from roadsim.hydraulics.accessor import FAULTS, ServoActuators
+from roadsim.hydraulics.mjcf import SENSOR_SUFFIX
 from roadsim.hydraulics.uncertainty import perturbed
 from roadsim.setups import ROAD_SIMULATOR, LoopGains, axle_controllers
 
@@ -33,6 +49,18 @@ ACCELS = ("sprung", "front_unsprung", "rear_unsprung")
 
 SKIP_S = 0.5
 """Left out of the metrics [s]: the start, while the loops pick up the road."""
+
+CHUNK_S = 0.5
+"""[s] of simulation per ``mujoco.rollout`` call."""
+TRACE_POINTS = 20_000
+"""Most samples of the whole-run trace kept for the plots (the run decimated to fit)."""
+ZOOM_S = 2.0
+"""[s] from mid-run kept at every step (the plots' zoom)."""
+PSD_SEGMENT = 16384
+"""Welch segment length [samples] (at most the record after the skip)."""
+FLOOR_MARGIN = 1e3
+"""[Pa] above the pressure floor that counts as at the floor (the plugin holds a chamber at
+the floor exactly; the margin only absorbs the sensor's round-off)."""
 
 
 def _rms(x) -> float:
@@ -70,33 +98,34 @@ class RigRun:
     states: np.ndarray | None = None
 
 
-def run_on_rig(rig: four_poster.FourPosterRig, inputs, n: int, progress: bool = False,
-               desc: str = "rig", state_every: int | None = None) -> RigRun:
-    """Drives the rig's native loops along ``inputs`` (t -> (4 derivatives, 4 posts, len(t)),
-    e.g. a ``WheelInputs``) for n steps from equilibrium with ``mujoco.rollout`` (the
-    reference of each step written to userdata, no Python in the loop), in chunks for the
-    progress bar; raises if the rig diverges."""
+def post_addresses(model: mujoco.MjModel) -> list[int]:
+    """Indices of the posts' joint positions (x_p) in the mjSTATE_FULLPHYSICS vector."""
+    qpos = mujoco.mj_stateSize(model, mujoco.mjtState.mjSTATE_TIME)
+    return [qpos + model.jnt_qposadr[model.actuator_trnid[i, 0]] for i in range(4)]
+
+
+def rollout_rig(model: mujoco.MjModel, inputs, n: int, consume, progress: bool = False, desc: str = "rig") -> float:
+    """Drives the rig ``model``'s native loops along ``inputs`` (t -> (4 derivatives, 4 posts,
+    len(t)), a ``Drive`` or a ``WheelInputs``) for n steps from equilibrium with
+    ``mujoco.rollout`` (the reference of each step written to userdata, no Python in the
+    loop), ``CHUNK_S`` at a time: ``consume(k, states, sensordata)`` gets each chunk (steps
+    k, k + 1, ...: the full-physics states after each step, the sensors at its start).
+    Raises if the rig diverges; returns the wall time [s]."""
     from mujoco import rollout
     from tqdm import tqdm
 
-    model = rig.model()
     data = mujoco.MjData(model)
     four_poster.reset(model, data)
     dt = model.opt.timestep
-    t = np.arange(n) * dt
     z0 = inputs(np.zeros(1))[:, :, 0]
     physics = mujoco.mjtState.mjSTATE_FULLPHYSICS
     state = np.empty(mujoco.mj_stateSize(model, physics))
     mujoco.mj_getState(model, data, state, physics)
-    qpos = mujoco.mj_stateSize(model, mujoco.mjtState.mjSTATE_TIME)
-    posts = [qpos + model.jnt_qposadr[model.actuator_trnid[i, 0]] for i in range(4)]
-    x, sens = np.empty((n, 4)), np.empty((n, model.nsensordata))
-    kept = []
-    chunk = max(1, int(round(0.5 / dt)))
+    chunk = max(1, int(round(CHUNK_S / dt)))
     start = time.perf_counter()
     with tqdm(total=n, disable=not progress, desc=desc, unit="step") as bar:
         for k in range(0, n, chunk):
-            tk = t[k:k + chunk]
+            tk = np.arange(k, min(n, k + chunk)) * dt
             ref = inputs(tk)  # (4 derivatives, 4 wheels, steps)
             ref[0] -= z0[0][:, None]
             block = np.concatenate([np.broadcast_to(tk, (1, 4, tk.size)), ref], axis=0)  # (5, 4, steps)
@@ -106,78 +135,210 @@ def run_on_rig(rig: four_poster.FourPosterRig, inputs, n: int, progress: bool = 
             if not np.all(np.isfinite(states)):
                 bad = k + int(np.argmax(~np.all(np.isfinite(states[0]), axis=1)))
                 raise RuntimeError(f"the rig diverged at t = {bad * dt:.4f} s")
-            x[k:k + tk.size] = states[0][:, posts]
-            sens[k:k + tk.size] = sensors[0]
-            if state_every:
-                first = (-(k + 1)) % state_every  # keep the states after steps state_every - 1, 2 state_every - 1, ...
-                kept.append(states[0, first::state_every].copy())
+            consume(k, states[0], sensors[0])
             state = states[0, -1]
             bar.update(tk.size)
-    wall = time.perf_counter() - start
+    return time.perf_counter() - start
+
+
+def run_on_rig(rig: four_poster.FourPosterRig, inputs, n: int, progress: bool = False,
+               desc: str = "rig", state_every: int | None = None) -> RigRun:
+    """``rollout_rig`` of ``rig`` with every step's post positions and sensordata kept (for
+    short runs; ``evaluate`` streams)."""
+    model = rig.model()
+    posts = post_addresses(model)
+    x, sens = np.empty((n, 4)), np.empty((n, model.nsensordata))
+    kept = []
+
+    def consume(k, states, sensors):
+        x[k:k + len(states)] = states[:, posts]
+        sens[k:k + len(states)] = sensors
+        if state_every:
+            first = (-(k + 1)) % state_every  # keep the states after steps state_every - 1, 2 state_every - 1, ...
+            kept.append(states[first::state_every].copy())
+
+    wall = rollout_rig(model, inputs, n, consume, progress, desc)
     return RigRun(model, x, sens, wall, np.concatenate(kept) if state_every else None)
 
 
 class RoadEvaluation(dict):
     """The metrics of a road run (this mapping, JSON-ready; see ``evaluate``), with the
-    time series behind them.
+    samples kept for plots and video (module docstring).
 
     Attributes:
-      t: time after each physics step [s], (steps,).
-      x: the posts' plate positions after each step [m], (steps, 4), in ``WHEELS`` order.
-      reference: the posts' references at those times [m], (steps, 4).
+      t: times of the kept samples [s] (after their physics step), increasing.
+      x: the posts' plate positions at those times [m], (samples, 4), in ``WHEELS`` order.
+      reference: the posts' references at those times [m], (samples, 4).
+      zoom: mask of ``t`` over the ``ZOOM_S`` from mid-run (every step).
       model: the rig's ``MjModel``.
-      states: every ``state_every``-th full-physics state of the rig, or None.
+      states: every ``state_every``-th full-physics state of the first ``video_seconds``,
+        or None; state j is the one after step (j + 1) state_every - 1.
     """
 
-    def __init__(self, metrics: dict, t, x, reference, model, states=None):
+    def __init__(self, metrics: dict, t, x, reference, zoom, model, states=None):
         super().__init__(metrics)
-        self.t, self.x, self.reference, self.model, self.states = t, x, reference, model, states
+        self.t, self.x, self.reference, self.zoom, self.model, self.states = t, x, reference, zoom, model, states
+
+
+class Faults:
+    """What the rig could not do, per post, counted step by step: time [s] with the piston
+    in an end-stop cushion (|x_p| > stroke / 2, the plugin's cushions), with a chamber at
+    the pressure floor (cavitation), with the valve current at +-i_max (saturated), and the
+    plugin's sticky fault bits after the run (``schema.FAULTS``)."""
+
+    def __init__(self, model: mujoco.MjModel, actuator):
+        act = ServoActuators(model)
+        y = {name: slot.offset for name, slot in schema.SERVOACTUATOR_SENSOR.items()}
+        adr = np.array([model.sensor(name + SENSOR_SUFFIX).adr[0] for name in act.names])
+        self._p = np.stack([adr + y["p_b"], adr + y["p_t"]])
+        self._i = adr + y["valve_current"]
+        self._fault = [act.state_address(k, model) + schema.ACTUATOR_STATE["faults"].offset for k in range(4)]
+        self._posts = post_addresses(model)
+        self._half, self._floor = 0.5 * actuator.stroke, actuator.pressure_floor + FLOOR_MARGIN
+        self._i_max, self._dt = actuator.valve.current_max, model.opt.timestep
+        self.steps = np.zeros((3, 4), dtype=np.int64)
+        self.bits = np.zeros(4, dtype=np.int64)
+
+    def add(self, states, sensors) -> None:
+        """A chunk: the states after each step and the sensors at its start."""
+        self.steps[0] += np.count_nonzero(np.abs(states[:, self._posts]) > self._half, axis=0)
+        self.steps[1] += np.count_nonzero(np.min(sensors[:, self._p], axis=1) <= self._floor, axis=0)
+        self.steps[2] += np.count_nonzero(np.abs(sensors[:, self._i]) >= self._i_max * (1 - 1e-9), axis=0)
+        self.bits = states[-1, self._fault].astype(np.int64)
+
+    def record(self) -> dict:
+        """``{post: {"end_stop_s", "cavitation_s", "current_saturated_s", "fault_bits": [names]}}``."""
+        seconds = self.steps * self._dt
+        return {w: {"end_stop_s": float(seconds[0, p]), "cavitation_s": float(seconds[1, p]),
+                    "current_saturated_s": float(seconds[2, p]),
+                    "fault_bits": [name for bit, name in sorted(FAULTS.items()) if int(self.bits[p]) & bit]}
+                for p, w in enumerate(WHEELS)}
+
+
+def end_stop_posts(record) -> list[str]:
+    """Where a record (nested dicts and lists) holds ``faults``: the runs' posts that
+    touched an end stop, as "PATH: POST (s)" strings."""
+    found = []
+
+    def walk(value, path):
+        if isinstance(value, dict):
+            faults = value.get("faults")
+            if isinstance(faults, dict):
+                found.extend(f"{path or 'run'}: {w} {f['end_stop_s']:.4g} s" for w, f in faults.items()
+                             if isinstance(f, dict) and f.get("end_stop_s"))
+            for key, v in value.items():
+                if key != "faults":
+                    walk(v, f"{path}.{key}" if path else str(key))
+        elif isinstance(value, list):
+            for k, v in enumerate(value):
+                walk(v, f"{path}[{k}]")
+
+    walk(record, "")
+    return found
+
+
+def _is_bundled(road) -> bool:
+    return isinstance(road, str) and (road == "default" or pathlib.Path(road).resolve() == DEFAULT_ROAD.resolve())
+
+
+def road_drive(road, speed_mph: float, rig: four_poster.FourPosterRig,
+               highpass_wavelength_m: float = drives.DEFAULT_HIGHPASS_WAVELENGTH_M,
+               scale_to_fit: bool = False) -> tuple[drives.Drive, dict]:
+    """The drive of ``road`` (a ``Drive``, checked against ``rig``'s limits, ``drive.check``;
+    a ``RoadProfile``, or a profile name or file, ``road_profile.load``, prepared for ``rig``
+    by ``drive.prepare``) and the check's report."""
+    if isinstance(road, drives.Drive):
+        return drives.check(road, drives.RigLimits.of(rig), scale_to_fit)
+    profile = road if isinstance(road, RoadProfile) else load(road)
+    return drives.prepare(profile, speed_mph * MPH, rig.vehicle.wheelbase, highpass_wavelength_m,
+                          limits=drives.RigLimits.of(rig), scale_to_fit=scale_to_fit)
 
 
 def evaluate(kind: str, speed_mph: float, road="default", t_end: float | None = None,
              rig: four_poster.FourPosterRig | None = None, progress: bool = False,
              spool_frequency: float | None = None, state_every: int | None = None,
-             plant: dict[str, float] | None = None) -> RoadEvaluation:
-    """Runs ``road`` (a ``RoadProfile``, or a profile name or file, ``road_profile.load``)
-    at ``speed_mph`` on the rig under ``kind``'s loops (``rig_for``, with the plant factors
-    ``plant``) and on the road; for its first ``t_end`` [s] (default: all of it).
+             plant: dict[str, float] | None = None, video_seconds: float | None = None,
+             highpass_wavelength_m: float = drives.DEFAULT_HIGHPASS_WAVELENGTH_M,
+             scale_to_fit: bool = False) -> RoadEvaluation:
+    """Runs ``road`` (``road_drive``: a ``Drive``, or a road prepared with
+    ``highpass_wavelength_m`` and ``scale_to_fit``) at ``speed_mph`` on the rig under
+    ``kind``'s loops (``rig_for``, with the plant factors ``plant``) and on the road; for
+    its first ``t_end`` [s] (default: all of it), streaming (module docstring).
 
-    Returns the metrics: ``controller``, ``speed_mph``, ``duration_s``,
-    ``spool_frequency_hz``, ``euclidean_position_error_mm`` per post (Eq 5.15),
-    ``rms_accel_g`` and ``rms_accel_on_road_g`` of ``ACCELS`` (Eq 5.14, in g),
-    ``psd_euclidean_error`` [g^2/Hz], ``realtime_factor`` and the PSDs under ``psd``
-    (``f_hz``, ``rig``, ``road``); with ``state_every``, the rig's states for a video.
+    Returns the metrics: ``controller``, ``speed_mph``, ``road``, ``bundled_road`` (the
+    thesis's road stand-in), ``duration_s``, ``spool_frequency_hz``,
+    ``euclidean_position_error_mm`` per post (Eq 5.15), ``rms_accel_g`` and
+    ``rms_accel_on_road_g`` of ``ACCELS`` (Eq 5.14, in g), ``psd_euclidean_error``
+    [g^2/Hz], ``faults`` (``Faults.record``), ``drive`` (the preparation's report),
+    ``realtime_factor`` and the PSDs under ``psd`` (``f_hz``, ``rig``, ``road``); with
+    ``state_every``, the states of the first ``video_seconds`` (default all) for a video.
     """
     rig = rig_for(kind, spool_frequency, rig, plant)
-    vehicle = rig.vehicle
-    inputs = WheelInputs(road if isinstance(road, RoadProfile) else load(road), speed_mph * MPH, vehicle.wheelbase)
-    duration = inputs.duration if t_end is None else min(t_end, inputs.duration)
+    drive, report = road_drive(road, speed_mph, rig, highpass_wavelength_m, scale_to_fit)
+    duration = drive.duration if t_end is None else min(t_end, drive.duration)
     dt = rig.timestep
     n = int(duration / dt)
-    run = run_on_rig(rig, inputs, n, progress, f"{kind} {speed_mph:g} mph", state_every)
-    model, x_log, sens = run.model, run.x, run.sensordata
-    t_after = np.arange(1, n + 1) * dt  # x_log[k] is the state after step k
-    ref_log = (inputs(t_after)[0] - inputs(np.zeros(1))[0][:, :1]).T
+    skip = int(SKIP_S / dt)
+    if n <= skip:
+        raise ValueError(f"road {drive.name!r} gives a run of {n * dt:.3g} s at {speed_mph:g} mph; allowed: longer "
+                         f"than the metrics' settling skip, {SKIP_S:g} s")
+    model = rig.model()
     g = -model.opt.gravity[2]
     sensors = dict(zip(ACCELS, ("body", "axle_front", "axle_rear")))
-    acc_log = {k: sens[:, vertical_acceleration_address(model, f"{four_poster.VEHICLE_PREFIX}acc_{s}")] - g
-               for k, s in sensors.items()}
-    _, s_road, road_model = run_on_road(vehicle, inputs, n * dt, dt)
-    road_acc = {k: s_road[:, vertical_acceleration_address(road_model, f"acc_{s}")] - g for k, s in sensors.items()}
-    skip = int(SKIP_S / dt)
-    eucl = {w: 1e3 * _rms(x_log[skip:, i] - ref_log[skip:, i]) for i, w in enumerate(WHEELS)}
-    fs = 1.0 / dt
-    f, psd_rig = signal.welch(acc_log["sprung"][skip:] / g, fs=fs, nperseg=min(16384, n - skip))
-    _, psd_road = signal.welch(road_acc["sprung"][skip:] / g, fs=fs, nperseg=min(16384, n - skip))
+    z0 = drive(np.zeros(1))[0][:, 0]
+    posts = post_addresses(model)
+    error = MeanSquare(4, skip)
+    rig_acc, road_acc = MeanSquare(3, skip), MeanSquare(3, skip)
+    nperseg = min(PSD_SEGMENT, n - skip)
+    welch_rig, welch_road = Welch(1.0 / dt, nperseg, skip), Welch(1.0 / dt, nperseg, skip)
+    faults = Faults(model, rig.actuator)
+    stride = max(1, -(-n // TRACE_POINTS))
+    mid = n // 2
+    zoom = (mid, mid + int(round(ZOOM_S / dt)))
+    head = 0 if state_every is None else n if video_seconds is None else min(n, int(round(video_seconds / dt)))
+    kept, states_kept = [], []
+    rig_adr = [vertical_acceleration_address(model, f"{four_poster.VEHICLE_PREFIX}acc_{s}") for s in sensors.values()]
+
+    def consume(k, states, sens):
+        steps = np.arange(k, k + len(states))
+        t_after = (steps + 1) * dt  # states[j] is the state after step k + j
+        x = states[:, posts]
+        ref = (drive(t_after)[0] - z0[:, None]).T
+        error.add(x - ref)
+        acc = sens[:, rig_adr] - g
+        rig_acc.add(acc)
+        welch_rig.add(acc[:, 0] / g)
+        faults.add(states, sens)
+        keep = (steps % stride == 0) | ((steps >= zoom[0]) & (steps < zoom[1])) | (steps < head)
+        kept.append((t_after[keep], x[keep], ref[keep]))
+        if state_every and k < head:
+            first = (-(k + 1)) % state_every
+            states_kept.append(states[first:max(0, head - k):state_every].copy())
+
+    wall = rollout_rig(model, drive, n, consume, progress, f"{kind} {speed_mph:g} mph")
+
+    def consume_road(road_model, s_road):
+        acc = s_road[:, [vertical_acceleration_address(road_model, f"acc_{s}") for s in sensors.values()]] - g
+        road_acc.add(acc)
+        welch_road.add(acc[:, 0] / g)
+
+    rollout_on_road(rig.vehicle, drive, n * dt, consume_road, dt, CHUNK_S)
+    f, psd_rig = welch_rig.psd()
+    _, psd_road = welch_road.psd()
     band = f <= 50.0
+    t_kept, x_kept, ref_kept = (np.concatenate(a) for a in zip(*kept))
     metrics = {
-        "controller": kind, "speed_mph": speed_mph, "duration_s": n * dt,
-        "spool_frequency_hz": rig.actuator.valve.frequency,
-        "euclidean_position_error_mm": eucl,
-        "rms_accel_g": {k: _rms(v[skip:]) / g for k, v in acc_log.items()},
-        "rms_accel_on_road_g": {k: _rms(v[skip:]) / g for k, v in road_acc.items()},
+        "controller": kind, "speed_mph": speed_mph,
+        "road": road if isinstance(road, str) else drive.name, "bundled_road": _is_bundled(road),
+        "duration_s": n * dt, "spool_frequency_hz": rig.actuator.valve.frequency,
+        "euclidean_position_error_mm": dict(zip(WHEELS, (1e3 * error.rms()).tolist())),
+        "rms_accel_g": dict(zip(ACCELS, (rig_acc.rms() / g).tolist())),
+        "rms_accel_on_road_g": dict(zip(ACCELS, (road_acc.rms() / g).tolist())),
         "psd_euclidean_error": _rms(psd_rig[band] - psd_road[band]),
-        "realtime_factor": n * dt / run.wall_s,
+        "faults": faults.record(), "drive": report,
+        "realtime_factor": n * dt / wall,
         "psd": {"f_hz": f[band].tolist(), "rig": psd_rig[band].tolist(), "road": psd_road[band].tolist()},
     }
-    return RoadEvaluation(metrics, t_after, x_log, ref_log, model, run.states)
+    in_zoom = (t_kept > zoom[0] * dt) & (t_kept <= zoom[1] * dt)
+    return RoadEvaluation(metrics, t_kept, x_kept, ref_kept, in_zoom, model,
+                          np.concatenate(states_kept) if state_every else None)

@@ -9,35 +9,71 @@ has
 * ``run(settings, progress=True) -> Result``: runs the experiment, a progress bar on
   stderr unless ``progress`` is False;
 * ``table(result) -> str``: what the console prints;
-* optionally ``plots(result, plot_dir)``: writes PNG plots (``roadsim.plotting``).
+* optionally ``plots(result, plot_dir)``: writes PNG plots (``roadsim.plotting``);
+* optionally ``outputs(result, settings, progress) -> list[str]``: writes the files its
+  settings ask for (a video; their fields made with ``option(..., output=True)``, checked
+  before the run), after the JSON and the plots; returns what it wrote;
+* optionally ``REPORTS_FAULTS = True``: its records hold runs' ``faults``
+  (``envs.road_evaluation.Faults``), and the command exits with status 3 after writing
+  its JSON when a run touched an end stop, unless ``--allow-faults``.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import json
+import math
 
 
-def option(default=dataclasses.MISSING, help: str = "", **argparse):
-    """A ``Settings`` field: its default (none: a required option), help text, and further
-    argparse keywords (``choices``, ``metavar``)."""
-    return dataclasses.field(default=default, metadata={"help": help, **argparse})
+def option(default=dataclasses.MISSING, help: str = "", output: bool = False, **argparse):
+    """A ``Settings`` field: its default (none: a required option), help text, whether it
+    is an output file's path (checked before the run), and further argparse keywords
+    (``choices``, ``metavar``)."""
+    return dataclasses.field(default=default, metadata={"help": help, "output": output, **argparse})
+
+
+def output_paths(settings) -> dict[str, str]:
+    """The output files ``settings`` names: ``{field: path}`` of its ``output`` fields set."""
+    return {f.name: getattr(settings, f.name) for f in dataclasses.fields(settings)
+            if f.metadata.get("output") and getattr(settings, f.name)}
 
 
 class Result(dict):
     """An experiment's record: this mapping, JSON-ready (str keys; numbers, strings,
-    booleans, None, lists and dicts; no NaN or infinity, refused when it is made).
+    booleans, None, lists and dicts; a NaN or infinity made None with its reason beside,
+    ``json_ready``).
 
     Attributes:
-      traces: what ``plots`` draws besides the record (time series; not part of the record).
-      files: paths ``run`` wrote besides, as its settings asked (e.g. a video).
+      traces: what ``plots`` and ``outputs`` draw besides the record (time series; not part
+        of the record).
     """
 
-    def __init__(self, record: dict, traces=None, files=()):
-        super().__init__(record)
+    def __init__(self, record: dict, traces=None):
+        super().__init__(json_ready(record))
         json.dumps(self, allow_nan=False)
         self.traces = traces
-        self.files = list(files)
+
+
+def json_ready(value, reason: str = "not a finite number"):
+    """``value`` (nested dicts, lists, tuples, numbers) with every NaN or infinity as None
+    (JSON null), and beside each such entry of a dict the key ``<key>_reason``: ``reason``
+    and the value (for a list: which indices)."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        out = {}
+        for key, v in value.items():
+            out[key] = json_ready(v, reason)
+            if isinstance(v, float) and not math.isfinite(v):
+                out[f"{key}_reason"] = f"{reason} ({v!r})"
+            elif isinstance(v, (list, tuple)):
+                bad = [k for k, x in enumerate(v) if isinstance(x, float) and not math.isfinite(x)]
+                if bad:
+                    out[f"{key}_reason"] = f"{reason} at indices {bad[:10]}{' ...' if len(bad) > 10 else ''}"
+        return out
+    if isinstance(value, (list, tuple)):
+        return [json_ready(v, reason) for v in value]
+    return value
 
 
 def columns(rows: list[dict], keys: list[str]) -> str:

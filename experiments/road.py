@@ -15,6 +15,15 @@ an ISO 8608 road of that class from ``--road-seed`` (``envs.episode.iso8608_prof
 ``--road-seconds`` long, 60 s by default), ``--road-seconds`` keeps a profile's first
 seconds, and ``--plant-<parameter>`` changes a plant parameter against the controllers'
 nominal model (``hydraulics.uncertainty``; -0.4 is -40 %).
+
+The road is played as its prepared drive (``envs.drive``: high-passed at
+``--highpass-wavelength-m``, tapered, checked against the rig's stroke, velocity and
+acceleration limits; a drive beyond them is refused unless ``--scale-to-fit``). The run
+reports per post what the rig could not do (``faults``: time in an end stop, at the
+pressure floor, with the current saturated, and the plugin's fault bits); the command
+exits with status 3 after writing its JSON when a post touched an end stop, unless
+``--allow-faults``. The thesis's columns are shown for the bundled road at 35 and 55 mph
+only.
 """
 
 from __future__ import annotations
@@ -26,6 +35,7 @@ from dataclasses import dataclass
 from roadsim import plotting
 from roadsim.assets.vehicles import TRANSIT_BUS
 from roadsim.envs.cameras import CAMERAS
+from roadsim.envs.drive import DEFAULT_HIGHPASS_WAVELENGTH_M
 from roadsim.envs.episode import iso8608_profile, parse_road
 from roadsim.envs.road_evaluation import ACCELS, RoadEvaluation, evaluate
 from roadsim.envs.road_profile import MPH, WHEELS, RoadProfile
@@ -33,6 +43,12 @@ from roadsim.experiments import road_video
 from roadsim.experiments.protocol import Result, option
 from roadsim.hydraulics.uncertainty import PARAMETERS
 from roadsim.setups import CONTROLLER_NAMES, CONTROLLERS, ROAD_SIMULATOR
+
+REPORTS_FAULTS = True
+"""Its records hold ``faults`` (the CLI's exit status 3 on end-stop contact)."""
+
+THESIS_SPEEDS_MPH = (35.0, 55.0)
+"""The speeds of the thesis's Tables 5-1 to 5-3, on its road (our bundled stand-in)."""
 
 THESIS_TABLE_5_1 = {  # Euclidean position error [mm], FL, FR, RR, RL
     (35, "pid_dp"): (0.166, 0.189, 0.645, 0.640), (35, "nlc"): (0.060, 0.072, 0.088, 0.072),
@@ -66,12 +82,16 @@ class Settings:
         None, "spool natural frequency of plant and controllers [Hz] "
               f"(default: the actuator's, {ROAD_SIMULATOR.actuator.valve.frequency:g} Hz)")
     video: str | None = option(None, "write an MP4 of the bus on the rig here (needs MUJOCO_GL=egl headless)",
-                               metavar="PATH")
+                               metavar="PATH", output=True)
     video_seconds: float = option(10.0, "length of the video [s]")
     camera: str = option("chase", "the video's view: the bus on the rig, a close-up of the rear-left post, or "
                                   "the free camera", choices=CAMERAS)
     exaggerate: float = option(1.0, "the video's displayed motion times this factor about the rest pose "
                                     "(stated on the frames); the metrics are unchanged")
+    highpass_wavelength_m: float = option(DEFAULT_HIGHPASS_WAVELENGTH_M,
+                                          "drive preparation: the longest road wavelength kept [m] (envs.drive)")
+    scale_to_fit: bool = option(False, "scale a drive beyond the rig's limits down to fit (reported) instead of "
+                                       "refusing it")
     road_seed: int = option(0, "seed of a synthesized ISO 8608 road")
     road_seconds: float | None = option(
         None, f"only the road's first seconds [s] (default: all of a profile, {SYNTHESIZED_SECONDS:g} s of a synthesized road)")
@@ -83,7 +103,8 @@ class Settings:
 
     def __post_init__(self):
         positive = {"speed_mph": self.speed_mph, "video_seconds": self.video_seconds, "exaggerate": self.exaggerate,
-                    "spool_frequency": self.spool_frequency, "road_seconds": self.road_seconds}
+                    "spool_frequency": self.spool_frequency, "road_seconds": self.road_seconds,
+                    "highpass_wavelength_m": self.highpass_wavelength_m}
         for name, value in positive.items():
             if value is not None and not (math.isfinite(value) and value > 0):
                 raise ValueError(f"{name} = {value!r}; allowed: a finite number > 0")
@@ -111,8 +132,11 @@ class Settings:
 
 def record(evaluation: RoadEvaluation) -> dict:
     """The evaluation's metrics with the thesis's values beside them (Tables 5-1 to 5-3;
-    None where the thesis has none), the PSDs last."""
-    kind, speed = evaluation["controller"], int(evaluation["speed_mph"])
+    None where the thesis has none, and for any road but the bundled one at any speed but
+    exactly 35 or 55 mph), the PSDs last."""
+    kind, speed = evaluation["controller"], evaluation["speed_mph"]
+    if not (evaluation["bundled_road"] and speed in THESIS_SPEEDS_MPH):
+        speed = None
     out = {k: v for k, v in evaluation.items() if k != "psd"}
     out["thesis_euclidean_position_error_mm"] = dict(zip(WHEELS, THESIS_TABLE_5_1.get((speed, kind), (None,) * 4)))
     out["thesis_rms_accel_g"] = dict(zip(ACCELS, THESIS_TABLE_5_2.get((speed, kind), (None,) * 3)))
@@ -123,27 +147,56 @@ def record(evaluation: RoadEvaluation) -> dict:
 
 
 def run(settings: Settings, progress: bool = True) -> Result:
-    """The road on the rig and on the road; with ``settings.video``, the video too."""
+    """The road on the rig and on the road (with ``settings.video``, the states the video
+    needs; ``outputs`` writes it)."""
     stride = road_video.frame_stride(ROAD_SIMULATOR.timestep) if settings.video else None
     evaluation = evaluate(settings.controller, settings.speed_mph, road=settings.road_profile(),
                           t_end=settings.road_seconds, progress=progress, spool_frequency=settings.spool_frequency,
-                          state_every=stride, plant=settings.plant())
-    files = []
-    if settings.video:
-        frames = road_video.write(evaluation, settings.video, seconds=settings.video_seconds, progress=progress,
-                                  camera_name=settings.camera, exaggerate=settings.exaggerate)
-        files.append(f"{settings.video} ({frames} frames)")
-    return Result(record(evaluation), traces=evaluation, files=files)
+                          state_every=stride, plant=settings.plant(), video_seconds=settings.video_seconds,
+                          highpass_wavelength_m=settings.highpass_wavelength_m, scale_to_fit=settings.scale_to_fit)
+    return Result(record(evaluation), traces=evaluation)
+
+
+def outputs(result: Result, settings: Settings, progress: bool = True) -> list[str]:
+    """The video ``settings.video`` asks for (after the JSON and plots): what it wrote."""
+    if not settings.video:
+        return []
+    frames = road_video.write(result.traces, settings.video, seconds=settings.video_seconds, progress=progress,
+                              camera_name=settings.camera, exaggerate=settings.exaggerate)
+    return [f"{settings.video} ({frames} frames)"]
 
 
 def _cell(value, fmt: str) -> str:
     return "-" if value is None else fmt % value
 
 
+def fault_lines(faults: dict) -> list[str]:
+    """The console's lines of a run's ``faults``: one per post that had any, or one saying
+    none."""
+    lines = [f"{w:>5s}: end stop {f['end_stop_s']:.4g} s, cavitation {f['cavitation_s']:.4g} s, current saturated "
+             f"{f['current_saturated_s']:.4g} s" + (f", fault bits {', '.join(f['fault_bits'])}" if f["fault_bits"] else "")
+             for w, f in faults.items()
+             if f["end_stop_s"] or f["cavitation_s"] or f["current_saturated_s"] or f["fault_bits"]]
+    return ["faults: " + ("none" if not lines else "")] + lines
+
+
+def drive_line(report: dict) -> str:
+    """The console's line of a drive's check (``drive.check``; from a road,
+    ``drive.prepare``)."""
+    peaks = {q: max(v["value"] for v in posts.values()) for q, posts in report["peaks"].items()}
+    limits = report["limits"]
+    source = f"high-pass {report['highpass_wavelength_m']:g} m" if "highpass_wavelength_m" in report else "as given"
+    return (f"drive: {source}, scale {report['scale']:.4g}; peak "
+            f"{1e3 * peaks['displacement']:.1f} mm (limit {1e3 * limits['stroke_m']:.1f}), "
+            f"{peaks['velocity']:.3g} m/s (limit {limits['velocity_mps']:.3g}), {peaks['acceleration']:.3g} m/s^2 "
+            f"(limit {min(limits['acceleration_mps2'].values()):.3g})")
+
+
 def table(result: Result) -> str:
     thesis = result["thesis_euclidean_position_error_mm"]
-    lines = [f"{result['controller']} at {result['speed_mph']:g} mph, spool {result['spool_frequency_hz']:g} Hz, "
-             f"over {result['duration_s']:.1f} s (real-time factor {result['realtime_factor']:.1f})",
+    lines = [f"{result['controller']} at {result['speed_mph']:g} mph on {result['road']}, spool "
+             f"{result['spool_frequency_hz']:g} Hz, over {result['duration_s']:.1f} s (real-time factor "
+             f"{result['realtime_factor']:.1f})", drive_line(result["drive"]),
              f"{'post':>5s} {'Euclidean error [mm]':>21s} {'thesis [mm]':>12s}"]
     for wheel, value in result["euclidean_position_error_mm"].items():
         lines.append(f"{wheel:>5s} {value:21.4f} {_cell(thesis[wheel], '%.3f'):>12s}")
@@ -155,12 +208,13 @@ def table(result: Result) -> str:
     t_psd = result["thesis_psd_euclidean_error"]
     lines.append(f"sprung-mass PSD Euclidean error {result['psd_euclidean_error'] * 1e6:.4f} x 1e-6 g^2/Hz"
                  f" (thesis {_cell(None if t_psd is None else t_psd * 1e6, '%.4f')})")
-    return "\n".join(lines)
+    return "\n".join(lines + fault_lines(result["faults"]))
 
 
 def plot_run(evaluation: RoadEvaluation, plot_dir) -> None:
-    """Fig 5.11-style plate tracking of all four posts, over the whole run (left) and a 2 s
-    zoom from mid-run (right), the road drawn above the plate; and the sprung-mass PSDs on
+    """Fig 5.11-style plate tracking of all four posts, over the whole run (left; decimated
+    to at most ``road_evaluation.TRACE_POINTS`` samples) and a 2 s zoom from mid-run (right,
+    every step), the road drawn above the plate; and the sprung-mass PSDs on
     the rig and on the road (Fig 5.12). Legends and titles name the controller."""
     plt = plotting.pyplot()
     plot_dir = pathlib.Path(plot_dir)
@@ -168,9 +222,8 @@ def plot_run(evaluation: RoadEvaluation, plot_dir) -> None:
     controller, speed = evaluation["controller"], evaluation["speed_mph"]
     label = CONTROLLER_NAMES.get(controller, controller)
     name = f"road_{controller}_{speed:g}mph"
-    zoom = (t >= t[-1] / 2) & (t <= t[-1] / 2 + 2.0)
     plotting.posts_whole_and_zoom(
-        plot_dir / f"{name}_tracking.png", t, zoom,
+        plot_dir / f"{name}_tracking.png", t, evaluation.zoom,
         [(1e3 * x, dict(lw=1.2, color="C0", label=f"plate, {label}")),
          (1e3 * ref, dict(color="k", linestyle="--", lw=0.8, zorder=3, label="road"))],
         WHEELS, "{post} position [mm]", (f"Load plates, {label}, {speed:g} mph: whole run",

@@ -3,7 +3,7 @@
 The road experiment (``experiments.road``) for each controller with the spool natural
 frequency of plant and nominal model set to each of ``--frequencies``: the Euclidean
 plate error per post, the sprung-mass PSD error, the rms accelerations and the real-time
-factor of each run.
+factor of each run, and its ``faults`` (``experiments.road``).
 """
 
 from __future__ import annotations
@@ -14,8 +14,12 @@ from dataclasses import dataclass
 from roadsim import plotting
 from roadsim.envs.road_evaluation import evaluate
 from roadsim.envs.road_profile import WHEELS
+from roadsim.experiments import road
 from roadsim.experiments.protocol import Result, option
 from roadsim.experiments.tables import CONTROLLERS
+
+REPORTS_FAULTS = True
+"""Its records hold ``faults`` (the CLI's exit status 3 on end-stop contact)."""
 
 
 @dataclass(frozen=True)
@@ -35,7 +39,8 @@ def run(settings: Settings = Settings(), progress: bool = True) -> Result:
             rows.append({"controller": kind, "spool_frequency_hz": float(freq),
                          "euclidean_position_error_mm": r["euclidean_position_error_mm"],
                          "psd_euclidean_error": r["psd_euclidean_error"],
-                         "rms_accel_g": r["rms_accel_g"], "realtime_factor": r["realtime_factor"]})
+                         "rms_accel_g": r["rms_accel_g"], "faults": r["faults"],
+                         "realtime_factor": r["realtime_factor"]})
     return Result({"speed_mph": settings.speed_mph, "rows": rows})
 
 
@@ -45,6 +50,8 @@ def table(result: Result) -> str:
     for r in result["rows"]:
         lines.append(f"{r['controller']:>10s} {r['spool_frequency_hz']:10g} "
                      + " ".join(f"{v:8.4f}" for v in r["euclidean_position_error_mm"].values()))
+    for r in result["rows"]:
+        lines.extend(f"{r['controller']:>10s} {r['spool_frequency_hz']:10g} {line}" for line in road.fault_lines(r["faults"]))
     return "\n".join(lines)
 
 

@@ -4,17 +4,22 @@
 speed, printed beside the thesis's Tables 5-1 (Euclidean plate error per post), 5-2 (rms
 sprung and unsprung accelerations, rig and road) and 5-3 (sprung-mass PSD error), with
 the NLCs' reductions against PID+Delta p (position error per post and PSD error [%]) and
-whether their rms sprung acceleration is closer to the on-road value.
+whether their rms sprung acceleration is closer to the on-road value. Each run's road is
+its prepared drive and its record holds its ``faults`` (``experiments.road``).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
+from roadsim.envs.drive import DEFAULT_HIGHPASS_WAVELENGTH_M
 from roadsim.envs.road_evaluation import ACCELS, evaluate
 from roadsim.envs.road_profile import WHEELS
 from roadsim.experiments import road
 from roadsim.experiments.protocol import Result, option
+
+REPORTS_FAULTS = True
+"""Its records hold ``faults`` (the CLI's exit status 3 on end-stop contact)."""
 
 CONTROLLERS = ("pid_dp", "nlc", "nlc_valve")
 """The controllers run at every speed; PID+Delta p is the baseline of the reductions."""
@@ -26,6 +31,10 @@ class Settings:
 
     speeds: tuple[float, ...] = option((35.0, 55.0), "vehicle speeds [mph]")
     road: str = option("default", "'default' (the bundled 500 m IRI-170 road) or a profile file")
+    highpass_wavelength_m: float = option(DEFAULT_HIGHPASS_WAVELENGTH_M,
+                                          "drive preparation: the longest road wavelength kept [m] (envs.drive)")
+    scale_to_fit: bool = option(False, "scale a drive beyond the rig's limits down to fit (reported) instead of "
+                                       "refusing it")
 
 
 def _key(kind: str, speed: float) -> str:
@@ -49,7 +58,9 @@ def run(settings: Settings = Settings(), progress: bool = True) -> Result:
     runs, evaluations = {}, []
     for speed in settings.speeds:
         for kind in CONTROLLERS:
-            evaluation = evaluate(kind, speed, road=settings.road, progress=progress)
+            evaluation = evaluate(kind, speed, road=settings.road, progress=progress,
+                                  highpass_wavelength_m=settings.highpass_wavelength_m,
+                                  scale_to_fit=settings.scale_to_fit)
             evaluations.append(evaluation)
             runs[_key(kind, speed)] = road.record(evaluation)
     claims = {_key(kind, speed): reductions(runs[_key("pid_dp", speed)], runs[_key(kind, speed)])
@@ -91,6 +102,8 @@ def table(result: Result) -> str:
         red = " ".join(f"{w} {v:+.0f}%" for w, v in c["position_error_reduction_pct"].items())
         lines.append(f"{name:>18s}: position error reduction {red}; PSD error reduction "
                      f"{c['psd_error_reduction_pct']:+.0f}%; sprung rms closer to road: {c['sprung_rms_closer_to_road']}")
+    for name, r in runs.items():
+        lines.extend(f"{name:>18s} {line}" for line in road.fault_lines(r["faults"]))
     return "\n".join(lines)
 
 

@@ -14,7 +14,7 @@ lighter or heavier, the tires softer or stiffer.
   below ``QUIET``, the dominant frequency (peak of the Hann-windowed spectrum about a
   quadratic trend, ``open_loop_step.dominant_ripple``).
 * The thesis's NLC on the bundled road at ``speed_mph`` for its first ``road_s``: each
-  post's time with a chamber at the pressure floor (cavitation; within ``FLOOR_MARGIN``)
+  post's time with a chamber at the pressure floor (cavitation; within ``road_evaluation.FLOOR_MARGIN``)
   and its cavitation fault bit at the end.
 
 A changed plate mass, tire stiffness or friction enters the loops' nominal model as well
@@ -33,14 +33,11 @@ from tqdm import tqdm
 
 from roadsim import plotting
 from roadsim.assets import four_poster
-from roadsim.envs.road_evaluation import rig_for, run_on_rig
+from roadsim.envs.road_evaluation import Faults, rig_for, rollout_rig, run_on_rig
 from roadsim.envs.road_profile import MPH, WHEELS, WheelInputs, load
 from roadsim.experiments.open_loop_step import dominant_ripple
 from roadsim.experiments.protocol import Result, option
-from roadsim.hydraulics import schema
 from roadsim.hydraulics import units as u
-from roadsim.hydraulics.accessor import ServoActuators
-from roadsim.hydraulics.mjcf import SENSOR_SUFFIX
 from roadsim.hydraulics.parameters import FrictionParams
 from roadsim.setups import ROAD_SIMULATOR
 
@@ -66,11 +63,6 @@ QUIET = 1e-6
 
 SCALE = 2.0
 """Factor by which plate mass and tire stiffness are lowered (``_half``) and raised (``_double``)."""
-
-FLOOR_MARGIN = 1e3
-"""[Pa] above the pressure floor that counts as at the floor (the plugin holds a chamber
-at the floor exactly; the margin only absorbs the sensor's round-off)."""
-
 
 def _scaled_vehicle(rig, factor: float):
     v = rig.vehicle
@@ -146,23 +138,16 @@ def pid_at_rest(rig, front_gain: float, kicked: bool, settle_s: float, rest_s: f
 
 def nlc_cavitation(rig, speed_mph: float, road_s: float) -> dict:
     """The thesis's NLC on the bundled road for ``road_s``: per post the time [s] with a
-    chamber at the pressure floor and the cavitation fault bit after the run."""
+    chamber at the pressure floor and the cavitation fault bit after the run
+    (``road_evaluation.Faults``)."""
     rig = rig_for("nlc", rig=rig)
     inputs = WheelInputs(load("default"), speed_mph * MPH, rig.vehicle.wheelbase)
-    n = _steps(rig, road_s)
-    run = run_on_rig(rig, inputs, n, state_every=n)
-    model = run.model
-    actuators = ServoActuators(model)
-    offset = {k: schema.SERVOACTUATOR_SENSOR[k].offset for k in ("p_b", "p_t")}
-    floor = rig.actuator.pressure_floor + FLOOR_MARGIN
-    time_at_floor, fault = {}, {}
-    for k, (wheel, name) in enumerate(zip(WHEELS, actuators.names)):
-        adr = model.sensor(name + SENSOR_SUFFIX).adr[0]
-        p_min = np.minimum(run.sensordata[:, adr + offset["p_b"]], run.sensordata[:, adr + offset["p_t"]])
-        time_at_floor[wheel] = float(np.count_nonzero(p_min <= floor) * rig.timestep)
-        bits = int(run.states[-1, actuators.state_address(k, model) + schema.ACTUATOR_STATE["faults"].offset])
-        fault[wheel] = bool(bits & schema.FAULTS["cavitation"][0])
-    return {"cavitation_time_s": time_at_floor, "cavitation_fault": fault}
+    model = rig.model()
+    faults = Faults(model, rig.actuator)
+    rollout_rig(model, inputs, _steps(rig, road_s), lambda k, states, sensors: faults.add(states, sensors))
+    record = faults.record()
+    return {"cavitation_time_s": {w: f["cavitation_s"] for w, f in record.items()},
+            "cavitation_fault": {w: "cavitation" in f["fault_bits"] for w, f in record.items()}}
 
 
 def run(settings: Settings = Settings(), progress: bool = True) -> Result:

@@ -100,3 +100,35 @@ def test_road_settings_out_of_range_are_one_line_naming_the_option(capsys):
         assert cli.main(["experiment", "road", "--controller", "nlc", option, value]) == 2
         err = capsys.readouterr().err.strip()
         assert len(err.splitlines()) == 1 and option[2:].replace("-", "_") in err and value in err, err
+
+
+def test_output_paths_are_refused_in_one_line_before_any_simulation(tmp_path, monkeypatch, capsys):
+    from roadsim.experiments import road
+
+    def simulate(*args, **kwargs):
+        raise AssertionError("simulated before the output paths were checked")
+
+    monkeypatch.setattr(road, "evaluate", simulate)
+    a_file = tmp_path / "a_file"
+    a_file.write_text("not a folder")
+    # a file as the plot folder; JSON and video under a file (unwritable even for root); a folder as the JSON
+    for option, path in (("--plot-dir", a_file), ("--json", a_file / "run.json"), ("--video", a_file / "run.mp4"),
+                         ("--json", tmp_path)):
+        assert cli.main(["experiment", "road", "--controller", "nlc", option, str(path)]) == 2
+        err = capsys.readouterr().err.strip()
+        assert len(err.splitlines()) == 1 and option in err and str(path) in err, err
+    assert cli.main(["drive", "prepare", "default", "--speed-mph", "35", "--out", str(a_file / "road.drv")]) == 2
+    assert "--out" in capsys.readouterr().err
+
+
+def test_json_holds_null_with_the_reason_where_a_number_is_not_finite(tmp_path):
+    path = tmp_path / "r.json"
+    cli._write({"x": float("nan"), "runs": [{"y": float("inf")}], "psd": [1.0, float("-inf")], "ok": 2.0}, path)
+
+    def refuse(constant):
+        raise AssertionError(f"{constant} in the JSON")
+
+    r = json.loads(path.read_text(), parse_constant=refuse)
+    assert r["x"] is None and "nan" in r["x_reason"]
+    assert r["runs"][0]["y"] is None and "inf" in r["runs"][0]["y_reason"]
+    assert r["psd"] == [1.0, None] and "[1]" in r["psd_reason"] and r["ok"] == 2.0

@@ -70,3 +70,23 @@ def test_the_taper_starts_and_ends_at_rest_and_leaves_the_middle():
     numeric = (tapered(t + h)[0] - tapered(t - h)[0]) / (2 * h)
     assert np.allclose(tapered(t)[1], numeric, rtol=1e-6, atol=1e-9)
     assert np.array_equal(drive.tapered(raw, 0.5)(np.array([1.5])), raw(np.array([1.5])))
+
+
+def test_a_profile_too_short_for_the_wheelbase_and_the_fades_is_refused_with_both_lengths():
+    x = np.arange(0.0, 8.0, 0.1)
+    profile = RoadProfile(x, 0.001 * np.sin(x), 0.001 * np.cos(x), name="short")
+    speed = 15.6464  # 35 mph
+    need = 6.2 + 2 * drive.TAPER_S * speed
+    with pytest.raises(ValueError, match=rf"'short' is 7\.9 m long; .* = {need:.4g} m"):
+        drive.prepare(profile, speed, 6.2)
+
+
+def test_a_drive_written_at_the_file_rate_plays_back_as_prepared():
+    from roadsim.envs.road_profile import load
+
+    prepared, _ = drive.prepare(load("default"), 15.6464, 6.2)
+    again = drive.Drive.from_history(prepared.history())
+    t = np.linspace(1.0, 20.0, 2001)
+    z, z_again = prepared(t), again(t)
+    assert np.max(np.abs(z_again[0] - z[0])) < 1e-6 * np.max(np.abs(z[0]))
+    assert np.max(np.abs(z_again[2] - z[2])) < 1e-2 * np.max(np.abs(z[2]))  # acceleration to 1 %

@@ -46,3 +46,42 @@ def test_pid_dp_tracks_the_road_near_the_thesis_table_5_1():
     # posts' error is ~4x the front's with the softer rear gain (3.5 against 18 mA/cm)
     assert 0.05 < e["FL"] < 0.4 and 0.05 < e["FR"] < 0.4
     assert 2.0 < e["RR"] / e["FL"] < 8.0
+
+
+def test_end_stop_contact_is_timed_on_the_post_that_touched_and_exits_3():
+    """A drive beyond the stroke on RR alone (given to the rig unchecked): the piston rides
+    into the cushion at +108 mm; Faults times it from the states, as the recorded positions
+    count it, within the time the reference was beyond the stroke."""
+    import argparse
+
+    from roadsim import cli
+    from roadsim.envs.drive import Drive
+    from roadsim.envs.road_evaluation import Faults, post_addresses, rig_for, rollout_rig
+
+    rate = 1000.0
+    t = np.arange(0.0, 1.0, 1.0 / rate)
+    d = np.zeros((t.size, 4))
+    d[:, 2] = 0.13 * np.exp(-0.5 * ((t - 0.5) / 0.08) ** 2)
+    rig = rig_for("nlc_valve")
+    model = rig.model()
+    faults, x = Faults(model, rig.actuator), []
+    posts = post_addresses(model)
+    rollout_rig(model, Drive.from_samples(d, rate), 4500, lambda k, s, y: (faults.add(s, y), x.append(s[:, posts])))
+    record = faults.record()
+    beyond = np.count_nonzero(np.abs(np.concatenate(x)) > 0.108, axis=0) * rig.timestep
+    assert [record[w]["end_stop_s"] for w in ("FL", "FR", "RR", "RL")] == pytest.approx(beyond.tolist(), abs=1e-12)
+    reference_beyond = 2 * 0.08 * np.sqrt(2 * np.log(0.13 / 0.108))  # |z| > 108 mm for 0.097 s
+    assert 0.5 * reference_beyond < record["RR"]["end_stop_s"] < reference_beyond
+    assert record["RR"]["fault_bits"] == ["end_stop"] and record["FL"]["end_stop_s"] == 0.0
+    args = argparse.Namespace(command="experiment", allow_faults=False)
+    assert cli._fault_status(args, {"faults": record}) == cli.EXIT_END_STOP
+    assert cli._fault_status(argparse.Namespace(command="experiment", allow_faults=True), {"faults": record}) == 0
+
+
+def test_thesis_columns_only_for_the_bundled_road_at_35_and_55_mph():
+    from roadsim.experiments.road import record
+
+    short = evaluate("pid_dp", 35.9, t_end=1.0)
+    assert record(short)["thesis_euclidean_position_error_mm"]["FL"] is None
+    exact = evaluate("pid_dp", 35.0, t_end=1.0)
+    assert record(exact)["thesis_euclidean_position_error_mm"]["FL"] == 0.166  # Table 5-1

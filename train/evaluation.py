@@ -96,7 +96,8 @@ def evaluate(spec: str, base: str | None = None, speed_mph: float = 35.0, road: 
     mismatch also the base loop on the nominal plant and ``mismatch_recovery_pct``."""
     from roadsim.assets.vehicles import TRANSIT_BUS, run_on_road, vertical_acceleration_address
     from roadsim.envs.rig_env import FourPostEnv
-    from roadsim.envs.road_profile import WheelInputs, load as load_road
+    from roadsim.envs.drive import prepare
+    from roadsim.envs.road_profile import load as load_road
 
     policy, config = load(spec)
     base = config["base"] if base is None else base
@@ -110,7 +111,7 @@ def evaluate(spec: str, base: str | None = None, speed_mph: float = 35.0, road: 
     runs = {"base": run_env(env, None, progress, f"{base} alone"),
             "residual": run_env(env, policy, progress, f"{base} + residual")}
     period = runs["base"]["period_s"]
-    inputs = WheelInputs(load_road(road), speed_mph * MPH, TRANSIT_BUS.wheelbase)
+    inputs, _ = prepare(load_road(road), speed_mph * MPH, TRANSIT_BUS.wheelbase)  # the drive the env plays
     n = len(runs["base"]["sprung_g"])
     stride = env.unwrapped.config.substeps
     _, sensors, road_model = run_on_road(TRANSIT_BUS, inputs, (n + 1) * period)
