@@ -284,27 +284,35 @@ FOLDER_OPTIONS = ("plot_dir",)
 
 def check_outputs(**paths) -> None:
     """Raises ValueError (one line naming the option) unless every output path given
-    (``option=path``; None: not asked for) can be written: a file's folder exists or can be
-    made and is writable and the file is not a folder; a folder (``FOLDER_OPTIONS``) is not
-    a file and can be made and written. Run before any long work."""
-    import os
+    (``option=path``; None: not asked for) can be written, tried for real: a file's folder
+    is made and the file opened for appending (removed again if it was not there); a
+    folder (``FOLDER_OPTIONS``) is made and a temporary file written in it. Run before any
+    long work."""
+    import tempfile
 
     for name, path in paths.items():
         if not path:
             continue
         option, target = "--" + name.replace("_", "-"), pathlib.Path(path)
-        folder = target if name in FOLDER_OPTIONS else target.parent
-        if name in FOLDER_OPTIONS and target.exists() and not target.is_dir():
+        folder = name in FOLDER_OPTIONS
+        if folder and target.exists() and not target.is_dir():
             raise ValueError(f"{option} = {str(path)!r}: a file, not a folder; allowed: a folder")
-        if name not in FOLDER_OPTIONS and target.is_dir():
+        if not folder and target.is_dir():
             raise ValueError(f"{option} = {str(path)!r}: a folder; allowed: a file path")
         try:
-            folder.mkdir(parents=True, exist_ok=True)
+            (target if folder else target.parent).mkdir(parents=True, exist_ok=True)
+            if folder:
+                with tempfile.TemporaryFile(dir=target):
+                    pass
+            else:
+                existed = target.exists()
+                with open(target, "a"):
+                    pass
+                if not existed:
+                    target.unlink()
         except OSError as e:
-            raise ValueError(f"{option} = {str(path)!r}: cannot make {str(folder)!r} ({e.strerror}); allowed: a "
-                             "writable path") from None
-        if not os.access(folder, os.W_OK | os.X_OK):
-            raise ValueError(f"{option} = {str(path)!r}: {str(folder)!r} is not writable; allowed: a writable path")
+            raise ValueError(f"{option} = {str(path)!r}: cannot be written ({e.strerror}); allowed: a writable "
+                             + ("folder" if folder else "file path")) from None
 
 
 def _run_sweep(spec, args, out, json_path=None):

@@ -177,7 +177,7 @@ def fault_lines(faults: dict) -> list[str]:
              f"{f['current_saturated_s']:.4g} s" + (f", fault bits {', '.join(f['fault_bits'])}" if f["fault_bits"] else "")
              for w, f in faults.items()
              if f["end_stop_s"] or f["cavitation_s"] or f["current_saturated_s"] or f["fault_bits"]]
-    return ["faults: " + ("none" if not lines else "")] + lines
+    return ["faults: none"] if not lines else ["faults:"] + lines
 
 
 def drive_line(report: dict) -> str:
