@@ -2,7 +2,8 @@
 
 Subpackages: ``roadsim.hydraulics`` (the servo-actuator plugin, its NumPy reference and
 accessor), ``roadsim.assets`` (MJCF mechanics and model builders), ``roadsim.controllers``,
-``roadsim.envs`` (roads, the Ch. 5 evaluation, Gymnasium environments), ``roadsim.train``,
+``roadsim.envs`` (roads, the Ch. 5 evaluation, Gymnasium environments), ``roadsim.metrics``
+(ISO 2631-1 weighted vibration, rainflow pseudo-damage), ``roadsim.train``,
 ``roadsim.benchmarks``.
 
 Importing roadsim registers the Gymnasium environments ``roadsim/FourPost-v0`` and

@@ -8,7 +8,7 @@ Every module has the shape of ``protocol`` (``Settings``, ``run``, ``table``, op
 (the Ch. 4 plants), ``road_video``. Sweeps over them (``roadsim sweep``): ``sweep``,
 ``targets``, the bundled specs in ``sweeps/``.
 
-The library packages (``hydraulics``, ``controllers``, ``assets``, ``envs``) import
+The library packages (``hydraulics``, ``controllers``, ``assets``, ``envs``, ``metrics``) import
 nothing from here.
 """
 

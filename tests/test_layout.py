@@ -14,7 +14,7 @@ from roadsim import experiments
 from roadsim.cli import build_parser
 
 ROOT = pathlib.Path(roadsim.__file__).parent
-LIBRARY = ("hydraulics", "controllers", "assets", "envs")
+LIBRARY = ("hydraulics", "controllers", "assets", "envs", "metrics")
 
 
 def _imported(path: pathlib.Path):
