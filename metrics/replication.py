@@ -1,0 +1,65 @@
+"""How well a rig reproduces a target response, channel by channel (the replication
+metrics of ``controllers.replication``).
+
+Both records are band-passed to the replication band first (a zero-phase 4th-order
+Butterworth band pass, forward and backward, so 8th-order magnitude without phase): the
+drive holds nothing outside the band, so no iteration can change what lies there (on the
+rig e.g. an inner loop's limit cycle at 220 Hz, on the road the response below 0.5 Hz to
+the grade), and a lab compares in the band it replicates. The first and last ``skip_s``
+are left out (the drive's fade-in and fade-out). Per channel:
+
+* ``rms_error_pct``: 100 rms(achieved - target) / rms(target);
+* ``damage_ratio``: pseudo-damage of the achieved over the target's
+  (``fatigue.pseudo_damage``, Basquin exponent m): 1 is the same fatigue damage;
+* ``peak_ratio``: max |achieved| / max |target|.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy import signal
+
+from roadsim.metrics.fatigue import BASQUIN_EXPONENT, pseudo_damage
+
+BAND_PASS_ORDER = 4
+"""Order of the Butterworth band pass (applied twice, zero phase)."""
+
+
+def band_pass(x, rate_hz: float, band_hz: tuple[float, float]) -> np.ndarray:
+    """``x`` (samples along axis 0) band-passed to ``band_hz`` (low, high) [Hz], zero phase."""
+    low, high = band_hz
+    if not 0 < low < high < rate_hz / 2:
+        raise ValueError(f"band_hz = {band_hz!r}; allowed: 0 < low < high < Nyquist ({rate_hz / 2:g} Hz)")
+    sos = signal.butter(BAND_PASS_ORDER, (low, high), btype="bandpass", fs=rate_hz, output="sos")
+    return signal.sosfiltfilt(sos, np.asarray(x, float), axis=0)
+
+
+def _rms(x) -> np.ndarray:
+    return np.sqrt(np.mean(np.square(x), axis=0))
+
+
+def channel_metrics(target, achieved, names, rate_hz: float, band_hz: tuple[float, float], skip_s: float,
+                    m: float = BASQUIN_EXPONENT) -> dict:
+    """``{"rms_error_pct": {name: ...}, "damage_ratio": {...}, "peak_ratio": {...}}`` of
+    ``achieved`` against ``target`` (both (samples, channels) at ``rate_hz``; module
+    docstring). A target channel without content in the band is an error naming it."""
+    target, achieved = np.asarray(target, float), np.asarray(achieved, float)
+    if target.shape != achieved.shape:
+        raise ValueError(f"target {target.shape} and achieved {achieved.shape} differ in shape")
+    skip = int(round(skip_s * rate_hz))
+    if target.shape[0] <= 2 * skip + 1:
+        raise ValueError(f"records of {target.shape[0] / rate_hz:g} s; allowed: longer than twice the skipped "
+                         f"{skip_s:g} s")
+    window = slice(skip, target.shape[0] - skip)
+    tb = band_pass(target, rate_hz, band_hz)[window]
+    ab = band_pass(achieved, rate_hz, band_hz)[window]
+    rms_target = _rms(tb)
+    for name, value in zip(names, rms_target):
+        if not value > 0:
+            raise ValueError(f"target channel {name!r} has no content in {band_hz[0]:g}-{band_hz[1]:g} Hz")
+    error = 100.0 * _rms(ab - tb) / rms_target
+    damage = [pseudo_damage(ab[:, i], m) / pseudo_damage(tb[:, i], m) for i in range(tb.shape[1])]
+    peak = np.max(np.abs(ab), axis=0) / np.max(np.abs(tb), axis=0)
+    return {"rms_error_pct": {n: float(v) for n, v in zip(names, error)},
+            "damage_ratio": {n: float(v) for n, v in zip(names, damage)},
+            "peak_ratio": {n: float(v) for n, v in zip(names, peak)}}
