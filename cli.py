@@ -188,9 +188,43 @@ def _experiment(module):
             module.plots(result, args.plot_dir)
             print(f"plots in {args.plot_dir}")
         _write(result, args.json)
-        return 0
+        return result.exit_status
 
     return handler
+
+
+def _experiment_options(cmd, module) -> None:
+    """The options of an experiment's command: its settings, --json, --plot-dir (if it
+    plots), --quiet; its handler."""
+    add_settings(cmd, module.Settings)
+    cmd.add_argument("--json", metavar="PATH", help="write the results as JSON")
+    if hasattr(module, "plots"):
+        cmd.add_argument("--plot-dir", metavar="DIR", help="write the plots here (150 dpi PNG and SVG)")
+    else:
+        cmd.set_defaults(plot_dir=None)
+    cmd.add_argument("--quiet", action="store_true", help="no progress bar")
+    cmd.set_defaults(func=_experiment(module))
+
+
+def _replicate(args) -> int:
+    """``roadsim replicate``: the output paths checked before the identification starts,
+    then ``experiment replicate``'s handler (exit status 1 if the rig could not follow)."""
+    _output_path(args.json)
+    if args.plot_dir and pathlib.Path(args.plot_dir).exists() and not pathlib.Path(args.plot_dir).is_dir():
+        raise ValueError(f"--plot-dir = {args.plot_dir!r}: not a folder")
+    return _experiment(REGISTRY["replicate"])(args)
+
+
+def _add_replicate(sub, command) -> None:
+    """The top-level ``roadsim replicate`` (``experiments.replicate``)."""
+    module = REGISTRY["replicate"]
+    doc = module.__doc__.strip()
+    cmd = command(sub, "replicate", doc.splitlines()[0], doc,
+                  ["roadsim replicate --controller nlc_valve --speed-mph 35 --json out/replicate.json --plot-dir out",
+                   "roadsim replicate --controller pid_dp --target onroad:iso8608:C:2026 --speed-mph 45 "
+                   "--drive-out out/drive.drv"])
+    _experiment_options(cmd, module)
+    cmd.set_defaults(func=_replicate)
 
 
 def _fail(args, error: Exception) -> int:
@@ -356,14 +390,9 @@ def build_parser() -> argparse.ArgumentParser:
         cmd = command(experiments, name, doc.splitlines()[0], doc,
                       [f"roadsim experiment {name} --json out/{name}.json"
                        + (" --plot-dir out" if hasattr(module, "plots") else "")])
-        add_settings(cmd, module.Settings)
-        cmd.add_argument("--json", metavar="PATH", help="write the results as JSON")
-        if hasattr(module, "plots"):
-            cmd.add_argument("--plot-dir", metavar="DIR", help="write the plots here (150 dpi PNG and SVG)")
-        else:
-            cmd.set_defaults(plot_dir=None)
-        cmd.add_argument("--quiet", action="store_true", help="no progress bar")
-        cmd.set_defaults(func=_experiment(module))
+        _experiment_options(cmd, module)
+
+    _add_replicate(sub, command)
 
     sweeps = command(sub, "sweep", "an experiment, evaluate or train over a grid or random sample of its "
                                    "settings, each case a Ray task (extra 'distributed')", sweep.__doc__,

@@ -70,5 +70,7 @@
     <framelinacc name="acc_spindle_fr" objtype="site" objname="wheel_fr"/>
     <framelinacc name="acc_spindle_rr" objtype="site" objname="wheel_rr"/>
     <framelinacc name="acc_spindle_rl" objtype="site" objname="wheel_rl"/>
+    <!-- world-frame angular acceleration of the sprung mass [rad/s^2]: x roll, y pitch -->
+    <frameangacc name="angacc_body" objtype="site" objname="cg"/>
   </sensor>
 </mujoco>

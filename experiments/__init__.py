@@ -4,7 +4,8 @@ Every module has the shape of ``protocol`` (``Settings``, ``run``, ``table``, op
 ``plots``); ``REGISTRY`` maps each command name to its module. Ch. 3: ``open_loop_step``,
 ``friction``, ``line_frf``. Ch. 4: ``chirp``, ``equivalence``, ``position_step``, ``identify``,
 ``robustness``, ``force_step``, ``valve_aware``. Ch. 5: ``road``, ``tables``,
-``spool_sweep``, ``rga``, ``thesis_gains``. Shared by them: ``protocol``, ``test_system``
+``spool_sweep``, ``rga``, ``thesis_gains``. Beyond the thesis: ``replicate`` (response
+replication, the outer loop of a road simulator). Shared by them: ``protocol``, ``test_system``
 (the Ch. 4 plants), ``road_video``. Sweeps over them (``roadsim sweep``): ``sweep``,
 ``targets``, the bundled specs in ``sweeps/``.
 
@@ -21,6 +22,7 @@ from roadsim.experiments import (
     line_frf,
     open_loop_step,
     position_step,
+    replicate,
     rga,
     road,
     robustness,
@@ -32,7 +34,7 @@ from roadsim.experiments import (
 
 REGISTRY = {module.__name__.rsplit(".", 1)[1].replace("_", "-"): module for module in (
     open_loop_step, friction, line_frf, chirp, equivalence, position_step, identify, robustness, force_step,
-    road, valve_aware, tables, spool_sweep, rga, thesis_gains)}
+    road, valve_aware, tables, spool_sweep, rga, thesis_gains, replicate)}
 """Command name -> experiment module, in the order of the thesis (and ``roadsim experiment -h``)."""
 
 SUPPORT = ("protocol", "test_system", "road_video", "sweep", "targets")

@@ -31,13 +31,16 @@ class Result(dict):
     Attributes:
       traces: what ``plots`` draws besides the record (time series; not part of the record).
       files: paths ``run`` wrote besides, as its settings asked (e.g. a video).
+      exit_status: the command's exit status once the record is written: 0, or 1 for a
+        run that did not do what it was asked (e.g. a replication the rig could not follow).
     """
 
-    def __init__(self, record: dict, traces=None, files=()):
+    def __init__(self, record: dict, traces=None, files=(), exit_status: int = 0):
         super().__init__(record)
         json.dumps(self, allow_nan=False)
         self.traces = traces
         self.files = list(files)
+        self.exit_status = exit_status
 
 
 def columns(rows: list[dict], keys: list[str]) -> str:

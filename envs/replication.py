@@ -1,0 +1,184 @@
+"""The bus's responses for response replication (``controllers.replication``): the
+target (the bus driven on a road, or a file of measured responses) and the rig's
+response to a drive, as the same channels at one sample rate.
+
+**Channels** (``CHANNELS``; groups of them by name, ``channel_names``), read from the
+vehicle's sensors (``assets/transit_bus.xml``) on the rig and on the road alike:
+
+* ``spindle_accel`` (the default): the vertical proper acceleration (a - g) of each
+  wheel centre, ``acc_spindle_<corner>`` [m/s^2], FL, FR, RR, RL. The seven-DOF bus has
+  rigid axles (bounce and roll), so a "spindle" is the axle's end at the wheel, where a
+  lab bolts its spindle accelerometer; four channels, one per post, so H is square.
+* ``sprung_accel``: the body's bounce (vertical proper acceleration at the centre of
+  gravity, ``acc_body``) [m/s^2], pitch and roll angular accelerations (``angacc_body``,
+  world y and x) [rad/s^2].
+* ``tire_force``: each tire's force (compressive positive, ``tire_<corner>_suspension``) [N].
+* ``post_displacement``: the wheel base's elevation [m]: the load plate on the rig, the
+  road under the wheel on the road (relative to the start).
+
+The sprung mass's proper acceleration at its centre of gravity (x, y, z) comes with every
+run for the ISO 2631-1 metrics (``SPRUNG_XYZ``).
+
+**Rate.** Rig and road run at the physics rate (5 kHz); responses are decimated to
+``RATE_HZ`` (polyphase FIR, ``scipy.signal.resample_poly``, zero phase), the drive's
+sample rate. 1 kHz keeps the ISO weightings' band (to 100 Hz) and is ten times a 30 Hz
+replication band.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+from scipy import signal
+
+from roadsim.assets import four_poster
+from roadsim.assets.vehicles import CORNERS, TRANSIT_BUS, run_on_road, vertical_acceleration_address
+from roadsim.controllers.replication import PlantError
+from roadsim.envs import drive as drives
+from roadsim.envs import time_history
+from roadsim.envs.road_evaluation import rig_for, run_on_rig
+from roadsim.envs.road_profile import MPH, WHEELS, RoadProfile, WheelInputs, load
+from roadsim.hydraulics import schema
+
+RATE_HZ = 1000.0
+"""Sample rate of drives and responses [Hz] (module docstring)."""
+
+CHANNELS = {
+    "spindle_accel": tuple((f"spindle_accel_{w}", "m/s^2") for w in WHEELS),
+    "sprung_accel": (("bounce_accel", "m/s^2"), ("pitch_accel", "rad/s^2"), ("roll_accel", "rad/s^2")),
+    "tire_force": tuple((f"tire_force_{w}", "N") for w in WHEELS),
+    "post_displacement": tuple((f"post_displacement_{w}", "m") for w in WHEELS),
+}
+"""Channel groups: (name, unit) of each channel (module docstring)."""
+
+SPRUNG_XYZ = ("sprung_x", "sprung_y", "sprung_z")
+"""The sprung mass's proper acceleration at its centre of gravity, world x, y, z [m/s^2]."""
+
+_TIRE_FORCE = schema.SUSPENSION_SENSOR["force"].offset
+
+
+def channel_names(groups) -> tuple[tuple[str, ...], tuple[str, ...]]:
+    """(names, units) of the channels of ``groups`` (names of ``CHANNELS``), in order."""
+    if isinstance(groups, str):
+        groups = (groups,)
+    unknown = [g for g in groups if g not in CHANNELS]
+    if unknown or not groups:
+        raise ValueError(f"channels = {' '.join(groups)!r}; allowed: one or more of {', '.join(CHANNELS)}")
+    pairs = [c for g in groups for c in CHANNELS[g]]
+    return tuple(n for n, _ in pairs), tuple(u for _, u in pairs)
+
+
+def _sensor_columns(model, prefix: str) -> dict:
+    """Column of each channel (and of ``SPRUNG_XYZ``) in the model's sensordata; the
+    post displacements come from elsewhere (None)."""
+    g = -model.opt.gravity[2]
+    body = int(model.sensor(f"{prefix}acc_body").adr[0])
+    ang = int(model.sensor(f"{prefix}angacc_body").adr[0])
+    cols = {f"spindle_accel_{w}": (vertical_acceleration_address(model, f"{prefix}acc_spindle_{c}"), g)
+            for w, c in zip(WHEELS, CORNERS)}
+    cols.update({"bounce_accel": (body + 2, g), "pitch_accel": (ang + 1, 0.0), "roll_accel": (ang, 0.0)})
+    cols.update({f"tire_force_{w}": (int(model.sensor(f"tire_{c}_suspension").adr[0]) + _TIRE_FORCE, 0.0)
+                 for w, c in zip(WHEELS, CORNERS)})
+    cols.update({"sprung_x": (body, 0.0), "sprung_y": (body + 1, 0.0), "sprung_z": (body + 2, g)})
+    return cols
+
+
+def _decimated(x, physics_rate_hz: float) -> np.ndarray:
+    """``x`` (steps, ...) at the physics rate down to ``RATE_HZ``."""
+    q = int(round(physics_rate_hz / RATE_HZ))
+    return signal.resample_poly(x, 1, q, axis=0)
+
+
+@dataclasses.dataclass(frozen=True)
+class Responses:
+    """A run's channels (samples, channels) at ``RATE_HZ`` and the sprung mass's (samples,
+    3) acceleration (``SPRUNG_XYZ``)."""
+
+    channels: np.ndarray
+    sprung: np.ndarray
+
+
+def _responses(model, sensordata, posts, names, prefix: str, physics_rate_hz: float) -> Responses:
+    cols = _sensor_columns(model, prefix)
+    columns = []
+    for name in names:
+        if name.startswith("post_displacement_"):
+            columns.append(posts[:, WHEELS.index(name.rsplit("_", 1)[1])])
+        else:
+            col, offset = cols[name]
+            columns.append(sensordata[:, col] - offset)
+    sprung = np.column_stack([sensordata[:, cols[s][0]] - cols[s][1] for s in SPRUNG_XYZ])
+    return Responses(_decimated(np.column_stack(columns), physics_rate_hz), _decimated(sprung, physics_rate_hz))
+
+
+def road_target(road, speed_mph: float, names, seconds: float | None = None) -> tuple[time_history.TimeHistory,
+                                                                                       Responses]:
+    """The bus driven on ``road`` (a ``RoadProfile``, or a name or file for
+    ``road_profile.load``) at ``speed_mph`` (``vehicles.run_on_road``, the rig's physics
+    step), for its first ``seconds`` (default: all of it): (the channels ``names`` as a
+    time history, the responses with the sprung mass's)."""
+    profile = road if isinstance(road, RoadProfile) else load(road)
+    dt = four_poster.FourPosterRig().timestep
+    inputs = WheelInputs(profile, speed_mph * MPH, TRANSIT_BUS.wheelbase)
+    duration = inputs.duration if seconds is None else min(seconds, inputs.duration)
+    q = int(round(1.0 / (dt * RATE_HZ)))
+    n = int(duration * RATE_HZ) * q
+    t, sensordata, model = run_on_road(TRANSIT_BUS, inputs, n * dt, dt)
+    posts = (inputs(t - dt)[0] - inputs(np.zeros(1))[0][:, :1]).T  # the bases, held over each step
+    responses = _responses(model, sensordata, posts, names, "", 1.0 / dt)
+    units = dict(p for g in CHANNELS.values() for p in g)
+    history = time_history.TimeHistory(responses.channels, RATE_HZ, tuple(names), tuple(units[n] for n in names))
+    return history, responses
+
+
+def file_target(path, names) -> time_history.TimeHistory:
+    """The channels ``names`` of a time-history file (RPC III or CSV, ``time_history.read``)
+    at ``RATE_HZ`` (resampled by a polyphase FIR if the file has another rate)."""
+    history = time_history.read(path)
+    missing = [n for n in names if n not in history.names]
+    if missing:
+        raise ValueError(f"target {path}: no channel {', '.join(missing)}; it has {', '.join(history.names)}")
+    data = history.data[:, [history.names.index(n) for n in names]]
+    if history.rate_hz != RATE_HZ:
+        from fractions import Fraction
+
+        ratio = Fraction(RATE_HZ / history.rate_hz).limit_denominator(1000)
+        data = signal.resample_poly(data, ratio.numerator, ratio.denominator, axis=0)
+    return time_history.TimeHistory(data, RATE_HZ, tuple(names), tuple(history.units[history.names.index(n)]
+                                                                        for n in names))
+
+
+class RigPlant:
+    """The four-poster under ``kind``'s inner loops (``road_evaluation.rig_for``) as the
+    replication's plant: ``plant(drive)`` plays ``drive`` (samples, 4 posts) [m] at
+    ``RATE_HZ`` (``drive.Drive.from_samples``) with ``road_evaluation.run_on_rig`` and
+    returns the channels ``names`` (samples, channels); ``last`` holds the last run's
+    ``Responses`` and ``wall_s`` its rig time. ``condition(drive)`` is the drive as the rig
+    plays it: faded in and out (``drive.tapered``) and checked against the rig's limits
+    (``drive.check``; ``DriveLimitError`` beyond one)."""
+
+    def __init__(self, kind: str, names, progress: bool = False):
+        self.rig = rig_for(kind)
+        self.limits = drives.RigLimits.of(self.rig)
+        self.names, self.kind, self.progress = tuple(names), kind, progress
+        self.last: Responses | None = None
+        self.wall_s = 0.0
+
+    def condition(self, samples, scale_to_fit: bool = False) -> np.ndarray:
+        played, self.report = drives.check(drives.tapered(drives.Drive.from_samples(samples, RATE_HZ)),
+                                           self.limits, scale_to_fit)
+        return played.samples(RATE_HZ)[:len(samples)]
+
+    def __call__(self, samples) -> np.ndarray:
+        samples = np.asarray(samples, float)
+        q = int(round(1.0 / (self.rig.timestep * RATE_HZ)))
+        try:
+            run = run_on_rig(self.rig, drives.Drive.from_samples(samples, RATE_HZ), samples.shape[0] * q,
+                             self.progress, f"{self.kind} rig")
+        except RuntimeError as e:
+            raise PlantError(str(e)) from None
+        self.wall_s = run.wall_s
+        self.last = _responses(run.model, run.sensordata, run.x, self.names, four_poster.VEHICLE_PREFIX,
+                               1.0 / self.rig.timestep)
+        return self.last.channels

@@ -1,0 +1,317 @@
+"""Response replication: the rig's drive iterated until the bus on the rig reproduces a target response.
+
+What a road-simulator lab does with a measured vehicle (MTS RPC, Time Waveform
+Replication): the target is the bus's response on a road (``--target onroad:default``,
+the bundled 500 m road; ``onroad:PATH``, a profile file; ``onroad:iso8608:C:SEED``, a
+synthesized ISO 8608 road of a class and seed, ``--target-seconds`` long, 60 s by
+default) at ``--speed-mph``, or a file of measured responses (``FILE``: RPC III .rsp,
+.drv, .tim or CSV holding the channels by name). ``--channels``: ``spindle_accel`` (the
+four wheel centres' vertical accelerations, the default), ``sprung_accel`` (body bounce,
+pitch, roll), ``tire_force``, ``post_displacement`` (``envs.replication``).
+
+The rig under ``--controller``'s inner loops first plays a band-limited random drive
+(independent per post, ``--band-hz``, peak ``--excitation-level`` of the usable stroke,
+``--identification-s`` long); H(f) is estimated by H1 with the multiple coherence of
+every channel (``controllers.frf``) and inverted per frequency (``--regularization``
+with ``--threshold``, relative to the largest singular value). Then x_0 = H^-1 y_target
+and x_{k+1} = x_k + beta H^-1 (y_target - y_k) (``--gain``, or one gain per
+``--gain-frequencies-hz``), each drive faded in and out and checked against the rig's
+stroke, velocity and acceleration (``envs.drive``), until every channel is within
+``--rms-error-pct`` of the target's rms with a damage ratio in ``--damage-ratio``, or
+after ``--iterations`` corrections (``controllers.replication``). ``--reidentify`` adds
+every run to the identification. Metrics per channel and iteration
+(``metrics.replication``, in the band, without the first and last 0.5 s): rms error
+[% of the target's rms], damage ratio (rainflow pseudo-damage, Basquin
+``--damage-exponent``), peak ratio; ISO 2631-1 Wk (vertical) and Wd (horizontal)
+weighted rms and VDV of the sprung mass, target and rig (``metrics.iso2631``).
+``--drive-out`` writes the last drive (RPC III or CSV by suffix); ``--time-road-run``
+times one plain road run (``experiment road``'s evaluation) beside the iterations.
+A drive beyond a rig limit or a run the rig could not follow stops the iteration, says
+so and exits 1 (the results so far are written).
+"""
+
+from __future__ import annotations
+
+import math
+import pathlib
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from roadsim import plotting
+from roadsim.assets.vehicles import TRANSIT_BUS
+from roadsim.controllers import frf, replication
+from roadsim.envs import replication as responses
+from roadsim.envs import road_evaluation, time_history
+from roadsim.envs.drive import TAPER_S
+from roadsim.envs.episode import iso8608_profile, parse_road
+from roadsim.envs.road_profile import MPH, WHEELS
+from roadsim.experiments.protocol import Result, columns, option
+from roadsim.experiments.road import SYNTHESIZED_SECONDS
+from roadsim.metrics import iso2631
+from roadsim.metrics.replication import channel_metrics
+from roadsim.setups import CONTROLLER_NAMES, CONTROLLERS
+
+ISO_AXES = (("x", "Wd"), ("y", "Wd"), ("z", "Wk"))
+"""The sprung mass's axes and their ISO 2631-1 weightings (Clause 8.2, Table 1: Wd
+horizontal, Wk vertical)."""
+
+
+@dataclass(frozen=True)
+class Settings:
+    """Options of ``roadsim replicate``."""
+
+    controller: str = option(help="the posts' inner loops", choices=CONTROLLERS)
+    target: str = option("onroad:default", "onroad:default | onroad:PATH | onroad:iso8608:<A-H>:SEED | FILE "
+                                           "(RPC III or CSV of measured responses)")
+    speed_mph: float = option(35.0, "vehicle speed of an on-road target [mph]")
+    target_seconds: float | None = option(
+        None, f"only the target's first seconds [s] (default: all of a road or file, {SYNTHESIZED_SECONDS:g} s of "
+              "a synthesized road)")
+    channels: tuple[str, ...] = option(("spindle_accel",), "channel groups to replicate",
+                                       choices=tuple(responses.CHANNELS))
+    iterations: int = option(10, "drive corrections at most (runs: one more)")
+    gain: tuple[float, ...] = option((replication.DEFAULT_GAIN,), "beta, or one per --gain-frequencies-hz")
+    gain_frequencies_hz: tuple[float, ...] = option((), "frequencies of a frequency-dependent gain [Hz]")
+    band_hz: tuple[float, ...] = option((0.5, 30.0), "replication band: low high [Hz]")
+    regularization: str = option("tikhonov", "regularized inverse per frequency", choices=frf.METHODS)
+    threshold: float = option(0.05, "regularization threshold, relative to each frequency's largest singular value")
+    identification_s: float = option(60.0, "length of the random identification drive [s]")
+    excitation_level: float = option(0.25, "peak of the random drive, as a fraction of the usable stroke")
+    frf_resolution_hz: float = option(0.25, "frequency resolution of the FRF (Welch segments of rate/resolution)")
+    reidentify: bool = option(False, "add every iteration's drive and response to the identification")
+    rms_error_pct: float = option(5.0, "done when every channel's rms error is at most this [%]")
+    damage_ratio: tuple[float, ...] = option((0.8, 1.25), "... and its damage ratio within low high")
+    damage_exponent: float = option(5.0, "Basquin exponent m of the pseudo-damage")
+    seed: int = option(0, "seed of the random identification drive")
+    drive_out: str | None = option(None, "write the last drive here (.rsp/.drv/.tim: RPC III, .csv)", metavar="FILE")
+    time_road_run: bool = option(False, "also time one plain road run (on-road targets)")
+
+    def __post_init__(self):
+        positive = {"speed_mph": self.speed_mph, "target_seconds": self.target_seconds,
+                    "identification_s": self.identification_s, "frf_resolution_hz": self.frf_resolution_hz,
+                    "rms_error_pct": self.rms_error_pct, "damage_exponent": self.damage_exponent}
+        for name, value in positive.items():
+            if value is not None and not (math.isfinite(value) and value > 0):
+                raise ValueError(f"{name} = {value!r}; allowed: a finite number > 0")
+        if not (isinstance(self.iterations, int) and self.iterations >= 0):
+            raise ValueError(f"iterations = {self.iterations!r}; allowed: an integer >= 0")
+        if not 0 < self.excitation_level <= 1:
+            raise ValueError(f"excitation_level = {self.excitation_level!r}; allowed: 0 < level <= 1")
+        if len(self.damage_ratio) != 2 or not 0 < self.damage_ratio[0] <= 1 <= self.damage_ratio[1]:
+            raise ValueError(f"damage_ratio = {self.damage_ratio!r}; allowed: low <= 1 <= high, both > 0")
+        if len(self.band_hz) != 2 or not 0 < self.band_hz[0] < self.band_hz[1] < responses.RATE_HZ / 2 / 2**(1 / 3):
+            raise ValueError(f"band_hz = {self.band_hz!r}; allowed: 0 < low < high < "
+                             f"{responses.RATE_HZ / 2 / 2**(1 / 3):.0f} Hz")
+        if self.identification_s * self.frf_resolution_hz < 4:
+            raise ValueError(f"identification_s = {self.identification_s:g}; allowed: at least 4 FRF segments, "
+                             f"{4 / self.frf_resolution_hz:g} s at {self.frf_resolution_hz:g} Hz resolution")
+        self.design()  # gain, frequencies, threshold
+        responses.channel_names(self.channels)
+        self.target_kind()
+        if self.drive_out is not None:
+            _check_out(self.drive_out)
+
+    def design(self) -> replication.InverseDesign:
+        return replication.InverseDesign(tuple(self.band_hz), self.regularization, self.threshold, tuple(self.gain),
+                                         tuple(self.gain_frequencies_hz))
+
+    def target_kind(self):
+        """("road", the profile or its name) or ("file", the path)."""
+        if not self.target.startswith("onroad:"):
+            if not pathlib.Path(self.target).is_file():
+                raise ValueError(f"target = {self.target!r}; allowed: onroad:default, onroad:PATH, "
+                                 "onroad:iso8608:<A-H>:SEED or a time-history file that exists")
+            return "file", self.target
+        road = self.target.split(":", 1)[1]
+        if road.startswith("iso8608:"):
+            parts = road.split(":")
+            classes = parse_road(":".join(parts[:2]))
+            if len(parts) != 3 or len(classes) != 1 or not parts[2].isdigit():
+                raise ValueError(f"target = {self.target!r}; allowed: onroad:iso8608:<one class A-H>:<seed >= 0>")
+            seconds = SYNTHESIZED_SECONDS if self.target_seconds is None else self.target_seconds
+            return "road", (classes[0], int(parts[2]), TRANSIT_BUS.wheelbase + self.speed_mph * MPH * seconds + 5.0)
+        return "road", road
+
+
+def _check_out(path) -> None:
+    """A ``--drive-out`` path: a known suffix and a folder that exists or can be made."""
+    out = pathlib.Path(path)
+    if out.suffix.lower() not in time_history.SUFFIXES:
+        raise ValueError(f"drive_out = {path!r}; allowed suffixes: {', '.join(time_history.SUFFIXES)}")
+    if out.is_dir():
+        raise ValueError(f"drive_out = {path!r}: a folder, not a file")
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise ValueError(f"drive_out = {path!r}: {e.strerror}") from None
+
+
+def _iso(sprung, rate_hz: float) -> dict:
+    """Weighted rms [m/s^2] and VDV [m/s^1.75] per axis of the sprung mass (``ISO_AXES``)."""
+    out = {}
+    for i, (axis, name) in enumerate(ISO_AXES):
+        out[f"{axis}_{name}_rms_mps2"] = float(iso2631.weighted_rms(sprung[:, i], rate_hz, name))
+        out[f"{axis}_{name}_vdv_mps175"] = float(iso2631.vdv(sprung[:, i], rate_hz, name))
+    return out
+
+
+def _target(settings: Settings, names):
+    """(target history, the sprung mass's acceleration or None, the profile or None)."""
+    kind, what = settings.target_kind()
+    if kind == "file":
+        return responses.file_target(what, names), None, None
+    profile = iso8608_profile(*what) if isinstance(what, tuple) else what
+    history, resp = responses.road_target(profile, settings.speed_mph, names, settings.target_seconds)
+    return history, resp.sprung, profile
+
+
+def run(settings: Settings, progress: bool = True) -> Result:
+    """Identification, then the drive iteration (module docstring)."""
+    names, units = responses.channel_names(settings.channels)
+    target, target_sprung, profile = _target(settings, names)
+    rate = responses.RATE_HZ
+    plant = responses.RigPlant(settings.controller, names)
+    design = settings.design()
+    nperseg = 2 * int(round(rate / settings.frf_resolution_hz / 2))
+
+    start = time.perf_counter()
+    samples = int(settings.identification_s * rate)
+    random = replication.excitation(samples, rate, design.band_hz, len(WHEELS), settings.seed)
+    excitation = plant.condition(settings.excitation_level * plant.limits.stroke_m * random, scale_to_fit=True)
+    excitation_scale = plant.report["scale"]
+    spectra, _ = replication.identify(plant, excitation, rate, nperseg)
+    identification_s = time.perf_counter() - start
+    model = frf.FRF.from_spectra(spectra)
+    band = (model.f >= design.band_hz[0]) & (model.f <= design.band_hz[1])
+
+    stamps = [time.perf_counter()]
+
+    def evaluate(t, y):
+        metrics = channel_metrics(t, y, names, rate, design.band_hz, TAPER_S, settings.damage_exponent)
+        stamps.append(time.perf_counter())
+        return metrics
+
+    result = replication.replicate(
+        plant, target.data, spectra, rate, design, evaluate, iterations=settings.iterations,
+        criteria=replication.Criteria(settings.rms_error_pct, tuple(settings.damage_ratio)),
+        condition=plant.condition, reidentify=settings.reidentify, progress=progress)
+    iteration_s = np.diff(stamps).tolist()
+
+    timing = {"identification_s": identification_s, "iteration_s": iteration_s,
+              "rig_run_s": plant.wall_s, "road_run_s": None}
+    if settings.time_road_run and profile is not None:
+        begin = time.perf_counter()
+        road_evaluation.evaluate(settings.controller, settings.speed_mph, road=profile,
+                                 t_end=settings.target_seconds)
+        timing["road_run_s"] = time.perf_counter() - begin
+    failed = result.stop not in ("converged", "iteration_limit")
+    iso = {"target": None if target_sprung is None else _iso(target_sprung, rate),
+           "rig": None if plant.last is None else _iso(plant.last.sprung, rate)}
+    if target_sprung is None:
+        iso["target_reason"] = "a file target has no sprung-mass record"
+    record = {
+        "controller": settings.controller, "target": settings.target, "speed_mph": settings.speed_mph,
+        "channels": list(names), "units": list(units), "duration_s": target.duration_s,
+        "iterations": result.history,
+        "converged_iteration": result.converged_iteration,
+        "stop": result.stop, "failed": failed,
+        "criteria": {"rms_error_pct": settings.rms_error_pct, "damage_ratio": list(settings.damage_ratio)},
+        "frf": {"coherence_min": float(np.min(model.coherence[band])),
+                "coherence_min_per_channel": dict(zip(names, np.min(model.coherence[band], axis=0).tolist())),
+                "band_hz": list(design.band_hz), "resolution_hz": float(model.f[1]),
+                "regularization": design.method, "threshold": design.threshold,
+                "excitation_peak_m": settings.excitation_level * plant.limits.stroke_m * excitation_scale,
+                "excitation_scale": excitation_scale, "identification_s": settings.identification_s,
+                "reidentified": settings.reidentify},
+        "gain": list(settings.gain), "gain_frequencies_hz": list(settings.gain_frequencies_hz),
+        "iso2631": iso, "timing": timing,
+        "drive_peak_m": None if result.drive is None else dict(zip(WHEELS, np.max(np.abs(result.drive), 0).tolist())),
+    }
+    files = []
+    if settings.drive_out and result.drive is not None:
+        time_history.write(settings.drive_out, time_history.TimeHistory(
+            result.drive, rate, tuple(f"post_{w}" for w in WHEELS), ("m",) * len(WHEELS)))
+        files.append(settings.drive_out)
+    traces = {"target": target.data, "first": result.first_response, "final": result.response, "rate_hz": rate,
+              "f": model.f, "coherence": model.coherence}
+    return Result(record, traces=traces, files=files, exit_status=1 if failed else 0)
+
+
+def table(result: Result) -> str:
+    label = CONTROLLER_NAMES.get(result["controller"], result["controller"])
+    rows = [{"iteration": h["iteration"], "worst rms error %": max(h["rms_error_pct"].values()),
+             "damage ratio min": min(h["damage_ratio"].values()), "damage ratio max": max(h["damage_ratio"].values()),
+             "peak ratio max": max(h["peak_ratio"].values())} for h in result["iterations"]]
+    frf_ = result["frf"]
+    timing = result["timing"]
+    lines = [f"replication of {result['target']} ({', '.join(result['channels'])}) under {label}, "
+             f"{result['duration_s']:.1f} s",
+             f"FRF: coherence min {frf_['coherence_min']:.3f} in {frf_['band_hz'][0]:g}-{frf_['band_hz'][1]:g} Hz, "
+             f"{frf_['regularization']} threshold {frf_['threshold']:g}, random drive peak "
+             f"{1e3 * frf_['excitation_peak_m']:.1f} mm",
+             columns(rows, list(rows[0]) if rows else ["iteration"])]
+    converged = result["converged_iteration"]
+    lines.append(f"converged at iteration {converged}" if converged is not None else f"not converged: {result['stop']}")
+    for side in ("target", "rig"):
+        iso = result["iso2631"][side]
+        if iso:
+            lines.append(f"ISO 2631-1 {side:>6s}: " + ", ".join(f"{k} {v:.4f}" for k, v in iso.items()))
+    lines.append(f"wall time: identification {timing['identification_s']:.1f} s, per iteration "
+                 + " ".join(f"{s:.1f}" for s in timing["iteration_s"]) + " s"
+                 + ("" if timing["road_run_s"] is None else f"; one plain road run {timing['road_run_s']:.1f} s"))
+    if result["failed"]:
+        lines.append(f"STOPPED: {result['stop']}")
+    return "\n".join(lines)
+
+
+def plots(result: Result, plot_dir) -> None:
+    """Per channel the target and the first and last achieved responses (whole run and a
+    2 s zoom) and their PSDs; rms error and damage ratio against iteration; the FRF's
+    multiple coherence."""
+    from scipy import signal
+
+    plt = plotting.pyplot()
+    plot_dir = pathlib.Path(plot_dir)
+    tr = result.traces
+    label = CONTROLLER_NAMES.get(result["controller"], result["controller"])
+    names, rate = result["channels"], tr["rate_hz"]
+    name = f"replicate_{result['controller']}"
+    if tr["final"] is not None:
+        t = np.arange(tr["target"].shape[0]) / rate
+        zoom = (t >= t[-1] / 2) & (t <= t[-1] / 2 + 2.0)
+        plotting.posts_whole_and_zoom(
+            plot_dir / f"{name}_time.png", t, zoom,
+            [(tr["target"], dict(color="k", lw=0.8, label="target")),
+             (tr["first"], dict(color="C1", lw=0.7, alpha=0.7, label=f"rig, iteration 0, {label}")),
+             (tr["final"], dict(color="C0", lw=0.9, label=f"rig, last iteration, {label}"))],
+            names, "{post}", (f"Replication, {label}: whole run", "2 s from mid-run"))
+        fig, axes = plt.subplots(len(names), 1, figsize=(7, 2.2 * len(names)), sharex=True, squeeze=False)
+        for i, (ax, channel) in enumerate(zip(axes[:, 0], names)):
+            for data, style in ((tr["target"], dict(color="k", lw=0.8, label="target")),
+                                (tr["first"], dict(color="C1", lw=0.7, label="rig, iteration 0")),
+                                (tr["final"], dict(color="C0", lw=0.9, label="rig, last iteration"))):
+                f, p = signal.welch(data[:, i], fs=rate, nperseg=min(4096, data.shape[0]))
+                ax.semilogy(f, p, **style)
+            ax.set(xlim=(0, 2 * result["frf"]["band_hz"][1]), ylabel=f"{channel} PSD")
+        axes[0, 0].set_title(f"Replication, {label}: PSDs")
+        axes[-1, 0].set_xlabel("frequency [Hz]")
+        plotting.save(fig, plot_dir / f"{name}_psd.png", axes[:, 0])
+    fig, (ax_e, ax_d) = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
+    k = [h["iteration"] for h in result["iterations"]]
+    for channel in names:
+        ax_e.semilogy(k, [h["rms_error_pct"][channel] for h in result["iterations"]], "o-", label=channel)
+        ax_d.plot(k, [h["damage_ratio"][channel] for h in result["iterations"]], "o-", label=channel)
+    ax_e.axhline(result["criteria"]["rms_error_pct"], color="k", ls="--", lw=0.8)
+    for bound in result["criteria"]["damage_ratio"]:
+        ax_d.axhline(bound, color="k", ls="--", lw=0.8)
+    ax_e.set(ylabel="rms error [% of target rms]", title=f"Replication, {label}")
+    ax_d.set(xlabel="iteration", ylabel="damage ratio rig / target")
+    plotting.save(fig, plot_dir / f"{name}_convergence.png", [ax_e, ax_d])
+    fig, ax = plt.subplots(figsize=(7, 3.5))
+    for i, channel in enumerate(names):
+        ax.plot(tr["f"], tr["coherence"][:, i], label=channel)
+    ax.set(xlim=(0, 2 * result["frf"]["band_hz"][1]), ylim=(0, 1.05), xlabel="frequency [Hz]",
+           ylabel="multiple coherence", title=f"FRF identification, {label}")
+    plotting.save(fig, plot_dir / f"{name}_coherence.png", [ax])
