@@ -167,12 +167,18 @@ def replicate(plant: Callable[[np.ndarray], np.ndarray], target, spectra: frf.Sp
               design: InverseDesign, evaluate: Callable[[np.ndarray, np.ndarray], dict], *,
               iterations: int = 10, criteria: Criteria = Criteria(),
               condition: Callable[[np.ndarray], np.ndarray] = lambda x: x, start=None,
-              reidentify: bool = False, progress: bool = False) -> Replication:
+              error_weight=1.0, reidentify: bool = False, stop_when_met: bool = True,
+              progress: bool = False) -> Replication:
     """Iterates the drive (module docstring) of ``plant`` (drive (samples, posts) ->
     responses (samples, channels)) towards ``target`` (samples, channels) from the
     identification's ``spectra``; ``evaluate(target, response)`` gives each run's metrics
     (``metrics.replication.channel_metrics``), ``condition(drive)`` the drive as played
-    (ValueError if it may not be played), ``start`` a first drive instead of H^-1 y_target."""
+    (ValueError if it may not be played), ``start`` a first drive instead of H^-1 y_target,
+    ``error_weight`` (samples,) what of each sample's error the corrections use (e.g. 0
+    where the conditioned drive fades in and out and cannot follow the target, so that
+    the inverse's two-sided taps do not spread that error into the rest); with
+    ``stop_when_met`` False it runs every iteration (``converged_iteration`` stays the
+    first that met the criteria)."""
     from tqdm import tqdm
 
     if not (isinstance(iterations, int) and iterations >= 0):
@@ -186,7 +192,7 @@ def replicate(plant: Callable[[np.ndarray], np.ndarray], target, spectra: frf.Sp
             if k == 0:
                 proposed = frf.apply(initial, target) if start is None else np.asarray(start, float)
             else:
-                proposed = drive + frf.apply(update, target - response)
+                proposed = drive + frf.apply(update, np.reshape(error_weight, (-1, 1)) * (target - response))
             try:
                 played = condition(proposed)
                 achieved = plant(played)
@@ -199,9 +205,10 @@ def replicate(plant: Callable[[np.ndarray], np.ndarray], target, spectra: frf.Sp
             history.append({"iteration": k, **metrics})
             bar.set_postfix(rms_error_pct=f"{max(metrics['rms_error_pct'].values()):.2f}")
             bar.update()
-            if criteria.met(metrics):
+            if converged is None and criteria.met(metrics):
                 converged, stop = k, "converged"
-                break
+                if stop_when_met:
+                    break
             if reidentify:
                 spectra = spectra + frf.spectra(drive, response, rate_hz, model.nperseg)
                 model = frf.FRF.from_spectra(spectra)

@@ -18,9 +18,9 @@ and x_{k+1} = x_k + beta H^-1 (y_target - y_k) (``--gain``, or one gain per
 ``--gain-frequencies-hz``), each drive faded in and out and checked against the rig's
 stroke, velocity and acceleration (``envs.drive``), until every channel is within
 ``--rms-error-pct`` of the target's rms with a damage ratio in ``--damage-ratio``, or
-after ``--iterations`` corrections (``controllers.replication``). ``--reidentify`` adds
-every run to the identification. Metrics per channel and iteration
-(``metrics.replication``, in the band, without the first and last 0.5 s): rms error
+after ``--iterations`` corrections (``controllers.replication``; ``--all-iterations``
+goes on to the last). ``--reidentify`` adds every run to the identification. Metrics per channel and iteration
+(``metrics.replication``, in the band, without the drive's 0.5 s fades): rms error
 [% of the target's rms], damage ratio (rainflow pseudo-damage, Basquin
 ``--damage-exponent``), peak ratio; ISO 2631-1 Wk (vertical) and Wd (horizontal)
 weighted rms and VDV of the sprung mass, target and rig (``metrics.iso2631``).
@@ -50,7 +50,7 @@ from roadsim.envs.road_profile import MPH, WHEELS
 from roadsim.experiments.protocol import Result, columns, option
 from roadsim.experiments.road import SYNTHESIZED_SECONDS
 from roadsim.metrics import iso2631
-from roadsim.metrics.replication import channel_metrics
+from roadsim.metrics.replication import channel_metrics, gate
 from roadsim.setups import CONTROLLER_NAMES, CONTROLLERS
 
 ISO_AXES = (("x", "Wd"), ("y", "Wd"), ("z", "Wk"))
@@ -81,6 +81,7 @@ class Settings:
     excitation_level: float = option(0.25, "peak of the random drive, as a fraction of the usable stroke")
     frf_resolution_hz: float = option(0.25, "frequency resolution of the FRF (Welch segments of rate/resolution)")
     reidentify: bool = option(False, "add every iteration's drive and response to the identification")
+    all_iterations: bool = option(False, "run all --iterations even after the criteria are met")
     rms_error_pct: float = option(5.0, "done when every channel's rms error is at most this [%]")
     damage_ratio: tuple[float, ...] = option((0.8, 1.25), "... and its damage ratio within low high")
     damage_exponent: float = option(5.0, "Basquin exponent m of the pseudo-damage")
@@ -196,7 +197,8 @@ def run(settings: Settings, progress: bool = True) -> Result:
     result = replication.replicate(
         plant, target.data, spectra, rate, design, evaluate, iterations=settings.iterations,
         criteria=replication.Criteria(settings.rms_error_pct, tuple(settings.damage_ratio)),
-        condition=plant.condition, reidentify=settings.reidentify, progress=progress)
+        condition=plant.condition, error_weight=gate(target.points, rate, TAPER_S), reidentify=settings.reidentify,
+        stop_when_met=not settings.all_iterations, progress=progress)
     iteration_s = np.diff(stamps).tolist()
 
     timing = {"identification_s": identification_s, "iteration_s": iteration_s,
@@ -208,9 +210,11 @@ def run(settings: Settings, progress: bool = True) -> Result:
         timing["road_run_s"] = time.perf_counter() - begin
     failed = result.stop not in ("converged", "iteration_limit")
     iso = {"target": None if target_sprung is None else _iso(target_sprung, rate),
-           "rig": None if plant.last is None else _iso(plant.last.sprung, rate)}
+           "rig": None if result.drive is None else _iso(plant.last.sprung, rate)}  # the last run played
     if target_sprung is None:
         iso["target_reason"] = "a file target has no sprung-mass record"
+    if result.drive is None:
+        iso["rig_reason"] = "no drive was played"
     record = {
         "controller": settings.controller, "target": settings.target, "speed_mph": settings.speed_mph,
         "channels": list(names), "units": list(units), "duration_s": target.duration_s,
@@ -281,20 +285,21 @@ def plots(result: Result, plot_dir) -> None:
     if tr["final"] is not None:
         t = np.arange(tr["target"].shape[0]) / rate
         zoom = (t >= t[-1] / 2) & (t <= t[-1] / 2 + 2.0)
+        labelled = [f"{channel} [{unit}]" for channel, unit in zip(names, result["units"])]
         plotting.posts_whole_and_zoom(
             plot_dir / f"{name}_time.png", t, zoom,
             [(tr["target"], dict(color="k", lw=0.8, label="target")),
              (tr["first"], dict(color="C1", lw=0.7, alpha=0.7, label=f"rig, iteration 0, {label}")),
              (tr["final"], dict(color="C0", lw=0.9, label=f"rig, last iteration, {label}"))],
-            names, "{post}", (f"Replication, {label}: whole run", "2 s from mid-run"))
+            labelled, "{post}", (f"Replication, {label}: whole run", "2 s from mid-run"))
         fig, axes = plt.subplots(len(names), 1, figsize=(7, 2.2 * len(names)), sharex=True, squeeze=False)
-        for i, (ax, channel) in enumerate(zip(axes[:, 0], names)):
+        for i, (ax, channel, unit) in enumerate(zip(axes[:, 0], names, result["units"])):
             for data, style in ((tr["target"], dict(color="k", lw=0.8, label="target")),
                                 (tr["first"], dict(color="C1", lw=0.7, label="rig, iteration 0")),
                                 (tr["final"], dict(color="C0", lw=0.9, label="rig, last iteration"))):
                 f, p = signal.welch(data[:, i], fs=rate, nperseg=min(4096, data.shape[0]))
                 ax.semilogy(f, p, **style)
-            ax.set(xlim=(0, 2 * result["frf"]["band_hz"][1]), ylabel=f"{channel} PSD")
+            ax.set(xlim=(0, 2 * result["frf"]["band_hz"][1]), ylabel=f"{channel}\nPSD [({unit})^2/Hz]")
         axes[0, 0].set_title(f"Replication, {label}: PSDs")
         axes[-1, 0].set_xlabel("frequency [Hz]")
         plotting.save(fig, plot_dir / f"{name}_psd.png", axes[:, 0])

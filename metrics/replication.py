@@ -1,12 +1,15 @@
 """How well a rig reproduces a target response, channel by channel (the replication
 metrics of ``controllers.replication``).
 
-Both records are band-passed to the replication band first (a zero-phase 4th-order
-Butterworth band pass, forward and backward, so 8th-order magnitude without phase): the
-drive holds nothing outside the band, so no iteration can change what lies there (on the
-rig e.g. an inner loop's limit cycle at 220 Hz, on the road the response below 0.5 Hz to
-the grade), and a lab compares in the band it replicates. The first and last ``skip_s``
-are left out (the drive's fade-in and fade-out). Per channel:
+The first and last ``skip_s`` (the drive's fade-in and fade-out, where the rig cannot
+follow the target) are left out: both records are set to zero there (``gate``) before
+they are band-passed, so that the band pass, whose response at 0.5 Hz lasts seconds, does
+not smear the fades' error into the compared record. Then both are band-passed to the
+replication band (a zero-phase 4th-order Butterworth band pass, forward and backward, so
+8th-order magnitude without phase): the drive holds nothing outside the band, so no
+iteration can change what lies there (on the rig e.g. an inner loop's limit cycle at
+220 Hz, on the road the response below 0.5 Hz to the grade), and a lab compares in the
+band it replicates. Per channel, over the record less the skipped ends:
 
 * ``rms_error_pct``: 100 rms(achieved - target) / rms(target);
 * ``damage_ratio``: pseudo-damage of the achieved over the target's
@@ -34,6 +37,16 @@ def band_pass(x, rate_hz: float, band_hz: tuple[float, float]) -> np.ndarray:
     return signal.sosfiltfilt(sos, np.asarray(x, float), axis=0)
 
 
+def gate(samples: int, rate_hz: float, skip_s: float) -> np.ndarray:
+    """Weights (samples,): 0 in the first and last ``skip_s``, 1 between."""
+    skip = int(round(skip_s * rate_hz))
+    if samples <= 2 * skip + 1:
+        raise ValueError(f"records of {samples / rate_hz:g} s; allowed: longer than twice the skipped {skip_s:g} s")
+    w = np.zeros(samples)
+    w[skip:samples - skip] = 1.0
+    return w
+
+
 def _rms(x) -> np.ndarray:
     return np.sqrt(np.mean(np.square(x), axis=0))
 
@@ -46,13 +59,10 @@ def channel_metrics(target, achieved, names, rate_hz: float, band_hz: tuple[floa
     target, achieved = np.asarray(target, float), np.asarray(achieved, float)
     if target.shape != achieved.shape:
         raise ValueError(f"target {target.shape} and achieved {achieved.shape} differ in shape")
-    skip = int(round(skip_s * rate_hz))
-    if target.shape[0] <= 2 * skip + 1:
-        raise ValueError(f"records of {target.shape[0] / rate_hz:g} s; allowed: longer than twice the skipped "
-                         f"{skip_s:g} s")
-    window = slice(skip, target.shape[0] - skip)
-    tb = band_pass(target, rate_hz, band_hz)[window]
-    ab = band_pass(achieved, rate_hz, band_hz)[window]
+    w = gate(target.shape[0], rate_hz, skip_s)[:, None]
+    kept = w[:, 0] > 0
+    tb = band_pass(w * target, rate_hz, band_hz)[kept]
+    ab = band_pass(w * achieved, rate_hz, band_hz)[kept]
     rms_target = _rms(tb)
     for name, value in zip(names, rms_target):
         if not value > 0:

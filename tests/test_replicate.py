@@ -1,0 +1,82 @@
+"""``roadsim replicate`` end to end on 3 s of the bundled road: the JSON of the issue, the
+error falling over the iterations, the drive file, a file target equal to the on-road
+one, and a drive beyond the rig's limits stopping the iteration with exit status 1."""
+
+import json
+
+import numpy as np
+import pytest
+
+from roadsim import cli
+from roadsim.envs import replication as responses
+from roadsim.envs import time_history
+
+SHORT = ["--target-seconds", "3", "--identification-s", "8", "--frf-resolution-hz", "1", "--quiet"]
+
+
+@pytest.fixture(scope="module")
+def short_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("replicate")
+    code = cli.main(["replicate", "--controller", "nlc_valve", "--iterations", "2", *SHORT,
+                     "--json", str(out / "r.json"), "--plot-dir", str(out), "--drive-out", str(out / "drive.drv")])
+    return code, json.loads((out / "r.json").read_text()), out
+
+
+def test_short_replication_end_to_end(short_run):
+    code, result, out = short_run
+    assert code == 0
+    assert set(result) >= {"iterations", "converged_iteration", "frf", "iso2631"}
+    assert [h["iteration"] for h in result["iterations"]] == [0, 1, 2]
+    channels = [f"spindle_accel_{w}" for w in ("FL", "FR", "RR", "RL")]
+    for h in result["iterations"]:
+        assert list(h["rms_error_pct"]) == channels and list(h["damage_ratio"]) == channels
+    worst = [max(h["rms_error_pct"].values()) for h in result["iterations"]]
+    assert worst[2] < worst[1] < worst[0]  # each correction brings the rig closer to the road
+    assert 0 < result["frf"]["coherence_min"] <= 1
+    assert result["frf"]["regularization"] == "tikhonov" and result["frf"]["threshold"] == 0.05
+    for side in ("target", "rig"):
+        assert result["iso2631"][side]["z_Wk_rms_mps2"] > 0
+    drive = time_history.read(out / "drive.drv")
+    assert drive.data.shape == (3000, 4) and drive.rate_hz == 1000.0
+    assert 0 < np.max(np.abs(drive.data)) < 0.0972  # within the usable stroke
+    for png in ("replicate_nlc_valve_time.png", "replicate_nlc_valve_psd.png", "replicate_nlc_valve_convergence.png"):
+        assert (out / png).stat().st_size > 1000
+
+
+def test_a_file_target_replicates_as_the_road_it_holds(short_run, tmp_path):
+    """The on-road target written as CSV and given as FILE: the first iteration's errors
+    match the on-road run's to the CSV's 17 digits."""
+    _, onroad, _ = short_run
+    names, _ = responses.channel_names("spindle_accel")
+    history, _ = responses.road_target("default", 35.0, names, seconds=3.0)
+    time_history.write(tmp_path / "target.csv", history)
+    out = tmp_path / "file.json"
+    assert cli.main(["replicate", "--controller", "nlc_valve", "--target", str(tmp_path / "target.csv"),
+                     "--iterations", "0", *SHORT, "--json", str(out)]) == 0
+    result = json.loads(out.read_text())
+    assert result["iterations"][0]["rms_error_pct"] == pytest.approx(onroad["iterations"][0]["rms_error_pct"],
+                                                                     rel=1e-9)
+    assert result["iso2631"]["target"] is None and "target_reason" in result["iso2631"]
+
+
+def test_a_drive_beyond_the_rigs_limits_stops_with_exit_status_1(tmp_path, capsys):
+    names, units = responses.channel_names("spindle_accel")
+    history, _ = responses.road_target("default", 35.0, names, seconds=3.0)
+    loud = time_history.TimeHistory(history.data * 100.0, history.rate_hz, history.names, history.units)
+    time_history.write(tmp_path / "loud.csv", loud)
+    out = tmp_path / "loud.json"
+    assert cli.main(["replicate", "--controller", "pid_dp", "--target", str(tmp_path / "loud.csv"), *SHORT,
+                     "--json", str(out)]) == 1
+    result = json.loads(out.read_text())
+    assert result["failed"] and result["iterations"] == [] and "exceeds the rig's" in result["stop"]
+    assert result["iso2631"]["rig"] is None and result["drive_peak_m"] is None
+    assert "STOPPED" in capsys.readouterr().out
+
+
+def test_bad_options_are_one_line_errors(tmp_path, capsys):
+    assert cli.main(["replicate", "--controller", "nlc", "--target", "onroad:iso8608:Q:1"]) == 2
+    assert cli.main(["replicate", "--controller", "nlc", "--drive-out", str(tmp_path / "drive.txt")]) == 2
+    (tmp_path / "file").write_text("")
+    assert cli.main(["replicate", "--controller", "nlc", "--plot-dir", str(tmp_path / "file")]) == 2
+    errors = capsys.readouterr().err.strip().splitlines()
+    assert len(errors) == 3 and "iso8608" in errors[0] and ".rsp" in errors[1] and "not a folder" in errors[2]
