@@ -149,20 +149,45 @@ def file_target(path, names) -> time_history.TimeHistory:
                                                                         for n in names))
 
 
+FATAL_FAULTS = ("end_stop", "diverged", "integration_failure", "non_finite_current", "non_finite_reference")
+"""Fault bits (``hydraulics.schema.FAULTS``) of a run the rig could not follow: the run is
+refused (``PlantError``). Cavitation (a chamber at the pressure floor) is reported with
+the run, not refused: the thesis's NLC reaches the floor on ordinary roads (README, the
+thesis's gains on this plant)."""
+
+
+def run_faults(model, final_state) -> dict[str, list[str]]:
+    """The sticky fault bits of each post after a run, ``{post: [fault names]}`` for the
+    posts with any, from the run's last full-physics state."""
+    import mujoco
+
+    from roadsim.hydraulics.accessor import ServoActuators
+
+    data = mujoco.MjData(model)
+    mujoco.mj_setState(model, data, final_state, mujoco.mjtState.mjSTATE_FULLPHYSICS)
+    flags = ServoActuators(model).fault_flags(data)
+    return {w: names for w, f in zip(WHEELS, flags)
+            if (names := [name for name, (bit, _) in schema.FAULTS.items() if int(f) & bit])}
+
+
 class RigPlant:
     """The four-poster under ``kind``'s inner loops (``road_evaluation.rig_for``) as the
     replication's plant: ``plant(drive)`` plays ``drive`` (samples, 4 posts) [m] at
     ``RATE_HZ`` (``drive.Drive.from_samples``) with ``road_evaluation.run_on_rig`` and
     returns the channels ``names`` (samples, channels); ``last`` holds the last run's
-    ``Responses`` and ``wall_s`` its rig time. ``condition(drive)`` is the drive as the rig
-    plays it: faded in and out (``drive.tapered``) and checked against the rig's limits
-    (``drive.check``; ``DriveLimitError`` beyond one)."""
+    ``Responses``, ``faults`` its fault bits per post (``run_faults``) and ``wall_s`` its
+    rig time; a run with a ``FATAL_FAULTS`` bit or a divergence raises ``PlantError``.
+    ``condition(drive)`` is the drive as the rig plays it: faded in and out
+    (``drive.tapered``) and checked against the rig's limits (``drive.check``;
+    ``DriveLimitError`` beyond one; ``report`` holds the check's report)."""
 
     def __init__(self, kind: str, names, progress: bool = False):
         self.rig = rig_for(kind)
         self.limits = drives.RigLimits.of(self.rig)
         self.names, self.kind, self.progress = tuple(names), kind, progress
         self.last: Responses | None = None
+        self.faults: dict[str, list[str]] = {}
+        self.report: dict | None = None
         self.wall_s = 0.0
 
     def condition(self, samples, scale_to_fit: bool = False) -> np.ndarray:
@@ -173,12 +198,18 @@ class RigPlant:
     def __call__(self, samples) -> np.ndarray:
         samples = np.asarray(samples, float)
         q = int(round(1.0 / (self.rig.timestep * RATE_HZ)))
+        steps = samples.shape[0] * q
         try:
-            run = run_on_rig(self.rig, drives.Drive.from_samples(samples, RATE_HZ), samples.shape[0] * q,
-                             self.progress, f"{self.kind} rig")
+            run = run_on_rig(self.rig, drives.Drive.from_samples(samples, RATE_HZ), steps, self.progress,
+                             f"{self.kind} rig", state_every=steps)
         except RuntimeError as e:
             raise PlantError(str(e)) from None
         self.wall_s = run.wall_s
+        self.faults = run_faults(run.model, run.states[-1])
+        fatal = {w: [f for f in names if f in FATAL_FAULTS] for w, names in self.faults.items()}
+        if any(fatal.values()):
+            raise PlantError("the rig could not follow the drive: " + ", ".join(
+                f"{w} {' '.join(names)}" for w, names in fatal.items() if names))
         self.last = _responses(run.model, run.sensordata, run.x, self.names, four_poster.VEHICLE_PREFIX,
                                1.0 / self.rig.timestep)
         return self.last.channels

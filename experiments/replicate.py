@@ -26,8 +26,10 @@ goes on to the last). ``--reidentify`` adds every run to the identification. Met
 weighted rms and VDV of the sprung mass, target and rig (``metrics.iso2631``).
 ``--drive-out`` writes the last drive (RPC III or CSV by suffix); ``--time-road-run``
 times one plain road run (``experiment road``'s evaluation) beside the iterations.
-A drive beyond a rig limit or a run the rig could not follow stops the iteration, says
-so and exits 1 (the results so far are written).
+Each run's fault bits per post are in the JSON and the table; a drive beyond a rig limit
+or a run the rig could not follow (end stop, divergence: ``envs.replication.FATAL_FAULTS``)
+stops the iteration, says so and exits 1 (the results so far are written); cavitation is
+reported, not stopped on.
 """
 
 from __future__ import annotations
@@ -182,7 +184,10 @@ def run(settings: Settings, progress: bool = True) -> Result:
     random = replication.excitation(samples, rate, design.band_hz, len(WHEELS), settings.seed)
     excitation = plant.condition(settings.excitation_level * plant.limits.stroke_m * random, scale_to_fit=True)
     excitation_scale = plant.report["scale"]
+    plant.progress = progress
     spectra, _ = replication.identify(plant, excitation, rate, nperseg)
+    plant.progress = False
+    identification_faults = plant.faults
     identification_s = time.perf_counter() - start
     model = frf.FRF.from_spectra(spectra)
     band = (model.f >= design.band_hz[0]) & (model.f <= design.band_hz[1])
@@ -192,7 +197,7 @@ def run(settings: Settings, progress: bool = True) -> Result:
     def evaluate(t, y):
         metrics = channel_metrics(t, y, names, rate, design.band_hz, TAPER_S, settings.damage_exponent)
         stamps.append(time.perf_counter())
-        return metrics
+        return {**metrics, "faults": plant.faults}
 
     result = replication.replicate(
         plant, target.data, spectra, rate, design, evaluate, iterations=settings.iterations,
@@ -228,6 +233,7 @@ def run(settings: Settings, progress: bool = True) -> Result:
                 "regularization": design.method, "threshold": design.threshold,
                 "excitation_peak_m": settings.excitation_level * plant.limits.stroke_m * excitation_scale,
                 "excitation_scale": excitation_scale, "identification_s": settings.identification_s,
+                "faults": identification_faults,
                 "reidentified": settings.reidentify},
         "gain": list(settings.gain), "gain_frequencies_hz": list(settings.gain_frequencies_hz),
         "iso2631": iso, "timing": timing,
@@ -247,7 +253,9 @@ def table(result: Result) -> str:
     label = CONTROLLER_NAMES.get(result["controller"], result["controller"])
     rows = [{"iteration": h["iteration"], "worst rms error %": max(h["rms_error_pct"].values()),
              "damage ratio min": min(h["damage_ratio"].values()), "damage ratio max": max(h["damage_ratio"].values()),
-             "peak ratio max": max(h["peak_ratio"].values())} for h in result["iterations"]]
+             "peak ratio max": max(h["peak_ratio"].values()),
+             "faults": " ".join(sorted({f for names in h["faults"].values() for f in names})) or "-"}
+            for h in result["iterations"]]
     frf_ = result["frf"]
     timing = result["timing"]
     lines = [f"replication of {result['target']} ({', '.join(result['channels'])}) under {label}, "

@@ -30,6 +30,7 @@ def test_short_replication_end_to_end(short_run):
     channels = [f"spindle_accel_{w}" for w in ("FL", "FR", "RR", "RL")]
     for h in result["iterations"]:
         assert list(h["rms_error_pct"]) == channels and list(h["damage_ratio"]) == channels
+        assert h["faults"] == {}  # the valve-aware NLC follows these drives without a fault bit
     worst = [max(h["rms_error_pct"].values()) for h in result["iterations"]]
     assert worst[2] < worst[1] < worst[0]  # each correction brings the rig closer to the road
     assert 0 < result["frf"]["coherence_min"] <= 1
