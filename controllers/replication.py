@@ -168,7 +168,7 @@ def replicate(plant: Callable[[np.ndarray], np.ndarray], target, spectra: frf.Sp
               iterations: int = 10, criteria: Criteria = Criteria(),
               condition: Callable[[np.ndarray], np.ndarray] = lambda x: x, start=None,
               error_weight=1.0, reidentify: bool = False, stop_when_met: bool = True,
-              progress: bool = False) -> Replication:
+              halt: Callable[[dict], str | None] = lambda metrics: None, progress: bool = False) -> Replication:
     """Iterates the drive (module docstring) of ``plant`` (drive (samples, posts) ->
     responses (samples, channels)) towards ``target`` (samples, channels) from the
     identification's ``spectra``; ``evaluate(target, response)`` gives each run's metrics
@@ -178,7 +178,8 @@ def replicate(plant: Callable[[np.ndarray], np.ndarray], target, spectra: frf.Sp
     where the conditioned drive fades in and out and cannot follow the target, so that
     the inverse's two-sided taps do not spread that error into the rest); with
     ``stop_when_met`` False it runs every iteration (``converged_iteration`` stays the
-    first that met the criteria)."""
+    first that met the criteria); ``halt(metrics)`` a reason to stop after a run that was
+    played but must not be built on (e.g. it touched an end stop), or None."""
     from tqdm import tqdm
 
     if not (isinstance(iterations, int) and iterations >= 0):
@@ -205,6 +206,10 @@ def replicate(plant: Callable[[np.ndarray], np.ndarray], target, spectra: frf.Sp
             history.append({"iteration": k, **metrics})
             bar.set_postfix(rms_error_pct=f"{max(metrics['rms_error_pct'].values()):.2f}")
             bar.update()
+            reason = halt(metrics)
+            if reason:
+                stop = f"iteration {k}: {reason}"
+                break
             if converged is None and criteria.met(metrics):
                 converged, stop = k, "converged"
                 if stop_when_met:

@@ -37,7 +37,7 @@ from roadsim.assets.vehicles import CORNERS, TRANSIT_BUS, run_on_road, vertical_
 from roadsim.controllers.replication import PlantError
 from roadsim.envs import drive as drives
 from roadsim.envs import time_history
-from roadsim.envs.road_evaluation import rig_for, run_on_rig
+from roadsim.envs.road_evaluation import Faults, post_addresses, rig_for, rollout_rig
 from roadsim.envs.road_profile import MPH, WHEELS, RoadProfile, WheelInputs, load
 from roadsim.hydraulics import schema
 
@@ -149,44 +149,31 @@ def file_target(path, names) -> time_history.TimeHistory:
                                                                         for n in names))
 
 
-FATAL_FAULTS = ("end_stop", "diverged", "integration_failure", "non_finite_current", "non_finite_reference")
-"""Fault bits (``hydraulics.schema.FAULTS``) of a run the rig could not follow: the run is
-refused (``PlantError``). Cavitation (a chamber at the pressure floor) is reported with
-the run, not refused: the thesis's NLC reaches the floor on ordinary roads (README, the
-thesis's gains on this plant)."""
-
-
-def run_faults(model, final_state) -> dict[str, list[str]]:
-    """The sticky fault bits of each post after a run, ``{post: [fault names]}`` for the
-    posts with any, from the run's last full-physics state."""
-    import mujoco
-
-    from roadsim.hydraulics.accessor import ServoActuators
-
-    data = mujoco.MjData(model)
-    mujoco.mj_setState(model, data, final_state, mujoco.mjtState.mjSTATE_FULLPHYSICS)
-    flags = ServoActuators(model).fault_flags(data)
-    return {w: names for w, f in zip(WHEELS, flags)
-            if (names := [name for name, (bit, _) in schema.FAULTS.items() if int(f) & bit])}
+FATAL_BITS = ("diverged", "integration_failure", "non_finite_current", "non_finite_reference")
+"""Fault bits (``hydraulics.schema.FAULTS``) of a run whose response means nothing: the
+run is refused (``PlantError``). End-stop contact and cavitation are reported with the
+run (``road_evaluation.Faults``); the replication stops on an end stop
+(``experiments.replicate``)."""
 
 
 class RigPlant:
     """The four-poster under ``kind``'s inner loops (``road_evaluation.rig_for``) as the
     replication's plant: ``plant(drive)`` plays ``drive`` (samples, 4 posts) [m] at
-    ``RATE_HZ`` (``drive.Drive.from_samples``) with ``road_evaluation.run_on_rig`` and
+    ``RATE_HZ`` (``drive.Drive.from_samples``) with ``road_evaluation.rollout_rig`` and
     returns the channels ``names`` (samples, channels); ``last`` holds the last run's
-    ``Responses``, ``faults`` its fault bits per post (``run_faults``) and ``wall_s`` its
-    rig time; a run with a ``FATAL_FAULTS`` bit or a divergence raises ``PlantError``.
+    ``Responses``, ``faults`` what the rig could not do per post (``road_evaluation.Faults``)
+    and ``wall_s`` its rig time; a divergence or a ``FATAL_BITS`` bit raises ``PlantError``.
     ``condition(drive)`` is the drive as the rig plays it: faded in and out
     (``drive.tapered``) and checked against the rig's limits (``drive.check``;
     ``DriveLimitError`` beyond one; ``report`` holds the check's report)."""
 
     def __init__(self, kind: str, names, progress: bool = False):
         self.rig = rig_for(kind)
+        self.model = self.rig.model()
         self.limits = drives.RigLimits.of(self.rig)
         self.names, self.kind, self.progress = tuple(names), kind, progress
         self.last: Responses | None = None
-        self.faults: dict[str, list[str]] = {}
+        self.faults: dict[str, dict] = {}
         self.report: dict | None = None
         self.wall_s = 0.0
 
@@ -199,17 +186,25 @@ class RigPlant:
         samples = np.asarray(samples, float)
         q = int(round(1.0 / (self.rig.timestep * RATE_HZ)))
         steps = samples.shape[0] * q
+        posts = post_addresses(self.model)
+        x, sensordata = np.empty((steps, 4)), np.empty((steps, self.model.nsensordata))
+        faults = Faults(self.model, self.rig.actuator)
+
+        def consume(k, states, sensors):
+            x[k:k + len(states)] = states[:, posts]
+            sensordata[k:k + len(states)] = sensors
+            faults.add(states, sensors)
+
         try:
-            run = run_on_rig(self.rig, drives.Drive.from_samples(samples, RATE_HZ), steps, self.progress,
-                             f"{self.kind} rig", state_every=steps)
+            self.wall_s = rollout_rig(self.model, drives.Drive.from_samples(samples, RATE_HZ), steps, consume,
+                                      self.progress, f"{self.kind} rig")
         except RuntimeError as e:
             raise PlantError(str(e)) from None
-        self.wall_s = run.wall_s
-        self.faults = run_faults(run.model, run.states[-1])
-        fatal = {w: [f for f in names if f in FATAL_FAULTS] for w, names in self.faults.items()}
+        self.faults = faults.record()
+        fatal = {w: [b for b in f["fault_bits"] if b in FATAL_BITS] for w, f in self.faults.items()}
         if any(fatal.values()):
             raise PlantError("the rig could not follow the drive: " + ", ".join(
-                f"{w} {' '.join(names)}" for w, names in fatal.items() if names))
-        self.last = _responses(run.model, run.sensordata, run.x, self.names, four_poster.VEHICLE_PREFIX,
+                f"{w} {' '.join(bits)}" for w, bits in fatal.items() if bits))
+        self.last = _responses(self.model, sensordata, x, self.names, four_poster.VEHICLE_PREFIX,
                                1.0 / self.rig.timestep)
         return self.last.channels

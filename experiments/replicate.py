@@ -26,10 +26,11 @@ goes on to the last). ``--reidentify`` adds every run to the identification. Met
 weighted rms and VDV of the sprung mass, target and rig (``metrics.iso2631``).
 ``--drive-out`` writes the last drive (RPC III or CSV by suffix); ``--time-road-run``
 times one plain road run (``experiment road``'s evaluation) beside the iterations.
-Each run's fault bits per post are in the JSON and the table; a drive beyond a rig limit
-or a run the rig could not follow (end stop, divergence: ``envs.replication.FATAL_FAULTS``)
-stops the iteration, says so and exits 1 (the results so far are written); cavitation is
-reported, not stopped on.
+Each run's ``faults`` per post (time in end-stop contact, at the pressure floor, with the
+current saturated; the fault bits) are in the JSON and the table. A drive beyond a rig
+limit or a divergence stops the iteration, says so and exits 1; an end-stop contact
+stops it and exits 3 (unless ``--allow-faults``); the results so far are written first.
+Cavitation and saturation are reported, not stopped on.
 """
 
 from __future__ import annotations
@@ -54,6 +55,9 @@ from roadsim.experiments.road import SYNTHESIZED_SECONDS
 from roadsim.metrics import iso2631
 from roadsim.metrics.replication import channel_metrics, gate
 from roadsim.setups import CONTROLLER_NAMES, CONTROLLERS
+
+REPORTS_FAULTS = True
+"""Every run's ``faults`` are in the record; an end stop exits with status 3."""
 
 ISO_AXES = (("x", "Wd"), ("y", "Wd"), ("z", "Wk"))
 """The sprung mass's axes and their ISO 2631-1 weightings (Clause 8.2, Table 1: Wd
@@ -88,7 +92,8 @@ class Settings:
     damage_ratio: tuple[float, ...] = option((0.8, 1.25), "... and its damage ratio within low high")
     damage_exponent: float = option(5.0, "Basquin exponent m of the pseudo-damage")
     seed: int = option(0, "seed of the random identification drive")
-    drive_out: str | None = option(None, "write the last drive here (.rsp/.drv/.tim: RPC III, .csv)", metavar="FILE")
+    drive_out: str | None = option(None, "write the last drive here (.rsp/.drv/.tim: RPC III, .csv)", output=True,
+                                   metavar="FILE")
     time_road_run: bool = option(False, "also time one plain road run (on-road targets)")
 
     def __post_init__(self):
@@ -113,8 +118,8 @@ class Settings:
         self.design()  # gain, frequencies, threshold
         responses.channel_names(self.channels)
         self.target_kind()
-        if self.drive_out is not None:
-            _check_out(self.drive_out)
+        if self.drive_out is not None and pathlib.Path(self.drive_out).suffix.lower() not in time_history.SUFFIXES:
+            raise ValueError(f"drive_out = {self.drive_out!r}; allowed suffixes: {', '.join(time_history.SUFFIXES)}")
 
     def design(self) -> replication.InverseDesign:
         return replication.InverseDesign(tuple(self.band_hz), self.regularization, self.threshold, tuple(self.gain),
@@ -136,19 +141,6 @@ class Settings:
             seconds = SYNTHESIZED_SECONDS if self.target_seconds is None else self.target_seconds
             return "road", (classes[0], int(parts[2]), TRANSIT_BUS.wheelbase + self.speed_mph * MPH * seconds + 5.0)
         return "road", road
-
-
-def _check_out(path) -> None:
-    """A ``--drive-out`` path: a known suffix and a folder that exists or can be made."""
-    out = pathlib.Path(path)
-    if out.suffix.lower() not in time_history.SUFFIXES:
-        raise ValueError(f"drive_out = {path!r}; allowed suffixes: {', '.join(time_history.SUFFIXES)}")
-    if out.is_dir():
-        raise ValueError(f"drive_out = {path!r}: a folder, not a file")
-    try:
-        out.parent.mkdir(parents=True, exist_ok=True)
-    except OSError as e:
-        raise ValueError(f"drive_out = {path!r}: {e.strerror}") from None
 
 
 def _iso(sprung, rate_hz: float) -> dict:
@@ -199,11 +191,15 @@ def run(settings: Settings, progress: bool = True) -> Result:
         stamps.append(time.perf_counter())
         return {**metrics, "faults": plant.faults}
 
+    def end_stop(metrics):
+        posts = [f"{w} {f['end_stop_s']:.4g} s" for w, f in metrics["faults"].items() if f["end_stop_s"]]
+        return f"end-stop contact ({', '.join(posts)}): the rig could not follow the drive" if posts else None
+
     result = replication.replicate(
         plant, target.data, spectra, rate, design, evaluate, iterations=settings.iterations,
         criteria=replication.Criteria(settings.rms_error_pct, tuple(settings.damage_ratio)),
         condition=plant.condition, error_weight=gate(target.points, rate, TAPER_S), reidentify=settings.reidentify,
-        stop_when_met=not settings.all_iterations, progress=progress)
+        stop_when_met=not settings.all_iterations, halt=end_stop, progress=progress)
     iteration_s = np.diff(stamps).tolist()
 
     timing = {"identification_s": identification_s, "iteration_s": iteration_s,
@@ -214,6 +210,7 @@ def run(settings: Settings, progress: bool = True) -> Result:
                                  t_end=settings.target_seconds)
         timing["road_run_s"] = time.perf_counter() - begin
     failed = result.stop not in ("converged", "iteration_limit")
+    end_stopped = failed and "end-stop contact" in result.stop  # exit status 3 (``REPORTS_FAULTS``)
     iso = {"target": None if target_sprung is None else _iso(target_sprung, rate),
            "rig": None if result.drive is None else _iso(plant.last.sprung, rate)}  # the last run played
     if target_sprung is None:
@@ -239,14 +236,19 @@ def run(settings: Settings, progress: bool = True) -> Result:
         "iso2631": iso, "timing": timing,
         "drive_peak_m": None if result.drive is None else dict(zip(WHEELS, np.max(np.abs(result.drive), 0).tolist())),
     }
-    files = []
-    if settings.drive_out and result.drive is not None:
-        time_history.write(settings.drive_out, time_history.TimeHistory(
-            result.drive, rate, tuple(f"post_{w}" for w in WHEELS), ("m",) * len(WHEELS)))
-        files.append(settings.drive_out)
     traces = {"target": target.data, "first": result.first_response, "final": result.response, "rate_hz": rate,
-              "f": model.f, "coherence": model.coherence}
-    return Result(record, traces=traces, files=files, exit_status=1 if failed else 0)
+              "f": model.f, "coherence": model.coherence, "drive": result.drive}
+    return Result(record, traces=traces, exit_status=1 if failed and not end_stopped else 0)
+
+
+def outputs(result: Result, settings: Settings, progress: bool = False) -> list[str]:
+    """``--drive-out``: the last drive played, posts FL, FR, RR, RL [m] at 1 kHz."""
+    drive = result.traces["drive"]
+    if not settings.drive_out or drive is None:
+        return []
+    time_history.write(settings.drive_out, time_history.TimeHistory(
+        drive, responses.RATE_HZ, tuple(f"post_{w}" for w in WHEELS), ("m",) * len(WHEELS)))
+    return [settings.drive_out]
 
 
 def table(result: Result) -> str:
@@ -254,7 +256,8 @@ def table(result: Result) -> str:
     rows = [{"iteration": h["iteration"], "worst rms error %": max(h["rms_error_pct"].values()),
              "damage ratio min": min(h["damage_ratio"].values()), "damage ratio max": max(h["damage_ratio"].values()),
              "peak ratio max": max(h["peak_ratio"].values()),
-             "faults": " ".join(sorted({f for names in h["faults"].values() for f in names})) or "-"}
+             "cavitation s (worst post)": max(f["cavitation_s"] for f in h["faults"].values()),
+             "end stop s (worst post)": max(f["end_stop_s"] for f in h["faults"].values())}
             for h in result["iterations"]]
     frf_ = result["frf"]
     timing = result["timing"]

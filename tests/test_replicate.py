@@ -30,7 +30,9 @@ def test_short_replication_end_to_end(short_run):
     channels = [f"spindle_accel_{w}" for w in ("FL", "FR", "RR", "RL")]
     for h in result["iterations"]:
         assert list(h["rms_error_pct"]) == channels and list(h["damage_ratio"]) == channels
-        assert h["faults"] == {}  # the valve-aware NLC follows these drives without a fault bit
+        faults = h["faults"]  # the valve-aware NLC follows these drives without touching a limit
+        assert list(faults) == ["FL", "FR", "RR", "RL"]
+        assert all(f["end_stop_s"] == 0 and f["cavitation_s"] == 0 and not f["fault_bits"] for f in faults.values())
     worst = [max(h["rms_error_pct"].values()) for h in result["iterations"]]
     assert worst[2] < worst[1] < worst[0]  # each correction brings the rig closer to the road
     assert 0 < result["frf"]["coherence_min"] <= 1
@@ -80,4 +82,4 @@ def test_bad_options_are_one_line_errors(tmp_path, capsys):
     (tmp_path / "file").write_text("")
     assert cli.main(["replicate", "--controller", "nlc", "--plot-dir", str(tmp_path / "file")]) == 2
     errors = capsys.readouterr().err.strip().splitlines()
-    assert len(errors) == 3 and "iso8608" in errors[0] and ".rsp" in errors[1] and "not a folder" in errors[2]
+    assert len(errors) == 3 and "iso8608" in errors[0] and ".rsp" in errors[1] and "not a folder" in errors[2], errors
