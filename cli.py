@@ -98,7 +98,7 @@ def _road_info(args) -> int:
     from roadsim.envs.iri import IN_PER_MI
     from roadsim.envs.road_profile import load
 
-    _output_path(args.json)
+    check_outputs(json=args.json)
     profile = load(args.profile, elevation_unit=args.elevation_unit, distance_unit=args.distance_unit)
     left, right = profile.iri()
     result = {"length_m": profile.length, "iri_left_m_per_km": left, "iri_right_m_per_km": right,

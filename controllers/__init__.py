@@ -5,7 +5,10 @@ Eq 4.13-4.43), ``sliding_mode`` (Eq 4.51-4.57), ``linear`` (PID, PID+Delta p, LS
 ``friction_estimate`` (Eq 4.47-4.48), ``references`` (sine, chirp, smooth steps Eq 4.70),
 ``measurement`` (ideal or filtered measurement chains), ``closed_loop`` (runs on the rig),
 ``native`` (a controller's law run inside the servo-actuator plugin), ``identification``
-(grey-box least squares, App. B), ``relative_gain`` (time-domain RGA, Eq 5.10-5.13).
+(grey-box least squares, App. B), ``relative_gain`` (time-domain RGA, Eq 5.10-5.13);
+beyond the thesis, the outer loop of response replication: ``frf`` (MIMO H1 frequency
+responses, multiple coherence, regularized inverses) and ``replication`` (the drive
+iteration, an iterative learning controller around the inner loops).
 """
 
 from roadsim.controllers.base import Controller, Measurement

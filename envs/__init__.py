@@ -4,7 +4,9 @@ Roads: ``road_profile`` (profiles, wheel inputs), ``iso8608`` (synthesis), ``iri
 (International Roughness Index), ``default_road``, ``episode`` (an episode's road and
 references). The Ch. 5 evaluation: ``road_evaluation`` (the rig's native loops along a
 road with ``mujoco.rollout``, the metrics of Eq 5.14-5.15); the experiments on it are in
-``roadsim.experiments`` (``road``, ``tables``, ``spool_sweep``, ``rga``).
+``roadsim.experiments`` (``road``, ``tables``, ``spool_sweep``, ``rga``). Response
+replication's vehicle side: ``replication`` (the channels, on-road and file targets, the
+rig as the outer loop's plant).
 
 The rig environments, the dm_control way: ``config`` (constructor arguments, validated,
 and the rig's model), ``physics`` (``RigPhysics``: named accessors over a leading
