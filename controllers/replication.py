@@ -166,14 +166,16 @@ class PlantError(RuntimeError):
 def replicate(plant: Callable[[np.ndarray], np.ndarray], target, spectra: frf.Spectra, rate_hz: float,
               design: InverseDesign, evaluate: Callable[[np.ndarray, np.ndarray], dict], *,
               iterations: int = 10, criteria: Criteria = Criteria(),
-              condition: Callable[[np.ndarray], np.ndarray] = lambda x: x, start=None,
+              condition: Callable[[np.ndarray], np.ndarray] = lambda x: x, start=None, first_gain: float = 1.0,
               error_weight=1.0, reidentify: bool = False, stop_when_met: bool = True,
               halt: Callable[[dict], str | None] = lambda metrics: None, progress: bool = False) -> Replication:
     """Iterates the drive (module docstring) of ``plant`` (drive (samples, posts) ->
     responses (samples, channels)) towards ``target`` (samples, channels) from the
     identification's ``spectra``; ``evaluate(target, response)`` gives each run's metrics
     (``metrics.replication.channel_metrics``), ``condition(drive)`` the drive as played
-    (ValueError if it may not be played), ``start`` a first drive instead of H^-1 y_target,
+    (ValueError if it may not be played), ``start`` a first drive instead of
+    ``first_gain`` H^-1 y_target (1: the plain inverse; less starts a drive that would
+    exceed the rig's limits lower, as labs do),
     ``error_weight`` (samples,) what of each sample's error the corrections use (e.g. 0
     where the conditioned drive fades in and out and cannot follow the target, so that
     the inverse's two-sided taps do not spread that error into the rest); with
@@ -191,7 +193,7 @@ def replicate(plant: Callable[[np.ndarray], np.ndarray], target, spectra: frf.Sp
     with tqdm(total=iterations + 1, disable=not progress, desc="replication", unit="run") as bar:
         for k in range(iterations + 1):
             if k == 0:
-                proposed = frf.apply(initial, target) if start is None else np.asarray(start, float)
+                proposed = first_gain * frf.apply(initial, target) if start is None else np.asarray(start, float)
             else:
                 proposed = drive + frf.apply(update, np.reshape(error_weight, (-1, 1)) * (target - response))
             try:

@@ -1,4 +1,4 @@
-"""Response replication: the rig's drive iterated until the bus on the rig reproduces a target response.
+"""Response replication: the drive iterated until the bus on the rig reproduces a target response.
 
 What a road-simulator lab does with a measured vehicle (MTS RPC, Time Waveform
 Replication): the target is the bus's response on a road (``--target onroad:default``,
@@ -14,21 +14,22 @@ The rig under ``--controller``'s inner loops first plays a band-limited random d
 ``--identification-s`` long); H(f) is estimated by H1 with the multiple coherence of
 every channel (``controllers.frf``) and inverted per frequency (``--regularization``
 with ``--threshold``, relative to the largest singular value). Then x_0 = H^-1 y_target
-and x_{k+1} = x_k + beta H^-1 (y_target - y_k) (``--gain``, or one gain per
-``--gain-frequencies-hz``), each drive faded in and out and checked against the rig's
-stroke, velocity and acceleration (``envs.drive``), until every channel is within
-``--rms-error-pct`` of the target's rms with a damage ratio in ``--damage-ratio``, or
-after ``--iterations`` corrections (``controllers.replication``; ``--all-iterations``
-goes on to the last). ``--reidentify`` adds every run to the identification. Metrics per channel and iteration
-(``metrics.replication``, in the band, without the drive's 0.5 s fades): rms error
-[% of the target's rms], damage ratio (rainflow pseudo-damage, Basquin
-``--damage-exponent``), peak ratio; ISO 2631-1 Wk (vertical) and Wd (horizontal)
-weighted rms and VDV of the sprung mass, target and rig (``metrics.iso2631``).
-``--drive-out`` writes the last drive (RPC III or CSV by suffix); ``--time-road-run``
-times one plain road run (``experiment road``'s evaluation) beside the iterations.
-Each run's ``faults`` per post (time in end-stop contact, at the pressure floor, with the
-current saturated; the fault bits) are in the JSON and the table. A drive beyond a rig
-limit or a divergence stops the iteration, says so and exits 1; an end-stop contact
+(``--first-gain`` times it, if less than 1) and x_{k+1} = x_k + beta H^-1 (y_target -
+y_k) (``--gain``, or one gain per ``--gain-frequencies-hz``), each drive faded in and
+out and checked against the rig's stroke, velocity and acceleration (``envs.drive``),
+until every channel is within ``--rms-error-pct`` of the target's rms with a damage
+ratio in ``--damage-ratio``, or after ``--iterations`` corrections
+(``controllers.replication``; ``--all-iterations`` goes on to the last).
+``--reidentify`` adds every run to the identification. Metrics per channel and iteration
+(``metrics.replication``, in the band, without the drive's 0.5 s fades): rms error [% of
+the target's rms], damage ratio (rainflow pseudo-damage, Basquin ``--damage-exponent``),
+peak ratio; ISO 2631-1 Wk (vertical) and Wd (horizontal) weighted rms and VDV of the
+sprung mass, target and rig (``metrics.iso2631``). ``--drive-out`` writes the last drive
+(RPC III or CSV by suffix); ``--time-road-run`` times one plain road run (``experiment
+road``'s evaluation) beside the iterations.
+Each run's ``faults`` per post (time in end-stop contact, at the pressure floor, with
+the current saturated; the fault bits) are in the JSON and the table. A drive beyond a
+rig limit or a divergence stops the iteration, says so and exits 1; an end-stop contact
 stops it and exits 3 (unless ``--allow-faults``); the results so far are written first.
 Cavitation and saturation are reported, not stopped on.
 """
@@ -80,6 +81,8 @@ class Settings:
     iterations: int = option(10, "drive corrections at most (runs: one more)")
     gain: tuple[float, ...] = option((replication.DEFAULT_GAIN,), "beta, or one per --gain-frequencies-hz")
     gain_frequencies_hz: tuple[float, ...] = option((), "frequencies of a frequency-dependent gain [Hz]")
+    first_gain: float = option(1.0, "the first drive as this share of H^-1 y_target (below 1: a first drive "
+                                    "beyond the rig's limits started lower)")
     band_hz: tuple[float, ...] = option((0.5, 30.0), "replication band: low high [Hz]")
     regularization: str = option("tikhonov", "regularized inverse per frequency", choices=frf.METHODS)
     threshold: float = option(0.05, "regularization threshold, relative to each frequency's largest singular value")
@@ -105,6 +108,8 @@ class Settings:
                 raise ValueError(f"{name} = {value!r}; allowed: a finite number > 0")
         if not (isinstance(self.iterations, int) and self.iterations >= 0):
             raise ValueError(f"iterations = {self.iterations!r}; allowed: an integer >= 0")
+        if not 0 < self.first_gain <= 1:
+            raise ValueError(f"first_gain = {self.first_gain!r}; allowed: 0 < first_gain <= 1")
         if not 0 < self.excitation_level <= 1:
             raise ValueError(f"excitation_level = {self.excitation_level!r}; allowed: 0 < level <= 1")
         if len(self.damage_ratio) != 2 or not 0 < self.damage_ratio[0] <= 1 <= self.damage_ratio[1]:
@@ -198,8 +203,8 @@ def run(settings: Settings, progress: bool = True) -> Result:
     result = replication.replicate(
         plant, target.data, spectra, rate, design, evaluate, iterations=settings.iterations,
         criteria=replication.Criteria(settings.rms_error_pct, tuple(settings.damage_ratio)),
-        condition=plant.condition, error_weight=gate(target.points, rate, TAPER_S), reidentify=settings.reidentify,
-        stop_when_met=not settings.all_iterations, halt=end_stop, progress=progress)
+        condition=plant.condition, first_gain=settings.first_gain, error_weight=gate(target.points, rate, TAPER_S),
+        reidentify=settings.reidentify, stop_when_met=not settings.all_iterations, halt=end_stop, progress=progress)
     iteration_s = np.diff(stamps).tolist()
 
     timing = {"identification_s": identification_s, "iteration_s": iteration_s,
@@ -233,6 +238,7 @@ def run(settings: Settings, progress: bool = True) -> Result:
                 "faults": identification_faults,
                 "reidentified": settings.reidentify},
         "gain": list(settings.gain), "gain_frequencies_hz": list(settings.gain_frequencies_hz),
+        "first_gain": settings.first_gain,
         "iso2631": iso, "timing": timing,
         "drive_peak_m": None if result.drive is None else dict(zip(WHEELS, np.max(np.abs(result.drive), 0).tolist())),
     }
