@@ -161,7 +161,11 @@ def _target(settings: Settings, names):
     """(target history, the sprung mass's acceleration or None, the profile or None)."""
     kind, what = settings.target_kind()
     if kind == "file":
-        return responses.file_target(what, names), None, None
+        history = responses.file_target(what, names)
+        if settings.target_seconds is not None:
+            keep = min(history.points, int(settings.target_seconds * history.rate_hz))
+            history = time_history.TimeHistory(history.data[:keep], history.rate_hz, history.names, history.units)
+        return history, None, None
     profile = iso8608_profile(*what) if isinstance(what, tuple) else what
     history, resp = responses.road_target(profile, settings.speed_mph, names, settings.target_seconds)
     return history, resp.sprung, profile
