@@ -31,8 +31,8 @@ drive spans, at 50 / 100 / 200 / 300 / 500 m: -15...+20 / -45...+29 / -104...+53
 -134...+66 / -183...+26 mm against the usable +-97.2 mm below: 200 m no longer fits, 100 m
 leaves half the stroke free. At 35 and 70 mph its peak velocity is 0.69 and 1.03 m/s
 (limit 2.32), its peak acceleration 51 and 102 m/s^2 (rear limit 122). On the bundled road
-(synthesized from 0.01 cycles/m up) the drive spans -14...+11 mm at 100 m, -17...+13 mm at
-500 m; its Tables 5-1/5-2 numbers are in the README, before and after.
+(synthesized from 0.01 cycles/m up) the drive spans -14.5...+11.1 mm at 100 m,
+-17.3...+13.5 mm at 500 m; its Tables 5-1/5-2 numbers are in the README, before and after.
 
 ``RigLimits.of(rig)`` are the four-poster's limits, each from the model's parameters:
 
@@ -67,7 +67,7 @@ from collections.abc import Callable
 import numpy as np
 from scipy import interpolate, signal
 
-from roadsim.envs.road_profile import WHEELS, RoadProfile, WheelInputs
+from roadsim.envs.road_profile import WHEELS, RoadProfile, WheelInputs, require_length
 from roadsim.envs.time_history import TimeHistory
 
 DEFAULT_HIGHPASS_WAVELENGTH_M = 100.0
@@ -311,11 +311,9 @@ def prepare(profile: RoadProfile, speed_mps: float, wheelbase: float,
     report adds ``highpass_wavelength_m``. A profile too short for the wheelbase and the
     fade-in and fade-out (which also cover the road metrics' settling skip) is refused
     with both lengths."""
-    need = wheelbase + 2 * TAPER_S * speed_mps
-    if profile.length <= need:
-        raise ValueError(f"road {profile.name!r} is {profile.length:.4g} m long; allowed: longer than the wheelbase "
-                         f"and the drive's fade-in and fade-out at {speed_mps:.4g} m/s: {wheelbase:g} m + "
-                         f"{2 * TAPER_S:g} s x {speed_mps:.4g} m/s = {need:.4g} m")
+    require_length(profile, wheelbase + 2 * TAPER_S * speed_mps,
+                   f"the wheelbase {wheelbase:g} m and the drive's fade-in and fade-out ({2 * TAPER_S:g} s at "
+                   f"{speed_mps:.4g} m/s)")
     drive, report = check(tapered(from_road(highpass(profile, highpass_wavelength_m), speed_mps, wheelbase, cutoff_hz)),
                           RigLimits.of() if limits is None else limits, scale_to_fit)
     return drive, {"highpass_wavelength_m": highpass_wavelength_m, **report}

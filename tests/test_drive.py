@@ -77,7 +77,7 @@ def test_a_profile_too_short_for_the_wheelbase_and_the_fades_is_refused_with_bot
     profile = RoadProfile(x, 0.001 * np.sin(x), 0.001 * np.cos(x), name="short")
     speed = 15.6464  # 35 mph
     need = 6.2 + 2 * drive.TAPER_S * speed
-    with pytest.raises(ValueError, match=rf"'short' is 7\.9 m long; .* = {need:.4g} m"):
+    with pytest.raises(ValueError, match=rf"road short: 7\.900 m long, shorter than the {need:.3f} m that the wheelbase"):
         drive.prepare(profile, speed, 6.2)
 
 
