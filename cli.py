@@ -265,7 +265,7 @@ def _experiment(module):
             print(f"plots in {args.plot_dir}")
         for path in module.outputs(result, settings, progress=not args.quiet) if hasattr(module, "outputs") else ():
             print(f"wrote {path}")
-        return _fault_status(args, result)
+        return result.exit_status or _fault_status(args, result)
 
     return handler
 
@@ -286,6 +286,32 @@ def _fault_status(args, record) -> int:
     print(f"roadsim {args.command}: end-stop contact ({'; '.join(found)}): the rig could not follow the drive; "
           "--allow-faults to exit 0", file=sys.stderr)
     return EXIT_END_STOP
+
+
+def _experiment_options(cmd, module) -> None:
+    """The options of an experiment's command: its settings, --json, --plot-dir (if it
+    plots), --quiet, --allow-faults (if it reports faults); its handler."""
+    add_settings(cmd, module.Settings)
+    cmd.add_argument("--json", metavar="PATH", help="write the results as JSON")
+    if hasattr(module, "plots"):
+        cmd.add_argument("--plot-dir", metavar="DIR", help="write the plots here (150 dpi PNG and SVG)")
+    else:
+        cmd.set_defaults(plot_dir=None)
+    cmd.add_argument("--quiet", action="store_true", help="no progress bar")
+    _add_allow_faults(cmd, getattr(module, "REPORTS_FAULTS", False))
+    cmd.set_defaults(func=_experiment(module))
+
+
+def _add_replicate(sub, command) -> None:
+    """The top-level ``roadsim replicate``: ``roadsim experiment replicate``
+    (``experiments.replicate``) under a name of its own."""
+    module = REGISTRY["replicate"]
+    doc = module.__doc__.strip()
+    cmd = command(sub, "replicate", doc.splitlines()[0], doc,
+                  ["roadsim replicate --controller nlc_valve --speed-mph 35 --json out/replicate.json --plot-dir out",
+                   "roadsim replicate --controller pid_dp --target onroad:iso8608:C:2026 --speed-mph 45 "
+                   "--drive-out out/drive.drv"])
+    _experiment_options(cmd, module)
 
 
 def _fail(args, error: Exception) -> int:
@@ -486,15 +512,9 @@ def build_parser() -> argparse.ArgumentParser:
         cmd = command(experiments, name, doc.splitlines()[0], doc,
                       [f"roadsim experiment {name} --json out/{name}.json"
                        + (" --plot-dir out" if hasattr(module, "plots") else "")])
-        add_settings(cmd, module.Settings)
-        cmd.add_argument("--json", metavar="PATH", help="write the results as JSON")
-        if hasattr(module, "plots"):
-            cmd.add_argument("--plot-dir", metavar="DIR", help="write the plots here (150 dpi PNG and SVG)")
-        else:
-            cmd.set_defaults(plot_dir=None)
-        cmd.add_argument("--quiet", action="store_true", help="no progress bar")
-        _add_allow_faults(cmd, getattr(module, "REPORTS_FAULTS", False))
-        cmd.set_defaults(func=_experiment(module))
+        _experiment_options(cmd, module)
+
+    _add_replicate(sub, command)
 
     sweeps = command(sub, "sweep", "an experiment, evaluate or train over a grid or random sample of its "
                                    "settings, each case a Ray task (extra 'distributed')", sweep.__doc__,

@@ -46,12 +46,16 @@ class Result(dict):
     Attributes:
       traces: what ``plots`` and ``outputs`` draw besides the record (time series; not part
         of the record).
+      exit_status: the command's exit status once the record is written: 0, or 1 for a
+        run that did not do what it was asked (e.g. a replication stopped by a drive beyond
+        the rig's limits).
     """
 
-    def __init__(self, record: dict, traces=None):
+    def __init__(self, record: dict, traces=None, exit_status: int = 0):
         super().__init__(json_ready(record))
         json.dumps(self, allow_nan=False)
         self.traces = traces
+        self.exit_status = exit_status
 
 
 def json_ready(value, reason: str = "not a finite number"):
