@@ -77,6 +77,28 @@ LineSide ReadSide(Reader* r, const SideAttributes& a, bool full, double rho, dou
   return side;
 }
 
+// Substeps that Newton could not converge on at h or h/2 (seen where a piston enters an
+// end-stop cushion and the pressure jumps across the orifices' smoothed zero-drop region)
+// are retried as kRetrySteps backward-Euler steps of h / kRetrySteps, the spool taken
+// linearly from x_v to its end value: first order but L-stable, and Newton starts much
+// closer to the root. Only when those fail too is the step an integration failure.
+constexpr int kRetrySteps = 8;
+
+template <typename Position, typename Velocity>
+bool RetrySubstep(const ImplicitPressureStep& step, double x_v, double xv_end, double tau, double h,
+                  const Position& position, const Velocity& velocity, PortState* z) {
+  PortState retry = *z;
+  const double hj = h / kRetrySteps;
+  for (int j = 1; j <= kRetrySteps; ++j) {
+    const double t = tau + j * hj, share = static_cast<double>(j) / kRetrySteps;
+    if (!step(hj, position(t), velocity(t), x_v + share * (xv_end - x_v), PortModel::Held(), &retry)) {
+      return false;
+    }
+  }
+  *z = retry;
+  return true;
+}
+
 }  // namespace
 
 int StateSize(const mjModel* m, int instance) {
@@ -553,7 +575,7 @@ void ServoActuator::AdvanceStates(const mjModel* m, mjtNum* s, double x_ss, doub
       z.p_t = 2 * half.p_t - full.p_t;
       z.p_s = 2 * half.p_s - full.p_s;
       z.p_r = 2 * half.p_r - full.p_r;
-    } else {
+    } else if (lines || !RetrySubstep(step, x_v, xv_end, tau, h, position, velocity, &z)) {
       *flags |= schema::kFaultIntegration;  // pressures held at their last good values
     }
     if (z.p_b < config_.pressure_floor || z.p_t < config_.pressure_floor) {
