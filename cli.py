@@ -170,7 +170,8 @@ def _drive_prepare(args) -> int:
             raise ValueError(f"--{name.replace('_', '-')} = {value!r}; allowed: a finite number > 0")
     check_outputs(out=args.out, json=args.json)
     rig = FourPosterRig()
-    prepared, report = drive.prepare(load(args.profile), args.speed_mph * MPH, rig.vehicle.wheelbase,
+    profile = load(args.profile, elevation_unit=args.elevation_unit, distance_unit=args.distance_unit)
+    prepared, report = drive.prepare(profile, args.speed_mph * MPH, rig.vehicle.wheelbase,
                                      args.highpass_wavelength_m, limits=drive.RigLimits.of(rig),
                                      scale_to_fit=args.scale_to_fit)
     history = prepared.history(args.rate_hz)
@@ -200,6 +201,7 @@ def _add_drive_prepare(drives, command) -> None:
     prepare.add_argument("--scale-to-fit", action="store_true",
                          help="scale a drive beyond the rig's limits down to fit (reported) instead of refusing it")
     prepare.add_argument("--json", metavar="PATH", help="write the limit check as JSON")
+    _add_unit_options(prepare)
     prepare.set_defaults(func=_drive_prepare)
 
 

@@ -50,9 +50,9 @@ from roadsim.envs import replication as responses
 from roadsim.envs import road_evaluation, time_history
 from roadsim.envs.drive import TAPER_S
 from roadsim.envs.episode import iso8608_profile, parse_road
-from roadsim.envs.road_profile import MPH, WHEELS
+from roadsim.envs.road_profile import MPH, UNITS, WHEELS
 from roadsim.experiments.protocol import Result, columns, option
-from roadsim.experiments.road import SYNTHESIZED_SECONDS
+from roadsim.experiments.road import SYNTHESIZED_SECONDS, profile_in_units
 from roadsim.metrics import iso2631
 from roadsim.metrics.replication import channel_metrics, gate
 from roadsim.setups import CONTROLLER_NAMES, CONTROLLERS
@@ -98,6 +98,8 @@ class Settings:
     drive_out: str | None = option(None, "write the last drive here (.rsp/.drv/.tim: RPC III, .csv)", output=True,
                                    metavar="FILE")
     time_road_run: bool = option(False, "also time one plain road run (on-road targets)")
+    elevation_unit: str = option("m", "unit of an onroad:PATH profile's elevations", choices=tuple(UNITS))
+    distance_unit: str = option("m", "unit of an onroad:PATH profile's distances", choices=tuple(UNITS))
 
     def __post_init__(self):
         positive = {"speed_mph": self.speed_mph, "target_seconds": self.target_seconds,
@@ -145,7 +147,7 @@ class Settings:
                 raise ValueError(f"target = {self.target!r}; allowed: onroad:iso8608:<one class A-H>:<seed >= 0>")
             seconds = SYNTHESIZED_SECONDS if self.target_seconds is None else self.target_seconds
             return "road", (classes[0], int(parts[2]), TRANSIT_BUS.wheelbase + self.speed_mph * MPH * seconds + 5.0)
-        return "road", road
+        return "road", profile_in_units(road, self.elevation_unit, self.distance_unit)
 
 
 def _iso(sprung, rate_hz: float) -> dict:

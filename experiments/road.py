@@ -38,7 +38,7 @@ from roadsim.envs.cameras import CAMERAS
 from roadsim.envs.drive import DEFAULT_HIGHPASS_WAVELENGTH_M
 from roadsim.envs.episode import iso8608_profile, parse_road
 from roadsim.envs.road_evaluation import ACCELS, RoadEvaluation, evaluate
-from roadsim.envs.road_profile import MPH, WHEELS, RoadProfile
+from roadsim.envs.road_profile import MPH, UNITS, WHEELS, RoadProfile, load
 from roadsim.experiments import road_video
 from roadsim.experiments.protocol import Result, option
 from roadsim.hydraulics.uncertainty import PARAMETERS
@@ -92,6 +92,8 @@ class Settings:
                                           "drive preparation: the longest road wavelength kept [m] (envs.drive)")
     scale_to_fit: bool = option(False, "scale a drive beyond the rig's limits down to fit (reported) instead of "
                                        "refusing it")
+    elevation_unit: str = option("m", "unit of a profile file's elevations", choices=tuple(UNITS))
+    distance_unit: str = option("m", "unit of a profile file's distances", choices=tuple(UNITS))
     road_seed: int = option(0, "seed of a synthesized ISO 8608 road")
     road_seconds: float | None = option(
         None, f"only the road's first seconds [s] (default: all of a profile, {SYNTHESIZED_SECONDS:g} s of a synthesized road)")
@@ -123,11 +125,20 @@ class Settings:
         for ``road_seconds`` at ``speed_mph`` under the bus)."""
         classes = parse_road(self.road)
         if isinstance(classes, str):
-            return classes
+            return profile_in_units(classes, self.elevation_unit, self.distance_unit)
         if len(classes) != 1:
             raise ValueError(f"road = {self.road!r}; allowed: one ISO 8608 class, 'iso8608:A' ... 'iso8608:H'")
         seconds = SYNTHESIZED_SECONDS if self.road_seconds is None else self.road_seconds
         return iso8608_profile(classes[0], self.road_seed, TRANSIT_BUS.wheelbase + self.speed_mph * MPH * seconds + 5.0)
+
+
+def profile_in_units(road: str, elevation_unit: str, distance_unit: str) -> str | RoadProfile:
+    """A profile name or file as ``evaluate`` takes it: the name itself where the file is in
+    metres (so the bundled road keeps the thesis's columns), else the file read in its
+    units (``road_profile.load``)."""
+    if elevation_unit == distance_unit == "m":
+        return road
+    return load(road, elevation_unit=elevation_unit, distance_unit=distance_unit)
 
 
 def record(evaluation: RoadEvaluation) -> dict:

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 from roadsim.envs.drive import DEFAULT_HIGHPASS_WAVELENGTH_M
 from roadsim.envs.road_evaluation import ACCELS, evaluate
-from roadsim.envs.road_profile import WHEELS
+from roadsim.envs.road_profile import UNITS, WHEELS
 from roadsim.experiments import road
 from roadsim.experiments.protocol import Result, option
 
@@ -35,6 +35,8 @@ class Settings:
                                           "drive preparation: the longest road wavelength kept [m] (envs.drive)")
     scale_to_fit: bool = option(False, "scale a drive beyond the rig's limits down to fit (reported) instead of "
                                        "refusing it")
+    elevation_unit: str = option("m", "unit of a profile file's elevations", choices=tuple(UNITS))
+    distance_unit: str = option("m", "unit of a profile file's distances", choices=tuple(UNITS))
 
 
 def _key(kind: str, speed: float) -> str:
@@ -56,9 +58,10 @@ def reductions(base: dict, other: dict) -> dict:
 
 def run(settings: Settings = Settings(), progress: bool = True) -> Result:
     runs, evaluations = {}, []
+    profile = road.profile_in_units(settings.road, settings.elevation_unit, settings.distance_unit)
     for speed in settings.speeds:
         for kind in CONTROLLERS:
-            evaluation = evaluate(kind, speed, road=settings.road, progress=progress,
+            evaluation = evaluate(kind, speed, road=profile, progress=progress,
                                   highpass_wavelength_m=settings.highpass_wavelength_m,
                                   scale_to_fit=settings.scale_to_fit)
             evaluations.append(evaluation)

@@ -246,3 +246,20 @@ def test_wheel_inputs_delay_and_derivatives():
 def test_profile_validation():
     with pytest.raises(ValueError, match="finite"):
         RoadProfile(np.arange(4.0), np.array([0, np.nan, 0, 0]), np.zeros(4))
+
+
+def test_the_road_experiment_reads_a_profile_file_in_its_units(tmp_path):
+    """The shared profile written in mm is refused in m (naming the unit) and read with
+    --elevation-unit mm to the same elevations as the file in m."""
+    if not SHARED_PROFILE.is_file():
+        pytest.skip(f"{SHARED_PROFILE} (shared/ beside the checkout) is not here")
+    from roadsim.experiments import road
+
+    metres = load(SHARED_PROFILE)
+    in_mm = tmp_path / "profile_mm.txt"
+    np.savetxt(in_mm, np.column_stack([metres.x, 1e3 * metres.left]), fmt="%.6f")
+    with pytest.raises(ValueError, match="elevation-unit mm"):
+        load(in_mm)
+    profile = road.Settings(controller="nlc", road=str(in_mm), elevation_unit="mm").road_profile()
+    np.testing.assert_allclose(profile.left, metres.left, rtol=0, atol=1e-9)
+    assert road.Settings(controller="nlc").road_profile() == "default"  # the bundled road keeps its name
