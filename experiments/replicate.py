@@ -50,9 +50,9 @@ from roadsim.envs import replication as responses
 from roadsim.envs import road_evaluation, time_history
 from roadsim.envs.drive import TAPER_S
 from roadsim.envs.episode import iso8608_profile, parse_road
-from roadsim.envs.road_profile import MPH, UNITS, WHEELS
+from roadsim.envs.road_profile import MPH, WHEELS
 from roadsim.experiments.protocol import Result, columns, option
-from roadsim.experiments.road import SYNTHESIZED_SECONDS, profile_in_units
+from roadsim.experiments.road import SYNTHESIZED_SECONDS, profile_in_units, unit_option
 from roadsim.metrics import iso2631
 from roadsim.metrics.replication import channel_metrics, gate
 from roadsim.setups import CONTROLLER_NAMES, CONTROLLERS
@@ -98,8 +98,8 @@ class Settings:
     drive_out: str | None = option(None, "write the last drive here (.rsp/.drv/.tim: RPC III, .csv)", output=True,
                                    metavar="FILE")
     time_road_run: bool = option(False, "also time one plain road run (on-road targets)")
-    elevation_unit: str = option("m", "unit of an onroad:PATH profile's elevations", choices=tuple(UNITS))
-    distance_unit: str = option("m", "unit of an onroad:PATH profile's distances", choices=tuple(UNITS))
+    elevation_unit: str = unit_option("elevations (onroad:PATH)")
+    distance_unit: str = unit_option("distances (onroad:PATH)")
 
     def __post_init__(self):
         positive = {"speed_mph": self.speed_mph, "target_seconds": self.target_seconds,

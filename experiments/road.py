@@ -70,6 +70,21 @@ SYNTHESIZED_SECONDS = 60.0
 """Default length of a synthesized road [s at the speed]."""
 
 
+def highpass_option():
+    """The drive preparation's high-pass wavelength, an option of every road run."""
+    return option(DEFAULT_HIGHPASS_WAVELENGTH_M, "drive preparation: the longest road wavelength kept [m] (envs.drive)")
+
+
+def scale_option():
+    """Scale a drive beyond the rig's limits instead of refusing it, an option of every road run."""
+    return option(False, "scale a drive beyond the rig's limits down to fit (reported) instead of refusing it")
+
+
+def unit_option(what: str):
+    """The unit of a profile file's ``what`` (``road_profile.UNITS``)."""
+    return option("m", f"unit of a profile file's {what}", choices=tuple(UNITS))
+
+
 @dataclass(frozen=True)
 class Settings:
     """Options of ``roadsim experiment road``."""
@@ -88,12 +103,10 @@ class Settings:
                                   "the free camera", choices=CAMERAS)
     exaggerate: float = option(1.0, "the video's displayed motion times this factor about the rest pose "
                                     "(stated on the frames); the metrics are unchanged")
-    highpass_wavelength_m: float = option(DEFAULT_HIGHPASS_WAVELENGTH_M,
-                                          "drive preparation: the longest road wavelength kept [m] (envs.drive)")
-    scale_to_fit: bool = option(False, "scale a drive beyond the rig's limits down to fit (reported) instead of "
-                                       "refusing it")
-    elevation_unit: str = option("m", "unit of a profile file's elevations", choices=tuple(UNITS))
-    distance_unit: str = option("m", "unit of a profile file's distances", choices=tuple(UNITS))
+    highpass_wavelength_m: float = highpass_option()
+    scale_to_fit: bool = scale_option()
+    elevation_unit: str = unit_option("elevations")
+    distance_unit: str = unit_option("distances")
     road_seed: int = option(0, "seed of a synthesized ISO 8608 road")
     road_seconds: float | None = option(
         None, f"only the road's first seconds [s] (default: all of a profile, {SYNTHESIZED_SECONDS:g} s of a synthesized road)")

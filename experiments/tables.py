@@ -12,10 +12,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from roadsim.envs.drive import DEFAULT_HIGHPASS_WAVELENGTH_M
 from roadsim.envs.road_evaluation import ACCELS, evaluate
-from roadsim.envs.road_profile import UNITS, WHEELS
+from roadsim.envs.road_profile import WHEELS
 from roadsim.experiments import road
+from roadsim.experiments.road import highpass_option, scale_option, unit_option
 from roadsim.experiments.protocol import Result, option
 
 REPORTS_FAULTS = True
@@ -31,12 +31,10 @@ class Settings:
 
     speeds: tuple[float, ...] = option((35.0, 55.0), "vehicle speeds [mph]")
     road: str = option("default", "'default' (the bundled 500 m IRI-170 road) or a profile file")
-    highpass_wavelength_m: float = option(DEFAULT_HIGHPASS_WAVELENGTH_M,
-                                          "drive preparation: the longest road wavelength kept [m] (envs.drive)")
-    scale_to_fit: bool = option(False, "scale a drive beyond the rig's limits down to fit (reported) instead of "
-                                       "refusing it")
-    elevation_unit: str = option("m", "unit of a profile file's elevations", choices=tuple(UNITS))
-    distance_unit: str = option("m", "unit of a profile file's distances", choices=tuple(UNITS))
+    highpass_wavelength_m: float = highpass_option()
+    scale_to_fit: bool = scale_option()
+    elevation_unit: str = unit_option("elevations")
+    distance_unit: str = unit_option("distances")
 
 
 def _key(kind: str, speed: float) -> str:
