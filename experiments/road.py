@@ -29,6 +29,7 @@ only.
 from __future__ import annotations
 
 import math
+import re
 import pathlib
 from dataclasses import dataclass
 
@@ -245,7 +246,9 @@ def plot_run(evaluation: RoadEvaluation, plot_dir) -> None:
     t, x, ref = evaluation.t, evaluation.x, evaluation.reference
     controller, speed = evaluation["controller"], evaluation["speed_mph"]
     label = CONTROLLER_NAMES.get(controller, controller)
-    name = f"road_{controller}_{speed:g}mph"
+    # a road other than the bundled one is named in the files, so runs on two roads can share a folder
+    road_name = "" if evaluation["bundled_road"] else "_" + re.sub(r"[^\w.-]+", "_", pathlib.Path(str(evaluation["road"])).stem)
+    name = f"road{road_name}_{controller}_{speed:g}mph"
     plotting.posts_whole_and_zoom(
         plot_dir / f"{name}_tracking.png", t, evaluation.zoom,
         [(1e3 * x, dict(lw=1.2, color="C0", label=f"plate, {label}")),
