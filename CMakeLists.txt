@@ -34,6 +34,7 @@ add_library(roadsim_hydraulics SHARED
   hydraulics/plugin/inner_controller.cc
   hydraulics/plugin/servovalve.cc
   hydraulics/plugin/line_modes.cc
+  hydraulics/plugin/modal_form.cc
   hydraulics/plugin/suspension.cc)
 target_include_directories(roadsim_hydraulics PRIVATE "${MUJOCO_DIR}/include")
 target_link_libraries(roadsim_hydraulics PRIVATE "${MUJOCO_LIBRARY}")

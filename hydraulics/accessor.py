@@ -24,7 +24,8 @@ FAULTS = {bit: name for name, (bit, _) in schema.FAULTS.items()}
 
 LINE_STATE = {name: slot.offset for name, slot in schema.LINE_STATE.items()}
 """Plugin-state offsets of the line quantities (with lines = close_coupled or full); the
-supply side's modal states start at ``LINE_MODES_OFFSET``, the return side's follow."""
+supply side's modal states start at ``LINE_MODES_OFFSET``, the return side's follow, in the
+coordinates z of ``supply_lines.LineSideModel.modal_basis`` (x = T z)."""
 LINE_MODES_OFFSET = schema.LINE_MODES_OFFSET
 
 _S = {name: slot.offset for name, slot in schema.ACTUATOR_STATE.items()}

@@ -132,6 +132,20 @@ class LineSideModel:
             sections.append((self.side.section_2, p_h, float(s2.c[0] @ x[n1:n1 + n2])))
         return sum(sec.capacitance * (0.5 * (pu + pd) - p_src) for sec, pu, pd in sections)
 
+    def modal_basis(self) -> np.ndarray:
+        """T with x = T z, z the plugin's modal line states (``hydraulics/plugin/modal_form.h``):
+        for each complex pole pair by rising Im lambda the columns (Re v, Im v), then each real
+        pole's v by rising lambda; every eigenvector v scaled to 1 at its largest entry."""
+        lam, vectors = np.linalg.eig(self.system.a)
+        tol = 1e-9 * np.abs(lam)
+        pairs = [i for i in np.argsort(lam.imag) if lam[i].imag > tol[i]]
+        reals = [i for i in np.argsort(lam.real) if abs(lam[i].imag) <= tol[i]]
+        columns = []
+        for i in pairs + reals:
+            v = vectors[:, i] / vectors[np.argmax(np.abs(vectors[:, i])), i]
+            columns += [v.real, v.imag] if i in pairs else [v.real]
+        return np.column_stack(columns)
+
     def rest_state(self) -> np.ndarray:
         """Modal states at rest with no flow: every pressure equals the source pressure."""
         p = self.side.source_pressure

@@ -95,12 +95,16 @@ def _lines_rig(layout):
     return SingleActuatorRig(params=TEST_ACTUATOR.replace(lines=lines, friction=smooth))
 
 
-@pytest.mark.parametrize("layout", ["full", "close_coupled"])
-def test_plugin_lines_match_reference(layout):
+# 20 modes (the plugin's modal basis of an 82-state side) over 25 ms: the reference is slow
+@pytest.mark.parametrize("layout,modes,seconds", [("full", 6, 0.1), ("close_coupled", 6, 0.1),
+                                                  ("full", 20, 0.025)])
+def test_plugin_lines_match_reference(layout, modes, seconds):
     x0 = -0.05
-    rig = _lines_rig(layout).balanced(x0)
+    rig = _lines_rig(layout)
+    rig = dataclasses.replace(rig, params=rig.params.replace(
+        lines=dataclasses.replace(rig.params.lines, modes=modes))).balanced(x0)
     current = lambda t: 0.05 if t >= 0.01 - 1e-12 else 0.0  # noqa: E731
-    plugin = rig.simulate(current, 0.1, x_p0=x0)
+    plugin = rig.simulate(current, seconds, x_p0=x0)
     ref = reference.simulate(rig, current, plugin.t[-1], plugin.t, y0=reference.initial_state(rig, x0),
                              breakpoints=[0.01], rtol=1e-7)
     for name in ("p_s", "p_r", "p_b", "p_t", "x_p"):
@@ -148,8 +152,9 @@ def volume_balance():
     gas0 = [side.accumulator.charged_gas_volume(side.source_pressure) for side in (p.lines.supply, p.lines.return_)]
     accumulators = (gas0[0] - act.line_state(data, "supply_gas_volume")[0]
                     + gas0[1] - act.line_state(data, "return_gas_volume")[0])
-    x = data.plugin_state[model.plugin_stateadr[0] + LINE_MODES_OFFSET:]
-    xs, xr = x[:sides[0].system.a.shape[0]], x[sides[0].system.a.shape[0]:]
+    z = data.plugin_state[model.plugin_stateadr[0] + LINE_MODES_OFFSET:]
+    ns = sides[0].system.a.shape[0]
+    xs, xr = sides[0].modal_basis() @ z[:ns], sides[1].modal_basis() @ z[ns:]
     lines = (sides[0].stored_volume(xs, [p.lines.supply.source_pressure])
              + sides[1].stored_volume(xr, [p.lines.return_.source_pressure]))
     chambers = (v_b1 - v_b0) + (v_t1 - v_t0) + compression

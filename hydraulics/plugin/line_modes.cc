@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "linear_algebra.h"
+#include "modal_form.h"
 
 namespace roadsim::hydraulics {
 namespace {
@@ -244,30 +245,7 @@ void Discretise(const SideSystem& s, double h, std::vector<double>* phi,
     for (int j = 0; j < n; ++j) aug[i * m + j] = s.a[i * n + j] * h;
     for (int j = 0; j < 3; ++j) aug[i * m + n + j] = s.b[i * 3 + j] * h;
   }
-  std::vector<double> balance(m, 1.0);
-  for (int sweep = 0; sweep < 50; ++sweep) {  // Parlett-Reinsch balancing, powers of 2
-    bool done = true;
-    for (int i = 0; i < m; ++i) {
-      double c = 0, r = 0;
-      for (int j = 0; j < m; ++j) {
-        if (j == i) continue;
-        c += std::fabs(aug[j * m + i]);
-        r += std::fabs(aug[i * m + j]);
-      }
-      if (c == 0 || r == 0) continue;
-      double f = 1;
-      const double total = c + r;
-      while (c < r / 2) { c *= 2; r /= 2; f *= 2; }
-      while (c >= r * 2) { c /= 2; r *= 2; f /= 2; }
-      if (c + r < 0.95 * total) {
-        done = false;
-        balance[i] *= f;
-        for (int j = 0; j < m; ++j) aug[i * m + j] /= f;
-        for (int j = 0; j < m; ++j) aug[j * m + i] *= f;
-      }
-    }
-    if (done) break;
-  }
+  const std::vector<double> balance = Balance(&aug, m);  // Parlett-Reinsch, powers of 2
   double norm = 0;
   for (int i = 0; i < m; ++i) {
     double row = 0;

@@ -6,37 +6,67 @@
 #include <mujoco/mujoco.h>
 
 #include "line_modes.h"
+#include "modal_form.h"
 #include "pressure_step.h"
 #include "servo_actuator_schema.h"
 #include "state_view.h"
 
 namespace roadsim::hydraulics {
 
-LinePlant DiscretiseLines(const SideSystem& sys, double h) {
-  LinePlant p;
-  p.sys = sys;
-  const int n = sys.n;
-  std::vector<double> phi_half;
-  Discretise(sys, 0.5 * h, &phi_half, &p.gam_half);
-  Discretise(sys, h, &p.phi_full, &p.gam_full);  // = phi_half^2, the two half steps' free response
-  p.phigam_half.assign(n * 3, 0.0);
-  p.c_phi_half.assign(n, 0.0);
-  for (int i = 0; i < n; ++i) {
-    for (int k = 0; k < n; ++k) {
-      for (int j = 0; j < 3; ++j) p.phigam_half[i * 3 + j] += phi_half[i * n + k] * p.gam_half[k * 3 + j];
-      p.c_phi_half[k] += sys.c[i] * phi_half[i * n + k];
+namespace {
+
+// out = x y for row-major x (rows x inner) and y (inner x cols)
+std::vector<double> Product(const std::vector<double>& x, const std::vector<double>& y, int rows,
+                            int inner, int cols) {
+  std::vector<double> out(rows * cols, 0.0);
+  for (int i = 0; i < rows; ++i) {
+    for (int k = 0; k < inner; ++k) {
+      for (int j = 0; j < cols; ++j) out[i * cols + j] += x[i * inner + k] * y[k * cols + j];
     }
   }
+  return out;
+}
+
+}  // namespace
+
+LinePlant DiscretiseLines(const SideSystem& sys, const ModalBasis& basis, double h) {
+  LinePlant p;
+  p.sys = sys;
+  p.basis = basis;
+  const int n = sys.n;
+  std::vector<double> phi_half, gam_half, phi_full, gam_full;
+  Discretise(sys, 0.5 * h, &phi_half, &gam_half);
+  Discretise(sys, h, &phi_full, &gam_full);  // = phi_half^2, the two half steps' free response
+  const std::vector<double> phigam_half = Product(phi_half, gam_half, n, n, 3);
+  const std::vector<double> c_phi_half = Product(sys.c, phi_half, 1, n, n);  // the valve row
   for (int j = 0; j < 3; ++j) {
     p.cg_full[j] = sys.d[j];
     p.cg_half[j] = sys.d[j];
     p.cpg_half[j] = 0;
     for (int i = 0; i < n; ++i) {
-      p.cg_full[j] += sys.c[i] * p.gam_full[i * 3 + j];
-      p.cg_half[j] += sys.c[i] * p.gam_half[i * 3 + j];
-      p.cpg_half[j] += sys.c[i] * p.phigam_half[i * 3 + j];
+      p.cg_full[j] += sys.c[i] * gam_full[i * 3 + j];
+      p.cg_half[j] += sys.c[i] * gam_half[i * 3 + j];
+      p.cpg_half[j] += sys.c[i] * phigam_half[i * 3 + j];
     }
   }
+  // to modal coordinates: T^-1 phi T is block diagonal (modal_form.h), its blocks kept
+  const std::vector<double> phi_modal = Product(basis.t_inv, Product(phi_full, basis.t, n, n, n), n, n, n);
+  p.phi_pairs.resize(4 * basis.pairs);
+  for (int b = 0; b < basis.pairs; ++b) {
+    for (int r = 0; r < 2; ++r) {
+      for (int q = 0; q < 2; ++q) p.phi_pairs[4 * b + 2 * r + q] = phi_modal[(2 * b + r) * n + 2 * b + q];
+    }
+  }
+  p.phi_reals.resize(basis.reals);
+  for (int r = 0; r < basis.reals; ++r) {
+    const int i = 2 * basis.pairs + r;
+    p.phi_reals[r] = phi_modal[i * n + i];
+  }
+  p.c = Product(sys.c, basis.t, 3, n, n);
+  p.c_phi_half = Product(c_phi_half, basis.t, 1, n, n);
+  p.gam_half = Product(basis.t_inv, gam_half, n, n, 3);
+  p.gam_full = Product(basis.t_inv, gam_full, n, n, 3);
+  p.phigam_half = Product(basis.t_inv, phigam_half, n, n, 3);
   return p;
 }
 
@@ -62,18 +92,26 @@ bool StepWithLines(const ImplicitPressureStep& step, const LineSide* const sides
     // gas pressure (Eq 3.33) at the gas volume predicted for the substep's midpoint from
     // the flow into the accumulator now, so the gas coupling is second order too
     double q_acc = 0;
-    for (int i = 0; i < n; ++i) q_acc += p.sys.c[2 * n + i] * x[k][i];
+    for (int i = 0; i < n; ++i) q_acc += p.c[2 * n + i] * x[k][i];
     const double v_charged = acc.capacity * acc.precharge / p_src[k];
     p_gas[k] = p_src[k] * std::pow(v_charged / (lines.gas_volume(k) - 0.5 * h * q_acc), acc.polytropic);
+    // the free response: a 2x2 rotation-decay per pole pair, a decay per real pole
+    const double* z = x[k];
+    for (int b = 0; b < p.basis.pairs; ++b) {
+      const double* e = &p.phi_pairs[4 * b];
+      y2[k][2 * b] = e[0] * z[2 * b] + e[1] * z[2 * b + 1];
+      y2[k][2 * b + 1] = e[2] * z[2 * b] + e[3] * z[2 * b + 1];
+    }
+    for (int r = 0; r < p.basis.reals; ++r) {
+      const int i = 2 * p.basis.pairs + r;
+      y2[k][i] = p.phi_reals[r] * z[i];
+    }
     double c_y1 = 0;
     c_y2[k] = 0;
     for (int i = 0; i < n; ++i) {
-      double v = 0;
-      for (int j = 0; j < n; ++j) v += p.phi_full[i * n + j] * x[k][j];
-      y2[k][i] = v;
-      c_y1 += p.c_phi_half[i] * x[k][i];
+      c_y1 += p.c_phi_half[i] * z[i];
+      c_y2[k] += p.c[i] * y2[k][i];
     }
-    for (int i = 0; i < n; ++i) c_y2[k] += p.sys.c[i] * y2[k][i];
     a_full[k] = c_y2[k] + p.cg_full[0] * p_src[k] + p.cg_full[1] * p_gas[k];
     a_h1[k] = c_y1 + p.cg_half[0] * p_src[k] + p.cg_half[1] * p_gas[k];
     b_full[k] = p.cg_full[2];
@@ -107,8 +145,8 @@ bool StepWithLines(const ImplicitPressureStep& step, const LineSide* const sides
     const int n = p.sys.n;
     double src0 = 0, acc0 = 0, src1 = 0, acc1 = 0;
     for (int i = 0; i < n; ++i) {
-      src0 += p.sys.c[n + i] * x[k][i];
-      acc0 += p.sys.c[2 * n + i] * x[k][i];
+      src0 += p.c[n + i] * x[k][i];
+      acc0 += p.c[2 * n + i] * x[k][i];
     }
     for (int i = 0; i < n; ++i) {
       const double* gf = &p.gam_full[i * 3];
@@ -118,8 +156,8 @@ bool StepWithLines(const ImplicitPressureStep& step, const LineSide* const sides
       const double xh = y2[k][i] + pg[0] * p_src[k] + pg[1] * p_gas[k] + pg[2] * q1[k] +
                         gh[0] * p_src[k] + gh[1] * p_gas[k] + gh[2] * q2[k];
       x[k][i] = 2 * xh - xf;
-      src1 += p.sys.c[n + i] * x[k][i];
-      acc1 += p.sys.c[2 * n + i] * x[k][i];
+      src1 += p.c[n + i] * x[k][i];
+      acc1 += p.c[2 * n + i] * x[k][i];
     }
     lines.gas_volume(k) -= 0.5 * h * (acc0 + acc1);  // V_gas' = -q_acc
     const double delivered = 0.5 * h * (src0 + src1);
@@ -140,8 +178,13 @@ void ResetLines(const LineSide* const sides[2], const LinePlant* const plants[2]
     const double u[3] = {p, p, 0.0};
     std::vector<double> rest;
     RestState(plants[k]->sys, u, &rest);
-    for (int i = 0; i < plants[k]->sys.n; ++i) x[i] = rest[i];
-    x += plants[k]->sys.n;
+    const int n = plants[k]->sys.n;
+    const std::vector<double>& t_inv = plants[k]->basis.t_inv;
+    for (int i = 0; i < n; ++i) {  // z = T^-1 x
+      x[i] = 0;
+      for (int j = 0; j < n; ++j) x[i] += t_inv[i * n + j] * rest[j];
+    }
+    x += n;
   }
 }
 

@@ -12,22 +12,28 @@
 #include <mujoco/mujoco.h>
 
 #include "line_modes.h"
+#include "modal_form.h"
 #include "pressure_step.h"
 #include "state_view.h"
 
 namespace roadsim::hydraulics {
 
-// One side's line system, discretised for the substep h (phi over h/2 twice gives h). The
-// step needs the free response at h in full (phi_full x, one n*n product) but at h/2 only
-// its valve pressure, c phi_half x: the row c_phi_half is kept, not a second product.
+// One side's line system, discretised for the substep h (phi over h/2 twice gives h), in the
+// modal coordinates z of modal_form.h (x = T z; the plugin state holds z): the free
+// response at h is one 2x2 block of T^-1 phi(h) T per pole pair and a factor per real pole,
+// so the step is linear in the number of modes. At h/2 only its valve pressure,
+// c phi_half x, is needed: the row c_phi_half is kept, not a second product.
 struct LinePlant {
   SideSystem sys;
-  std::vector<double> phi_full, gam_half, gam_full, phigam_half;  // n*n, n*3, n*3, n*3
-  std::vector<double> c_phi_half;  // n: the valve-pressure row of c times phi_half
+  ModalBasis basis;
+  std::vector<double> phi_pairs, phi_reals;  // pairs*4 (row-major 2x2 blocks), reals
+  std::vector<double> c;  // 3*n: c T, the outputs (p_valve, q_src, q_acc) of z
+  std::vector<double> gam_half, gam_full, phigam_half;  // n*3: T^-1 times each
+  std::vector<double> c_phi_half;  // n: the valve-pressure row of c phi_half T
   double cg_full[3], cg_half[3], cpg_half[3];  // valve-pressure row times gam (+ d)
 };
 
-LinePlant DiscretiseLines(const SideSystem& sys, double h);
+LinePlant DiscretiseLines(const SideSystem& sys, const ModalBasis& basis, double h);
 
 // The three implicit solves of one substep (h, and h/2 twice) with the lines, for the
 // piston at the substep's midpoint (x_mid, v_mid) and end (x_end, v_end) and the spool at

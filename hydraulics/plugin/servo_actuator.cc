@@ -273,9 +273,15 @@ std::unique_ptr<ServoActuator> ServoActuator::Create(const mjModel* m, int insta
                   plant->loop_state_, schema::kLineModesOffset + supply.n + ret.n);
       return nullptr;
     }
+    ModalBasis supply_basis, return_basis;
+    if (!ModalForm(supply.a, supply.n, &supply_basis, &err) ||
+        !ModalForm(ret.a, ret.n, &return_basis, &err)) {
+      mju_warning("%s: %s", kServoActuatorPlugin, err.c_str());
+      return nullptr;
+    }
     const double h = m->opt.timestep / plant->config_.substeps;
-    plant->supply_ = DiscretiseLines(supply, h);
-    plant->return_ = DiscretiseLines(ret, h);
+    plant->supply_ = DiscretiseLines(supply, supply_basis, h);
+    plant->return_ = DiscretiseLines(ret, return_basis, h);
   }
   return plant;
 }
@@ -510,8 +516,8 @@ void ServoActuator::AdvanceStates(const mjModel* m, mjtNum* s, double x_ss, doub
   const bool lines = config_.lines.layout != LineLayout::kNone;
   LinePlant supply_retimed, return_retimed;
   if (lines && retimed) {
-    supply_retimed = DiscretiseLines(supply_.sys, h);
-    return_retimed = DiscretiseLines(return_.sys, h);
+    supply_retimed = DiscretiseLines(supply_.sys, supply_.basis, h);  // the state's basis kept
+    return_retimed = DiscretiseLines(return_.sys, return_.basis, h);
   }
   const LinePlant* plants[2] = {retimed ? &supply_retimed : &supply_,
                                 retimed ? &return_retimed : &return_};
