@@ -12,6 +12,7 @@ place that knows the plugin's state and sensor layout (hydraulics/plugin/servo_a
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import mujoco
 import numpy as np
@@ -76,6 +77,11 @@ class RigLayout:
     def n_posts(self) -> int:
         return len(self.qpos)
 
+    @cached_property
+    def chambers(self) -> np.ndarray:
+        """Plugin-state addresses of (p_b, p_t) per post, (n_posts, 2), made once."""
+        return np.stack([self.state + _P_BOTTOM, self.state + _P_TOP], axis=-1)
+
 
 def mjdata_array(data: mujoco.MjData, name: str) -> np.ndarray:
     """The field ``name`` of one MjData as a live (1, size) view."""
@@ -106,13 +112,12 @@ class RigPhysics:
 
     def chamber_pressures(self) -> np.ndarray:
         """(p_b, p_t) [Pa], (nsim, n_posts, 2)."""
-        s, adr = self.arrays("plugin_state"), self.layout.state
-        return np.stack([s[:, adr + _P_BOTTOM], s[:, adr + _P_TOP]], axis=-1)
+        return self.arrays("plugin_state")[:, self.layout.chambers]
 
     def load_pressures(self) -> np.ndarray:
         """p_L = p_b - p_t [Pa], Eq 4.18."""
-        s, adr = self.arrays("plugin_state"), self.layout.state
-        return s[:, adr + _P_BOTTOM] - s[:, adr + _P_TOP]
+        s, chambers = self.arrays("plugin_state"), self.layout.chambers
+        return s[:, chambers[:, 0]] - s[:, chambers[:, 1]]
 
     def rest_currents(self) -> np.ndarray:
         """The valve currents [A] that hold each spool where the plugin's reset put it
@@ -125,8 +130,8 @@ class RigPhysics:
 
     def state_is_finite(self) -> np.ndarray:
         """Whether qpos, qvel and the plugin state of each simulation are finite, (nsim,)."""
-        return np.all([np.isfinite(self.arrays(name)).all(axis=1) for name in ("qpos", "qvel", "plugin_state")],
-                      axis=0)
+        return (np.isfinite(self.arrays("qpos")).all(axis=1) & np.isfinite(self.arrays("qvel")).all(axis=1)
+                & np.isfinite(self.arrays("plugin_state")).all(axis=1))
 
     def load_forces(self) -> np.ndarray:
         """Force of the load on each plate [N]: the tire's (sensor, as of the last forward
@@ -148,14 +153,14 @@ class RigPhysics:
 
     def set_residuals(self, currents, rows) -> None:
         """Residual valve currents [A] (ctrl of the posts) of simulations ``rows``, (rows, n_posts)."""
-        self.arrays("ctrl")[np.ix_(rows, self.layout.ctrl)] = currents
+        self.arrays("ctrl")[np.asarray(rows)[:, None], self.layout.ctrl] = currents
 
     def set_references(self, t_ref, reference, rows) -> None:
         """Each post's reference block: t_ref [s], (rows,), and x_d with its first three
         derivatives at t_ref, (rows, 4, n_posts); the plugin continues it as a cubic."""
         rows = np.asarray(rows)
         n = self.layout.n_posts
-        block = np.concatenate([np.broadcast_to(np.asarray(t_ref)[:, None, None], (rows.size, 1, n)),
-                                reference], axis=1)  # (rows, 5, n)
-        u = self.arrays("userdata")
-        u[rows, :REFERENCE_SIZE * n] = block.transpose(0, 2, 1).reshape(rows.size, -1)
+        block = np.empty((rows.size, n, REFERENCE_SIZE))  # per post: t_ref, then x_d and derivatives
+        block[:, :, 0] = np.asarray(t_ref)[:, None]
+        block[:, :, 1:] = np.asarray(reference).transpose(0, 2, 1)
+        self.arrays("userdata")[rows, :REFERENCE_SIZE * n] = block.reshape(rows.size, -1)

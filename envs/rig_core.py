@@ -49,7 +49,8 @@ class RigCore:
         self.task.start_episodes(self.physics, rows)
         self.backend.forward(rows)
 
-    def observe(self, rows) -> np.ndarray:
+    def observe(self, rows=None) -> np.ndarray:
+        """Observations of ``rows`` (None: every simulation)."""
         return self.task.observation(self.physics, rows)
 
     def step(self, actions):
@@ -58,7 +59,7 @@ class RigCore:
         self.task.before_step(actions, self.physics)
         self.backend.step(self.config.substeps)
         self.task.after_step(self.physics)
-        return (self.observe(np.arange(self.n)), self.task.reward_terms(), self.task.terminated(),
+        return (self.observe(), self.task.reward_terms(), self.task.terminated(),
                 self.task.truncated())
 
     def __getstate__(self) -> dict:

@@ -73,11 +73,16 @@ class TrackingTask:
         self._references = np.zeros((nsim, 1, 4, n))  # the episodes' references, padded (reference)
         self.rngs: list = [None] * nsim
         self.episodes: list = [None] * nsim
+        self.road_names = np.full(nsim, "", dtype=object)  # each episode's road and speed [mph]
+        self.speeds_mph = np.zeros(nsim)
         self.k = np.zeros(nsim, dtype=int)  # agent steps into the episode
         self.sq_error = np.zeros((nsim, n))  # sum of squared tracking errors [m^2]
         self.last_error = np.zeros((nsim, n))  # x_p - x_d after the last step [m]
         self.last_action = np.zeros((nsim, n))
         self.reasons: list = [None] * nsim  # after the last step: a TERMINATIONS entry, or None
+        self._terminated = np.zeros(nsim, dtype=bool)  # reasons[r] is not None
+        # the tracking reward's normalization [m] per post
+        self._tracking_scale = 1e-3 * np.asarray(config.tracking_scale_mm, dtype=float)
 
     # -- what the agent sees and does --------------------------------------------------
 
@@ -142,6 +147,7 @@ class TrackingTask:
             self.episodes[r] = Episode.draw(rng, road, speeds, period=1 / cfg.agent_rate_hz,
                                             wheelbase=cfg.wheelbase, wheels=cfg.wheels, preview=cfg.preview,
                                             episode_length=cfg.episode_length, road_seed=options.get("road_seed"))
+            self.road_names[r], self.speeds_mph[r] = self.episodes[r].road_name, self.episodes[r].speed / MPH
             self._episode_steps[r] = self.episodes[r].steps
             self._periods[r] = self.episodes[r].period
             self._store_reference(r, self.episodes[r].reference)
@@ -164,6 +170,7 @@ class TrackingTask:
         self.last_action[rows] = 0.0
         for r in rows:
             self.reasons[r] = None
+        self._terminated[rows] = False
         self._write_references(physics, rows)
 
     def reference(self, rows, offset=0, count=1) -> np.ndarray:
@@ -204,9 +211,9 @@ class TrackingTask:
         if a.size != self.nsim * n:
             raise ValueError(f"action of shape {a.shape}; allowed: {n} values per simulation")
         a = a.reshape(self.nsim, n)
-        if not np.all(np.isfinite(a)):
-            raise ValueError(f"action {a.tolist()} has non-finite entries; allowed: finite values in [-1, 1]")
-        if np.any(np.abs(a) > 1.0):
+        if not (np.abs(a) <= 1.0).all():  # one test for both: NaN compares False
+            if not np.all(np.isfinite(a)):
+                raise ValueError(f"action {a.tolist()} has non-finite entries; allowed: finite values in [-1, 1]")
             raise ValueError(f"action {a.tolist()} lies outside the action space [-1, 1]")
         self.last_action = a
         physics.set_residuals(a * self.action_scale, np.arange(self.nsim))
@@ -220,26 +227,34 @@ class TrackingTask:
         self.last_error = physics.plate_positions() - reference[:, 0]
         self.sq_error += self.last_error**2
         self.reasons = self._termination_reasons(physics)
-        live = ~(self.terminated() | self.truncated())
+        self._terminated = np.array([r is not None for r in self.reasons])
+        live = ~(self._terminated | self.truncated())
         self._write_references(physics, rows[live], reference[live])
 
-    def observation(self, physics: RigPhysics, rows) -> np.ndarray:
-        """Observations of ``rows``, (rows, observation_size) float32 (computed in float64;
-        the table of ``FourPostEnv``)."""
+    def observation(self, physics: RigPhysics, rows=None) -> np.ndarray:
+        """Observations of ``rows`` (None: all), (rows, observation_size) float32 (computed
+        in float64; the table of ``FourPostEnv``)."""
         cfg = self.config
-        rows = np.asarray(rows, dtype=int)
-        x = physics.plate_positions()[rows]
+        every = rows is None  # then the readings are taken whole, not indexed by rows
+        rows = np.arange(self.nsim) if every else np.asarray(rows, dtype=int)
+        pick = slice(None) if every else rows
+        x = physics.plate_positions()[pick]
         window = self.reference(rows, 0, cfg.preview + 1)  # (rows, 1 + preview, 4, n)
-        err = x - window[:, 0, 0]
-        p_s = self._supply_pressures[rows][:, None]
-        features = np.stack([x / POSITION_SCALE, physics.plate_velocities()[rows] / VELOCITY_SCALE,
-                             physics.load_pressures()[rows] / p_s, err / ERROR_SCALE,
-                             physics.load_forces()[rows] / FORCE_SCALE, window[:, 0, 1] / VELOCITY_SCALE,
-                             physics.valve_currents()[rows] / cfg.nominal.valve.current_max], axis=-1)
-        preview = (window[:, 1:, 0] - x[:, None]) / ERROR_SCALE  # (rows, preview, n)
-        obs = np.concatenate([features, preview.transpose(0, 2, 1)], axis=-1).reshape(rows.size, -1)
-        if self.has_accelerations:
-            obs = np.concatenate([obs, physics.vehicle_accelerations()[rows] / ACCEL_SCALE], axis=1)
+        p_s = self._supply_pressures[pick][:, None]
+        n, per_post = cfg.n_posts, POST_FEATURES + cfg.preview
+        accelerations = len(ACCELERATIONS) if self.has_accelerations else 0
+        obs = np.empty((rows.size, n * per_post + accelerations))  # filled in place, the table's order
+        post = obs[:, :n * per_post].reshape(rows.size, n, per_post)
+        np.divide(x, POSITION_SCALE, out=post[:, :, 0])
+        np.divide(physics.plate_velocities()[pick], VELOCITY_SCALE, out=post[:, :, 1])
+        np.divide(physics.load_pressures()[pick], p_s, out=post[:, :, 2])
+        np.divide(x - window[:, 0, 0], ERROR_SCALE, out=post[:, :, 3])
+        np.divide(physics.load_forces()[pick], FORCE_SCALE, out=post[:, :, 4])
+        np.divide(window[:, 0, 1], VELOCITY_SCALE, out=post[:, :, 5])
+        np.divide(physics.valve_currents()[pick], cfg.nominal.valve.current_max, out=post[:, :, 6])
+        np.divide((window[:, 1:, 0] - x[:, None]).transpose(0, 2, 1), ERROR_SCALE, out=post[:, :, POST_FEATURES:])
+        if accelerations:
+            np.divide(physics.vehicle_accelerations()[pick], ACCEL_SCALE, out=obs[:, n * per_post:])
         if cfg.observation_noise > 0:
             obs = obs + np.stack([self.rngs[r].normal(0.0, cfg.observation_noise, obs.shape[1]) for r in rows])
         return obs.astype(np.float32)
@@ -247,10 +262,10 @@ class TrackingTask:
     def reward_terms(self) -> dict[str, np.ndarray]:
         """``REWARD_TERMS`` of every simulation after the last step, (nsim,) each:
         minus the mean normalized squared tracking error, minus the weighted mean squared action."""
-        cfg = self.config
-        tracking = np.mean((self.last_error / (1e-3 * np.asarray(cfg.tracking_scale_mm, dtype=float))) ** 2, axis=1)
+        n = self.config.n_posts  # the means as np.mean takes them: the sum, then / n
+        tracking = np.add.reduce((self.last_error / self._tracking_scale) ** 2, axis=1) / n
         return {"reward_tracking": -tracking,
-                "reward_effort": -(cfg.effort_weight * np.mean(self.last_action**2, axis=1))}
+                "reward_effort": -(self.config.effort_weight * (np.add.reduce(self.last_action**2, axis=1) / n))}
 
     def reward(self) -> np.ndarray:
         """The reward of every simulation after the last step, (nsim,)."""
@@ -264,21 +279,24 @@ class TrackingTask:
         p = physics.chamber_pressures()
         p_s = self._supply_pressures[:, None, None]
         half = 0.5 * self.config.nominal.stroke * (1 - self.config.stroke_margin)
-        checks = np.stack([~physics.state_is_finite(), np.any(faults & _DIVERGED, axis=1),
-                           np.any(faults & _INTEGRATION, axis=1),
-                           np.any((p < -0.1 * p_s) | (p > 1.5 * p_s), axis=(1, 2)),
-                           np.any(np.abs(physics.plate_positions()) > half, axis=1)])
+        checks = [~physics.state_is_finite(), np.any(faults & _DIVERGED, axis=1),
+                  np.any(faults & _INTEGRATION, axis=1),
+                  np.any((p < -0.1 * p_s) | (p > 1.5 * p_s), axis=(1, 2)),
+                  np.any(np.abs(physics.plate_positions()) > half, axis=1)]
         out = [None] * self.nsim
-        for r in np.flatnonzero(checks.any(axis=0)):
-            out[r] = _CHECKED_REASONS[int(np.argmax(checks[:, r]))]
+        ended = checks[0] | checks[1] | checks[2] | checks[3] | checks[4]
+        if ended.any():
+            checks = np.stack(checks)
+            for r in np.flatnonzero(ended):
+                out[r] = _CHECKED_REASONS[int(np.argmax(checks[:, r]))]
         return out
 
     def terminated(self) -> np.ndarray:
-        return np.array([r is not None for r in self.reasons])
+        return self._terminated.copy()
 
     def truncated(self) -> np.ndarray:
         """At the end of the road (or ``episode_length``) and not terminated, (nsim,)."""
-        return ~self.terminated() & (self.k >= self._episode_steps)
+        return ~self._terminated & (self.k >= self._episode_steps)
 
     # -- metrics ------------------------------------------------------------------------
 

@@ -14,7 +14,6 @@ from roadsim.envs.backends import BatchBackend
 from roadsim.envs.config import RigEnvConfig
 from roadsim.envs.rig_core import RigCore
 from roadsim.envs.episode import parse_options
-from roadsim.envs.road_profile import MPH
 from roadsim.envs.task import checked_actions, total_reward
 
 
@@ -135,8 +134,7 @@ class RigVectorEnv(VectorEnv):
             errors[post], errors["_" + post] = metrics["euclidean_position_error_mm"][:, i], every
         info = {"time": metrics["time"], "euclidean_position_error_mm": errors,
                 "valve_current_a": metrics["valve_current_a"],
-                "road": np.array([e.road_name for e in task.episodes], dtype=object),
-                "speed_mph": np.array([e.speed / MPH for e in task.episodes])}
+                "road": task.road_names.copy(), "speed_mph": task.speeds_mph.copy()}
         info.update(terms or {})
         info.update({"_" + key: every for key in list(info)})
         ended = np.array([r is not None for r in reasons])
