@@ -36,7 +36,8 @@ from dataclasses import dataclass
 from roadsim import plotting
 from roadsim.assets.vehicles import TRANSIT_BUS
 from roadsim.envs.cameras import CAMERAS
-from roadsim.envs.drive import DEFAULT_HIGHPASS_WAVELENGTH_M
+from roadsim.envs import time_history
+from roadsim.envs.drive import DEFAULT_HIGHPASS_WAVELENGTH_M, Drive
 from roadsim.envs.episode import iso8608_profile, parse_road
 from roadsim.envs.road_evaluation import ACCELS, RoadEvaluation, evaluate
 from roadsim.envs.road_profile import MPH, UNITS, WHEELS, RoadProfile, load
@@ -92,8 +93,9 @@ class Settings:
 
     controller: str = option(help="the posts' inner loops", choices=CONTROLLERS)
     speed_mph: float = option(35.0, "vehicle speed [mph]")
-    road: str = option("default", "'default' (the bundled 500 m IRI-170 road), a profile file, or "
-                                  "'iso8608:<A-H>' (a synthesized road of that class)")
+    road: str = option("default", "'default' (the bundled 500 m IRI-170 road), a profile file, "
+                                  "'iso8608:<A-H>' (a synthesized road of that class), or a drive file "
+                                  "(.drv, .rsp, .tim: RPC III, e.g. from roadsim drive prepare; played as it is)")
     spool_frequency: float | None = option(
         None, "spool natural frequency of plant and controllers [Hz] "
               f"(default: the actuator's, {ROAD_SIMULATOR.actuator.valve.frequency:g} Hz)")
@@ -146,10 +148,18 @@ class Settings:
         return iso8608_profile(classes[0], self.road_seed, TRANSIT_BUS.wheelbase + self.speed_mph * MPH * seconds + 5.0)
 
 
-def profile_in_units(road: str, elevation_unit: str, distance_unit: str) -> str | RoadProfile:
-    """A profile name or file as ``evaluate`` takes it: the name itself where the file is in
-    metres (so the bundled road keeps the thesis's columns), else the file read in its
-    units (``road_profile.load``)."""
+DRIVE_FILES = (".drv", ".rsp", ".tim")
+"""Suffixes of a drive file (RPC III, ``envs.time_history``) that ``--road`` plays as it is."""
+
+
+def profile_in_units(road: str, elevation_unit: str, distance_unit: str) -> str | RoadProfile | Drive:
+    """A road as ``evaluate`` takes it: a drive file (``DRIVE_FILES``, e.g. from ``roadsim
+    drive prepare``) as its ``Drive``, checked against the rig's limits but not prepared
+    again; a profile name or file as the name itself where the file is in metres (so the
+    bundled road keeps the thesis's columns), else the file read in its units
+    (``road_profile.load``)."""
+    if pathlib.Path(road).suffix.lower() in DRIVE_FILES:
+        return Drive.from_history(time_history.read(road), name=pathlib.Path(road).stem)
     if elevation_unit == distance_unit == "m":
         return road
     return load(road, elevation_unit=elevation_unit, distance_unit=distance_unit)

@@ -263,3 +263,21 @@ def test_the_road_experiment_reads_a_profile_file_in_its_units(tmp_path):
     profile = road.Settings(controller="nlc", road=str(in_mm), elevation_unit="mm").road_profile()
     np.testing.assert_allclose(profile.left, metres.left, rtol=0, atol=1e-9)
     assert road.Settings(controller="nlc").road_profile() == "default"  # the bundled road keeps its name
+
+
+def test_the_road_experiment_plays_a_drive_file_as_written(tmp_path):
+    """``--road X.drv`` plays the RPC III drive itself (not prepared again): at the file's
+    samples the played displacement is the file's (the drive's spline interpolates them)."""
+    from roadsim.assets.vehicles import TRANSIT_BUS
+    from roadsim.envs import drive, time_history
+    from roadsim.envs.road_profile import MPH
+    from roadsim.experiments import road
+
+    prepared, _ = drive.prepare(load("default"), 35 * MPH, TRANSIT_BUS.wheelbase)
+    path = tmp_path / "bundled_35mph.drv"
+    time_history.write(path, prepared.history())
+    stored = time_history.read(path)
+    played = road.Settings(controller="nlc", road=str(path)).road_profile()
+    assert isinstance(played, drive.Drive)
+    t = np.arange(stored.points) / stored.rate_hz
+    np.testing.assert_allclose(played(t)[0].T, stored.data, rtol=0, atol=1e-12)
