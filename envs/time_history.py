@@ -25,7 +25,10 @@ public readers of the format, e.g. openfedem's FiRPC3File and the rpc3-file pack
   plays the padding drives the rig to no new position.
 
 Read: FORMAT BINARY or BINARY_IEEE_LITTLE_END (little-endian IEEE), one partition and no
-half frames; anything else is refused in one line. Write: FORMAT BINARY_IEEE_LITTLE_END,
+half frames; anything else is refused in one line, as is a header whose integers are not
+whole numbers in range (``PTS_PER_GROUP`` a multiple of ``PTS_PER_FRAME`` >= 1), that
+announces more values than the file holds (checked before any data are read) or whose
+``SCALE.CHAN_n`` is 0 or not finite. Write: FORMAT BINARY_IEEE_LITTLE_END,
 ``PTS_PER_FRAME`` 1024, ``PTS_PER_GROUP`` 2048 (the defaults of MTS's programs as openfedem
 writes them), and no DATE entry, so that the same history gives the same bytes.
 
@@ -186,38 +189,42 @@ def _entry(key: str, value: str) -> bytes:
 
 
 def _read_rpc(path: pathlib.Path) -> TimeHistory:
+    size = path.stat().st_size
     with path.open("rb") as f:
         first = f.read(3 * ENTRY)
         params = _entries(first, path)
         if list(params)[:3] != ["FORMAT", "NUM_HEADER_BLOCKS", "NUM_PARAMS"]:
             raise TimeHistoryFormatError(f"{path}: not an RPC III file (the first entries are not FORMAT, "
                                          "NUM_HEADER_BLOCKS, NUM_PARAMS)")
-        blocks, count = _int(params, "NUM_HEADER_BLOCKS", path), _int(params, "NUM_PARAMS", path)
-        if not 3 <= count <= blocks * BLOCK // ENTRY:
-            raise TimeHistoryFormatError(f"{path}: NUM_PARAMS = {count} does not fit NUM_HEADER_BLOCKS = {blocks}")
+        blocks = _int(params, "NUM_HEADER_BLOCKS", path, 1, size // BLOCK)
+        count = _int(params, "NUM_PARAMS", path, 3, blocks * BLOCK // ENTRY)
         params = _entries(first + f.read(count * ENTRY - len(first)), path)
         _require(params, path, FORMAT=LITTLE_ENDIAN_FORMATS, FILE_TYPE=("TIME_HISTORY",), DATA_TYPE=DATA_TYPES,
                  HALF_FRAMES=("0",), PARTITIONS=("1",))
-        channels, frames = _int(params, "CHANNELS", path), _int(params, "FRAMES", path)
-        per_frame, per_group = _int(params, "PTS_PER_FRAME", path), _int(params, "PTS_PER_GROUP", path)
-        if min(channels, frames, per_frame) < 1 or per_group % per_frame:
-            raise TimeHistoryFormatError(f"{path}: CHANNELS = {channels}, FRAMES = {frames}, PTS_PER_FRAME = "
-                                         f"{per_frame}, PTS_PER_GROUP = {per_group}: need >= 1 and whole frames "
-                                         "per group")
+        dtype = np.dtype("<i2" if params.get("DATA_TYPE", "SHORT_INTEGER") == "SHORT_INTEGER" else "<f4")
+        # each bound below the file's size: a header cannot announce more values than the file holds
+        values_in_file = (size - blocks * BLOCK) // dtype.itemsize
+        channels = _int(params, "CHANNELS", path, 1, max(values_in_file, 1))
+        per_frame = _int(params, "PTS_PER_FRAME", path, 1, max(values_in_file, 1))
+        # a group is a whole number of frames (module docstring), so at least one
+        per_group = _int(params, "PTS_PER_GROUP", path, per_frame, max(values_in_file, per_frame))
+        if per_group % per_frame:
+            raise TimeHistoryFormatError(f"{path}: PTS_PER_GROUP = {per_group} must be a whole number of frames "
+                                         f"(a multiple of PTS_PER_FRAME = {per_frame})")
+        frames = _int(params, "FRAMES", path, 1, max(values_in_file, 1))
         points = frames * per_frame
-        samples = _int(params, "SAMPLES", path) if "SAMPLES" in params else points
-        if not 1 <= samples <= points:
-            raise TimeHistoryFormatError(f"{path}: SAMPLES = {samples} must be 1..FRAMES * PTS_PER_FRAME = {points}")
+        samples = _int(params, "SAMPLES", path, 1, points) if "SAMPLES" in params else points
         dt = _float(params, "DELTA_T", path)
         if not (math.isfinite(dt) and dt > 0):
             raise TimeHistoryFormatError(f"{path}: DELTA_T = {dt!r} must be > 0")
         groups = -(-points // per_group)
-        dtype = np.dtype("<i2" if params.get("DATA_TYPE", "SHORT_INTEGER") == "SHORT_INTEGER" else "<f4")
+        announced = groups * per_group * channels
+        if announced > values_in_file:
+            raise TimeHistoryFormatError(f"{path}: truncated: {values_in_file} of the {announced} values the header "
+                                         f"announces (CHANNELS = {channels}, FRAMES = {frames}, PTS_PER_FRAME = "
+                                         f"{per_frame}, PTS_PER_GROUP = {per_group})")
         f.seek(blocks * BLOCK)
-        raw = np.fromfile(f, dtype=dtype, count=groups * per_group * channels)
-    if raw.size < groups * per_group * channels:
-        raise TimeHistoryFormatError(f"{path}: truncated: {raw.size} of the {groups * per_group * channels} "
-                                     "values the header announces")
+        raw = np.fromfile(f, dtype=dtype, count=announced)
     data = raw.reshape(groups, channels, per_group).transpose(0, 2, 1).reshape(-1, channels)[:samples]
     names, units = [], []
     scales = np.ones(channels)
@@ -226,6 +233,9 @@ def _read_rpc(path: pathlib.Path) -> TimeHistory:
         units.append(params.get(f"UNITS.CHAN_{c}", ""))
         if dtype.kind == "i":
             scales[c - 1] = _float(params, f"SCALE.CHAN_{c}", path)
+            if not (math.isfinite(scales[c - 1]) and scales[c - 1] != 0):
+                raise TimeHistoryFormatError(f"{path}: SCALE.CHAN_{c} = {params[f'SCALE.CHAN_{c}']!r} must be a "
+                                             "finite number other than 0 (engineering units per int16 count)")
     try:
         return TimeHistory(data * scales, 1.0 / dt, tuple(names), tuple(units))
     except ValueError as err:
@@ -262,10 +272,11 @@ def _float(params, key, path) -> float:
         raise TimeHistoryFormatError(f"{path}: {key} = {params[key]!r} is not a number") from None
 
 
-def _int(params, key, path) -> int:
+def _int(params, key, path, low: int, high: int) -> int:
+    """The header's integer ``key``, refused unless a whole number in ``low``..``high``."""
     value = _float(params, key, path)
-    if value != int(value):
-        raise TimeHistoryFormatError(f"{path}: {key} = {params[key]!r} is not an integer")
+    if not (math.isfinite(value) and value.is_integer() and low <= value <= high):
+        raise TimeHistoryFormatError(f"{path}: {key} = {params[key]!r} must be an integer in {low}..{high}")
     return int(value)
 
 

@@ -145,3 +145,43 @@ def test_time_history_validation():
         th.TimeHistory(np.zeros((3, 2)), 10.0, ("a",), ("m", "m"))
     with pytest.raises(ValueError, match="suffix"):
         th.write("x.txt", th.TimeHistory(np.zeros((3, 1)), 10.0, ("a",), ("m",)))
+
+
+def _patched(tmp_path, key: str, value: str):
+    """A valid file by our writer with the value of header entry ``key`` replaced."""
+    t = np.arange(3000) / 500.0
+    raw = bytearray(th.rpc_bytes(th.TimeHistory(np.column_stack([np.sin(t), np.cos(t)]), 500.0,
+                                                ("a", "b"), ("m", "m"))))
+    for k in range(0, int(struct.unpack_from("96s", raw, 128 + 32)[0].rstrip(b"\0")) * 512, 128):
+        if raw[k:k + 32].rstrip(b"\0").decode() == key:
+            raw[k + 32:k + 128] = value.encode().ljust(96, b"\0")
+            break
+    else:
+        raise AssertionError(key)
+    path = tmp_path / "patched.rsp"
+    path.write_bytes(bytes(raw))
+    return path
+
+
+@pytest.mark.parametrize("key,value", [
+    ("NUM_HEADER_BLOCKS", "inf"), ("NUM_PARAMS", "1e400"), ("PTS_PER_GROUP", "0"), ("PTS_PER_GROUP", "-2048"),
+    ("PTS_PER_GROUP", "1536"), ("CHANNELS", "1e15"), ("CHANNELS", "nan"), ("FRAMES", "2.5"),
+    ("SAMPLES", "0"), ("SCALE.CHAN_1", "0"), ("SCALE.CHAN_2", "inf"),
+])
+def test_odd_rpc_header_values_are_one_line_errors_naming_the_keyword(tmp_path, capsys, key, value):
+    path = _patched(tmp_path, key, value)
+    with pytest.raises(th.TimeHistoryFormatError) as err:
+        th.read(path)
+    message = str(err.value)
+    assert str(path) in message and (key in message or "truncated" in message)
+    assert cli.main(["drive", "info", str(path)]) == 2
+    assert capsys.readouterr().err.count("\n") == 1
+
+
+def test_header_announcing_more_than_the_file_holds_is_refused_before_reading(tmp_path):
+    # 2 channels x 3072 points (3 frames of 1024, 2 groups of 2048 -> 4096 points) int16 in the file;
+    # 1e9 frames would be 4e12 values: refused by the file's size, not by a failed allocation
+    with pytest.raises(th.TimeHistoryFormatError, match="FRAMES = '1000000000' must be an integer in 1..8192"):
+        th.read(_patched(tmp_path, "FRAMES", "1000000000"))
+    with pytest.raises(th.TimeHistoryFormatError, match="truncated: 8192 of the 12288 values"):
+        th.read(_patched(tmp_path, "CHANNELS", "3"))
