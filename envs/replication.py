@@ -28,6 +28,7 @@ replication band.
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 from scipy import signal
@@ -51,6 +52,8 @@ CHANNELS = {
     "post_displacement": tuple((f"post_displacement_{w}", "m") for w in WHEELS),
 }
 """Channel groups: (name, unit) of each channel (module docstring)."""
+UNITS = {name: unit for group in CHANNELS.values() for name, unit in group}
+"""Each channel's unit."""
 
 SPRUNG_XYZ = ("sprung_x", "sprung_y", "sprung_z")
 """The sprung mass's proper acceleration at its centre of gravity, world x, y, z [m/s^2]."""
@@ -127,26 +130,45 @@ def road_target(road, speed_mph: float, names, seconds: float | None = None) -> 
     t, sensordata, model = run_on_road(TRANSIT_BUS, inputs, n * dt, dt)
     posts = (inputs(t - dt)[0] - inputs(np.zeros(1))[0][:, :1]).T  # the bases, held over each step
     responses = _responses(model, sensordata, posts, names, "", 1.0 / dt)
-    units = dict(p for g in CHANNELS.values() for p in g)
-    history = time_history.TimeHistory(responses.channels, RATE_HZ, tuple(names), tuple(units[n] for n in names))
+    history = time_history.TimeHistory(responses.channels, RATE_HZ, tuple(names), tuple(UNITS[n] for n in names))
     return history, responses
+
+
+STANDARD_GRAVITY = 9.80665
+"""g_n [m/s^2], exact by definition (3rd CGPM 1901; ISO 80000-3)."""
+TO_SI = {
+    "m/s^2": {"g": STANDARD_GRAVITY, "mm/s^2": 1e-3},
+    "rad/s^2": {"deg/s^2": math.pi / 180.0},
+    "N": {"kN": 1e3},
+    "m": {"mm": 1e-3},
+}
+"""Per channel unit (``CHANNELS``), the factor of each other unit a file may state."""
 
 
 def file_target(path, names) -> time_history.TimeHistory:
     """The channels ``names`` of a time-history file (RPC III or CSV, ``time_history.read``)
-    at ``RATE_HZ`` (resampled by a polyphase FIR if the file has another rate)."""
+    at ``RATE_HZ`` (resampled by a polyphase FIR if the file has another rate), in each
+    channel's unit (``CHANNELS``): a file's unit in ``TO_SI`` is converted, a channel that
+    states no unit is taken in the channel's, any other unit is refused."""
     history = time_history.read(path)
     missing = [n for n in names if n not in history.names]
     if missing:
         raise ValueError(f"target {path}: no channel {', '.join(missing)}; it has {', '.join(history.names)}")
-    data = history.data[:, [history.names.index(n) for n in names]]
+    factors = []
+    for n in names:
+        stated, unit = history.units[history.names.index(n)], UNITS[n]
+        allowed = {unit: 1.0, "": 1.0, **TO_SI[unit]}
+        if stated not in allowed:
+            raise ValueError(f"target {path}: channel {n} is in {stated!r}; allowed: "
+                             f"{', '.join(repr(u) for u in allowed if u)} (converted to {unit}) or none stated")
+        factors.append(allowed[stated])
+    data = history.data[:, [history.names.index(n) for n in names]] * np.array(factors)
     if history.rate_hz != RATE_HZ:
         from fractions import Fraction
 
         ratio = Fraction(RATE_HZ / history.rate_hz).limit_denominator(1000)
         data = signal.resample_poly(data, ratio.numerator, ratio.denominator, axis=0)
-    return time_history.TimeHistory(data, RATE_HZ, tuple(names), tuple(history.units[history.names.index(n)]
-                                                                        for n in names))
+    return time_history.TimeHistory(data, RATE_HZ, tuple(names), tuple(UNITS[n] for n in names))
 
 
 FATAL_BITS = ("diverged", "integration_failure", "non_finite_current", "non_finite_reference")

@@ -83,3 +83,19 @@ def test_bad_options_are_one_line_errors(tmp_path, capsys):
     assert cli.main(["replicate", "--controller", "nlc", "--plot-dir", str(tmp_path / "file")]) == 2
     errors = capsys.readouterr().err.strip().splitlines()
     assert len(errors) == 3 and "iso8608" in errors[0] and ".rsp" in errors[1] and "not a folder" in errors[2], errors
+
+
+def test_a_file_targets_units_are_converted_to_the_channels_or_refused(tmp_path, capsys):
+    names, _ = responses.channel_names("spindle_accel")
+    t = np.arange(50) / 1000.0
+    in_g = np.column_stack([0.1 * np.sin(2 * np.pi * (k + 1) * t) for k in range(4)])
+    time_history.write(tmp_path / "g.csv", time_history.TimeHistory(in_g, 1000.0, names, ("g",) * 4))
+    target = responses.file_target(tmp_path / "g.csv", names)
+    assert target.units == ("m/s^2",) * 4
+    np.testing.assert_array_equal(target.data, in_g * 9.80665)  # standard gravity, exact by definition
+    time_history.write(tmp_path / "psi.csv", time_history.TimeHistory(in_g, 1000.0, names, ("g", "psi", "g", "g")))
+    with pytest.raises(ValueError, match=r"channel spindle_accel_FR is in 'psi'; allowed: 'm/s\^2', 'g'"):
+        responses.file_target(tmp_path / "psi.csv", names)
+    assert cli.main(["replicate", "--controller", "nlc_valve", "--target", str(tmp_path / "psi.csv")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "spindle_accel_FR" in err and "psi" in err
