@@ -90,10 +90,21 @@ _SMOOTHSTEP = np.polynomial.Polynomial([0, 0, 0, 0, 35, -84, 70, -20])
 """S(s) = 35 s^4 - 84 s^5 + 70 s^6 - 20 s^7: 0 at s = 0, 1 at s = 1, its first three
 derivatives 0 at both ends, so a drive times S keeps its third derivative continuous."""
 
+CUTOFF_HZ = 30.0
+"""[Hz] Low-pass of a road drive (``from_road``, ``road_profile.WheelInputs``)."""
+
 FILE_RATE_HZ = 1000.0
 """Samples per second of a drive written to a file (``Drive.history``): over 30 times the
 30 Hz low-pass of a road drive; ``Drive.from_samples`` of it gives back z to about 1e-6 of
 its peak (tests/test_drive.py)."""
+
+POINTS_PER_CUTOFF_PERIOD = 10
+"""Least samples per period of the drive's low-pass cutoff in a file (``Drive.history``):
+Nyquist's 2 only keeps the cutoff from aliasing, while a rig controller plays a drive's
+points by interpolating between them, and linear interpolation of a sine with N points
+per period errs by up to 1 - cos(pi / N) of its amplitude: 4.9 % at N = 10 (assumed
+acceptable), 100 % at N = 2. At the lowest rate, 300 Hz, the shortest prepared drive
+(``2 * TAPER_S``) has 301 points, above the 6 of ``Drive.from_samples``' quintic spline."""
 
 _CHECK_CHUNK_S = 10.0  # [s] evaluated at a time, so a long drive is checked in bounded memory
 
@@ -145,7 +156,8 @@ class Drive:
 
     def history(self, rate_hz: float = FILE_RATE_HZ) -> TimeHistory:
         """The drive as a time history for a file (``envs.time_history.write``): one channel
-        per post (named ``WHEELS``, in m) sampled at ``rate_hz``."""
+        per post (named ``WHEELS``, in m) sampled at ``rate_hz`` (``require_file_rate``)."""
+        require_file_rate(rate_hz)
         return TimeHistory(self.samples(rate_hz), rate_hz, WHEELS, ("m",) * len(WHEELS))
 
     @classmethod
@@ -156,6 +168,15 @@ class Drive:
             raise ValueError(f"drive channels {list(zip(history.names, history.units))}; allowed: "
                              f"{len(WHEELS)} post displacements in m ({', '.join(WHEELS)})")
         return cls.from_samples(history.data, history.rate_hz, name)
+
+
+def require_file_rate(rate_hz: float, name: str = "rate_hz", cutoff_hz: float = CUTOFF_HZ) -> None:
+    """Refuses a file rate below ``POINTS_PER_CUTOFF_PERIOD`` samples per period of
+    ``cutoff_hz``, naming it ``name``."""
+    low = POINTS_PER_CUTOFF_PERIOD * cutoff_hz
+    if not (np.isfinite(rate_hz) and rate_hz >= low):
+        raise ValueError(f"{name} = {rate_hz!r}; allowed: >= {low:g} Hz ({POINTS_PER_CUTOFF_PERIOD} samples per "
+                         f"period of the drive's {cutoff_hz:g} Hz low-pass)")
 
 
 def tapered(drive: Drive, seconds: float = TAPER_S) -> Drive:
@@ -198,7 +219,7 @@ def highpass(profile: RoadProfile, wavelength_m: float) -> RoadProfile:
     return RoadProfile(profile.x, left, right, name=profile.name)
 
 
-def from_road(profile: RoadProfile, speed_mps: float, wheelbase: float, cutoff_hz: float = 30.0) -> Drive:
+def from_road(profile: RoadProfile, speed_mps: float, wheelbase: float, cutoff_hz: float = CUTOFF_HZ) -> Drive:
     """The drive of ``profile``'s elevations as they stand at ``speed_mps`` [m/s]
     (``WheelInputs``: low-passed at ``cutoff_hz``, rear posts one wheelbase behind)."""
     inputs = WheelInputs(profile, speed_mps, wheelbase, cutoff_hz)
@@ -304,7 +325,7 @@ def check(drive: Drive, limits: RigLimits, scale_to_fit: bool = False) -> tuple[
 
 
 def prepare(profile: RoadProfile, speed_mps: float, wheelbase: float,
-            highpass_wavelength_m: float = DEFAULT_HIGHPASS_WAVELENGTH_M, cutoff_hz: float = 30.0,
+            highpass_wavelength_m: float = DEFAULT_HIGHPASS_WAVELENGTH_M, cutoff_hz: float = CUTOFF_HZ,
             limits: RigLimits | None = None, scale_to_fit: bool = False) -> tuple[Drive, dict]:
     """The prepared drive of ``profile`` at ``speed_mps`` [m/s] and its check report
     (module docstring): ``highpass`` at ``highpass_wavelength_m``, ``from_road``, ``tapered``, ``check`` against ``limits`` (default ``RigLimits.of()``). The

@@ -90,3 +90,24 @@ def test_a_drive_written_at_the_file_rate_plays_back_as_prepared():
     z, z_again = prepared(t), again(t)
     assert np.max(np.abs(z_again[0] - z[0])) < 1e-6 * np.max(np.abs(z[0]))
     assert np.max(np.abs(z_again[2] - z[2])) < 1e-2 * np.max(np.abs(z[2]))  # acceleration to 1 %
+
+
+def test_a_file_rate_below_ten_samples_per_cutoff_period_is_refused(capsys):
+    from roadsim import cli
+
+    # the argued bound: linear interpolation of a sine at 10 points per period errs by 1 - cos(pi / 10)
+    t = np.linspace(0.0, 1.0 / drive.CUTOFF_HZ, 10001)
+    for phase in np.linspace(0.0, np.pi / 5, 9):
+        tk = np.arange(11) / (drive.POINTS_PER_CUTOFF_PERIOD * drive.CUTOFF_HZ)
+        wave = lambda s: np.sin(2 * np.pi * drive.CUTOFF_HZ * s + phase)  # noqa: E731
+        err = np.max(np.abs(np.interp(t, tk, wave(tk)) - wave(t)))
+        assert err <= 1 - np.cos(np.pi / 10) + 1e-9
+    assert err == pytest.approx(1 - np.cos(np.pi / 10), rel=1e-3)  # phase pi / 5: a peak mid-interval
+    constant = drive.Drive.from_samples(np.full((3000, 4), 0.02), 1000.0)
+    assert constant.history(300.0).points == 900
+    with pytest.raises(ValueError, match=r"rate_hz = 299\.9; allowed: >= 300 Hz \(10 samples per period"):
+        constant.history(299.9)
+    for rate in ("10", "0.001"):
+        assert cli.main(["drive", "prepare", "default", "--speed-mph", "35", "--out", "x.drv", "--rate-hz", rate]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and f"--rate-hz = {float(rate)!r}; allowed: >= 300 Hz" in err
