@@ -168,6 +168,7 @@ def _drive_prepare(args) -> int:
         value = getattr(args, name)
         if not (math.isfinite(value) and value > 0):
             raise ValueError(f"--{name.replace('_', '-')} = {value!r}; allowed: a finite number > 0")
+    drive.require_speed_mph(args.speed_mph, "--speed-mph")
     drive.require_file_rate(args.rate_hz, "--rate-hz")
     check_outputs(out=args.out, json=args.json)
     rig = FourPosterRig()

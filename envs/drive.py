@@ -67,7 +67,7 @@ from collections.abc import Callable
 import numpy as np
 from scipy import interpolate, signal
 
-from roadsim.envs.road_profile import WHEELS, RoadProfile, WheelInputs, require_length
+from roadsim.envs.road_profile import MPH, WHEELS, RoadProfile, WheelInputs, require_length
 from roadsim.envs.time_history import TimeHistory
 
 DEFAULT_HIGHPASS_WAVELENGTH_M = 100.0
@@ -85,6 +85,13 @@ TAPER_S = 0.5
 """[s] Fade-in and fade-out of a prepared drive: the settling time the road metrics leave
 out at the start (``road_evaluation.SKIP_S``), so the metrics start where the drive is
 whole."""
+
+SPEED_RANGE_MPH = (1.0, 150.0)
+"""[mph] Vehicle speeds a drive is prepared for (assumed): below 1 mph a rig plays a
+quasi-static drive (the bundled 500 m road would last 19 min, its 30 Hz low-pass at
+wavelengths under 15 mm, well inside a tyre's contact patch) and the 5 kHz ``check``
+grows with the duration (0.01 mph: 121,700 s, 6e8 points per post); 150 mph is above
+any road vehicle's speed on a measured road profile (US posted limits reach 85 mph)."""
 
 _SMOOTHSTEP = np.polynomial.Polynomial([0, 0, 0, 0, 35, -84, 70, -20])
 """S(s) = 35 s^4 - 84 s^5 + 70 s^6 - 20 s^7: 0 at s = 0, 1 at s = 1, its first three
@@ -168,6 +175,13 @@ class Drive:
             raise ValueError(f"drive channels {list(zip(history.names, history.units))}; allowed: "
                              f"{len(WHEELS)} post displacements in m ({', '.join(WHEELS)})")
         return cls.from_samples(history.data, history.rate_hz, name)
+
+
+def require_speed_mph(speed_mph: float, name: str = "speed_mph") -> None:
+    """Refuses a vehicle speed [mph] outside ``SPEED_RANGE_MPH``, naming it ``name``."""
+    low, high = SPEED_RANGE_MPH
+    if not (np.isfinite(speed_mph) and low <= speed_mph <= high):
+        raise ValueError(f"{name} = {speed_mph:.6g} mph; allowed: {low:g} to {high:g} mph (envs.drive.SPEED_RANGE_MPH)")
 
 
 def require_file_rate(rate_hz: float, name: str = "rate_hz", cutoff_hz: float = CUTOFF_HZ) -> None:
@@ -331,7 +345,8 @@ def prepare(profile: RoadProfile, speed_mps: float, wheelbase: float,
     (module docstring): ``highpass`` at ``highpass_wavelength_m``, ``from_road``, ``tapered``, ``check`` against ``limits`` (default ``RigLimits.of()``). The
     report adds ``highpass_wavelength_m``. A profile too short for the wheelbase and the
     fade-in and fade-out (which also cover the road metrics' settling skip) is refused
-    with both lengths."""
+    with both lengths, as is a speed outside ``SPEED_RANGE_MPH``."""
+    require_speed_mph(speed_mps / MPH, "speed")
     require_length(profile, wheelbase + 2 * TAPER_S * speed_mps,
                    f"the wheelbase {wheelbase:g} m and the drive's fade-in and fade-out ({2 * TAPER_S:g} s at "
                    f"{speed_mps:.4g} m/s)")

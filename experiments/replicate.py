@@ -48,7 +48,7 @@ from roadsim.assets.vehicles import TRANSIT_BUS
 from roadsim.controllers import frf, replication
 from roadsim.envs import replication as responses
 from roadsim.envs import road_evaluation, time_history
-from roadsim.envs.drive import TAPER_S
+from roadsim.envs.drive import TAPER_S, require_speed_mph
 from roadsim.envs.episode import iso8608_profile, parse_road
 from roadsim.envs.road_profile import MPH, WHEELS
 from roadsim.experiments.protocol import Result, columns, option
@@ -108,6 +108,7 @@ class Settings:
         for name, value in positive.items():
             if value is not None and not (math.isfinite(value) and value > 0):
                 raise ValueError(f"{name} = {value!r}; allowed: a finite number > 0")
+        require_speed_mph(self.speed_mph)
         if not (isinstance(self.iterations, int) and self.iterations >= 0):
             raise ValueError(f"iterations = {self.iterations!r}; allowed: an integer >= 0")
         if not 0 < self.first_gain <= 1:

@@ -36,7 +36,7 @@ from dataclasses import dataclass
 from roadsim import plotting
 from roadsim.assets.vehicles import TRANSIT_BUS
 from roadsim.envs.cameras import CAMERAS
-from roadsim.envs.drive import DEFAULT_HIGHPASS_WAVELENGTH_M
+from roadsim.envs.drive import DEFAULT_HIGHPASS_WAVELENGTH_M, require_speed_mph
 from roadsim.envs.episode import iso8608_profile, parse_road
 from roadsim.envs.road_evaluation import ACCELS, RoadEvaluation, evaluate
 from roadsim.envs.road_profile import MPH, UNITS, WHEELS, RoadProfile, load
@@ -124,6 +124,7 @@ class Settings:
         for name, value in positive.items():
             if value is not None and not (math.isfinite(value) and value > 0):
                 raise ValueError(f"{name} = {value!r}; allowed: a finite number > 0")
+        require_speed_mph(self.speed_mph)
         for name in PARAMETERS:
             change = getattr(self, f"plant_{name}")
             if not (math.isfinite(change) and change > -1):

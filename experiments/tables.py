@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from roadsim.envs.drive import require_speed_mph
 from roadsim.envs.road_evaluation import ACCELS, evaluate
 from roadsim.envs.road_profile import WHEELS
 from roadsim.experiments import road
@@ -35,6 +36,10 @@ class Settings:
     scale_to_fit: bool = scale_option()
     elevation_unit: str = unit_option("elevations")
     distance_unit: str = unit_option("distances")
+
+    def __post_init__(self):
+        for speed in self.speeds:
+            require_speed_mph(speed, "speeds")
 
 
 def _key(kind: str, speed: float) -> str:

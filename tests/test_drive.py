@@ -111,3 +111,21 @@ def test_a_file_rate_below_ten_samples_per_cutoff_period_is_refused(capsys):
         assert cli.main(["drive", "prepare", "default", "--speed-mph", "35", "--out", "x.drv", "--rate-hz", rate]) == 2
         err = capsys.readouterr().err
         assert err.count("\n") == 1 and f"--rate-hz = {float(rate)!r}; allowed: >= 300 Hz" in err
+
+
+@pytest.mark.parametrize("argv", [
+    ["drive", "prepare", "default", "--out", "x.drv", "--speed-mph"],
+    ["experiment", "road", "--controller", "nlc", "--speed-mph"],
+    ["experiment", "tables", "--speeds", "35"],
+    ["replicate", "--controller", "nlc_valve", "--speed-mph"],
+])
+def test_a_speed_outside_the_plausible_range_is_refused_before_any_work(capsys, argv):
+    from roadsim import cli
+    from roadsim.envs.road_profile import MPH, load
+
+    for speed in (0.01, 150.5):
+        assert cli.main(argv + [str(speed)]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and f"= {speed:g} mph; allowed: 1 to 150 mph" in err
+    with pytest.raises(ValueError, match="speed = 0.01 mph; allowed: 1 to 150 mph"):
+        drive.prepare(load("default"), 0.01 * MPH, 6.2)
