@@ -130,6 +130,7 @@ def _add_unit_options(parser) -> None:
 def _drive_info(args) -> int:
     from roadsim.envs import time_history
 
+    check_outputs(json=args.json)
     summary = time_history.read(args.file).summary()
     print(f"{args.file}: {summary['points']} points at {summary['rate_hz']:g} Hz, {summary['duration_s']:g} s")
     print(f"{'channel':24s} {'unit':8s} {'min':>12s} {'max':>12s} {'rms':>12s}")

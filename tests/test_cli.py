@@ -119,6 +119,10 @@ def test_output_paths_are_refused_in_one_line_before_any_simulation(tmp_path, mo
         assert len(err.splitlines()) == 1 and option in err and str(path) in err, err
     assert cli.main(["drive", "prepare", "default", "--speed-mph", "35", "--out", str(a_file / "road.drv")]) == 2
     assert "--out" in capsys.readouterr().err
+    # drive info checks --json before it reads the file (here one that does not exist)
+    assert cli.main(["drive", "info", str(tmp_path / "absent.drv"), "--json", str(a_file / "info.json")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--json" in err and "absent" not in err
 
 
 def test_json_holds_null_with_the_reason_where_a_number_is_not_finite(tmp_path):
