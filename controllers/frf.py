@@ -62,14 +62,18 @@ class Spectra:
                        self.segments + other.segments)
 
 
+MIN_NPERSEG = 8
+"""Least samples per Welch segment (``spectra``): 5 frequency bins, DC to Nyquist."""
+
+
 def spectra(x, y, rate_hz: float, nperseg: int) -> Spectra:
     """Welch sums of ``x`` (samples, inputs) and ``y`` (samples, outputs) sampled at
     ``rate_hz`` [Hz], segments of ``nperseg`` samples overlapping by half."""
     x, y = np.atleast_2d(np.asarray(x, float).T).T, np.atleast_2d(np.asarray(y, float).T).T
     if x.shape[0] != y.shape[0]:
         raise ValueError(f"inputs ({x.shape[0]} samples) and outputs ({y.shape[0]}) differ in length")
-    if not 8 <= nperseg <= x.shape[0]:
-        raise ValueError(f"nperseg = {nperseg}; allowed: 8 ... the record's {x.shape[0]} samples")
+    if not MIN_NPERSEG <= nperseg <= x.shape[0]:
+        raise ValueError(f"nperseg = {nperseg}; allowed: {MIN_NPERSEG} ... the record's {x.shape[0]} samples")
     starts = np.arange(0, x.shape[0] - nperseg + 1, nperseg // 2)
     window = np.hanning(nperseg + 2)[1:-1]
 

@@ -120,6 +120,13 @@ class Settings:
         if len(self.band_hz) != 2 or not 0 < self.band_hz[0] < self.band_hz[1] < responses.RATE_HZ / 2 / 2**(1 / 3):
             raise ValueError(f"band_hz = {self.band_hz!r}; allowed: 0 < low < high < "
                              f"{responses.RATE_HZ / 2 / 2**(1 / 3):.0f} Hz")
+        if self.target_seconds is not None and not self.target_seconds > 2 * TAPER_S:
+            raise ValueError(f"target_seconds = {self.target_seconds:g}; allowed: > {2 * TAPER_S:g} s (the drive's "
+                             f"fade-in and fade-out, envs.drive.TAPER_S = {TAPER_S:g} s each)")
+        if not (self.frf_resolution_hz <= self.band_hz[0] and responses.RATE_HZ / self.frf_resolution_hz >= frf.MIN_NPERSEG):
+            raise ValueError(f"frf_resolution_hz = {self.frf_resolution_hz:g}; allowed: <= the band's low edge "
+                             f"{self.band_hz[0]:g} Hz and <= {responses.RATE_HZ / frf.MIN_NPERSEG:g} Hz "
+                             f"({frf.MIN_NPERSEG} samples per Welch segment at {responses.RATE_HZ:g} Hz)")
         if self.identification_s * self.frf_resolution_hz < 4:
             raise ValueError(f"identification_s = {self.identification_s:g}; allowed: at least 4 FRF segments, "
                              f"{4 / self.frf_resolution_hz:g} s at {self.frf_resolution_hz:g} Hz resolution")

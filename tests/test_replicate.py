@@ -11,7 +11,8 @@ from roadsim import cli
 from roadsim.envs import replication as responses
 from roadsim.envs import time_history
 
-SHORT = ["--target-seconds", "3", "--identification-s", "8", "--frf-resolution-hz", "1", "--quiet"]
+SHORT = ["--target-seconds", "3", "--identification-s", "8", "--frf-resolution-hz", "1", "--band-hz", "1", "30",
+         "--quiet"]
 
 
 @pytest.fixture(scope="module")
@@ -99,3 +100,19 @@ def test_a_file_targets_units_are_converted_to_the_channels_or_refused(tmp_path,
     assert cli.main(["replicate", "--controller", "nlc_valve", "--target", str(tmp_path / "psi.csv")]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "spindle_accel_FR" in err and "psi" in err
+
+
+@pytest.mark.parametrize("options,match", [
+    (["--target-seconds", "0.9"], "target_seconds = 0.9; allowed: > 1 s"),
+    (["--frf-resolution-hz", "300", "--identification-s", "8", "--band-hz", "300", "350"],
+     "frf_resolution_hz = 300; allowed: <= the band's low edge 300 Hz and <= 125 Hz"),
+    (["--frf-resolution-hz", "2"], "frf_resolution_hz = 2; allowed: <= the band's low edge 0.5 Hz"),
+])
+def test_options_are_refused_before_any_run(monkeypatch, capsys, options, match):
+    def simulate(*args, **kwargs):
+        raise AssertionError("ran before the options were checked")
+
+    monkeypatch.setattr(responses, "road_target", simulate)
+    assert cli.main(["replicate", "--controller", "nlc_valve", *options]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and match in err, err
