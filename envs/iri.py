@@ -19,9 +19,9 @@ PR = A^-1 (ST - I) B. That recursion runs in the Golden Car's modes (ST = W diag
 W^-1): each mode is a first-order recursion, filtered by ``scipy.signal.lfilter`` in
 chunks whose end state starts the next chunk, so a long profile costs no Python loop per
 sample and memory of one array of its length. Sample n is the step over
-[x_n, x_n + dx]: a profile of N samples has N - k steps, covering its length less the
-base, and ``iri_segments`` sums them per segment with the car carried on through the
-segment ends.
+[x_n, x_n + dx]: a profile of N samples (at least k + 1) has N - k steps, covering
+0 to (N - k) dx (499.8 m of the bundled road's 500 m at dx = 0.1 m, k = 3), and
+``iri_segments`` sums them per segment with the car carried on through the segment ends.
 """
 
 from __future__ import annotations
@@ -86,9 +86,9 @@ def rectified_slope(elevation, spacing: float) -> np.ndarray:
     if not spacing > 0:
         raise ValueError(f"spacing = {spacing!r} must be > 0")
     base = base_samples(spacing)
-    if z.size <= base + 1:
-        raise ValueError(f"profile of {z.size} samples shorter than the 250 mm moving-average base "
-                         f"({base + 1} samples at {spacing:g} m)")
+    if z.size < base + 1:
+        raise ValueError(f"profile of {z.size} samples; allowed: at least {base + 1}, one slope across the "
+                         f"250 mm moving-average base ({base} intervals at {spacing:g} m)")
     lead = nint(LEAD_IN / spacing)
     first = min(lead, z.size - 1)
     y0 = (z[first] - z[0]) / (LEAD_IN if first == lead else first * spacing)
@@ -120,7 +120,7 @@ def iri_segments(elevation, spacing: float, segment_m: float):
     """(start_m, end_m, IRI [m/km]) per segment of ``segment_m`` [m] from the profile's
     first sample, the car carried on through the segment ends: step n (over
     [n dx, (n + 1) dx]) belongs to the segment holding its start; the last segment ends
-    with the last step (the profile's end less the base). The steps' count weights make
+    with the last step, at (N - k) dx (module docstring). The steps' count weights make
     the length-weighted mean of the segments the whole profile's IRI."""
     if not (np.isfinite(segment_m) and segment_m >= spacing):
         raise ValueError(f"segment_m = {segment_m!r} must be a finite length >= the spacing {spacing:g} m")

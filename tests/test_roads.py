@@ -263,3 +263,17 @@ def test_the_road_experiment_reads_a_profile_file_in_its_units(tmp_path):
     profile = road.Settings(controller="nlc", road=str(in_mm), elevation_unit="mm").road_profile()
     np.testing.assert_allclose(profile.left, metres.left, rtol=0, atol=1e-9)
     assert road.Settings(controller="nlc").road_profile() == "default"  # the bundled road keeps its name
+
+
+def test_iri_needs_one_slope_across_the_base():
+    # dx = 0.1 m: base k = 3 intervals; k + 1 samples give one slope u_0 = (y[3] - y[0]) / 0.3 m
+    z = np.array([0.0, 0.0, 0.0, 0.003])
+    slope = iri.rectified_slope(z, 0.1)
+    assert slope.size == 1
+    # the car starts at rest on the lead-in slope (y(0.3 m) - y(0)) / 0.3 m, the one input: it stays there
+    assert slope[0] == pytest.approx(0.0, abs=1e-12)
+    with pytest.raises(ValueError, match=r"profile of 3 samples; allowed: at least 4, one slope across the 250 mm "
+                                         r"moving-average base \(3 intervals at 0.1 m\)"):
+        iri.rectified_slope(z[:3], 0.1)
+    start, end, _ = iri.iri_segments(load("default").left, 0.1, 100.0)
+    assert end[-1] == pytest.approx(499.8)  # the last step ends at (N - k) dx = 4998 x 0.1 m
