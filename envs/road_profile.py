@@ -122,11 +122,12 @@ def load(path, elevation_unit: str = "m", distance_unit: str = "m") -> RoadProfi
 
     Table: lines blank or starting with # are skipped; the first other line is a header
     when none of its fields is a number, data when all are, and an error otherwise; fields
-    are separated by commas, semicolons or whitespace, as in the first data line. A bad
-    row (text, NaN, infinity, a count of columns other than the first row's) is reported
-    as PATH:LINE, as are distances that do not increase or sit off a uniform grid (more
-    than ``JITTER`` of the spacing). The profile is then checked for plausibility in
-    metres (``check_plausible``)."""
+    are separated by commas, semicolons or whitespace, as in the first data line (where
+    a delimiter ends the first data line, as a spreadsheet exports ``0,1,``, it is dropped
+    from the end of every line). A bad row (text, NaN, infinity, an empty field, a count
+    of columns other than the first row's) is reported as PATH:LINE, as are distances that
+    do not increase or sit off a uniform grid (more than ``JITTER`` of the spacing). The
+    profile is then checked for plausibility in metres (``check_plausible``)."""
     for name, unit in (("elevation_unit", elevation_unit), ("distance_unit", distance_unit)):
         if unit not in UNITS:
             raise ValueError(f"{name} = {unit!r}; allowed: {', '.join(UNITS)}")
@@ -244,10 +245,17 @@ def _first_data_line(path: pathlib.Path, start: int = 0) -> tuple[int, str | Non
 
 def _read_rows(path: pathlib.Path, skip: int, first_line: str) -> np.ndarray:
     """The numbers of the data lines from line ``skip`` (0-based) on, one row a line, by
-    ``np.loadtxt``; where it fails, the slow per-line parse names the bad line."""
+    ``np.loadtxt``; where it fails, the slow per-line parse names the bad line. A
+    delimiter ending the first data line (a spreadsheet's export of ``0,1,``) is taken as
+    one trailing empty field on every line and dropped."""
     delimiter = "," if "," in first_line else ";" if ";" in first_line else None
+    trailing = delimiter is not None and first_line.split("#")[0].rstrip().endswith(delimiter)
     try:
-        return np.loadtxt(path, delimiter=delimiter, skiprows=skip, ndmin=2, encoding="utf-8")
+        if not trailing:
+            return np.loadtxt(path, delimiter=delimiter, skiprows=skip, ndmin=2, encoding="utf-8")
+        with path.open(encoding="utf-8") as f:
+            return np.loadtxt((line.split("#")[0].rstrip().removesuffix(delimiter) for line in f),
+                              delimiter=delimiter, skiprows=skip, ndmin=2)
     except ValueError as err:
         columns = None
         for lineno, row in _data_lines(path, skip):
@@ -257,6 +265,12 @@ def _read_rows(path: pathlib.Path, skip: int, first_line: str) -> np.ndarray:
             if columns is not None and len(values) != columns:
                 raise ProfileFormatError(f"{path}:{lineno}: {len(values)} columns after {columns}") from None
             columns = len(values)
+        with path.open(encoding="utf-8") as f:
+            for lineno, line in enumerate(f, start=1):
+                fields = line.split("#")[0].strip()
+                fields = (fields.removesuffix(delimiter) if trailing else fields).split(delimiter)
+                if lineno > skip and fields != [""] and "" in (v.strip() for v in fields):
+                    raise ProfileFormatError(f"{path}:{lineno}: an empty field in {line.strip()!r}") from None
         raise ProfileFormatError(f"{path}: {err}") from None
 
 

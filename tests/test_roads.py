@@ -277,3 +277,16 @@ def test_iri_needs_one_slope_across_the_base():
         iri.rectified_slope(z[:3], 0.1)
     start, end, _ = iri.iri_segments(load("default").left, 0.1, 100.0)
     assert end[-1] == pytest.approx(499.8)  # the last step ends at (N - k) dx = 4998 x 0.1 m
+
+
+def test_a_trailing_delimiter_on_every_line_is_dropped_and_an_empty_field_named(tmp_path):
+    road = load("default")
+    road.to_csv(tmp_path / "road.csv")
+    lines = (tmp_path / "road.csv").read_text().splitlines()
+    (tmp_path / "excel.csv").write_text("".join(line + ",\n" for line in lines))  # Excel's 0,1,
+    again = load(tmp_path / "excel.csv")
+    np.testing.assert_array_equal(again.left, road.left)
+    np.testing.assert_array_equal(again.right, road.right)
+    (tmp_path / "gap.csv").write_text("0,0\n0.1,,0\n0.2,0\n")
+    with pytest.raises(ProfileFormatError, match=r"gap\.csv:2: an empty field in '0\.1,,0'"):
+        load(tmp_path / "gap.csv")
