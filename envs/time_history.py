@@ -37,7 +37,8 @@ SHORT_INTEGER's scale maps each channel's largest magnitude to +-32767
 stored to within scale / 2 = max|x| / 65534 (about 15 ppm of full scale).
 
 **CSV**: a header line ``time_s,name [unit],...``, then one row per sample; times must be
-uniform, the rate is their reciprocal spacing.
+uniform, the rate is their reciprocal spacing. A bad row (a count of columns other than
+the header's, text, NaN, infinity) is reported as PATH:LINE.
 """
 
 from __future__ import annotations
@@ -303,10 +304,22 @@ def _read_csv(path: pathlib.Path) -> TimeHistory:
     try:
         table = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
     except ValueError as err:
+        for lineno, fields in _csv_rows(path):
+            if len(fields) != len(header):
+                raise TimeHistoryFormatError(f"{path}:{lineno}: {len(fields)} columns; the header has "
+                                             f"{len(header)}") from None
+            try:
+                [float(v) for v in fields]
+            except ValueError:
+                raise TimeHistoryFormatError(f"{path}:{lineno}: not a number in {','.join(fields)!r}") from None
         raise TimeHistoryFormatError(f"{path}: {err}") from None
     if table.shape[1] != len(header) or table.shape[0] < 2:
         raise TimeHistoryFormatError(f"{path}: {table.shape[0]} rows of {table.shape[1]} columns; need >= 2 rows "
                                      f"of the header's {len(header)}")
+    bad = ~np.isfinite(table).all(axis=1)
+    if bad.any():
+        lineno, fields = next(r for k, r in enumerate(_csv_rows(path)) if k == int(np.argmax(bad)))
+        raise TimeHistoryFormatError(f"{path}:{lineno}: {','.join(fields)!r} is not finite")
     t = table[:, 0]
     dt = (t[-1] - t[0]) / (t.size - 1)
     if not (dt > 0 and np.allclose(np.diff(t), dt, rtol=1e-6, atol=1e-9)):
@@ -316,3 +329,12 @@ def _read_csv(path: pathlib.Path) -> TimeHistory:
         return TimeHistory(table[:, 1:], 1.0 / dt, names, units)
     except ValueError as err:
         raise TimeHistoryFormatError(f"{path}: {err}") from None
+
+
+def _csv_rows(path: pathlib.Path):
+    """(line number, fields) of each data line (the lines after the header, blank ones
+    skipped as ``np.loadtxt`` skips them)."""
+    with path.open(encoding="ascii", errors="replace") as f:
+        for lineno, line in enumerate(f, start=1):
+            if lineno > 1 and line.strip():
+                yield lineno, [v.strip() for v in line.strip().split(",")]

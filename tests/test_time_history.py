@@ -185,3 +185,17 @@ def test_header_announcing_more_than_the_file_holds_is_refused_before_reading(tm
         th.read(_patched(tmp_path, "FRAMES", "1000000000"))
     with pytest.raises(th.TimeHistoryFormatError, match="truncated: 8192 of the 12288 values"):
         th.read(_patched(tmp_path, "CHANNELS", "3"))
+
+
+@pytest.mark.parametrize("rows,match", [
+    ("0,1\n0.01,nan\n0.02,3\n", ":3: '0.01,nan' is not finite"),
+    ("0,1\n0.01,2\n0.02,3,4\n", ":4: 3 columns; the header has 2"),
+    ("0,1\n\n0.01,x\n0.02,3\n", ":4: not a number in '0.01,x'"),
+])
+def test_bad_csv_rows_are_named_by_their_line(tmp_path, capsys, rows, match):
+    path = tmp_path / "bad.csv"
+    path.write_text("time_s,a [m]\n" + rows)
+    with pytest.raises(th.TimeHistoryFormatError, match=f"bad.csv{match}"):
+        th.read(path)
+    assert cli.main(["drive", "info", str(path)]) == 2
+    assert capsys.readouterr().err.count("\n") == 1
