@@ -255,7 +255,7 @@ def settings_from(args: argparse.Namespace, settings_type):
 
 def _experiment(module):
     """The handler of ``roadsim experiment`` for ``module``: its output paths checked, run,
-    print its table, write its JSON, then its plots and other outputs (a video); exit
+    write its JSON, print its table, then its plots and other outputs (a video); exit
     status 3 if a run touched an end stop (``_fault_status``)."""
     from roadsim.experiments.protocol import output_paths
 
@@ -263,8 +263,8 @@ def _experiment(module):
         settings = settings_from(args, module.Settings)
         check_outputs(json=args.json, plot_dir=args.plot_dir, **output_paths(settings))
         result = module.run(settings, progress=not args.quiet)
-        print(module.table(result))
         _write(result, args.json)
+        print(module.table(result))
         if args.plot_dir:
             module.plots(result, args.plot_dir)
             print(f"plots in {args.plot_dir}")

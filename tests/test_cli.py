@@ -2,6 +2,8 @@
 
 import json
 
+import pytest
+
 from roadsim import cli
 
 
@@ -136,3 +138,21 @@ def test_json_holds_null_with_the_reason_where_a_number_is_not_finite(tmp_path):
     assert r["x"] is None and "nan" in r["x_reason"]
     assert r["runs"][0]["y"] is None and "inf" in r["runs"][0]["y_reason"]
     assert r["psd"] == [1.0, None] and "[1]" in r["psd_reason"] and r["ok"] == 2.0
+
+
+def test_an_experiments_json_is_written_before_its_table_and_plots(tmp_path):
+    import argparse
+    import dataclasses
+    import types
+
+    from roadsim.experiments.protocol import Result
+
+    def table(result):
+        raise RuntimeError("the table failed")
+
+    module = types.SimpleNamespace(Settings=dataclasses.make_dataclass("Settings", []),
+                                   run=lambda settings, progress: Result({"value": 1.5}), table=table)
+    args = argparse.Namespace(json=str(tmp_path / "r.json"), plot_dir=None, quiet=True)
+    with pytest.raises(RuntimeError, match="the table failed"):
+        cli._experiment(module)(args)
+    assert json.loads((tmp_path / "r.json").read_text()) == {"value": 1.5}
