@@ -71,8 +71,8 @@ from roadsim.envs.road_profile import MPH, WHEELS, RoadProfile, WheelInputs, req
 from roadsim.envs.time_history import TimeHistory
 
 DEFAULT_HIGHPASS_WAVELENGTH_M = 100.0
-"""[m] Longest wavelength ``prepare`` keeps (-3 dB of the zero-phase pair: gain 1/2);
-see the module docstring."""
+"""[m] Longest wavelength ``prepare`` keeps: the 2nd-order Butterworth's cut-off (-3 dB
+per pass), where the zero-phase pair passes gain 1/2 (-6 dB); see the module docstring."""
 
 STROKE_MARGIN = 0.1
 """Fraction of the half stroke kept free of the drive (assumed; module docstring)."""

@@ -129,3 +129,12 @@ def test_a_speed_outside_the_plausible_range_is_refused_before_any_work(capsys, 
         assert err.count("\n") == 1 and f"= {speed:g} mph; allowed: 1 to 150 mph" in err
     with pytest.raises(ValueError, match="speed = 0.01 mph; allowed: 1 to 150 mph"):
         drive.prepare(load("default"), 0.01 * MPH, 6.2)
+
+
+def test_the_highpass_passes_half_the_amplitude_at_its_cutoff_wavelength():
+    # forward and backward: |H|^2 = 1 / (1 + (n_c / n)^4) = 1/2 at n = n_c (-6 dB, not -3 dB)
+    x = np.arange(0.0, 5000.0, 0.1)
+    wave = 0.01 * np.sin(2 * np.pi * x / drive.DEFAULT_HIGHPASS_WAVELENGTH_M)
+    kept = drive.highpass(RoadProfile(x, wave, wave, name="sine"), drive.DEFAULT_HIGHPASS_WAVELENGTH_M).left
+    middle = slice(x.size // 4, 3 * x.size // 4)
+    assert np.max(np.abs(kept[middle])) / 0.01 == pytest.approx(0.5, abs=2e-3)
