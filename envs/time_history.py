@@ -197,7 +197,8 @@ def _read_rpc(path: pathlib.Path) -> TimeHistory:
         if list(params)[:3] != ["FORMAT", "NUM_HEADER_BLOCKS", "NUM_PARAMS"]:
             raise TimeHistoryFormatError(f"{path}: not an RPC III file (the first entries are not FORMAT, "
                                          "NUM_HEADER_BLOCKS, NUM_PARAMS)")
-        blocks = _int(params, "NUM_HEADER_BLOCKS", path, 1, size // BLOCK)
+        blocks = _int(params, "NUM_HEADER_BLOCKS", path, 1, max(size // BLOCK, 1),
+                      f" (the file's {size} bytes hold {size // BLOCK} blocks of {BLOCK})")
         count = _int(params, "NUM_PARAMS", path, 3, blocks * BLOCK // ENTRY)
         params = _entries(first + f.read(count * ENTRY - len(first)), path)
         _require(params, path, FORMAT=LITTLE_ENDIAN_FORMATS, FILE_TYPE=("TIME_HISTORY",), DATA_TYPE=DATA_TYPES,
@@ -273,11 +274,12 @@ def _float(params, key, path) -> float:
         raise TimeHistoryFormatError(f"{path}: {key} = {params[key]!r} is not a number") from None
 
 
-def _int(params, key, path, low: int, high: int) -> int:
-    """The header's integer ``key``, refused unless a whole number in ``low``..``high``."""
+def _int(params, key, path, low: int, high: int, why: str = "") -> int:
+    """The header's integer ``key``, refused unless a whole number in ``low``..``high``
+    (``why``: where the bound comes from)."""
     value = _float(params, key, path)
     if not (math.isfinite(value) and value.is_integer() and low <= value <= high):
-        raise TimeHistoryFormatError(f"{path}: {key} = {params[key]!r} must be an integer in {low}..{high}")
+        raise TimeHistoryFormatError(f"{path}: {key} = {params[key]!r} must be an integer in {low}..{high}{why}")
     return int(value)
 
 

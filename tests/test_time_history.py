@@ -185,6 +185,11 @@ def test_header_announcing_more_than_the_file_holds_is_refused_before_reading(tm
         th.read(_patched(tmp_path, "FRAMES", "1000000000"))
     with pytest.raises(th.TimeHistoryFormatError, match="truncated: 8192 of the 12288 values"):
         th.read(_patched(tmp_path, "CHANNELS", "3"))
+    head = tmp_path / "head.rsp"  # the first 1000 bytes: less than the header (8 blocks for 2 channels)
+    head.write_bytes(_patched(tmp_path, "CHANNELS", "2").read_bytes()[:1000])
+    with pytest.raises(th.TimeHistoryFormatError, match=r"NUM_HEADER_BLOCKS = '\d+' must be an integer in 1..1 "
+                                                        r"\(the file's 1000 bytes hold 1 blocks of 512\)"):
+        th.read(head)
 
 
 @pytest.mark.parametrize("rows,match", [
