@@ -130,6 +130,7 @@ def _add_unit_options(parser) -> None:
 def _drive_info(args) -> int:
     from roadsim.envs import time_history
 
+    check_outputs(json=args.json)
     summary = time_history.read(args.file).summary()
     print(f"{args.file}: {summary['points']} points at {summary['rate_hz']:g} Hz, {summary['duration_s']:g} s")
     print(f"{'channel':24s} {'unit':8s} {'min':>12s} {'max':>12s} {'rms':>12s}")
@@ -168,6 +169,8 @@ def _drive_prepare(args) -> int:
         value = getattr(args, name)
         if not (math.isfinite(value) and value > 0):
             raise ValueError(f"--{name.replace('_', '-')} = {value!r}; allowed: a finite number > 0")
+    drive.require_speed_mph(args.speed_mph, "--speed-mph")
+    drive.require_file_rate(args.rate_hz, "--rate-hz")
     check_outputs(out=args.out, json=args.json)
     rig = FourPosterRig()
     profile = load(args.profile, elevation_unit=args.elevation_unit, distance_unit=args.distance_unit)
@@ -252,7 +255,7 @@ def settings_from(args: argparse.Namespace, settings_type):
 
 def _experiment(module):
     """The handler of ``roadsim experiment`` for ``module``: its output paths checked, run,
-    print its table, write its JSON, then its plots and other outputs (a video); exit
+    write its JSON, print its table, then its plots and other outputs (a video); exit
     status 3 if a run touched an end stop (``_fault_status``)."""
     from roadsim.experiments.protocol import output_paths
 
@@ -260,8 +263,8 @@ def _experiment(module):
         settings = settings_from(args, module.Settings)
         check_outputs(json=args.json, plot_dir=args.plot_dir, **output_paths(settings))
         result = module.run(settings, progress=not args.quiet)
-        print(module.table(result))
         _write(result, args.json)
+        print(module.table(result))
         if args.plot_dir:
             module.plots(result, args.plot_dir)
             print(f"plots in {args.plot_dir}")

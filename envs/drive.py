@@ -67,12 +67,12 @@ from collections.abc import Callable
 import numpy as np
 from scipy import interpolate, signal
 
-from roadsim.envs.road_profile import WHEELS, RoadProfile, WheelInputs, require_length
+from roadsim.envs.road_profile import MPH, WHEELS, RoadProfile, WheelInputs, require_length
 from roadsim.envs.time_history import TimeHistory
 
 DEFAULT_HIGHPASS_WAVELENGTH_M = 100.0
-"""[m] Longest wavelength ``prepare`` keeps (-3 dB of the zero-phase pair: gain 1/2);
-see the module docstring."""
+"""[m] Longest wavelength ``prepare`` keeps: the 2nd-order Butterworth's cut-off (-3 dB
+per pass), where the zero-phase pair passes gain 1/2 (-6 dB); see the module docstring."""
 
 STROKE_MARGIN = 0.1
 """Fraction of the half stroke kept free of the drive (assumed; module docstring)."""
@@ -86,14 +86,32 @@ TAPER_S = 0.5
 out at the start (``road_evaluation.SKIP_S``), so the metrics start where the drive is
 whole."""
 
+SPEED_RANGE_MPH = (1.0, 150.0)
+"""[mph] Vehicle speeds a drive is prepared for (assumed): below 1 mph a rig plays a
+quasi-static drive (the bundled 500 m road would last 19 min, its 30 Hz low-pass at
+wavelengths under 15 mm, well inside a tyre's contact patch) and the 5 kHz ``check``
+grows with the duration (0.01 mph: 121,700 s, 6e8 points per post); 150 mph is above
+any road vehicle's speed on a measured road profile (US posted limits reach 85 mph)."""
+
 _SMOOTHSTEP = np.polynomial.Polynomial([0, 0, 0, 0, 35, -84, 70, -20])
 """S(s) = 35 s^4 - 84 s^5 + 70 s^6 - 20 s^7: 0 at s = 0, 1 at s = 1, its first three
 derivatives 0 at both ends, so a drive times S keeps its third derivative continuous."""
+
+CUTOFF_HZ = 30.0
+"""[Hz] Low-pass of a road drive (``from_road``, ``road_profile.WheelInputs``)."""
 
 FILE_RATE_HZ = 1000.0
 """Samples per second of a drive written to a file (``Drive.history``): over 30 times the
 30 Hz low-pass of a road drive; ``Drive.from_samples`` of it gives back z to about 1e-6 of
 its peak (tests/test_drive.py)."""
+
+POINTS_PER_CUTOFF_PERIOD = 10
+"""Least samples per period of the drive's low-pass cutoff in a file (``Drive.history``):
+Nyquist's 2 only keeps the cutoff from aliasing, while a rig controller plays a drive's
+points by interpolating between them, and linear interpolation of a sine with N points
+per period errs by up to 1 - cos(pi / N) of its amplitude: 4.9 % at N = 10 (assumed
+acceptable), 100 % at N = 2. At the lowest rate, 300 Hz, the shortest prepared drive
+(``2 * TAPER_S``) has 301 points, above the 6 of ``Drive.from_samples``' quintic spline."""
 
 _CHECK_CHUNK_S = 10.0  # [s] evaluated at a time, so a long drive is checked in bounded memory
 
@@ -145,7 +163,8 @@ class Drive:
 
     def history(self, rate_hz: float = FILE_RATE_HZ) -> TimeHistory:
         """The drive as a time history for a file (``envs.time_history.write``): one channel
-        per post (named ``WHEELS``, in m) sampled at ``rate_hz``."""
+        per post (named ``WHEELS``, in m) sampled at ``rate_hz`` (``require_file_rate``)."""
+        require_file_rate(rate_hz)
         return TimeHistory(self.samples(rate_hz), rate_hz, WHEELS, ("m",) * len(WHEELS))
 
     @classmethod
@@ -156,6 +175,22 @@ class Drive:
             raise ValueError(f"drive channels {list(zip(history.names, history.units))}; allowed: "
                              f"{len(WHEELS)} post displacements in m ({', '.join(WHEELS)})")
         return cls.from_samples(history.data, history.rate_hz, name)
+
+
+def require_speed_mph(speed_mph: float, name: str = "speed_mph") -> None:
+    """Refuses a vehicle speed [mph] outside ``SPEED_RANGE_MPH``, naming it ``name``."""
+    low, high = SPEED_RANGE_MPH
+    if not (np.isfinite(speed_mph) and low <= speed_mph <= high):
+        raise ValueError(f"{name} = {speed_mph:.6g} mph; allowed: {low:g} to {high:g} mph (envs.drive.SPEED_RANGE_MPH)")
+
+
+def require_file_rate(rate_hz: float, name: str = "rate_hz", cutoff_hz: float = CUTOFF_HZ) -> None:
+    """Refuses a file rate below ``POINTS_PER_CUTOFF_PERIOD`` samples per period of
+    ``cutoff_hz``, naming it ``name``."""
+    low = POINTS_PER_CUTOFF_PERIOD * cutoff_hz
+    if not (np.isfinite(rate_hz) and rate_hz >= low):
+        raise ValueError(f"{name} = {rate_hz!r}; allowed: >= {low:g} Hz ({POINTS_PER_CUTOFF_PERIOD} samples per "
+                         f"period of the drive's {cutoff_hz:g} Hz low-pass)")
 
 
 def tapered(drive: Drive, seconds: float = TAPER_S) -> Drive:
@@ -198,7 +233,7 @@ def highpass(profile: RoadProfile, wavelength_m: float) -> RoadProfile:
     return RoadProfile(profile.x, left, right, name=profile.name)
 
 
-def from_road(profile: RoadProfile, speed_mps: float, wheelbase: float, cutoff_hz: float = 30.0) -> Drive:
+def from_road(profile: RoadProfile, speed_mps: float, wheelbase: float, cutoff_hz: float = CUTOFF_HZ) -> Drive:
     """The drive of ``profile``'s elevations as they stand at ``speed_mps`` [m/s]
     (``WheelInputs``: low-passed at ``cutoff_hz``, rear posts one wheelbase behind)."""
     inputs = WheelInputs(profile, speed_mps, wheelbase, cutoff_hz)
@@ -304,13 +339,14 @@ def check(drive: Drive, limits: RigLimits, scale_to_fit: bool = False) -> tuple[
 
 
 def prepare(profile: RoadProfile, speed_mps: float, wheelbase: float,
-            highpass_wavelength_m: float = DEFAULT_HIGHPASS_WAVELENGTH_M, cutoff_hz: float = 30.0,
+            highpass_wavelength_m: float = DEFAULT_HIGHPASS_WAVELENGTH_M, cutoff_hz: float = CUTOFF_HZ,
             limits: RigLimits | None = None, scale_to_fit: bool = False) -> tuple[Drive, dict]:
     """The prepared drive of ``profile`` at ``speed_mps`` [m/s] and its check report
     (module docstring): ``highpass`` at ``highpass_wavelength_m``, ``from_road``, ``tapered``, ``check`` against ``limits`` (default ``RigLimits.of()``). The
     report adds ``highpass_wavelength_m``. A profile too short for the wheelbase and the
     fade-in and fade-out (which also cover the road metrics' settling skip) is refused
-    with both lengths."""
+    with both lengths, as is a speed outside ``SPEED_RANGE_MPH``."""
+    require_speed_mph(speed_mps / MPH, "speed")
     require_length(profile, wheelbase + 2 * TAPER_S * speed_mps,
                    f"the wheelbase {wheelbase:g} m and the drive's fade-in and fade-out ({2 * TAPER_S:g} s at "
                    f"{speed_mps:.4g} m/s)")

@@ -48,7 +48,7 @@ from roadsim.assets.vehicles import TRANSIT_BUS
 from roadsim.controllers import frf, replication
 from roadsim.envs import replication as responses
 from roadsim.envs import road_evaluation, time_history
-from roadsim.envs.drive import TAPER_S
+from roadsim.envs.drive import TAPER_S, require_speed_mph
 from roadsim.envs.episode import iso8608_profile, parse_road
 from roadsim.envs.road_profile import MPH, WHEELS
 from roadsim.experiments.protocol import Result, columns, option
@@ -108,6 +108,7 @@ class Settings:
         for name, value in positive.items():
             if value is not None and not (math.isfinite(value) and value > 0):
                 raise ValueError(f"{name} = {value!r}; allowed: a finite number > 0")
+        require_speed_mph(self.speed_mph)
         if not (isinstance(self.iterations, int) and self.iterations >= 0):
             raise ValueError(f"iterations = {self.iterations!r}; allowed: an integer >= 0")
         if not 0 < self.first_gain <= 1:
@@ -119,6 +120,13 @@ class Settings:
         if len(self.band_hz) != 2 or not 0 < self.band_hz[0] < self.band_hz[1] < responses.RATE_HZ / 2 / 2**(1 / 3):
             raise ValueError(f"band_hz = {self.band_hz!r}; allowed: 0 < low < high < "
                              f"{responses.RATE_HZ / 2 / 2**(1 / 3):.0f} Hz")
+        if self.target_seconds is not None and not self.target_seconds > 2 * TAPER_S:
+            raise ValueError(f"target_seconds = {self.target_seconds:g}; allowed: > {2 * TAPER_S:g} s (the drive's "
+                             f"fade-in and fade-out, envs.drive.TAPER_S = {TAPER_S:g} s each)")
+        if not (self.frf_resolution_hz <= self.band_hz[0] and responses.RATE_HZ / self.frf_resolution_hz >= frf.MIN_NPERSEG):
+            raise ValueError(f"frf_resolution_hz = {self.frf_resolution_hz:g}; allowed: <= the band's low edge "
+                             f"{self.band_hz[0]:g} Hz and <= {responses.RATE_HZ / frf.MIN_NPERSEG:g} Hz "
+                             f"({frf.MIN_NPERSEG} samples per Welch segment at {responses.RATE_HZ:g} Hz)")
         if self.identification_s * self.frf_resolution_hz < 4:
             raise ValueError(f"identification_s = {self.identification_s:g}; allowed: at least 4 FRF segments, "
                              f"{4 / self.frf_resolution_hz:g} s at {self.frf_resolution_hz:g} Hz resolution")

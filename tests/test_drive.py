@@ -90,3 +90,51 @@ def test_a_drive_written_at_the_file_rate_plays_back_as_prepared():
     z, z_again = prepared(t), again(t)
     assert np.max(np.abs(z_again[0] - z[0])) < 1e-6 * np.max(np.abs(z[0]))
     assert np.max(np.abs(z_again[2] - z[2])) < 1e-2 * np.max(np.abs(z[2]))  # acceleration to 1 %
+
+
+def test_a_file_rate_below_ten_samples_per_cutoff_period_is_refused(capsys):
+    from roadsim import cli
+
+    # the argued bound: linear interpolation of a sine at 10 points per period errs by 1 - cos(pi / 10)
+    t = np.linspace(0.0, 1.0 / drive.CUTOFF_HZ, 10001)
+    for phase in np.linspace(0.0, np.pi / 5, 9):
+        tk = np.arange(11) / (drive.POINTS_PER_CUTOFF_PERIOD * drive.CUTOFF_HZ)
+        wave = lambda s: np.sin(2 * np.pi * drive.CUTOFF_HZ * s + phase)  # noqa: E731
+        err = np.max(np.abs(np.interp(t, tk, wave(tk)) - wave(t)))
+        assert err <= 1 - np.cos(np.pi / 10) + 1e-9
+    assert err == pytest.approx(1 - np.cos(np.pi / 10), rel=1e-3)  # phase pi / 5: a peak mid-interval
+    constant = drive.Drive.from_samples(np.full((3000, 4), 0.02), 1000.0)
+    assert constant.history(300.0).points == 900
+    with pytest.raises(ValueError, match=r"rate_hz = 299\.9; allowed: >= 300 Hz \(10 samples per period"):
+        constant.history(299.9)
+    for rate in ("10", "0.001"):
+        assert cli.main(["drive", "prepare", "default", "--speed-mph", "35", "--out", "x.drv", "--rate-hz", rate]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and f"--rate-hz = {float(rate)!r}; allowed: >= 300 Hz" in err
+
+
+@pytest.mark.parametrize("argv", [
+    ["drive", "prepare", "default", "--out", "x.drv", "--speed-mph"],
+    ["experiment", "road", "--controller", "nlc", "--speed-mph"],
+    ["experiment", "tables", "--speeds", "35"],
+    ["replicate", "--controller", "nlc_valve", "--speed-mph"],
+])
+def test_a_speed_outside_the_plausible_range_is_refused_before_any_work(capsys, argv):
+    from roadsim import cli
+    from roadsim.envs.road_profile import MPH, load
+
+    for speed in (0.01, 150.5):
+        assert cli.main(argv + [str(speed)]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and f"= {speed:g} mph; allowed: 1 to 150 mph" in err
+    with pytest.raises(ValueError, match="speed = 0.01 mph; allowed: 1 to 150 mph"):
+        drive.prepare(load("default"), 0.01 * MPH, 6.2)
+
+
+def test_the_highpass_passes_half_the_amplitude_at_its_cutoff_wavelength():
+    # forward and backward: |H|^2 = 1 / (1 + (n_c / n)^4) = 1/2 at n = n_c (-6 dB, not -3 dB)
+    x = np.arange(0.0, 5000.0, 0.1)
+    wave = 0.01 * np.sin(2 * np.pi * x / drive.DEFAULT_HIGHPASS_WAVELENGTH_M)
+    kept = drive.highpass(RoadProfile(x, wave, wave, name="sine"), drive.DEFAULT_HIGHPASS_WAVELENGTH_M).left
+    middle = slice(x.size // 4, 3 * x.size // 4)
+    assert np.max(np.abs(kept[middle])) / 0.01 == pytest.approx(0.5, abs=2e-3)

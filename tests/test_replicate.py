@@ -11,7 +11,8 @@ from roadsim import cli
 from roadsim.envs import replication as responses
 from roadsim.envs import time_history
 
-SHORT = ["--target-seconds", "3", "--identification-s", "8", "--frf-resolution-hz", "1", "--quiet"]
+SHORT = ["--target-seconds", "3", "--identification-s", "8", "--frf-resolution-hz", "1", "--band-hz", "1", "30",
+         "--quiet"]
 
 
 @pytest.fixture(scope="module")
@@ -83,3 +84,35 @@ def test_bad_options_are_one_line_errors(tmp_path, capsys):
     assert cli.main(["replicate", "--controller", "nlc", "--plot-dir", str(tmp_path / "file")]) == 2
     errors = capsys.readouterr().err.strip().splitlines()
     assert len(errors) == 3 and "iso8608" in errors[0] and ".rsp" in errors[1] and "not a folder" in errors[2], errors
+
+
+def test_a_file_targets_units_are_converted_to_the_channels_or_refused(tmp_path, capsys):
+    names, _ = responses.channel_names("spindle_accel")
+    t = np.arange(50) / 1000.0
+    in_g = np.column_stack([0.1 * np.sin(2 * np.pi * (k + 1) * t) for k in range(4)])
+    time_history.write(tmp_path / "g.csv", time_history.TimeHistory(in_g, 1000.0, names, ("g",) * 4))
+    target = responses.file_target(tmp_path / "g.csv", names)
+    assert target.units == ("m/s^2",) * 4
+    np.testing.assert_array_equal(target.data, in_g * 9.80665)  # standard gravity, exact by definition
+    time_history.write(tmp_path / "psi.csv", time_history.TimeHistory(in_g, 1000.0, names, ("g", "psi", "g", "g")))
+    with pytest.raises(ValueError, match=r"channel spindle_accel_FR is in 'psi'; allowed: 'm/s\^2', 'g'"):
+        responses.file_target(tmp_path / "psi.csv", names)
+    assert cli.main(["replicate", "--controller", "nlc_valve", "--target", str(tmp_path / "psi.csv")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "spindle_accel_FR" in err and "psi" in err
+
+
+@pytest.mark.parametrize("options,match", [
+    (["--target-seconds", "0.9"], "target_seconds = 0.9; allowed: > 1 s"),
+    (["--frf-resolution-hz", "300", "--identification-s", "8", "--band-hz", "300", "350"],
+     "frf_resolution_hz = 300; allowed: <= the band's low edge 300 Hz and <= 125 Hz"),
+    (["--frf-resolution-hz", "2"], "frf_resolution_hz = 2; allowed: <= the band's low edge 0.5 Hz"),
+])
+def test_options_are_refused_before_any_run(monkeypatch, capsys, options, match):
+    def simulate(*args, **kwargs):
+        raise AssertionError("ran before the options were checked")
+
+    monkeypatch.setattr(responses, "road_target", simulate)
+    assert cli.main(["replicate", "--controller", "nlc_valve", *options]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and match in err, err

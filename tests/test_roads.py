@@ -281,3 +281,30 @@ def test_the_road_experiment_plays_a_drive_file_as_written(tmp_path):
     assert isinstance(played, drive.Drive)
     t = np.arange(stored.points) / stored.rate_hz
     np.testing.assert_allclose(played(t)[0].T, stored.data, rtol=0, atol=1e-12)
+
+
+def test_iri_needs_one_slope_across_the_base():
+    # dx = 0.1 m: base k = 3 intervals; k + 1 samples give one slope u_0 = (y[3] - y[0]) / 0.3 m
+    z = np.array([0.0, 0.0, 0.0, 0.003])
+    slope = iri.rectified_slope(z, 0.1)
+    assert slope.size == 1
+    # the car starts at rest on the lead-in slope (y(0.3 m) - y(0)) / 0.3 m, the one input: it stays there
+    assert slope[0] == pytest.approx(0.0, abs=1e-12)
+    with pytest.raises(ValueError, match=r"profile of 3 samples; allowed: at least 4, one slope across the 250 mm "
+                                         r"moving-average base \(3 intervals at 0.1 m\)"):
+        iri.rectified_slope(z[:3], 0.1)
+    start, end, _ = iri.iri_segments(load("default").left, 0.1, 100.0)
+    assert end[-1] == pytest.approx(499.8)  # the last step ends at (N - k) dx = 4998 x 0.1 m
+
+
+def test_a_trailing_delimiter_on_every_line_is_dropped_and_an_empty_field_named(tmp_path):
+    road = load("default")
+    road.to_csv(tmp_path / "road.csv")
+    lines = (tmp_path / "road.csv").read_text().splitlines()
+    (tmp_path / "excel.csv").write_text("".join(line + ",\n" for line in lines))  # Excel's 0,1,
+    again = load(tmp_path / "excel.csv")
+    np.testing.assert_array_equal(again.left, road.left)
+    np.testing.assert_array_equal(again.right, road.right)
+    (tmp_path / "gap.csv").write_text("0,0\n0.1,,0\n0.2,0\n")
+    with pytest.raises(ProfileFormatError, match=r"gap\.csv:2: an empty field in '0\.1,,0'"):
+        load(tmp_path / "gap.csv")
