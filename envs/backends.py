@@ -41,8 +41,8 @@ def reset_data(model: mujoco.MjModel, data: mujoco.MjData, keyframe: int) -> Non
 
 @contextmanager
 def sensors_disabled(models):
-    """``mjDSBL_SENSOR`` set in each model's options for the block, then restored."""
-    models = list({id(m): m for m in models}.values())
+    """``mjDSBL_SENSOR`` set in each of ``models``' options (each model once) for the
+    block, then restored."""
     flags = [m.opt.disableflags for m in models]
     for m, f in zip(models, flags):
         m.opt.disableflags = f | _SENSORS
@@ -110,6 +110,7 @@ class BatchBackend:
     def set_models(self, models):
         self.models = list(models)
         self.batch.set_models(self.models)
+        self._distinct = list({id(m): m for m in self.models}.values())  # each model once, for sensors_disabled
         self._arrays = {}
 
     def arrays(self, name):
@@ -125,7 +126,7 @@ class BatchBackend:
         self.batch.forward(ids=np.asarray(rows))
 
     def step(self, nstep):
-        with sensors_disabled(self.models):
+        with sensors_disabled(self._distinct):
             self.batch.step(nstep=nstep, stage=mujoco.mjtStage.mjSTAGE_NONE)
         self.batch.forward()
 

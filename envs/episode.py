@@ -80,8 +80,10 @@ def parse_options(options: dict | None) -> dict:
 def parse_speed(speed_mph) -> tuple[float, float]:
     lo, hi = (speed_mph, speed_mph) if np.isscalar(speed_mph) else tuple(speed_mph)
     lo, hi = float(lo), float(hi)
-    if not (np.isfinite(lo) and np.isfinite(hi) and 0 < lo <= hi <= 150):
-        raise ValueError(f"speed_mph = {speed_mph!r}; allowed: a number or (low, high) in (0, 150] mph")
+    drive.require_speed_mph(lo)
+    drive.require_speed_mph(hi)
+    if lo > hi:
+        raise ValueError(f"speed_mph = {speed_mph!r}; allowed: a number or (low, high) with low <= high")
     return lo, hi
 
 
@@ -106,9 +108,23 @@ def file_profile(road: str) -> RoadProfile:
 
 
 @lru_cache(maxsize=1)
+@lru_cache(maxsize=1)
 def _limits() -> drive.RigLimits:
     """The thesis rig's limits, which every episode's drive is checked against."""
     return drive.RigLimits.of()
+
+
+def prepared(profile: RoadProfile, speed: float, wheelbase: float):
+    """(drive, report) of ``profile`` at ``speed`` [m/s] as the episodes play it:
+    ``drive.prepare`` checked against the thesis rig's limits and scaled to fit (reported)."""
+    return drive.prepare(profile, speed, wheelbase, limits=_limits(), scale_to_fit=True)
+
+
+@lru_cache(maxsize=8)
+def file_drive(road: str, speed: float, wheelbase: float):
+    """``prepared`` of the road file ``road`` (``file_profile``), made once per road, speed
+    [m/s] and wheelbase (every reset of a fixed-speed episode on a file road reuses it)."""
+    return prepared(file_profile(road), speed, wheelbase)
 
 
 @dataclass
@@ -138,9 +154,10 @@ class Episode:
             # the episode, the preview, and the drive's fade-out after them
             length = wheelbase + speed * (duration + drive.TAPER_S + (preview + 2) * period) + 5.0
             profile = iso8608_profile(road_class, seed, length)
+            inputs, report = prepared(profile, speed, wheelbase)
         else:
             profile = file_profile(classes)
-        inputs, report = drive.prepare(profile, speed, wheelbase, limits=_limits(), scale_to_fit=True)
+            inputs, report = file_drive(classes, speed, wheelbase)
         name = profile.name if report["scale"] == 1.0 else f"{profile.name} (scaled {report['scale']:.4g} to the rig's limits)"
         available = inputs.duration - (preview + 1) * period
         duration = available if episode_length is None else min(episode_length, available)

@@ -317,8 +317,12 @@ def evaluate(kind: str, speed_mph: float, road="default", t_end: float | None = 
 
     wall = rollout_rig(model, drive, n, consume, progress, f"{kind} {speed_mph:g} mph")
 
+    road_adr = []  # the road model's sensor addresses, found on the first chunk
+
     def consume_road(road_model, s_road):
-        acc = s_road[:, [vertical_acceleration_address(road_model, f"acc_{s}") for s in sensors.values()]] - g
+        if not road_adr:
+            road_adr.extend(vertical_acceleration_address(road_model, f"acc_{s}") for s in sensors.values())
+        acc = s_road[:, road_adr] - g
         road_acc.add(acc)
         welch_road.add(acc[:, 0] / g)
 

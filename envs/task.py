@@ -226,8 +226,7 @@ class TrackingTask:
         reference = self.reference(rows)
         self.last_error = physics.plate_positions() - reference[:, 0]
         self.sq_error += self.last_error**2
-        self.reasons = self._termination_reasons(physics)
-        self._terminated = np.array([r is not None for r in self.reasons])
+        self.reasons, self._terminated = self._termination_reasons(physics)
         live = ~(self._terminated | self.truncated())
         self._write_references(physics, rows[live], reference[live])
 
@@ -271,10 +270,11 @@ class TrackingTask:
         """The reward of every simulation after the last step, (nsim,)."""
         return total_reward(self.reward_terms())
 
-    def _termination_reasons(self, physics: RigPhysics) -> list:
+    def _termination_reasons(self, physics: RigPhysics) -> tuple[list, np.ndarray]:
         """Each row's first reason in this order, or None: non-finite state, diverged
         (MuJoCo reset the state: it looks finite), integration failure, pressure outside
-        (-0.1 p_S, 1.5 p_S), piston past the stroke margin. Checked over all rows at once."""
+        (-0.1 p_S, 1.5 p_S), piston past the stroke margin; and the rows that ended, (nsim,).
+        Checked over all rows at once."""
         faults = physics.faults()
         p = physics.chamber_pressures()
         p_s = self._supply_pressures[:, None, None]
@@ -289,7 +289,7 @@ class TrackingTask:
             checks = np.stack(checks)
             for r in np.flatnonzero(ended):
                 out[r] = _CHECKED_REASONS[int(np.argmax(checks[:, r]))]
-        return out
+        return out, ended
 
     def terminated(self) -> np.ndarray:
         return self._terminated.copy()

@@ -61,6 +61,7 @@ def test_termination_reasons_follow_the_documented_order():
     task = TrackingTask(env.config, 3)
     cfg = env.config
     readings = _Readings(cfg.nominal.supply_pressure, 0.5 * cfg.nominal.stroke * (1 - cfg.stroke_margin))
-    assert task._termination_reasons(readings) == [None, "pressure", "non_finite"]
+    assert task._termination_reasons(readings)[0] == [None, "pressure", "non_finite"]
     readings.p[1, 0, 1] = 0.5 * cfg.nominal.supply_pressure
-    assert task._termination_reasons(readings) == [None, "stroke", "non_finite"]
+    reasons, ended = task._termination_reasons(readings)
+    assert reasons == [None, "stroke", "non_finite"] and ended.tolist() == [False, True, True]

@@ -135,8 +135,7 @@ def evaluate(spec: str, base: str | None = None, speed_mph: float = 35.0, road: 
     mismatch also the base loop on the nominal plant and ``mismatch_recovery_pct``."""
     from roadsim.assets.vehicles import TRANSIT_BUS, run_on_road, vertical_acceleration_address
     from roadsim.envs.rig_env import FourPostEnv
-    from roadsim.envs.drive import prepare
-    from roadsim.envs.road_profile import load as load_road
+    from roadsim.envs.episode import file_drive
     from roadsim.envs.vector import RigVectorEnv
 
     policy, config = load(spec)
@@ -150,7 +149,7 @@ def evaluate(spec: str, base: str | None = None, speed_mph: float = 35.0, road: 
     venv = RigVectorEnv(2, **kwargs)
     runs = run_pair(venv, policy, progress, f"{base} alone and + residual")
     period = runs["base"]["period_s"]
-    inputs, _ = prepare(load_road(road), speed_mph * MPH, TRANSIT_BUS.wheelbase)  # the drive the env plays
+    inputs, _ = file_drive(road, speed_mph * MPH, TRANSIT_BUS.wheelbase)  # the drive the env plays
     n = len(runs["base"]["sprung_g"])
     stride = venv.config.substeps
     _, sensors, road_model = run_on_road(TRANSIT_BUS, inputs, (n + 1) * period)
