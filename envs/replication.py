@@ -38,7 +38,7 @@ from roadsim.assets.vehicles import CORNERS, TRANSIT_BUS, run_on_road, vertical_
 from roadsim.controllers.replication import PlantError
 from roadsim.envs import drive as drives
 from roadsim.envs import time_history
-from roadsim.envs.road_evaluation import Faults, post_addresses, rig_for, rollout_rig
+from roadsim.envs.road_evaluation import Faults, rig_for, run_on_rig
 from roadsim.envs.road_profile import MPH, WHEELS, RoadProfile, WheelInputs, load
 from roadsim.hydraulics import schema
 
@@ -181,7 +181,7 @@ run (``road_evaluation.Faults``); the replication stops on an end stop
 class RigPlant:
     """The four-poster under ``kind``'s inner loops (``road_evaluation.rig_for``) as the
     replication's plant: ``plant(drive)`` plays ``drive`` (samples, 4 posts) [m] at
-    ``RATE_HZ`` (``drive.Drive.from_samples``) with ``road_evaluation.rollout_rig`` and
+    ``RATE_HZ`` (``drive.Drive.from_samples``) with ``road_evaluation.run_on_rig`` and
     returns the channels ``names`` (samples, channels); ``last`` holds the last run's
     ``Responses``, ``faults`` what the rig could not do per post (``road_evaluation.Faults``)
     and ``wall_s`` its rig time; a divergence or a ``FATAL_BITS`` bit raises ``PlantError``.
@@ -208,20 +208,13 @@ class RigPlant:
         samples = np.asarray(samples, float)
         q = int(round(1.0 / (self.rig.timestep * RATE_HZ)))
         steps = samples.shape[0] * q
-        posts = post_addresses(self.model)
-        x, sensordata = np.empty((steps, 4)), np.empty((steps, self.model.nsensordata))
         faults = Faults(self.model, self.rig.actuator)
-
-        def consume(k, states, sensors):
-            x[k:k + len(states)] = states[:, posts]
-            sensordata[k:k + len(states)] = sensors
-            faults.add(states, sensors)
-
         try:
-            self.wall_s = rollout_rig(self.model, drives.Drive.from_samples(samples, RATE_HZ), steps, consume,
-                                      self.progress, f"{self.kind} rig")
+            run = run_on_rig(self.rig, drives.Drive.from_samples(samples, RATE_HZ), steps, self.progress,
+                             f"{self.kind} rig", model=self.model, faults=faults)
         except RuntimeError as e:
             raise PlantError(str(e)) from None
+        self.wall_s, x, sensordata = run.wall_s, run.x, run.sensordata
         self.faults = faults.record()
         fatal = {w: [b for b in f["fault_bits"] if b in FATAL_BITS] for w, f in self.faults.items()}
         if any(fatal.values()):

@@ -142,10 +142,12 @@ def rollout_rig(model: mujoco.MjModel, inputs, n: int, consume, progress: bool =
 
 
 def run_on_rig(rig: four_poster.FourPosterRig, inputs, n: int, progress: bool = False,
-               desc: str = "rig", state_every: int | None = None) -> RigRun:
-    """``rollout_rig`` of ``rig`` with every step's post positions and sensordata kept (for
-    short runs; ``evaluate`` streams)."""
-    model = rig.model()
+               desc: str = "rig", state_every: int | None = None, model: mujoco.MjModel | None = None,
+               faults: "Faults | None" = None) -> RigRun:
+    """``rollout_rig`` of ``rig`` (or of its compiled ``model``) with every step's post
+    positions and sensordata kept (for short runs; ``evaluate`` streams), each chunk also
+    counted by ``faults`` if given."""
+    model = rig.model() if model is None else model
     posts = post_addresses(model)
     x, sens = np.empty((n, 4)), np.empty((n, model.nsensordata))
     kept = []
@@ -153,6 +155,8 @@ def run_on_rig(rig: four_poster.FourPosterRig, inputs, n: int, progress: bool = 
     def consume(k, states, sensors):
         x[k:k + len(states)] = states[:, posts]
         sens[k:k + len(states)] = sensors
+        if faults is not None:
+            faults.add(states, sensors)
         if state_every:
             first = (-(k + 1)) % state_every  # keep the states after steps state_every - 1, 2 state_every - 1, ...
             kept.append(states[first::state_every].copy())
