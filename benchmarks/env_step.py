@@ -6,11 +6,18 @@ bare MuJoCo, and a reset on a synthesized road.
   ``road_evaluation.run_on_rig``).
 * ``env_vs_bare_mujoco_ratio``: wall time of ``FourPostEnv.step`` (agent 500 Hz, so 10
   physics steps, plus observation, reward and checks) over ``mj_step(nstep=10)`` followed
-  by ``mj_forward`` on the same model and data, the physics the step runs as plain
-  MuJoCo calls (the env's own skips the substeps' sensors, ``backends.step_data``).
+  by ``mj_forward``, the physics the step runs as plain MuJoCo calls (the env's own skips
+  the substeps' sensors, ``backends.step_data``), on a second MjData of the same model that
+  follows the env's road: it starts from the env's reset state and gets the episode's next
+  reference blocks in its userdata after each step (``TrackingTask.reference_blocks``), as
+  the env writes them, so both run the same trajectory bit for bit (zero actions;
+  tests/test_benchmarks.py). The plugin's cost depends on the motion (its Newton solves
+  take more iterations on a road than at rest: 91 against 81 us per agent step here), so a
+  baseline at rest would not be the step's physics.
 * ``vector_env_vs_batch_ratio``: {threads: ratio} for 1 and 2 threads, the throughput of
   ``RigVectorEnv`` with 16 simulations over that of a bare ``mujoco.batch.Batch`` of the
-  same model, 16 simulations, stepping ``nstep=10`` then ``mjSTAGE_ACC`` (its physics).
+  same models, 16 simulations, stepping ``nstep=10`` then ``mjSTAGE_ACC`` (its physics),
+  each simulation following its sub-environment's road in the same way.
 * ``env_steps_per_s``, ``vector_env_steps_per_s``: agent steps per second of one env and
   of 16 batched simulations (all of them counted) on one thread.
 * ``iso8608_reset_s``: median wall time of ``FourPostEnv.reset`` on a class C ISO 8608
@@ -21,6 +28,8 @@ The ratios are medians over rounds of the env and its baseline timed in turn
 """
 
 from __future__ import annotations
+
+from typing import Callable
 
 import mujoco
 import numpy as np
@@ -47,10 +56,9 @@ def realtime_factor(speed_mph: float = 35.0) -> dict:
 def env_overhead(steps: int = 200, rounds: int = 15) -> dict:
     env = FourPostEnv(episode_length=(rounds + 1) * steps / 500.0 + 1.0)
     env.reset(seed=0)
-    model, data, nsub = env.model, env.data, env.config.substeps
+    model, nsub = env.model, env.config.substeps
+    bare, follow = following_data(env)
     zero = np.zeros(4)
-    bare = mujoco.MjData(model)
-    mujoco.mj_resetDataKeyframe(model, bare, env.core.keyframe)
 
     def env_steps():
         for _ in range(steps):
@@ -60,11 +68,48 @@ def env_overhead(steps: int = 200, rounds: int = 15) -> dict:
         for _ in range(steps):
             mujoco.mj_step(model, bare, nstep=nsub)
             mujoco.mj_forward(model, bare)
+            follow()
 
     t = interleaved({"env": env_steps, "bare": bare_steps}, rounds)
     env_s = float(np.median(t["env"])) / steps
     return {"env_step_s": env_s, "bare_mujoco_step_s": float(np.median(t["bare"])) / steps,
             "env_vs_bare_mujoco_ratio": median_ratio(t, "env", "bare"), "env_steps_per_s": 1.0 / env_s}
+
+
+def following_data(env: FourPostEnv) -> tuple[mujoco.MjData, Callable[[], None]]:
+    """A bare MjData of ``env``'s model in the state its reset left (keyframe, ctrl and the
+    first reference blocks in userdata, forward pass), and the call that, after each agent
+    period of plain MuJoCo steps, writes the episode's next reference blocks as the env's
+    step does."""
+    model = env.model
+    bare = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, bare, env.core.keyframe)
+    bare.ctrl[:], bare.userdata[:] = env.data.ctrl, env.data.userdata
+    mujoco.mj_forward(model, bare)
+    return bare, _follower(env.task.reference_blocks()[0], bare.userdata)
+
+
+def _follower(table: np.ndarray, userdata: np.ndarray) -> Callable[[], None]:
+    """Writes ``table[..., k, :]`` (k = 1, 2, ... per call) into the first columns of
+    ``userdata``."""
+    k, width = [0], table.shape[-1]
+
+    def follow():
+        k[0] += 1
+        userdata[..., :width] = table[..., k[0], :]
+    return follow
+
+
+def following_batch(venv, nthread: int) -> tuple[batch.Batch, Callable[[], None]]:
+    """``following_data`` for a ``RigVectorEnv``: a bare persistent batch of its models."""
+    backend = venv.core.backend
+    bare = batch.Batch(venv.core.base_model, venv.num_envs, nthread, persistent=True)
+    bare.set_models(venv.core.models)
+    bare.reset(keyframe=venv.core.keyframe, stage=mujoco.mjtStage.mjSTAGE_NONE)
+    for name in ("ctrl", "userdata"):
+        bare.bind(name)[:] = backend.arrays(name)
+    bare.forward()
+    return bare, _follower(venv.core.task.reference_blocks(), bare.bind("userdata"))
 
 
 def vector_against_batch(nthread: int, steps: int = 50, rounds: int = 9) -> tuple[float, float]:
@@ -74,9 +119,8 @@ def vector_against_batch(nthread: int, steps: int = 50, rounds: int = 9) -> tupl
     n = VECTOR_SIMULATIONS
     venv = RigVectorEnv(n, nthread=nthread, episode_length=(rounds + 1) * steps / 500.0 + 1.0)
     venv.reset(seed=0)
-    model, nsub = venv.core.base_model, venv.config.substeps
-    bare = batch.Batch(model, n, nthread, persistent=True)
-    bare.reset(keyframe=venv.core.keyframe, stage=mujoco.mjtStage.mjSTAGE_ACC)
+    nsub = venv.config.substeps
+    bare, follow = following_batch(venv, nthread)
     actions = np.zeros((n, venv.config.n_posts))
 
     def vector_steps():
@@ -86,6 +130,7 @@ def vector_against_batch(nthread: int, steps: int = 50, rounds: int = 9) -> tupl
     def batch_steps():
         for _ in range(steps):
             bare.step(nstep=nsub, stage=mujoco.mjtStage.mjSTAGE_ACC)
+            follow()
 
     t = interleaved({"vector": vector_steps, "batch": batch_steps}, rounds)
     return median_ratio(t, "batch", "vector"), n * steps / float(np.median(t["vector"]))

@@ -234,6 +234,14 @@ class TrackingTask:
                 b, (b.shape[0], b.shape[1] - span + 1, span * b.shape[2]), b.strides, writeable=False)
         return self._window_view
 
+    def reference_blocks(self) -> np.ndarray:
+        """The plugin's reference blocks of every row by agent step, (nsim, steps, n_posts
+        REFERENCE_SIZE), read-only: at [r, k] what row r's userdata holds over its step k
+        (``set_reference_blocks``; past its end the last entry)."""
+        view = self._blocks.view()
+        view.flags.writeable = False
+        return view
+
     def __getstate__(self) -> dict:
         return {**self.__dict__, "_window_view": None}
 
