@@ -1,10 +1,10 @@
 """The four-poster's ``mj_step`` against the same mechanics without the plugins, and the
 cost of the supply and return lines per line mode.
 
-* ``fourpost_step_vs_bare_mechanics_ratio``: ``mj_step`` of the bus on the rig with the
-  NLC loops run natively (5 kHz, no lines) over ``mj_step`` of the same bodies, joints and
-  post friction on MuJoCo's own position actuators and tendon springs
-  (``FourPosterRig.plain_model``).
+* ``fourpost_step_vs_bare_mechanics_ratio``: ``mj_step`` of the bus on the rig, at rest from
+  the keyframe, with the NLC loops run natively (5 kHz, no lines) over ``mj_step`` of the
+  same bodies, joints and post friction on MuJoCo's own position actuators and tendon
+  springs (``FourPosterRig.plain_model``).
 * ``fourpost_step_on_road_vs_bare_mechanics_ratio``: the same NLC rig's ``mj_step`` on a
   road (``FourPostEnv``'s first episode, seed 0, zero residuals: the bare MjData of
   ``env_step.following_data``) over the same bare mechanics at rest (they cost the same
