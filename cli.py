@@ -2,8 +2,8 @@
 
 Conventions: ``--version``; every option has a help text with its default; every
 subcommand a description and an example; bad input is one line on stderr and exit status
-2 (``--debug``: the traceback instead); progress bars are tqdm's on stderr (``--quiet``:
-none)."""
+2, a run that failed one line saying so and exit status 1 (``--debug``: the traceback
+instead); progress bars are tqdm's on stderr (``--quiet``: none)."""
 
 from __future__ import annotations
 
@@ -313,12 +313,27 @@ def _add_replicate(sub, command) -> None:
     _experiment_options(cmd, module)
 
 
+EXIT_RUN_FAILED = 1
+"""Exit status of a run that failed (a ``RuntimeError``: the rig diverged, an integration
+or a solver failed); not bad input."""
+
+EXIT_BAD_INPUT = 2
+"""Exit status of bad input (a ``ValueError``: a parameter, a file's content, a path;
+``OSError``: a file; ``ImportError``: an option needing a missing extra, or a broken
+install), as argparse's usage errors."""
+
+
 def _fail(args, error: Exception) -> int:
-    """Bad input: one line on stderr and exit status 2 (``--debug``: the traceback)."""
+    """One line on stderr (``--debug``: the traceback instead): a ``RuntimeError`` as
+    "run failed" with ``EXIT_RUN_FAILED``, anything else as bad input with
+    ``EXIT_BAD_INPUT``."""
     if args.debug:
         raise error
+    if isinstance(error, RuntimeError):
+        print(f"roadsim {args.command}: run failed: {error}", file=sys.stderr)
+        return EXIT_RUN_FAILED
     print(f"roadsim {args.command}: {error}", file=sys.stderr)
-    return 2
+    return EXIT_BAD_INPUT
 
 
 FOLDER_OPTIONS = ("plot_dir",)
@@ -615,9 +630,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Runs the command of ``argv``; an error (bad input: ValueError, ImportError; a file:
-    OSError; a run that failed: RuntimeError) is one line on stderr and exit status 2
-    (``--debug``: the traceback)."""
+    """Runs the command of ``argv``; an error is one line on stderr (``--debug``: the
+    traceback), with exit status ``EXIT_BAD_INPUT`` (2) for bad input (ValueError,
+    ImportError; a file: OSError) and ``EXIT_RUN_FAILED`` (1) for a run that failed
+    (RuntimeError, the line saying "run failed")."""
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)

@@ -18,8 +18,10 @@ PLUGINS = ("roadsim.servoactuator", "roadsim.suspension")
 """Every plugin the library registers."""
 
 
-class PluginLoadError(RuntimeError):
-    """The plugin library is missing or was built for another MuJoCo."""
+class PluginLoadError(ImportError):
+    """The plugin library is missing or was built for another MuJoCo: an install to mend
+    (an ImportError, as Python's for an extension module it cannot load), not a run that
+    failed."""
 
 
 def library_path() -> pathlib.Path:

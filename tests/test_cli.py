@@ -151,19 +151,31 @@ def test_json_holds_null_with_the_reason_where_a_number_is_not_finite(tmp_path):
     assert r["psd"] == [1.0, None] and "[1]" in r["psd_reason"] and r["ok"] == 2.0
 
 
-def test_an_experiments_json_is_written_before_its_table_and_plots(tmp_path):
-    import argparse
-    import dataclasses
-    import types
-
+def test_a_run_that_failed_is_one_line_and_exit_status_1_after_its_json(tmp_path, monkeypatch, capsys):
+    from roadsim.experiments import REGISTRY
     from roadsim.experiments.protocol import Result
 
     def table(result):
         raise RuntimeError("the table failed")
 
-    module = types.SimpleNamespace(Settings=dataclasses.make_dataclass("Settings", []),
-                                   run=lambda settings, progress: Result({"value": 1.5}), table=table)
-    args = argparse.Namespace(json=str(tmp_path / "r.json"), plot_dir=None, quiet=True)
+    module = REGISTRY["line-frf"]
+    monkeypatch.setattr(module, "run", lambda settings, progress: Result({"value": 1.5}))
+    monkeypatch.setattr(module, "table", table)
+    path = tmp_path / "r.json"
+    assert cli.main(["experiment", "line-frf", "--json", str(path)]) == cli.EXIT_RUN_FAILED == 1
+    err = capsys.readouterr().err
+    assert err == "roadsim experiment: run failed: the table failed\n", err
+    # the JSON was written before the table
+    assert json.loads(path.read_text()) == {"value": 1.5}
     with pytest.raises(RuntimeError, match="the table failed"):
-        cli._experiment(module)(args)
-    assert json.loads((tmp_path / "r.json").read_text()) == {"value": 1.5}
+        cli.main(["experiment", "line-frf", "--debug"])
+
+
+def test_a_plugin_built_for_another_mujoco_is_bad_input_not_a_failed_run(monkeypatch, capsys):
+    from roadsim.hydraulics import _build_info, plugin
+
+    monkeypatch.setattr(_build_info, "MUJOCO_VERSION", "3.9.9")
+    monkeypatch.setattr(plugin, "load_plugin", plugin.load_plugin.__wrapped__)
+    assert cli.main(["info"]) == cli.EXIT_BAD_INPUT == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "built for MuJoCo 3.9.9" in err and "run failed" not in err, err
