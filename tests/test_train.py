@@ -184,6 +184,35 @@ def test_the_bundled_10_minute_run_reached_the_mark_first_where_its_log_says():
     assert bench["train_residual_wall_s"] <= 10 * 60 + 30  # the run's budget, its last validation beyond
 
 
+def test_an_evaluator_shares_the_base_run_and_gives_each_policy_evaluates_bits(trained, tmp_path):
+    import shutil
+
+    import torch
+
+    from roadsim.train import heldout
+
+    run = tmp_path / "run"
+    shutil.copytree(trained, run)
+    kept = json.loads((run / "config.json").read_text())["policy"]["step"]
+    assert heldout.same_policy(run, "policy.zip", f"checkpoints/policy_{kept}_steps.zip")
+    # a policy that acts: the kept one with a random mean head (the trained one's is ~0)
+    model, _ = evaluation.load(str(run))
+    torch.manual_seed(0)
+    with torch.no_grad():
+        model.policy.actor.mu.weight.normal_(0.0, 0.3)
+    model.save(run / "checkpoints" / "acting.zip")
+    assert not heldout.same_policy(run, "policy.zip", "checkpoints/acting.zip")
+    shared = evaluation.Evaluator(seconds=1.0)
+    first, _ = shared(str(run), "policy.zip")
+    acting, runs = shared(str(run), "checkpoints/acting.zip")  # its row alone, the base run reused
+    assert acting["residual"] != first["residual"] and acting["base"] == first["base"]
+    for checkpoint, result in (("policy.zip", first), ("checkpoints/acting.zip", acting)):
+        assert result == evaluation.evaluate(str(run), seconds=1.0, checkpoint=checkpoint), checkpoint
+    assert runs["base"] is shared.base_run
+    with pytest.raises(ValueError, match="env settings"):
+        shared("bundled:pid_dp")  # trained without the mismatched plant
+
+
 def test_the_study_refuses_bad_settings_and_runs_it_cannot_measure_in_one_line(tmp_path):
     from roadsim.experiments import training_study
 

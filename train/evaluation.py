@@ -3,10 +3,12 @@
 Both runs go through the same environment (``FourPostEnv``, agent 500 Hz, the base loop
 natively at 5 kHz) over the whole road: the base run with a zero residual, the other with
 the policy's deterministic action, stepped together as the two rows of one
-``RigVectorEnv`` (``run_rows``; each row the single env's run bit for bit). Metrics after the first 0.5 s: the Euclidean plate
-error per post (Eq 5.15, sampled at the agent rate) and the Euclidean error between the
-sprung-mass acceleration PSDs on the rig and on the road (Welch at the agent rate, band
-0-50 Hz, [g^2/Hz]). A policy is a directory with ``policy.zip`` and ``config.json``
+``RigVectorEnv`` (``run_rows``; each row the single env's run bit for bit; ``Evaluator``
+evaluates several policies on one road with the base loop's run and the bus on the road
+made once, each later policy's row alone, the same bits). Metrics after the first 0.5 s:
+the Euclidean plate error per post (Eq 5.15, sampled at the agent rate) and the Euclidean
+error between the sprung-mass acceleration PSDs on the rig and on the road (Welch at the
+agent rate, band 0-50 Hz, [g^2/Hz]). A policy is a directory with ``policy.zip`` and ``config.json``
 (``residual.train``'s output) or ``bundled:<name>`` (``train/policies/<name>``).
 """
 
@@ -114,6 +116,89 @@ def _metrics(run: dict, road_sprung_g: np.ndarray) -> dict:
             "termination_reason": run["termination_reason"], "steps": int(len(run["error_m"]))}
 
 
+def env_settings(config: dict, base: str, speed_mph: float, road: str, seconds: float | None) -> dict:
+    """The ``RigVectorEnv`` keywords of an evaluation of a policy trained with ``config``
+    under the base loop ``base`` on ``road`` at ``speed_mph`` over its first ``seconds``
+    (None: all): the training's agent rate, residual range and plant (mismatch)."""
+    kwargs = {"controller": base, "road": road, "speed_mph": speed_mph, "episode_length": seconds}
+    for key in ("agent_rate_hz", "residual_fraction"):
+        if key in config["env"]:
+            kwargs[key] = config["env"][key]
+    if config["env"].get("plant"):
+        kwargs["plant"] = config["env"]["plant"]
+    return kwargs
+
+
+class Evaluator:
+    """``evaluate`` for any number of policies on one road, speed and length, the runs that
+    do not depend on the policy made once: the base loop alone (side by side with the first
+    policy as the two rows of one ``RigVectorEnv``; each later policy then runs alone, one
+    row: every row is the single env's run bit for bit, so each result is the one
+    ``evaluate`` gives), the bus on the road, and for a plant mismatch the base loop on the
+    nominal plant. ``evaluator(spec, checkpoint)``: (``evaluate``'s JSON, the runs
+    {"base", "residual"} of ``run_rows``); every policy must have been trained on the same
+    env settings (``env_settings``; a ValueError otherwise)."""
+
+    def __init__(self, base: str | None = None, speed_mph: float = 35.0, road: str = "default",
+                 seconds: float | None = None, progress: bool = False):
+        if seconds is not None and not seconds > SKIP_S:
+            raise ValueError(f"seconds = {seconds!r}; allowed: more than {SKIP_S} (the metrics start after {SKIP_S} s)")
+        self.base, self.speed_mph, self.road, self.seconds, self.progress = base, speed_mph, road, seconds, progress
+        self.kwargs = self.base_run = self.road_sprung_g = self.base_nominal_plant = None
+
+    def _shared(self, kwargs: dict, base_run: dict, substeps: int) -> None:
+        """The runs every policy's metrics compare with on the env settings ``kwargs``, from
+        the base loop's ``base_run``."""
+        from roadsim.assets.vehicles import TRANSIT_BUS, run_on_road, vertical_acceleration_address
+        from roadsim.envs.episode import file_drive
+        from roadsim.envs.vector import RigVectorEnv
+
+        period = base_run["period_s"]
+        inputs, _ = file_drive(self.road, self.speed_mph * MPH, TRANSIT_BUS.wheelbase)  # the drive the env plays
+        n = len(base_run["sprung_g"])
+        _, sensors, road_model = run_on_road(TRANSIT_BUS, inputs, (n + 1) * period)
+        adr = vertical_acceleration_address(road_model, "acc_body")
+        road_sprung_g = ((sensors[substeps::substeps, adr] - 9.81) / 9.81)[:n]  # at t = k T, k = 1, 2, ...
+        if "plant" in kwargs:
+            nominal = RigVectorEnv(1, **{k: v for k, v in kwargs.items() if k != "plant"})
+            self.base_nominal_plant = _metrics(run_rows(nominal, [None], self.progress,
+                                                        f"{kwargs['controller']} alone, nominal plant")[0], road_sprung_g)
+        self.kwargs, self.base_run, self.road_sprung_g = kwargs, base_run, road_sprung_g
+
+    def __call__(self, spec: str, checkpoint: str = "policy.zip") -> tuple[dict, dict]:
+        from roadsim.envs.vector import RigVectorEnv
+
+        policy, config = load(spec, checkpoint)
+        base = config["base"] if self.base is None else self.base
+        kwargs = env_settings(config, base, self.speed_mph, self.road, self.seconds)
+        if self.kwargs is None:
+            venv = RigVectorEnv(2, **kwargs)
+            base_run, run = run_rows(venv, [None, policy], self.progress, f"{base} alone and + residual")
+            self._shared(kwargs, base_run, venv.config.substeps)
+        elif kwargs != self.kwargs:
+            raise ValueError(f"policy {spec!r} ({checkpoint}): env settings {kwargs}; allowed: those of the "
+                             f"evaluator's first policy, {self.kwargs}")
+        else:
+            run = run_rows(RigVectorEnv(1, **kwargs), [policy], self.progress, f"{base} + residual")[0]
+        runs = {"base": self.base_run, "residual": run}
+        result = {"policy": spec, "base_controller": base, "speed_mph": self.speed_mph, "road": self.road,
+                  "plant": kwargs.get("plant"), "config": config}
+        for name, r in runs.items():
+            result[name] = _metrics(r, self.road_sprung_g)
+        err = {name: result[name]["euclidean_position_error_mm"] for name in ("base", "residual")}
+        result["position_error_reduction_pct"] = {w: 100 * (1 - err["residual"][w] / err["base"][w]) for w in WHEELS}
+        if "plant" in kwargs:
+            # how much of the mismatch's error increase the residual recovers,
+            # (e_mismatch - e_residual) / (e_mismatch - e_nominal)
+            result["base_nominal_plant"] = self.base_nominal_plant
+            e_nom = self.base_nominal_plant["euclidean_position_error_mm"]
+            # None where the mismatch did not raise the error: nothing to recover (JSON has no NaN)
+            result["mismatch_recovery_pct"] = {
+                w: 100 * (err["base"][w] - err["residual"][w]) / (err["base"][w] - e_nom[w])
+                if err["base"][w] != e_nom[w] else None for w in WHEELS}
+        return result, runs
+
+
 def evaluate(spec: str, base: str | None = None, speed_mph: float = 35.0, road: str = "default",
              progress: bool = False, plot_dir=None, seconds: float | None = None,
              checkpoint: str = "policy.zip") -> dict:
@@ -121,47 +206,8 @@ def evaluate(spec: str, base: str | None = None, speed_mph: float = 35.0, road: 
     over the whole road, or its first ``seconds`` (more than the ``SKIP_S`` the metrics
     leave out). For a policy trained against a plant mismatch also the base loop on the
     nominal plant and ``mismatch_recovery_pct``. ``checkpoint``: which of the run's
-    policies (``load``)."""
-    from roadsim.assets.vehicles import TRANSIT_BUS, run_on_road, vertical_acceleration_address
-    from roadsim.envs.episode import file_drive
-    from roadsim.envs.vector import RigVectorEnv
-
-    if seconds is not None and not seconds > SKIP_S:
-        raise ValueError(f"seconds = {seconds!r}; allowed: more than {SKIP_S} (the metrics start after {SKIP_S} s)")
-    policy, config = load(spec, checkpoint)
-    base = config["base"] if base is None else base
-    kwargs = {"controller": base, "road": road, "speed_mph": speed_mph, "episode_length": seconds}
-    for key in ("agent_rate_hz", "residual_fraction"):
-        if key in config["env"]:
-            kwargs[key] = config["env"][key]
-    if config["env"].get("plant"):
-        kwargs["plant"] = config["env"]["plant"]
-    venv = RigVectorEnv(2, **kwargs)
-    runs = dict(zip(("base", "residual"), run_rows(venv, [None, policy], progress, f"{base} alone and + residual")))
-    period = runs["base"]["period_s"]
-    inputs, _ = file_drive(road, speed_mph * MPH, TRANSIT_BUS.wheelbase)  # the drive the env plays
-    n = len(runs["base"]["sprung_g"])
-    stride = venv.config.substeps
-    _, sensors, road_model = run_on_road(TRANSIT_BUS, inputs, (n + 1) * period)
-    adr = vertical_acceleration_address(road_model, "acc_body")
-    road_sprung = (sensors[stride::stride, adr] - 9.81) / 9.81  # at t = k T, k = 1, 2, ...
-    result = {"policy": spec, "base_controller": base, "speed_mph": speed_mph, "road": road,
-              "plant": kwargs.get("plant"), "config": config}
-    for name, run in runs.items():
-        result[name] = _metrics(run, road_sprung[:n])
-    err = {name: result[name]["euclidean_position_error_mm"] for name in ("base", "residual")}
-    result["position_error_reduction_pct"] = {w: 100 * (1 - err["residual"][w] / err["base"][w]) for w in WHEELS}
-    if "plant" in kwargs:
-        # the same base loop on the nominal plant: how much of the mismatch's error increase
-        # the residual recovers, (e_mismatch - e_residual) / (e_mismatch - e_nominal)
-        nominal = RigVectorEnv(1, **{k: v for k, v in kwargs.items() if k != "plant"})
-        result["base_nominal_plant"] = _metrics(run_rows(nominal, [None], progress, f"{base} alone, nominal plant")[0],
-                                                road_sprung[:n])
-        e_nom = result["base_nominal_plant"]["euclidean_position_error_mm"]
-        # None where the mismatch did not raise the error: nothing to recover (JSON has no NaN)
-        result["mismatch_recovery_pct"] = {
-            w: 100 * (err["base"][w] - err["residual"][w]) / (err["base"][w] - e_nom[w])
-            if err["base"][w] != e_nom[w] else None for w in WHEELS}
+    policies (``load``). (``Evaluator`` for several policies on the same road.)"""
+    result, runs = Evaluator(base, speed_mph, road, seconds, progress)(spec, checkpoint)
     if plot_dir is not None:
         plot(runs, result, plot_dir)
     return result

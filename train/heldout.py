@@ -6,7 +6,10 @@ step and wall time in ``eval/evaluations.npz``). ``curve`` evaluates them afterw
 held-out road (``evaluation.evaluate``: the bundled IRI-170 road, 35 mph, whole road) in
 step order up to the first that lowers every post's plate error by at least
 ``target_pct`` (or all, ``every=True``), and the kept policy: a measurement of when the
-run got there, never a choice of policy (the held-out road chooses nothing). A checkpoint
+run got there, never a choice of policy (the held-out road chooses nothing). One
+``evaluation.Evaluator`` per curve runs the base loop alone and the bus on the road once
+for all of them, and the kept policy, saved beside its checkpoint at the same step, takes
+that checkpoint's evaluation where the two files hold the same bytes (``same_policy``). A checkpoint
 whose held-out run the rig could not follow to the end (``reached``) never counts. Each
 evaluation is stored as JSON in ``DIR/heldout/<road>_<speed>mph_<seconds>/`` (``store``)
 with the road, speed and seconds it ran on, and read back instead of run again for the
@@ -18,6 +21,7 @@ from __future__ import annotations
 
 import json
 import pathlib
+import zipfile
 
 import numpy as np
 
@@ -54,6 +58,10 @@ def store(run_dir, speed_mph: float = 35.0, road: str = "default", seconds: floa
     return pathlib.Path(run_dir) / "heldout" / f"{pathlib.PurePosixPath(road).stem}_{speed_mph:g}mph_{length}"
 
 
+def _settings(speed_mph: float = 35.0, road: str = "default", seconds: float | None = None) -> dict:
+    return {"road": road, "speed_mph": speed_mph, "seconds": seconds}
+
+
 def _stored(run_dir, checkpoint: str, on: dict) -> pathlib.Path:
     return store(run_dir, **on) / (pathlib.PurePosixPath(checkpoint).stem + ".json")
 
@@ -76,15 +84,24 @@ def missing(run_dir, speed_mph: float = 35.0, road: str = "default", seconds: fl
     return None
 
 
+def _store(run_dir, checkpoint: str, settings: dict, result: dict) -> None:
+    path = _stored(run_dir, checkpoint, settings)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps({"on": {"checkpoint": checkpoint, **settings}, "result": result}, indent=1,
+                               allow_nan=False))
+
+
 def evaluation(run_dir, checkpoint: str, speed_mph: float = 35.0, road: str = "default",
-               seconds: float | None = None, evaluate: bool = True, progress: bool = False) -> dict:
+               seconds: float | None = None, evaluate: bool = True, progress: bool = False,
+               evaluator=None) -> dict:
     """``evaluation.evaluate`` of ``checkpoint`` of the run, read back from ``store``
-    when stored there for the same road, speed and seconds, else run and stored
-    (``evaluate=False``: a ValueError instead of a run)."""
+    when stored there for the same road, speed and seconds, else run by ``evaluator`` (an
+    ``evaluation.Evaluator`` on these settings, shared by a curve's evaluations; default a
+    new one) and stored (``evaluate=False``: a ValueError instead of a run)."""
     from roadsim.train import evaluation as heldout_evaluation
 
     run_dir = pathlib.Path(run_dir)
-    settings = {"road": road, "speed_mph": speed_mph, "seconds": seconds}
+    settings = _settings(speed_mph, road, seconds)
     on = {"checkpoint": checkpoint, **settings}
     path = _stored(run_dir, checkpoint, settings)
     if path.exists():
@@ -94,11 +111,29 @@ def evaluation(run_dir, checkpoint: str, speed_mph: float = 35.0, road: str = "d
     if not evaluate:
         raise ValueError(f"{path}: no held-out evaluation of {checkpoint} on {on} stored; allowed: a run folder "
                          f"evaluated by roadsim experiment training-study")
-    result = heldout_evaluation.evaluate(str(run_dir), speed_mph=speed_mph, road=road, seconds=seconds,
-                                         progress=progress, checkpoint=checkpoint)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps({"on": on, "result": result}, indent=1, allow_nan=False))
+    if evaluator is None:
+        evaluator = heldout_evaluation.Evaluator(speed_mph=speed_mph, road=road, seconds=seconds, progress=progress)
+    elif (shared := _settings(evaluator.speed_mph, evaluator.road, evaluator.seconds)) != settings:
+        raise ValueError(f"an evaluator on {shared}; allowed: one on {settings}")
+    result = evaluator(str(run_dir), checkpoint)[0]
+    _store(run_dir, checkpoint, settings, result)
     return result
+
+
+def same_policy(run_dir, a: str, b: str) -> bool:
+    """Whether the run's saved policies ``a`` and ``b`` (paths in its folder) are the same:
+    both files there, with the same members holding the same bytes (the zip entries' own
+    timestamps aside). ``residual.train`` saves the kept ``policy.zip`` right after its
+    checkpoint, with nothing learned between."""
+    def members(name):
+        path = pathlib.Path(run_dir) / name
+        if not path.is_file():
+            return None
+        with zipfile.ZipFile(path) as z:
+            return {m: z.read(m) for m in z.namelist()}
+
+    first = members(a)
+    return first is not None and first == members(b)
 
 
 def _point(result: dict) -> dict:
@@ -126,16 +161,21 @@ def curve(run_dir, target_pct: float = TARGET_PCT, every: bool = False, evaluate
     mark; None if the last is not, or without ``every``), ``not_followed`` (the steps of
     the evaluated checkpoints whose run the rig could not follow to the end: ``reached``),
     ``kept`` (the kept ``policy.zip``: its step, wall time, reductions and whether the rig
-followed it), the run's
-    ``config`` and its validation log (``log``); ``on``: ``speed_mph``, ``road``,
+    followed it; its checkpoint's evaluation where that was evaluated and ``same_policy``),
+    the run's ``config`` and its validation log (``log``); ``on``: ``speed_mph``, ``road``,
     ``seconds`` of ``evaluation``."""
+    from roadsim.train import evaluation as heldout_evaluation
+
     run_dir = pathlib.Path(run_dir)
     config = json.loads((run_dir / "config.json").read_text())
     run_log = log(run_dir)
     every_checkpoint = checkpoints(run_log)
-    points, first = [], None
+    evaluator = heldout_evaluation.Evaluator(progress=progress, **on) if evaluate else None
+    points, results, first = [], {}, None
     for c in every_checkpoint:
-        point = {**c, **_point(evaluation(run_dir, c["checkpoint"], evaluate=evaluate, progress=progress, **on))}
+        results[c["step"]] = evaluation(run_dir, c["checkpoint"], evaluate=evaluate, progress=progress,
+                                        evaluator=evaluator, **on)
+        point = {**c, **_point(results[c["step"]])}
         points.append(point)
         if first is None and reached(point, target_pct):
             first = point
@@ -149,8 +189,13 @@ followed it), the run's
             held = point
     kept_step = config["policy"]["step"]
     kept_wall = next((c["wall_s"] for c in every_checkpoint if c["step"] == kept_step), None)
-    kept = {"step": kept_step, "wall_s": kept_wall, "checkpoint": "policy.zip",
-            **_point(evaluation(run_dir, "policy.zip", evaluate=evaluate, progress=progress, **on))}
+    if evaluate and kept_step in results and same_policy(run_dir, "policy.zip",
+                                                         f"checkpoints/policy_{kept_step}_steps.zip"):
+        kept_result = results[kept_step]  # the same policy: its checkpoint's evaluation, stored as its own
+        _store(run_dir, "policy.zip", _settings(**on), kept_result)
+    else:
+        kept_result = evaluation(run_dir, "policy.zip", evaluate=evaluate, progress=progress, evaluator=evaluator, **on)
+    kept = {"step": kept_step, "wall_s": kept_wall, "checkpoint": "policy.zip", **_point(kept_result)}
     not_followed = [p["step"] for p in points if not p["followed"]]
     return {"run": str(run_dir), "target_pct": target_pct, "checkpoints": points, "first_at_target": first,
             "held_at_target": held, "not_followed": not_followed, "kept": kept, "config": config, "log": run_log}
