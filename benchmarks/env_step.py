@@ -1,9 +1,9 @@
 """Speed of the four-poster: the road run, the Gymnasium step and the vector step against
 bare MuJoCo, and a reset on a synthesized road.
 
-* ``fourpost_realtime_factor``: simulated over wall time of the rig driving the whole
-  bundled 500 m road at 35 mph under the NLC (native loops, 5 kHz, one core,
-  ``road_evaluation.run_on_rig``).
+* ``fourpost_realtime_factor``: the realtime factor of ``roadsim experiment road
+  --controller nlc`` (the whole bundled 500 m road's prepared drive at 35 mph under the
+  NLC, native loops, 5 kHz, one core), run as that command runs it (``realtime_factor``).
 * ``env_vs_bare_mujoco_ratio``: wall time of ``FourPostEnv.step`` (agent 500 Hz, so 10
   physics steps, plus observation, reward and checks) over ``mj_step(nstep=10)`` followed
   by ``mj_forward``, the physics the step runs as plain MuJoCo calls (the env's own skips
@@ -37,20 +37,25 @@ from mujoco import batch
 
 from roadsim.benchmarks.timing import interleaved, median_ratio, seconds
 from roadsim.envs.rig_env import FourPostEnv
-from roadsim.envs.road_evaluation import rig_for, run_on_rig
-from roadsim.envs.road_profile import MPH, WheelInputs, load
+from roadsim.experiments import road
 
 VECTOR_SIMULATIONS = 16
 VECTOR_THREADS = (1, 2)
 
 
 def realtime_factor(speed_mph: float = 35.0) -> dict:
-    rig = rig_for("nlc")
-    inputs = WheelInputs(load("default"), speed_mph * MPH, rig.vehicle.wheelbase)
-    n = int(inputs.duration / rig.timestep)
-    run = run_on_rig(rig, inputs, n)
-    return {"fourpost_road_simulated_s": n * rig.timestep, "fourpost_road_wall_s": run.wall_s,
-            "fourpost_realtime_factor": n * rig.timestep / run.wall_s}
+    """``roadsim experiment road --controller nlc --speed-mph speed_mph`` itself
+    (``road.run`` of its default ``Settings``: ``road_evaluation.evaluate`` of the bundled
+    road's drive as ``road_drive`` prepares it, high-passed, faded in and out and checked
+    against the rig's limits). Timed, as that command's ``realtime_factor``: its rig run,
+    ``rollout_rig`` over the whole drive (each chunk's references, ``mujoco.rollout`` and
+    the streamed metrics and fault counts); not the model's compilation, the drive's
+    preparation, nor the bus on the road. Simulated [s], wall [s] (simulated over the
+    factor) and the factor."""
+    result = road.run(road.Settings(controller="nlc", speed_mph=speed_mph), progress=False)
+    simulated, factor = result["duration_s"], result["realtime_factor"]
+    return {"fourpost_road_simulated_s": simulated, "fourpost_road_wall_s": simulated / factor,
+            "fourpost_realtime_factor": factor}
 
 
 def env_overhead(steps: int = 200, rounds: int = 15) -> dict:
