@@ -164,15 +164,16 @@ class PlantError(RuntimeError):
 
 
 def replicate(plant: Callable[[np.ndarray], np.ndarray], target, spectra: frf.Spectra, rate_hz: float,
-              design: InverseDesign, evaluate: Callable[[np.ndarray, np.ndarray], dict], *,
+              design: InverseDesign, evaluate: Callable[[np.ndarray], dict], *,
               iterations: int = 10, criteria: Criteria = Criteria(),
               condition: Callable[[np.ndarray], np.ndarray] = lambda x: x, start=None, first_gain: float = 1.0,
               error_weight=1.0, reidentify: bool = False, stop_when_met: bool = True,
               halt: Callable[[dict], str | None] = lambda metrics: None, progress: bool = False) -> Replication:
     """Iterates the drive (module docstring) of ``plant`` (drive (samples, posts) ->
     responses (samples, channels)) towards ``target`` (samples, channels) from the
-    identification's ``spectra``; ``evaluate(target, response)`` gives each run's metrics
-    (``metrics.replication.channel_metrics``), ``condition(drive)`` the drive as played
+    identification's ``spectra``; ``evaluate(response)`` gives each run's metrics against
+    the target (``metrics.replication.Target(target, ...).metrics``, the target prepared
+    once), ``condition(drive)`` the drive as played
     (ValueError if it may not be played), ``start`` a first drive instead of
     ``first_gain`` H^-1 y_target (1: the plain inverse; less starts a drive that would
     exceed the rig's limits lower, as labs do),
@@ -204,7 +205,7 @@ def replicate(plant: Callable[[np.ndarray], np.ndarray], target, spectra: frf.Sp
                 break
             drive, response = played, achieved
             first = achieved if k == 0 else first
-            metrics = evaluate(target, response)
+            metrics = evaluate(response)
             history.append({"iteration": k, **metrics})
             bar.set_postfix(rms_error_pct=f"{max(metrics['rms_error_pct'].values()):.2f}")
             bar.update()

@@ -54,7 +54,7 @@ from roadsim.envs.road_profile import MPH, WHEELS
 from roadsim.experiments.protocol import Result, columns, option
 from roadsim.experiments.road import SYNTHESIZED_SECONDS, profile_in_units, unit_option
 from roadsim.metrics import iso2631
-from roadsim.metrics.replication import channel_metrics, gate
+from roadsim.metrics.replication import Target
 from roadsim.setups import CONTROLLER_NAMES, CONTROLLERS
 
 REPORTS_FAULTS = True
@@ -186,8 +186,11 @@ def run(settings: Settings, progress: bool = True) -> Result:
     names, units = responses.channel_names(settings.channels)
     target, target_sprung, profile = _target(settings, names)
     rate = responses.RATE_HZ
-    plant = responses.RigPlant(settings.controller, names)
     design = settings.design()
+    # the target as every iteration's metrics compare with it, made once (and a target
+    # without content in the band refused before any rig run)
+    compared = Target(target.data, names, rate, design.band_hz, TAPER_S, settings.damage_exponent)
+    plant = responses.RigPlant(settings.controller, names)
     nperseg = 2 * int(round(rate / settings.frf_resolution_hz / 2))
 
     start = time.perf_counter()
@@ -205,8 +208,8 @@ def run(settings: Settings, progress: bool = True) -> Result:
 
     stamps = [time.perf_counter()]
 
-    def evaluate(t, y):
-        metrics = channel_metrics(t, y, names, rate, design.band_hz, TAPER_S, settings.damage_exponent)
+    def evaluate(y):
+        metrics = compared.metrics(y)
         stamps.append(time.perf_counter())
         return {**metrics, "faults": plant.faults}
 
@@ -217,7 +220,7 @@ def run(settings: Settings, progress: bool = True) -> Result:
     result = replication.replicate(
         plant, target.data, spectra, rate, design, evaluate, iterations=settings.iterations,
         criteria=replication.Criteria(settings.rms_error_pct, tuple(settings.damage_ratio)),
-        condition=plant.condition, first_gain=settings.first_gain, error_weight=gate(target.points, rate, TAPER_S),
+        condition=plant.condition, first_gain=settings.first_gain, error_weight=compared.weight[:, 0],
         reidentify=settings.reidentify, stop_when_met=not settings.all_iterations, halt=end_stop, progress=progress)
     iteration_s = np.diff(stamps).tolist()
 

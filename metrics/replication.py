@@ -1,5 +1,6 @@
 """How well a rig reproduces a target response, channel by channel (the replication
-metrics of ``controllers.replication``).
+metrics of ``controllers.replication``; ``Target``, the target prepared once for every
+iteration's response).
 
 The first and last ``skip_s`` (the drive's fade-in and fade-out, where the rig cannot
 follow the target) are left out: both records are set to zero there (``gate``) before
@@ -51,25 +52,37 @@ def _rms(x) -> np.ndarray:
     return np.sqrt(np.mean(np.square(x), axis=0))
 
 
-def channel_metrics(target, achieved, names, rate_hz: float, band_hz: tuple[float, float], skip_s: float,
-                    m: float = BASQUIN_EXPONENT) -> dict:
-    """``{"rms_error_pct": {name: ...}, "damage_ratio": {...}, "peak_ratio": {...}}`` of
-    ``achieved`` against ``target`` (both (samples, channels) at ``rate_hz``; module
-    docstring). A target channel without content in the band is an error naming it."""
-    target, achieved = np.asarray(target, float), np.asarray(achieved, float)
-    if target.shape != achieved.shape:
-        raise ValueError(f"target {target.shape} and achieved {achieved.shape} differ in shape")
-    w = gate(target.shape[0], rate_hz, skip_s)[:, None]
-    kept = w[:, 0] > 0
-    tb = band_pass(w * target, rate_hz, band_hz)[kept]
-    ab = band_pass(w * achieved, rate_hz, band_hz)[kept]
-    rms_target = _rms(tb)
-    for name, value in zip(names, rms_target):
-        if not value > 0:
-            raise ValueError(f"target channel {name!r} has no content in {band_hz[0]:g}-{band_hz[1]:g} Hz")
-    error = 100.0 * _rms(ab - tb) / rms_target
-    damage = [pseudo_damage(ab[:, i], m) / pseudo_damage(tb[:, i], m) for i in range(tb.shape[1])]
-    peak = np.max(np.abs(ab), axis=0) / np.max(np.abs(tb), axis=0)
-    return {"rms_error_pct": {n: float(v) for n, v in zip(names, error)},
-            "damage_ratio": {n: float(v) for n, v in zip(names, damage)},
-            "peak_ratio": {n: float(v) for n, v in zip(names, peak)}}
+class Target:
+    """A target response (samples, channels) at ``rate_hz`` as the metrics compare with it
+    (module docstring), prepared once for any number of achieved responses: gated,
+    band-passed, and its rms, pseudo-damage and peak per channel; ``metrics(achieved)``.
+    A target channel without content in the band is an error naming it."""
+
+    def __init__(self, target, names, rate_hz: float, band_hz: tuple[float, float], skip_s: float,
+                 m: float = BASQUIN_EXPONENT):
+        target = np.asarray(target, float)
+        self.names, self.rate_hz, self.band_hz, self.m, self.shape = tuple(names), rate_hz, band_hz, m, target.shape
+        self.weight = gate(target.shape[0], rate_hz, skip_s)[:, None]
+        self.kept = self.weight[:, 0] > 0
+        self.in_band = band_pass(self.weight * target, rate_hz, band_hz)[self.kept]
+        self.rms = _rms(self.in_band)
+        for name, value in zip(self.names, self.rms):
+            if not value > 0:
+                raise ValueError(f"target channel {name!r} has no content in {band_hz[0]:g}-{band_hz[1]:g} Hz")
+        self.damage = [pseudo_damage(self.in_band[:, i], m) for i in range(self.in_band.shape[1])]
+        self.peak = np.max(np.abs(self.in_band), axis=0)
+
+    def metrics(self, achieved) -> dict:
+        """``{"rms_error_pct": {name: ...}, "damage_ratio": {...}, "peak_ratio": {...}}`` of
+        ``achieved`` (samples, channels), the target's shape, against the target."""
+        achieved = np.asarray(achieved, float)
+        if achieved.shape != self.shape:
+            raise ValueError(f"target {self.shape} and achieved {achieved.shape} differ in shape")
+        ab = band_pass(self.weight * achieved, self.rate_hz, self.band_hz)[self.kept]
+        error = 100.0 * _rms(ab - self.in_band) / self.rms
+        damage = [pseudo_damage(ab[:, i], self.m) / d for i, d in enumerate(self.damage)]
+        peak = np.max(np.abs(ab), axis=0) / self.peak
+        return {"rms_error_pct": {n: float(v) for n, v in zip(self.names, error)},
+                "damage_ratio": {n: float(v) for n, v in zip(self.names, damage)},
+                "peak_ratio": {n: float(v) for n, v in zip(self.names, peak)}}
+

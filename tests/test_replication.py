@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from roadsim.controllers import frf, replication
-from roadsim.metrics.replication import channel_metrics
+from roadsim.metrics.replication import Target
 
 RATE = 200.0
 BAND = (2.0, 40.0)
@@ -87,10 +87,7 @@ def _toy_replication(gain_error, start_at_zero, beta=0.8, iterations=6):
     nperseg = 512
     target = _plant(taps)(replication.excitation(8000, RATE, (4.0, 30.0), 4, seed=4))
     names = [f"y{i}" for i in range(4)]
-
-    def evaluate(t, y):
-        return channel_metrics(t, y, names, RATE, BAND, skip_s=3.0)
-
+    evaluate = Target(target, names, RATE, BAND, skip_s=3.0).metrics
     return replication.replicate(_plant(taps, gain_error), target, _exact(taps, nperseg), RATE,
                                  replication.InverseDesign(band_hz=BAND, gain=(beta,), threshold=1e-3), evaluate,
                                  iterations=iterations, start=np.zeros((8000, 4)) if start_at_zero else None)
