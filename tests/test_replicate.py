@@ -116,3 +116,19 @@ def test_options_are_refused_before_any_run(monkeypatch, capsys, options, match)
     assert cli.main(["replicate", "--controller", "nlc_valve", *options]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and match in err, err
+
+
+def test_a_target_channel_without_content_in_the_band_is_refused_before_any_rig_run(tmp_path, monkeypatch, capsys):
+    def rig(*args, **kwargs):
+        raise AssertionError("the rig was built before the target was checked")
+
+    monkeypatch.setattr(responses, "RigPlant", rig)
+    names, _ = responses.channel_names("spindle_accel")
+    t = np.arange(3000) / 1000.0
+    # FR silent: nothing in the band (any signal leaves some: the filter's stop band is finite)
+    data = np.column_stack([np.sin(2 * np.pi * 5.0 * t), np.zeros_like(t), np.sin(2 * np.pi * 7.0 * t),
+                            np.sin(2 * np.pi * 9.0 * t)])
+    time_history.write(tmp_path / "flat.csv", time_history.TimeHistory(data, 1000.0, names, ("m/s^2",) * 4))
+    assert cli.main(["replicate", "--controller", "nlc_valve", "--target", str(tmp_path / "flat.csv"), *SHORT]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "target channel 'spindle_accel_FR' has no content in 1-30 Hz" in err, err
