@@ -8,8 +8,9 @@ evaluates several policies on one road with the base loop's run and the bus on t
 made once, each later policy's row alone, the same bits). Metrics after the first 0.5 s:
 the Euclidean plate error per post (Eq 5.15, sampled at the agent rate) and the Euclidean
 error between the sprung-mass acceleration PSDs on the rig and on the road (Welch at the
-agent rate, band 0-50 Hz, [g^2/Hz]). A policy is a directory with ``policy.zip`` and ``config.json``
-(``residual.train``'s output) or ``bundled:<name>`` (``train/policies/<name>``).
+agent rate, band 0-50 Hz, [g^2/Hz]). A policy is a directory with ``policy.zip`` and
+``config.json`` (``residual.train``'s output) or ``bundled:<name>``
+(``train/policies/<name>``).
 """
 
 from __future__ import annotations
@@ -144,11 +145,12 @@ class Evaluator:
         if seconds is not None and not seconds > SKIP_S:
             raise ValueError(f"seconds = {seconds!r}; allowed: more than {SKIP_S} (the metrics start after {SKIP_S} s)")
         self.base, self.speed_mph, self.road, self.seconds, self.progress = base, speed_mph, road, seconds, progress
-        self.kwargs = self.base_run = self.road_sprung_g = self.base_nominal_plant = None
+        self.kwargs = self.base_run = self.road_sprung_g = self.nominal_run = None
 
     def _shared(self, kwargs: dict, base_run: dict, substeps: int) -> None:
         """The runs every policy's metrics compare with on the env settings ``kwargs``, from
-        the base loop's ``base_run``."""
+        the base loop's ``base_run`` (each result's metrics of them computed anew: no
+        result shares a mapping with another)."""
         from roadsim.assets.vehicles import TRANSIT_BUS, run_on_road, vertical_acceleration_address
         from roadsim.envs.episode import file_drive
         from roadsim.envs.vector import RigVectorEnv
@@ -161,8 +163,8 @@ class Evaluator:
         road_sprung_g = ((sensors[substeps::substeps, adr] - 9.81) / 9.81)[:n]  # at t = k T, k = 1, 2, ...
         if "plant" in kwargs:
             nominal = RigVectorEnv(1, **{k: v for k, v in kwargs.items() if k != "plant"})
-            self.base_nominal_plant = _metrics(run_rows(nominal, [None], self.progress,
-                                                        f"{kwargs['controller']} alone, nominal plant")[0], road_sprung_g)
+            desc = f"{kwargs['controller']} alone, nominal plant"
+            self.nominal_run = run_rows(nominal, [None], self.progress, desc)[0]
         self.kwargs, self.base_run, self.road_sprung_g = kwargs, base_run, road_sprung_g
 
     def __call__(self, spec: str, checkpoint: str = "policy.zip") -> tuple[dict, dict]:
@@ -190,8 +192,8 @@ class Evaluator:
         if "plant" in kwargs:
             # how much of the mismatch's error increase the residual recovers,
             # (e_mismatch - e_residual) / (e_mismatch - e_nominal)
-            result["base_nominal_plant"] = self.base_nominal_plant
-            e_nom = self.base_nominal_plant["euclidean_position_error_mm"]
+            result["base_nominal_plant"] = _metrics(self.nominal_run, self.road_sprung_g)
+            e_nom = result["base_nominal_plant"]["euclidean_position_error_mm"]
             # None where the mismatch did not raise the error: nothing to recover (JSON has no NaN)
             result["mismatch_recovery_pct"] = {
                 w: 100 * (err["base"][w] - err["residual"][w]) / (err["base"][w] - e_nom[w])
