@@ -17,6 +17,15 @@
 
 namespace roadsim::hydraulics {
 
+// The stage our plugins' sensors are evaluated at (mjpPlugin.needstage). Their values are
+// functions of the position and velocity stages and the plugin state, which no later stage
+// of mj_forward changes, so they are the same doubles at the acceleration stage; there MuJoCo
+// calls them after the accelerometers' mj_rnePostConstraint, while at the velocity stage it
+// ran mj_subtreeVel first for them (the four-poster's step: 2.7 % of its instructions;
+// subtree_linvel and subtree_angmom are then left unset, as without plugins). Their values
+// are therefore written by mj_step2 (or mj_forward), not by mj_step1.
+inline constexpr int kSensorStage = mjSTAGE_ACC;
+
 template <class T>
 class BoundInstance {
  public:

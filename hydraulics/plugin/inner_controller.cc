@@ -7,6 +7,7 @@
 #include <mujoco/mujoco.h>
 
 #include "servo_actuator_schema.h"
+#include "site_motion.h"
 #include "state_view.h"
 
 namespace roadsim::hydraulics {
@@ -111,9 +112,7 @@ bool InnerLoop::Reference(const mjData* d, double t, double r[4]) const {
 
 double InnerLoop::LoadRate(const mjModel* m, const mjData* d, double v) const {
   if (config_.load_site < 0) return config_.load_stiffness * v;  // a spring to the ground
-  mjtNum vel[6];
-  mj_objectVelocity(m, d, mjOBJ_SITE, config_.load_site, vel, 0);
-  return config_.load_stiffness * (v - vel[5]);
+  return config_.load_stiffness * (v - SiteVerticalVelocity(m, d, config_.load_site));
 }
 
 void InnerLoop::ForceRates(const LoopMeasurement& y, double sign, double* f, double* g) const {

@@ -660,7 +660,7 @@ void ServoActuator::RegisterPlugin() {
   mjp_defaultPlugin(&plugin);
   plugin.name = kServoActuatorPlugin;
   plugin.capabilityflags |= mjPLUGIN_ACTUATOR | mjPLUGIN_SENSOR;
-  plugin.needstage = mjSTAGE_VEL;
+  plugin.needstage = kSensorStage;
   plugin.nattribute = static_cast<int>(A::kCount);
   plugin.attributes = schema::kServoActuatorAttributeNames;
   plugin.nstate = +[](const mjModel* m, int instance) { return StateSize(m, instance); };

@@ -1,5 +1,6 @@
 #include "suspension.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
@@ -11,6 +12,7 @@
 
 #include "attribute_reader.h"
 #include "bound_instance.h"
+#include "site_motion.h"
 #include "suspension_schema.h"
 
 namespace roadsim::hydraulics {
@@ -62,26 +64,18 @@ std::unique_ptr<Suspension> Suspension::Create(const mjModel* m, int instance) {
   }
   return std::unique_ptr<Suspension>(new Suspension(body_site, axle_site, reference,
                                                     std::move(spring), std::move(damper),
-                                                    std::move(sensor_adr)));
+                                                    std::move(sensor_adr), m->nv));
 }
 
 Suspension::Suspension(int body_site, int axle_site, double reference, Table spring,
-                       Table damper, std::vector<int> sensor_adr)
+                       Table damper, std::vector<int> sensor_adr, int nv)
     : body_site_(body_site),
       axle_site_(axle_site),
       reference_(reference),
       spring_(std::move(spring)),
       damper_(std::move(damper)),
-      sensor_adr_(std::move(sensor_adr)) {}
-
-void Suspension::Kinematics(const mjModel* m, const mjData* d, double* delta,
-                            double* rate) const {
-  mjtNum vel_b[6], vel_a[6];
-  mj_objectVelocity(m, d, mjOBJ_SITE, body_site_, vel_b, 0);
-  mj_objectVelocity(m, d, mjOBJ_SITE, axle_site_, vel_a, 0);
-  *delta = Compression(d);
-  *rate = vel_a[5] - vel_b[5];  // linear z velocities
-}
+      sensor_adr_(std::move(sensor_adr)),
+      row_(nv) {}
 
 double Suspension::Compression(const mjData* d) const {
   return (d->site_xpos[3 * axle_site_ + 2] - d->site_xpos[3 * body_site_ + 2]) - reference_;
@@ -91,28 +85,22 @@ void Suspension::Compute(const mjModel* m, mjData* d, int instance) const {
   // The element's vertical Jacobian row r = dz_axle/dq - dz_body/dq (1 x nv), computed once
   // and used twice: the compression rate is r qvel, and the force pair (+F on the body, -F
   // on the axle) is the generalised force -F r^T (what two mj_applyFT calls would add).
+  // r is mj_jacSite's z rows subtracted entry by entry (site_motion.h), dense over nv.
   const int nv = m->nv;
-  mj_markStack(d);
-  mjtNum* jac_body = mj_stackAllocNum(d, 3 * nv);
-  mjtNum* jac_axle = mj_stackAllocNum(d, 3 * nv);
-  mj_jacSite(m, d, jac_body, nullptr, body_site_);
-  mj_jacSite(m, d, jac_axle, nullptr, axle_site_);
-  mjtNum* row = jac_axle + 2 * nv;  // the z rows
-  const mjtNum* row_body = jac_body + 2 * nv;
+  double* row = row_.data();
+  std::fill(row_.begin(), row_.end(), 0.0);
+  ForEachVerticalJacobianEntry(m, d, axle_site_, [row](int i, double dz) { row[i] = dz; });
+  ForEachVerticalJacobianEntry(m, d, body_site_, [row](int i, double dz) { row[i] -= dz; });
   double rate = 0;
-  for (int j = 0; j < nv; ++j) {
-    row[j] -= row_body[j];
-    rate += row[j] * d->qvel[j];
-  }
+  for (int j = 0; j < nv; ++j) rate += row[j] * d->qvel[j];
   const double force = spring_(Compression(d)) + damper_(rate);
   for (int j = 0; j < nv; ++j) d->qfrc_passive[j] -= force * row[j];
-  mj_freeStack(d);
 }
 
 void Suspension::Sense(const mjModel* m, mjData* d, int instance) const {
   if (sensor_adr_.empty()) return;
-  double delta, rate;
-  Kinematics(m, d, &delta, &rate);
+  const double delta = Compression(d);
+  const double rate = SiteVerticalVelocity(m, d, axle_site_) - SiteVerticalVelocity(m, d, body_site_);
   namespace k = schema::suspension_sensor;
   double values[k::kSize];
   values[k::compression] = delta;
@@ -126,7 +114,7 @@ void Suspension::RegisterPlugin() {
   mjp_defaultPlugin(&plugin);
   plugin.name = kSuspensionPlugin;
   plugin.capabilityflags |= mjPLUGIN_PASSIVE | mjPLUGIN_SENSOR;
-  plugin.needstage = mjSTAGE_VEL;
+  plugin.needstage = kSensorStage;
   plugin.nsensordata = +[](const mjModel* m, int instance, int sensor_id) -> int { return schema::suspension_sensor::kSize; };
   plugin.nattribute = static_cast<int>(A::kCount);
   plugin.attributes = schema::kSuspensionAttributeNames;

@@ -41,15 +41,16 @@ class Suspension {
 
  private:
   Suspension(int body_site, int axle_site, double reference, Table spring, Table damper,
-             std::vector<int> sensor_adr);
-  // delta and d delta/dt for the sensor (site velocities, no Jacobian: Compute has its own)
-  void Kinematics(const mjModel* m, const mjData* d, double* delta, double* rate) const;
+             std::vector<int> sensor_adr, int nv);
   double Compression(const mjData* d) const;  // delta [m]
 
   int body_site_, axle_site_;
   double reference_;  // (z_axle - z_body) at zero compression [m]
   Table spring_, damper_;
   std::vector<int> sensor_adr_;
+  // Compute's Jacobian row (nv): scratch kept with the object, which each mjData has its
+  // own of (bound_instance.h), stepped by one thread at a time
+  mutable std::vector<double> row_;
 };
 
 }  // namespace roadsim::hydraulics
