@@ -25,14 +25,15 @@ void ScaledJacobian(const Chambers& ch, const PressureRates& r, const double g[4
 
 bool ImplicitPressureStep::operator()(double h, double x, double v, double x_v,
                                       const PortModel& ports, PortState* z) const {
-  return Solve(h, x, v, x_v, ports, 30, z);
+  return ports.affine ? Solve<4>(h, x, v, x_v, ports, 30, z) : Solve<2>(h, x, v, x_v, ports, 30, z);
 }
 
 bool ImplicitPressureStep::LinearlyImplicit(double h, double x, double v, double x_v,
                                             const PortModel& ports, PortState* z) const {
-  return Solve(h, x, v, x_v, ports, 1, z);
+  return ports.affine ? Solve<4>(h, x, v, x_v, ports, 1, z) : Solve<2>(h, x, v, x_v, ports, 1, z);
 }
 
+template <int n>
 bool ImplicitPressureStep::Solve(double h, double x, double v, double x_v, const PortModel& ports,
                                  int iterations, PortState* z) const {
   const Chambers& ch = chambers;
@@ -54,9 +55,7 @@ bool ImplicitPressureStep::Solve(double h, double x, double v, double x_v, const
     jac[1] = -hj[1];
     jac[4] = -hj[2];
     jac[5] = 1 - hj[3];
-    int n = 2;
-    if (ports.affine) {
-      n = 4;
+    if constexpr (n == 4) {
       jac[2] = -h * r.kb * w1;
       jac[3] = -h * r.kb * w2;
       jac[6] = -h * r.kt * w4;   // -q_t grows with p_s through orifice 4

@@ -41,8 +41,9 @@ Table ReadTable(AttributeReader<A>* r, A id) {
 
 double Table::operator()(double v) const {
   if (x.empty()) return 0;
-  size_t k = 1;
-  while (k + 1 < x.size() && v > x[k]) ++k;  // segment [k-1, k], end segments extrapolate
+  // segment [k-1, k]: k the first of x[1 .. n-2] not below v, else n - 1 (the end segments
+  // extrapolate; a NaN v takes k = 1)
+  const size_t k = std::lower_bound(x.begin() + 1, x.end() - 1, v) - x.begin();
   const double w = (v - x[k - 1]) / (x[k] - x[k - 1]);
   return y[k - 1] + w * (y[k] - y[k - 1]);
 }
