@@ -8,9 +8,10 @@
 // that component, with the same operations as MuJoCo 4.0.1 (the pinned version: the z entry
 // of mj_jacSite's translational Jacobian and of mj_objectVelocity's world-frame linear
 // velocity, read from its library's code: no FMA, the cross product's terms in this order),
-// so each value is the same double as MuJoCo's; tests/test_suspension.py checks the sensor's
-// rate against mj_objectVelocity bit for bit. The suspension evaluates them 3 times per
-// element per step where the full functions computed all 6 rows (and zeroed 3 nv entries).
+// so each value is the same double as MuJoCo's (tests/test_suspension.py checks the
+// suspension's force and sensor against mj_jacSite and mj_objectVelocity bit for bit). The
+// suspension and the NLC's load rate read only z, where the full functions computed every
+// row (mj_jacSite also zeroing 3 nv entries of stack per call).
 
 #ifndef ROADSIM_HYDRAULICS_PLUGIN_SITE_MOTION_H_
 #define ROADSIM_HYDRAULICS_PLUGIN_SITE_MOTION_H_
