@@ -15,7 +15,10 @@ import sys
 import types
 import typing
 
+import numpy as np
+
 from roadsim.experiments import REGISTRY, sweep
+from roadsim.experiments.protocol import EXIT_BAD_INPUT, EXIT_END_STOP, EXIT_RUN_FAILED
 
 
 DESCRIPTION = """An electrohydraulic four-post road simulator in MuJoCo: the thesis's experiments,
@@ -256,7 +259,11 @@ def _experiment(module):
     def handler(args) -> int:
         settings = settings_from(args, module.Settings)
         check_outputs(json=args.json, plot_dir=args.plot_dir, **output_paths(settings))
-        result = module.run(settings, progress=not args.quiet)
+        try:
+            result = module.run(settings, progress=not args.quiet)
+        except RUN_FAILURES as e:  # the JSON says so too, then main's one line and status
+            _write({"run_failed": f"{type(e).__name__}: {e}", "settings": dataclasses.asdict(settings)}, args.json)
+            raise
         _write(result, args.json)
         print(module.table(result))
         if args.plot_dir:
@@ -267,11 +274,6 @@ def _experiment(module):
         return result.exit_status or _fault_status(args, result)
 
     return handler
-
-
-EXIT_END_STOP = 3
-"""Exit status of a command whose run touched an end stop (without ``--allow-faults``),
-after its JSON is written."""
 
 
 def _fault_status(args, record) -> int:
@@ -313,23 +315,18 @@ def _add_replicate(sub, command) -> None:
     _experiment_options(cmd, module)
 
 
-EXIT_RUN_FAILED = 1
-"""Exit status of a run that failed (a ``RuntimeError``: the rig diverged, an integration
-or a solver failed); not bad input."""
-
-EXIT_BAD_INPUT = 2
-"""Exit status of bad input (a ``ValueError``: a parameter, a file's content, a path;
-``OSError``: a file; ``ImportError``: an option needing a missing extra, or a broken
-install), as argparse's usage errors."""
+RUN_FAILURES = (RuntimeError, np.linalg.LinAlgError)
+"""A run that failed (the rig diverged, an integration or a solver failed): not bad input
+(``LinAlgError`` is a ``ValueError``, so it is named first)."""
 
 
 def _fail(args, error: Exception) -> int:
-    """One line on stderr (``--debug``: the traceback instead): a ``RuntimeError`` as
+    """One line on stderr (``--debug``: the traceback instead): a ``RUN_FAILURES`` error as
     "run failed" with ``EXIT_RUN_FAILED``, anything else as bad input with
     ``EXIT_BAD_INPUT``."""
     if args.debug:
         raise error
-    if isinstance(error, RuntimeError):
+    if isinstance(error, RUN_FAILURES):
         print(f"roadsim {args.command}: run failed: {error}", file=sys.stderr)
         return EXIT_RUN_FAILED
     print(f"roadsim {args.command}: {error}", file=sys.stderr)

@@ -11,9 +11,10 @@ bare MuJoCo, and a reset on a synthesized road.
   follows the env's road: it starts from the env's reset state and gets the episode's next
   reference blocks in its userdata after each step (``TrackingTask.reference_blocks``), as
   the env writes them, so both run the same trajectory bit for bit (zero actions;
-  tests/test_benchmarks.py). The plugin's cost depends on the motion (its Newton solves
-  take more iterations on a road than at rest: 91 against 81 us per agent step here), so a
-  baseline at rest would not be the step's physics.
+  tests/test_benchmarks.py). The plugin's cost depends on the motion (its implicit
+  pressure solves iterate until converged; the env's physics measured 91 against 81 us
+  per agent step at rest, at 6b9465d, load 0.5), so a baseline at rest would not be the
+  step's physics.
 * ``vector_env_vs_batch_ratio``: {threads: ratio} for 1 and 2 threads, the throughput of
   ``RigVectorEnv`` with 16 simulations over that of a bare ``mujoco.batch.Batch`` of the
   same models, 16 simulations, stepping ``nstep=10`` then ``mjSTAGE_ACC`` (its physics),

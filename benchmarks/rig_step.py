@@ -7,9 +7,11 @@ cost of the supply and return lines per line mode.
   springs (``FourPosterRig.plain_model``).
 * ``fourpost_step_on_road_vs_bare_mechanics_ratio``: the same NLC rig's ``mj_step`` on a
   road (``FourPostEnv``'s first episode, seed 0, zero residuals: the bare MjData of
-  ``env_step.following_data``) over the same bare mechanics at rest (they cost the same
-  moving: no iterations). At rest the pressure Newton solves converge at once; on a road
-  they take more iterations, so this is the cost a road run sees.
+  ``env_step.following_data``), ``mj_step(nstep=10)`` per agent period and the next
+  reference blocks written after it, over the bare mechanics stepped in the same loop (the
+  same writes into a spare array). The rig's plugin costs more moving than at rest (its
+  implicit pressure solves iterate until converged); the bare mechanics' cost barely
+  changes (measured: within 3 % moving).
 * ``fourpost_lines_full_step_vs_bare_mechanics_ratio``: the same with every post fed by the
   test system's full supply and return lines (2 sides x 2 sections x 6 modes, accumulators).
 * ``lines_step_cost_per_mode_us``: {modes: (t_lines - t_none) / modes [us]}, the extra
@@ -30,7 +32,7 @@ import numpy as np
 
 from roadsim.assets import four_poster
 from roadsim.assets.single_actuator import SingleActuatorRig, with_lines
-from roadsim.benchmarks.env_step import following_data
+from roadsim.benchmarks.env_step import _follower, following_data
 from roadsim.benchmarks.timing import interleaved, median_ratio, stepper
 from roadsim.envs.rig_env import FourPostEnv
 from roadsim.envs.road_evaluation import rig_for
@@ -42,29 +44,34 @@ LINE_MODES = (6, 20)
 def fourpost_ratios(steps: int, rounds: int) -> dict:
     rig = four_poster.FourPosterRig()
     lined = dataclasses.replace(rig, actuator=rig.actuator.replace(lines=TEST_SYSTEM_LINES))
-    runs = {"bare": stepper(rig.plain_model(), steps),
+    env = FourPostEnv(episode_length=40.0)
+    env.reset(seed=0)
+    road, follow = following_data(env)
+    plain = rig.plain_model()
+    runs = {"bare": stepper(plain, steps),
             "nlc": stepper(rig_for("nlc").model(), steps, four_poster.reset),
-            "nlc_road": on_road(steps),
+            "bare_periods": by_periods(plain, mujoco.MjData(plain), steps, _follower(
+                env.task.reference_blocks()[0], np.zeros_like(env.data.userdata))),
+            "nlc_road": by_periods(env.model, road, steps, follow),
             "nlc_lines": stepper(rig_for("nlc", rig=lined).model(), steps, four_poster.reset)}
     t = interleaved(runs, rounds)
     return {"fourpost_bare_step_us": float(1e6 * t["bare"].min() / steps),
             "fourpost_step_vs_bare_mechanics_ratio": median_ratio(t, "nlc", "bare"),
-            "fourpost_step_on_road_vs_bare_mechanics_ratio": median_ratio(t, "nlc_road", "bare"),
+            "fourpost_step_on_road_vs_bare_mechanics_ratio": median_ratio(t, "nlc_road", "bare_periods"),
             "fourpost_lines_full_step_vs_bare_mechanics_ratio": median_ratio(t, "nlc_lines", "bare")}
 
 
-def on_road(steps: int) -> Callable[[], None]:
-    """A run of ``steps`` ``mj_step`` calls of the NLC rig following ``FourPostEnv``'s road
-    (its reference blocks written every agent period, ``env_step.following_data``), kept
-    between runs."""
-    env = FourPostEnv(episode_length=40.0)
-    env.reset(seed=0)
-    model, nsub = env.model, env.config.substeps
-    data, follow = following_data(env)
+def by_periods(model: mujoco.MjModel, data: mujoco.MjData, steps: int, follow: Callable[[], None],
+               period: int = 10) -> Callable[[], None]:
+    """A run of ``steps`` ``mj_step`` calls on ``data`` (kept between runs) as ``steps /
+    period`` calls of ``mj_step(nstep=period)``, each followed by ``follow()``: the loop of
+    an agent at 500 Hz on the 5 kHz rig."""
+    if steps % period:
+        raise ValueError(f"steps = {steps}; allowed: a multiple of the agent period, {period} steps")
 
     def run():
-        for _ in range(steps // nsub):
-            mujoco.mj_step(model, data, nstep=nsub)
+        for _ in range(steps // period):
+            mujoco.mj_step(model, data, nstep=period)
             follow()
     return run
 

@@ -235,9 +235,11 @@ class TrackingTask:
         return self._window_view
 
     def reference_blocks(self) -> np.ndarray:
-        """The plugin's reference blocks of every row by agent step, (nsim, steps, n_posts
-        REFERENCE_SIZE), read-only: at [r, k] what row r's userdata holds over its step k
-        (``set_reference_blocks``; past its end the last entry)."""
+        """The plugin's reference blocks of every row by agent step, a read-only view
+        (nsim, longest episode + preview, n_posts REFERENCE_SIZE): at [r, k] what row r's
+        userdata holds over its step k (``set_reference_blocks``; past its end the last
+        entry). A reset that needs a longer table makes a new one: take the view after the
+        resets."""
         view = self._blocks.view()
         view.flags.writeable = False
         return view

@@ -40,6 +40,21 @@ def output_paths(settings) -> dict[str, str]:
             if f.metadata.get("output") and getattr(settings, f.name)}
 
 
+EXIT_RUN_FAILED = 1
+"""Exit status of a run that failed or did not do what it was asked (the rig diverged, an
+integration or a solver failed, a replication stopped by a drive beyond the rig's
+limits): not bad input."""
+
+EXIT_BAD_INPUT = 2
+"""Exit status of bad input (a ``ValueError``: a parameter, a file's content, a path;
+``OSError``: a file; ``ImportError``: an option needing a missing extra, or a broken
+install), as argparse's usage errors."""
+
+EXIT_END_STOP = 3
+"""Exit status of a command whose run touched an end stop (without ``--allow-faults``),
+after its JSON is written."""
+
+
 class Result(dict):
     """An experiment's record: this mapping, JSON-ready (str keys; numbers, strings,
     booleans, None, lists and dicts; a NaN or infinity made None with its reason beside,
@@ -48,9 +63,9 @@ class Result(dict):
     Attributes:
       traces: what ``plots`` and ``outputs`` draw besides the record (time series; not part
         of the record).
-      exit_status: the command's exit status once the record is written: 0, or 1 for a
-        run that did not do what it was asked (e.g. a replication stopped by a drive beyond
-        the rig's limits).
+      exit_status: the command's exit status once the record is written: 0, or
+        ``EXIT_RUN_FAILED`` for a run that did not do what it was asked (e.g. a replication
+        stopped by a drive beyond the rig's limits).
     """
 
     def __init__(self, record: dict, traces=None, exit_status: int = 0):

@@ -51,7 +51,7 @@ from roadsim.envs import road_evaluation, time_history
 from roadsim.envs.drive import TAPER_S, require_speed_mph
 from roadsim.envs.episode import iso8608_profile, parse_road
 from roadsim.envs.road_profile import MPH, WHEELS
-from roadsim.experiments.protocol import Result, columns, option
+from roadsim.experiments.protocol import EXIT_RUN_FAILED, Result, columns, option
 from roadsim.experiments.road import SYNTHESIZED_SECONDS, profile_in_units, unit_option
 from roadsim.metrics import iso2631
 from roadsim.metrics.replication import Target
@@ -261,7 +261,7 @@ def run(settings: Settings, progress: bool = True) -> Result:
     }
     traces = {"target": target.data, "first": result.first_response, "final": result.response, "rate_hz": rate,
               "f": model.f, "coherence": model.coherence, "drive": result.drive}
-    return Result(record, traces=traces, exit_status=1 if failed and not end_stopped else 0)
+    return Result(record, traces=traces, exit_status=EXIT_RUN_FAILED if failed and not end_stopped else 0)
 
 
 def outputs(result: Result, settings: Settings, progress: bool = False) -> list[str]:

@@ -2,6 +2,7 @@
 
 import json
 
+import numpy as np
 import pytest
 
 from roadsim import cli
@@ -169,6 +170,22 @@ def test_a_run_that_failed_is_one_line_and_exit_status_1_after_its_json(tmp_path
     assert json.loads(path.read_text()) == {"value": 1.5}
     with pytest.raises(RuntimeError, match="the table failed"):
         cli.main(["experiment", "line-frf", "--debug"])
+
+
+@pytest.mark.parametrize("error", [RuntimeError("the rig diverged at t = 0.1000 s"),
+                                   np.linalg.LinAlgError("Singular matrix")])
+def test_a_run_that_failed_says_so_in_its_json_and_exits_1(tmp_path, monkeypatch, capsys, error):
+    from roadsim.experiments import REGISTRY
+
+    def run(settings, progress):
+        raise error
+
+    monkeypatch.setattr(REGISTRY["line-frf"], "run", run)
+    path = tmp_path / "r.json"
+    assert cli.main(["experiment", "line-frf", "--json", str(path)]) == 1
+    assert capsys.readouterr().err == f"roadsim experiment: run failed: {error}\n"
+    record = json.loads(path.read_text())
+    assert record == {"run_failed": f"{type(error).__name__}: {error}", "settings": {}}  # line-frf has no options
 
 
 def test_a_plugin_built_for_another_mujoco_is_bad_input_not_a_failed_run(monkeypatch, capsys):

@@ -204,13 +204,14 @@ def test_an_evaluator_shares_the_base_run_and_gives_each_policy_evaluates_bits(t
     assert not heldout.same_policy(run, "policy.zip", "checkpoints/acting.zip")
     shared = evaluation.Evaluator(seconds=1.0)
     first, _ = shared(str(run), "policy.zip")
-    acting, runs = shared(str(run), "checkpoints/acting.zip")  # its row alone, the base run reused
-    assert acting["residual"] != first["residual"] and acting["base"] == first["base"]
+    acting, _ = shared(str(run), "checkpoints/acting.zip")  # its row alone, the base run reused
+    assert acting["residual"] != first["residual"]  # the acting policy is another
     for checkpoint, result in (("policy.zip", first), ("checkpoints/acting.zip", acting)):
         assert result == evaluation.evaluate(str(run), seconds=1.0, checkpoint=checkpoint), checkpoint
-    assert runs["base"] is shared.base_run
     with pytest.raises(ValueError, match="env settings"):
         shared("bundled:pid_dp")  # trained without the mismatched plant
+    with pytest.raises(ValueError, match="base = 'pid_dp'"):  # its results would be stored as the run's own
+        heldout.evaluation(run, "policy.zip", seconds=1.0, evaluator=evaluation.Evaluator(base="pid_dp", seconds=1.0))
 
 
 def test_the_study_refuses_bad_settings_and_runs_it_cannot_measure_in_one_line(tmp_path):

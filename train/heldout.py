@@ -102,6 +102,11 @@ def evaluation(run_dir, checkpoint: str, speed_mph: float = 35.0, road: str = "d
 
     run_dir = pathlib.Path(run_dir)
     settings = _settings(speed_mph, road, seconds)
+    if evaluator is not None:
+        if (shared := _settings(evaluator.speed_mph, evaluator.road, evaluator.seconds)) != settings:
+            raise ValueError(f"an evaluator on {shared}; allowed: one on {settings}")
+        if evaluator.base is not None:
+            raise ValueError(f"an evaluator with base = {evaluator.base!r}; allowed: None (the run's own base loop)")
     on = {"checkpoint": checkpoint, **settings}
     path = _stored(run_dir, checkpoint, settings)
     if path.exists():
@@ -113,8 +118,6 @@ def evaluation(run_dir, checkpoint: str, speed_mph: float = 35.0, road: str = "d
                          f"evaluated by roadsim experiment training-study")
     if evaluator is None:
         evaluator = heldout_evaluation.Evaluator(speed_mph=speed_mph, road=road, seconds=seconds, progress=progress)
-    elif (shared := _settings(evaluator.speed_mph, evaluator.road, evaluator.seconds)) != settings:
-        raise ValueError(f"an evaluator on {shared}; allowed: one on {settings}")
     result = evaluator(str(run_dir), checkpoint)[0]
     _store(run_dir, checkpoint, settings, result)
     return result
@@ -188,9 +191,10 @@ def curve(run_dir, target_pct: float = TARGET_PCT, every: bool = False, evaluate
                 break
             held = point
     kept_step = config["policy"]["step"]
-    kept_wall = next((c["wall_s"] for c in every_checkpoint if c["step"] == kept_step), None)
-    if evaluate and kept_step in results and same_policy(run_dir, "policy.zip",
-                                                         f"checkpoints/policy_{kept_step}_steps.zip"):
+    at_kept = next((c for c in every_checkpoint if c["step"] == kept_step), None)
+    kept_wall = None if at_kept is None else at_kept["wall_s"]
+    if (evaluate and kept_step in results and not _stored(run_dir, "policy.zip", _settings(**on)).exists()
+            and same_policy(run_dir, "policy.zip", at_kept["checkpoint"])):
         kept_result = results[kept_step]  # the same policy: its checkpoint's evaluation, stored as its own
         _store(run_dir, "policy.zip", _settings(**on), kept_result)
     else:
