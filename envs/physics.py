@@ -164,12 +164,12 @@ class RigPhysics:
         return (np.isfinite(self.arrays("qpos")).all(axis=1) & np.isfinite(self.arrays("qvel")).all(axis=1)
                 & np.isfinite(self.arrays("plugin_state")).all(axis=1))
 
-    def readings(self, *extra) -> np.ndarray:
+    def readings(self, *extra, out: np.ndarray | None = None) -> np.ndarray:
         """qpos, qvel, plugin_state, sensordata and the (nsim, k) arrays ``extra`` side by
-        side, one copied (nsim, columns) array: the task's step reads every quantity from
-        it with one gather (``RigLayout.columns``)."""
+        side, one copied (nsim, columns) array (into ``out`` if given): the task's step
+        reads every quantity from it with one gather (``RigLayout.columns``)."""
         a = self.arrays
-        return np.concatenate((a("qpos"), a("qvel"), a("plugin_state"), a("sensordata")) + extra, axis=1)
+        return np.concatenate((a("qpos"), a("qvel"), a("plugin_state"), a("sensordata")) + extra, axis=1, out=out)
 
     def load_forces(self) -> np.ndarray:
         """Force of the load on each plate [N]: the tire's (sensor, as of the last forward

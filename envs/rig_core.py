@@ -25,6 +25,7 @@ class RigCore:
 
     def __init__(self, config: RigEnvConfig, backend_factory, n: int):
         self.config, self.n, self.backend_factory = config, n, backend_factory
+        self.substeps = config.substeps  # physics steps per agent step
         self.base_model = config.build({})
         self.backend = backend_factory(self.base_model)
         self.models = [self.base_model] * n
@@ -57,7 +58,7 @@ class RigCore:
         """One agent step of every simulation with (n, n_posts) ``actions``; returns
         (observations, reward terms, terminated, truncated)."""
         self.task.before_step(actions, self.physics)
-        self.backend.step(self.config.substeps)
+        self.backend.step(self.substeps)
         readings = self.task.after_step(self.physics)
         return (self.task.observation(self.physics, readings=readings), self.task.reward_terms(),
                 self.task.terminated(), self.task.truncated())

@@ -110,14 +110,15 @@ class RigEnv(gym.Env):
             raise ResetNeeded("step() without an episode: the last one terminated or was truncated, or reset() "
                               "was not called; call reset() first")
         obs, terms, terminated, truncated = self.core.step(checked_actions(action, self.action_space.shape)[None])
-        self._ended = bool(terminated[0] or truncated[0])
+        terminated, truncated = bool(terminated[0]), bool(truncated[0])
+        self._ended = terminated or truncated
         info = self.task.metrics(self.physics, 0)
-        info.update({k: float(v[0]) for k, v in terms.items()})
-        if terminated[0]:
+        info.update({k: v.tolist()[0] for k, v in terms.items()})
+        if terminated:
             info["termination_reason"] = self.task.reasons[0]
         if self.render_mode == "human":
             self.render()
-        return obs[0], float(total_reward(terms)[0]), bool(terminated[0]), bool(truncated[0]), info
+        return obs[0], total_reward(info), terminated, truncated, info  # the terms' sum as floats: the same bits
 
     def _rgb_renderer(self) -> mujoco.Renderer:
         """The env's renderer, made once; a failure to make it is kept and raised again."""

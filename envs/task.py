@@ -16,6 +16,7 @@ check, over all simulations at once, each entry with the arithmetic of the acces
 
 from __future__ import annotations
 
+import math
 from collections import OrderedDict
 
 import numpy as np
@@ -38,6 +39,7 @@ _DIVERGED = schema.FAULTS["diverged"][0]  # the plugin's fault bit, kept across 
 _INTEGRATION = schema.FAULTS["integration_failure"][0]
 _CHECKED_REASONS = ("non_finite", "diverged", "integration_failure", "pressure", "stroke")  # checking order
 _FAULT_BITS = np.array([[_DIVERGED], [_INTEGRATION]])  # the fault bits of diverged and integration_failure
+_ENDING_FAULTS = _DIVERGED | _INTEGRATION  # either bit ends the episode
 REWARD_TERMS = ("reward_tracking", "reward_effort")
 """The reward's terms, each also in ``info``; they sum to the reward."""
 
@@ -102,12 +104,10 @@ class TrackingTask:
         self._half_stroke = 0.5 * config.nominal.stroke * (1 - config.stroke_margin)  # stroke check [m]
         # each row's bounds on (p_b, p_t of each post [Pa], x_p of each post [m]): -0.1 p_S and
         # -half stroke below, 1.5 p_S and the half stroke above (_termination_reasons)
-        self._bounds = np.zeros((2, nsim, 3 * n))
-        self._bounds[0, :, 2 * n:], self._bounds[1, :, 2 * n:] = -self._half_stroke, self._half_stroke
+        self._lower, self._upper = np.full((nsim, 3 * n), -self._half_stroke), np.full((nsim, 3 * n), self._half_stroke)
         self._denominators = np.ones((nsim, self.observation_size))  # each observation entry's scale
         self._gather = None  # the step's reading columns, made at the first step (_Gather)
         self._rows = np.arange(nsim)
-        self._failed = None  # the termination tests' table (_termination_reasons), made once
         for r in range(nsim):
             self._set_plant(r, config.nominal)
 
@@ -204,7 +204,7 @@ class TrackingTask:
         bounds the pressure check."""
         self.params[r] = params
         p_s, n = params.supply_pressure, self.config.n_posts
-        self._bounds[0, r, :2 * n], self._bounds[1, r, :2 * n] = -0.1 * p_s, 1.5 * p_s
+        self._lower[r, :2 * n], self._upper[r, :2 * n] = -0.1 * p_s, 1.5 * p_s
         per_post = POST_FEATURES + self.config.preview
         self._denominators[r] = _Gather.denominators(self.config, per_post, self.has_accelerations, p_s)
 
@@ -243,7 +243,7 @@ class TrackingTask:
         return view
 
     def __getstate__(self) -> dict:
-        return {**self.__dict__, "_window_view": None}
+        return {**self.__dict__, "_window_view": None, "_gather": None}  # views, made again on demand
 
     def _store_reference(self, r: int, table: np.ndarray) -> None:
         """Row r's episode references (steps, 4, n_posts) as blocks into the rows' common
@@ -286,27 +286,25 @@ class TrackingTask:
     def after_step(self, physics: RigPhysics) -> np.ndarray:
         """After the physics ran one agent period: the tracking errors, the termination
         reasons, and the next references of the simulations that go on. Returns the
-        step's readings, which ``observation`` takes instead of reading them again."""
+        step's readings (valid until the next read), which ``observation`` takes instead
+        of reading them again."""
         self.k += 1
-        source, got = self._read(physics)
+        self._read(physics)
         g = self._gather
-        x = got[:, g.x]
-        self.last_error = x - got[:, g.x_d]
+        np.subtract(g.got_x, g.got_x_d, out=self.last_error)
         self.sq_error += self.last_error**2
         np.divide(self.last_error, self._tracking_scale, out=self._reward_inputs[:, 0])
-        self.reasons, self._terminated = self._termination_reasons(source[:, :g.finite], got[:, g.faults].astype(int),
-                                                                   got[:, g.checked])
+        self.reasons, self._terminated = self._termination_reasons(g.state, g.got_faults.astype(int), g.got_checked)
         at_end = self.k >= self._episode_steps
         ended = self._terminated | at_end
-        blocks = source[:, g.blocks]  # each row's reference block at its new k
         if np.count_nonzero(ended):
             self._truncated = at_end & ~self._terminated
             live = ~ended
-            self._write_references(physics, np.flatnonzero(live), blocks[live])
+            self._write_references(physics, np.flatnonzero(live), g.next_blocks[live])
         else:
             self._truncated = at_end  # all False
-            self._write_references(physics, None, blocks)
-        return got
+            self._write_references(physics, None, g.next_blocks)
+        return g.got
 
     def observation(self, physics: RigPhysics, rows=None, readings=None) -> np.ndarray:
         """Observations of ``rows`` (None: all), (rows, observation_size) float32 (computed
@@ -323,20 +321,20 @@ class TrackingTask:
         return obs.astype(np.float32)
 
     def _read(self, physics: RigPhysics, rows=None) -> tuple[np.ndarray, np.ndarray]:
-        """(the source rows of ``rows`` (None: all): ``physics.readings`` with the reference
-        window k .. k + preview, the constants 0 and g and a specimen's load force after
-        them; their ``_Gather.index`` columns)."""
+        """(the source rows of ``rows`` (None: all, into the gather's buffers):
+        ``physics.readings`` with the reference window k .. k + preview, the constants 0
+        and g and a specimen's load force after them; their ``_Gather.index`` columns)."""
         g = self._gathering(physics)
-        every = rows is None
-        rows = rows if every else np.asarray(rows, dtype=int)
-        count = self.nsim if every else rows.size
         windows = self._windows()
-        k = np.minimum(self.k if every else self.k[rows], windows.shape[1] - 1)
-        extra = (windows[self._rows if every else rows, k], g.constants[:count])
-        if g.specimen:
-            loads = physics.load_forces()
-            extra += (loads if every else loads[rows],)
-        source = physics.readings(*extra) if every else np.concatenate((physics.readings()[rows],) + extra, axis=1)
+        if rows is None:
+            k = np.minimum(self.k, windows.shape[1] - 1)
+            extra = (windows[self._rows, k], g.constants) + ((physics.load_forces(),) if g.specimen else ())
+            source = physics.readings(*extra, out=g.source)
+            return source, np.take(source, g.index, axis=1, out=g.got)
+        rows = np.asarray(rows, dtype=int)
+        k = np.minimum(self.k[rows], windows.shape[1] - 1)
+        extra = (windows[rows, k], g.constants[:rows.size]) + ((physics.load_forces()[rows],) if g.specimen else ())
+        source = np.concatenate((physics.readings()[rows],) + extra, axis=1)
         return source, source[:, g.index]
 
     def _gathering(self, physics: RigPhysics) -> "_Gather":
@@ -363,26 +361,32 @@ class TrackingTask:
         (-0.1 p_S, 1.5 p_S), piston past the stroke margin; and the rows that ended, (nsim,).
         From each row's state (qpos, qvel, plugin_state side by side), fault bitmasks
         (nsim, n_posts) and ``checked`` (nsim, 3 n_posts): its chamber pressures p_b, p_t
-        and plate positions x_p per post, against ``_bounds`` (|x_p| > half stroke as x_p
-        outside +-half stroke). Every test is a column of one table, so one reduction finds
-        the rows that ended; a row's reason is the first of its failed columns' reasons."""
+        and plate positions x_p per post, against ``_lower`` and ``_upper`` (|x_p| > half
+        stroke as x_p outside +-half stroke). Most steps end no row, which one test per
+        kind over all rows shows: the sum of every state entry is finite only if each entry
+        is (inf and NaN propagate; an overflow merely goes on to the table), no ending fault
+        bit, no bound crossed. Otherwise ``_reasons_by_table`` names them."""
+        if (math.isfinite(np.add.reduce(state, axis=None)) and not np.count_nonzero(faults & _ENDING_FAULTS)
+                and not np.count_nonzero(checked < self._lower) and not np.count_nonzero(checked > self._upper)):
+            return [None] * self.nsim, np.zeros(self.nsim, dtype=bool)
+        return self._reasons_by_table(state, faults, checked)
+
+    def _reasons_by_table(self, state, faults, checked) -> tuple[list, np.ndarray]:
+        """``_termination_reasons`` from every test as a column of one table: one reduction
+        finds the rows that ended, a row's reason is the first of its failed columns'."""
         n, columns = self._n, state.shape[1]
-        failed = self._failed
-        if failed is None or failed.shape[1] != columns + 8 * n:
-            failed = self._failed = np.empty((self.nsim, columns + 8 * n), dtype=bool)
-        np.isfinite(state, out=failed[:, :columns])
-        np.logical_not(failed[:, :columns], out=failed[:, :columns])
+        failed = np.empty((self.nsim, columns + 8 * n), dtype=bool)
+        np.logical_not(np.isfinite(state), out=failed[:, :columns])
         np.not_equal(faults[:, None, :] & _FAULT_BITS, 0, out=failed[:, columns:columns + 2 * n].reshape(-1, 2, n))
-        np.less(checked, self._bounds[0], out=failed[:, columns + 2 * n:columns + 5 * n])
-        np.greater(checked, self._bounds[1], out=failed[:, columns + 5 * n:])
+        np.less(checked, self._lower, out=failed[:, columns + 2 * n:columns + 5 * n])
+        np.greater(checked, self._upper, out=failed[:, columns + 5 * n:])
         ended = np.logical_or.reduce(failed, axis=1)
+        # each column's reason: state, diverged, integration, then below and above bounds for
+        # p_b, p_t (pressure) and x_p (stroke)
+        reason = np.repeat([0, 1, 2, 3, 3, 4, 3, 3, 4], [columns] + [n] * 8)
         out = [None] * self.nsim
-        if np.count_nonzero(ended):
-            # each column's reason: state, diverged, integration, then below and above bounds
-            # for p_b, p_t (pressure) and x_p (stroke)
-            reason = np.repeat([0, 1, 2, 3, 3, 4, 3, 3, 4], [columns] + [n] * 8)
-            for r in np.flatnonzero(ended):
-                out[r] = _CHECKED_REASONS[int(reason[failed[r]].min())]
+        for r in np.flatnonzero(ended):
+            out[r] = _CHECKED_REASONS[int(reason[failed[r]].min())]
         return out, ended
 
     def terminated(self) -> np.ndarray:
@@ -403,12 +407,11 @@ class TrackingTask:
 
     def metrics(self, physics: RigPhysics, r: int) -> dict:
         """``running_metrics`` of simulation r as a dict by post name, with its road and speed."""
-        m = self.running_metrics(physics)
+        m = {key: value.tolist()[r] for key, value in self.running_metrics(physics).items()}
+        m["euclidean_position_error_mm"] = dict(zip(self.post_names, m["euclidean_position_error_mm"]))
         episode = self.episodes[r]
-        return {"time": float(m["time"][r]),
-                "euclidean_position_error_mm": dict(zip(self.post_names, m["euclidean_position_error_mm"][r].tolist())),
-                "valve_current_a": m["valve_current_a"][r].tolist(),
-                "road": episode.road_name, "speed_mph": episode.speed / MPH}
+        m.update(road=episode.road_name, speed_mph=episode.speed / MPH)
+        return m
 
 
 class _Gather:
@@ -419,7 +422,8 @@ class _Gather:
     observation's numerators and subtrahends (entry = (numerator - subtrahend) / scale:
     p_L = p_b - p_t, x_p - x_d, x_d(t + j T) - x_p, a - g, and x - 0 = x bit for bit
     where nothing is subtracted), then ``checked`` (p_b, p_t and x_p of each post), the
-    fault words and x_d; ``blocks`` are the source columns of the reference blocks at k."""
+    fault words and x_d; ``blocks`` are the source columns of the reference blocks at k.
+    The step reads every row into ``source`` and ``got``, whose parts are views made once."""
 
     def __init__(self, layout: RigLayout, config: RigEnvConfig, has_accelerations: bool, nsim: int):
         n, preview = config.n_posts, config.preview
@@ -452,6 +456,13 @@ class _Gather:
         self.numerators, self.subtrahends, self.checked, self.faults, self.x_d = (
             slice(a, b) for a, b in zip(ends[:-1], ends[1:]))
         self.x = slice(ends[3] - n, ends[3])  # the last of checked
+        # the all-rows read's buffers (``TrackingTask._read``) and the parts after_step takes
+        # from them, views made once
+        self.source = np.empty((nsim, zero + 2 + (n if self.specimen else 0)))
+        self.got = np.empty((nsim, self.index.size))
+        self.state, self.next_blocks = self.source[:, :self.finite], self.source[:, self.blocks]
+        self.got_x, self.got_x_d, self.got_checked, self.got_faults = (
+            self.got[:, part] for part in (self.x, self.x_d, self.checked, self.faults))
 
     @staticmethod
     def denominators(config: RigEnvConfig, per_post: int, has_accelerations: bool, p_s: float) -> np.ndarray:
