@@ -38,14 +38,15 @@ def reset_data(model: mujoco.MjModel, data: mujoco.MjData, keyframe: int) -> Non
         mujoco.mj_resetData(model, data)
 
 
-def without_sensors(options, run) -> None:
-    """``run()`` with ``mjDSBL_SENSOR`` set in each of ``options`` (each model's ``opt``
-    once), then restored."""
-    flags = [o.disableflags for o in options]
-    for o, f in zip(options, flags):
-        o.disableflags = f | _SENSORS
+def without_sensors(options, run, *args) -> None:
+    """``run(*args)`` with ``mjDSBL_SENSOR`` set in each of ``options`` (each model's
+    ``opt`` once), then restored."""
+    flags = []
+    for o in options:
+        flags.append(o.disableflags)
+        o.disableflags = flags[-1] | _SENSORS
     try:
-        run()
+        run(*args)
     finally:
         for o, f in zip(options, flags):
             o.disableflags = f
@@ -53,7 +54,7 @@ def without_sensors(options, run) -> None:
 
 def step_data(model: mujoco.MjModel, data: mujoco.MjData, nstep: int) -> None:
     """``nstep`` physics steps (``mj_step``) without sensors, then a forward pass with them."""
-    without_sensors((model.opt,), lambda: mujoco.mj_step(model, data, nstep=nstep))
+    without_sensors((model.opt,), mujoco.mj_step, model, data, nstep)
     mujoco.mj_forward(model, data)
 
 
@@ -123,7 +124,7 @@ class BatchBackend:
         self.batch.forward(ids=np.asarray(rows))
 
     def step(self, nstep):
-        without_sensors(self._options, lambda: self.batch.step(nstep=nstep, stage=mujoco.mjtStage.mjSTAGE_NONE))
+        without_sensors(self._options, self.batch.step, None, nstep, mujoco.mjtStage.mjSTAGE_NONE)  # every simulation
         self.batch.forward()
 
     def get_state(self) -> np.ndarray:

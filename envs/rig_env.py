@@ -118,7 +118,7 @@ class RigEnv(gym.Env):
             info["termination_reason"] = self.task.reasons[0]
         if self.render_mode == "human":
             self.render()
-        return obs[0], total_reward(info), terminated, truncated, info  # the terms' sum as floats: the same bits
+        return obs[0], total_reward(info), terminated, truncated, info  # the terms' float64 sum, as Python floats
 
     def _rgb_renderer(self) -> mujoco.Renderer:
         """The env's renderer, made once; a failure to make it is kept and raised again."""

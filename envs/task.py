@@ -11,12 +11,14 @@ A step reads the rig once: ``RigPhysics.readings`` (qpos, qvel, plugin state and
 side by side) with the reference window beside it, and one gather of its columns
 (``_Gather``) gives the observation, the tracking errors and what the termination tests
 check, over all simulations at once, each entry with the arithmetic of the accessors
-(tests/test_env_step_paths.py computes the observation from them).
+(tests/test_env_step_paths.py computes the observation from them). The step reads into
+buffers made once and takes their parts as views; its termination tests are one test per
+kind over all simulations, and only when one fails the table of every test names each
+row's reason (the same test file checks the two against each other).
 """
 
 from __future__ import annotations
 
-import math
 from collections import OrderedDict
 
 import numpy as np
@@ -283,11 +285,11 @@ class TrackingTask:
         self._reward_inputs[:, 1] = a
         physics.set_residuals(a * self._action_scale)
 
-    def after_step(self, physics: RigPhysics) -> np.ndarray:
+    def after_step(self, physics: RigPhysics) -> tuple[np.ndarray, np.ndarray]:
         """After the physics ran one agent period: the tracking errors, the termination
         reasons, and the next references of the simulations that go on. Returns the
-        step's readings (valid until the next read), which ``observation`` takes instead
-        of reading them again."""
+        observation's readings, its numerators and subtrahends of all rows (valid until
+        the next read), which ``observation`` takes instead of reading them again."""
         self.k += 1
         self._read(physics)
         g = self._gather
@@ -304,17 +306,19 @@ class TrackingTask:
         else:
             self._truncated = at_end  # all False
             self._write_references(physics, None, g.next_blocks)
-        return g.got
+        return g.got_numerators, g.got_subtrahends
 
     def observation(self, physics: RigPhysics, rows=None, readings=None) -> np.ndarray:
         """Observations of ``rows`` (None: all), (rows, observation_size) float32 (computed
         in float64; the table of ``FourPostEnv``): each entry (numerator - subtrahend) /
         scale, its two readings gathered at once (``_Gather``). ``readings``: what
         ``after_step`` returned, for all rows, if the state has not changed since."""
-        got = self._read(physics, rows)[1] if readings is None else readings
-        g = self._gather
+        if readings is None:
+            got, g = self._read(physics, rows)[1], self._gather
+            readings = got[:, g.numerators], got[:, g.subtrahends]
+        numerators, subtrahends = readings
         scale = self._denominators if rows is None else self._denominators[np.asarray(rows, dtype=int)]
-        obs = (got[:, g.numerators] - got[:, g.subtrahends]) / scale
+        obs = (numerators - subtrahends) / scale
         if self.config.observation_noise > 0:
             rows = self._rows if rows is None else rows
             obs = obs + np.stack([self.rngs[r].normal(0.0, self.config.observation_noise, obs.shape[1]) for r in rows])
@@ -348,8 +352,8 @@ class TrackingTask:
         minus the mean normalized squared tracking error, minus the weighted mean squared action."""
         # both means at once, as np.mean takes them: the sum over the posts, then / n; then
         # times -1 and -effort_weight (-(w m) = m (-w) exactly: rounding is symmetric)
-        terms = np.add.reduce(self._reward_inputs**2, axis=2) / self._n * self._reward_weights
-        return {"reward_tracking": terms[:, 0], "reward_effort": terms[:, 1]}
+        tracking, effort = (np.add.reduce(self._reward_inputs**2, axis=2) / self._n * self._reward_weights).T
+        return {"reward_tracking": tracking, "reward_effort": effort}
 
     def reward(self) -> np.ndarray:
         """The reward of every simulation after the last step, (nsim,)."""
@@ -363,10 +367,9 @@ class TrackingTask:
         (nsim, n_posts) and ``checked`` (nsim, 3 n_posts): its chamber pressures p_b, p_t
         and plate positions x_p per post, against ``_lower`` and ``_upper`` (|x_p| > half
         stroke as x_p outside +-half stroke). Most steps end no row, which one test per
-        kind over all rows shows: the sum of every state entry is finite only if each entry
-        is (inf and NaN propagate; an overflow merely goes on to the table), no ending fault
-        bit, no bound crossed. Otherwise ``_reasons_by_table`` names them."""
-        if (math.isfinite(np.add.reduce(state, axis=None)) and not np.count_nonzero(faults & _ENDING_FAULTS)
+        kind over all rows shows (every state entry finite, no ending fault bit, no bound
+        crossed); otherwise ``_reasons_by_table`` names them."""
+        if (np.count_nonzero(np.isfinite(state)) == state.size and not np.count_nonzero(faults & _ENDING_FAULTS)
                 and not np.count_nonzero(checked < self._lower) and not np.count_nonzero(checked > self._upper)):
             return [None] * self.nsim, np.zeros(self.nsim, dtype=bool)
         return self._reasons_by_table(state, faults, checked)
@@ -423,7 +426,8 @@ class _Gather:
     p_L = p_b - p_t, x_p - x_d, x_d(t + j T) - x_p, a - g, and x - 0 = x bit for bit
     where nothing is subtracted), then ``checked`` (p_b, p_t and x_p of each post), the
     fault words and x_d; ``blocks`` are the source columns of the reference blocks at k.
-    The step reads every row into ``source`` and ``got``, whose parts are views made once."""
+    A step reads all rows into the buffers ``source`` and ``got`` (``TrackingTask._read``)
+    and takes their parts (``state``, ``next_blocks``, ``got_x``, ...) as views made once."""
 
     def __init__(self, layout: RigLayout, config: RigEnvConfig, has_accelerations: bool, nsim: int):
         n, preview = config.n_posts, config.preview
@@ -456,13 +460,12 @@ class _Gather:
         self.numerators, self.subtrahends, self.checked, self.faults, self.x_d = (
             slice(a, b) for a, b in zip(ends[:-1], ends[1:]))
         self.x = slice(ends[3] - n, ends[3])  # the last of checked
-        # the all-rows read's buffers (``TrackingTask._read``) and the parts after_step takes
-        # from them, views made once
         self.source = np.empty((nsim, zero + 2 + (n if self.specimen else 0)))
         self.got = np.empty((nsim, self.index.size))
         self.state, self.next_blocks = self.source[:, :self.finite], self.source[:, self.blocks]
-        self.got_x, self.got_x_d, self.got_checked, self.got_faults = (
-            self.got[:, part] for part in (self.x, self.x_d, self.checked, self.faults))
+        self.got_numerators, self.got_subtrahends, self.got_x, self.got_x_d, self.got_checked, self.got_faults = (
+            self.got[:, part] for part in (self.numerators, self.subtrahends, self.x, self.x_d, self.checked,
+                                           self.faults))
 
     @staticmethod
     def denominators(config: RigEnvConfig, per_post: int, has_accelerations: bool, p_s: float) -> np.ndarray:

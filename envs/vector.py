@@ -101,7 +101,7 @@ class RigVectorEnv(VectorEnv):
     def step(self, actions):
         obs, terms, terminated, truncated = self.core.step(checked_actions(actions, self.action_space.shape))
         reward = total_reward(terms)
-        rows = np.flatnonzero(self._autoreset)
+        rows = self._autoreset.nonzero()[0]
         if rows.size:
             # NEXT_STEP: these ended at the last call; they start over, their step discarded
             self.core.reset_rows(rows, [self._rngs[r] for r in rows])
@@ -127,8 +127,8 @@ class RigVectorEnv(VectorEnv):
         metrics = task.running_metrics(self.core.physics)
         every = np.ones(self.num_envs, dtype=bool)
         errors = {}
-        for i, post in enumerate(task.post_names):
-            errors[post], errors["_" + post] = metrics["euclidean_position_error_mm"][:, i], every
+        for post, error in zip(task.post_names, metrics["euclidean_position_error_mm"].T):
+            errors[post], errors["_" + post] = error, every
         info = {"time": metrics["time"], "euclidean_position_error_mm": errors,
                 "valve_current_a": metrics["valve_current_a"],
                 "road": task.road_names.copy(), "speed_mph": task.speeds_mph.copy()}

@@ -1,8 +1,9 @@
 """The env's fast paths against the plain computation: the physics steps without sensors
 (backends.step_data) give the same state and, after the final forward pass, the same
 sensors bit for bit as mj_step with every sensor on; the termination checks, made over all
-rows at once, keep their order; the observation gathered at once equals the accessors'
-quantities scaled as the Observation Space table states."""
+rows at once, keep their order, and one test per kind over all rows agrees with their
+table; the observation gathered at once equals the accessors' quantities scaled as the
+Observation Space table states."""
 
 import mujoco
 import numpy as np
@@ -66,6 +67,40 @@ def test_termination_reasons_follow_the_documented_order():
     assert reasons()[0][1] is None
     x[1, 1] = -1.01 * half
     assert reasons()[0][1] == "stroke"
+
+
+def test_the_one_test_per_kind_check_names_the_tables_reasons():
+    # rows on their bounds (inside), with non-ending fault bits (cavitation, end stop) and
+    # finite states, then one entry of one row moved just past a bound, made non-finite or
+    # given an ending fault bit: the check over all rows and the full table agree
+    from roadsim.envs.task import TrackingTask
+
+    task = TrackingTask(FourPostEnv(randomize={"supply_pressure": 0.1}).config, 8)
+    n, rng = task.config.n_posts, np.random.default_rng(0)
+    ending = [schema.FAULTS[k][0] for k in ("diverged", "integration_failure")]
+    other = [schema.FAULTS[k][0] for k in ("cavitation", "end_stop")]
+    ended = 0
+    for trial in range(400):
+        checked = rng.uniform(task._lower, task._upper)
+        on_bound = rng.random(checked.shape) < 0.1
+        checked[on_bound] = np.where(rng.random(checked.shape) < 0.5, task._lower, task._upper)[on_bound]
+        faults = rng.choice([0] + other, (8, n))
+        state = rng.normal(size=(8, 30))
+        r, kind = rng.integers(8), trial % 5
+        if kind == 1:
+            c = rng.integers(3 * n)
+            checked[r, c] = np.nextafter(task._upper[r, c], np.inf) if rng.random() < 0.5 else np.nextafter(
+                task._lower[r, c], -np.inf)
+        elif kind == 2:
+            state[r, rng.integers(30)] = rng.choice([np.inf, -np.inf, np.nan])
+        elif kind == 3:
+            faults[r, rng.integers(n)] |= rng.choice(ending)
+        reasons, rows = task._termination_reasons(state, faults, checked)
+        table_reasons, table_rows = task._reasons_by_table(state, faults, checked)
+        assert reasons == table_reasons and np.array_equal(rows, table_rows)
+        ended += bool(rows.any())
+        assert rows.any() == (kind in (1, 2, 3))
+    assert ended == 3 * 400 // 5
 
 
 def _table_observation(env) -> np.ndarray:
