@@ -352,8 +352,8 @@ class TrackingTask:
         minus the mean normalized squared tracking error, minus the weighted mean squared action."""
         # both means at once, as np.mean takes them: the sum over the posts, then / n; then
         # times -1 and -effort_weight (-(w m) = m (-w) exactly: rounding is symmetric)
-        tracking, effort = (np.add.reduce(self._reward_inputs**2, axis=2) / self._n * self._reward_weights).T
-        return {"reward_tracking": tracking, "reward_effort": effort}
+        terms = np.add.reduce(self._reward_inputs**2, axis=2) / self._n * self._reward_weights
+        return {"reward_tracking": terms[:, 0], "reward_effort": terms[:, 1]}
 
     def reward(self) -> np.ndarray:
         """The reward of every simulation after the last step, (nsim,)."""

@@ -127,8 +127,8 @@ class RigVectorEnv(VectorEnv):
         metrics = task.running_metrics(self.core.physics)
         every = np.ones(self.num_envs, dtype=bool)
         errors = {}
-        for post, error in zip(task.post_names, metrics["euclidean_position_error_mm"].T):
-            errors[post], errors["_" + post] = error, every
+        for i, post in enumerate(task.post_names):
+            errors[post], errors["_" + post] = metrics["euclidean_position_error_mm"][:, i], every
         info = {"time": metrics["time"], "euclidean_position_error_mm": errors,
                 "valve_current_a": metrics["valve_current_a"],
                 "road": task.road_names.copy(), "speed_mph": task.speeds_mph.copy()}
