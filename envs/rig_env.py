@@ -113,7 +113,8 @@ class RigEnv(gym.Env):
         terminated, truncated = bool(terminated[0]), bool(truncated[0])
         self._ended = terminated or truncated
         info = self.task.metrics(self.physics, 0)
-        info.update({k: v.tolist()[0] for k, v in terms.items()})
+        for key, values in terms.items():
+            info[key] = values.tolist()[0]
         if terminated:
             info["termination_reason"] = self.task.reasons[0]
         if self.render_mode == "human":

@@ -104,9 +104,11 @@ class TrackingTask:
         i_max = config.nominal.valve.current_max
         self._action_scale = i_max if config.controller == "none" else config.residual_fraction * i_max
         self._half_stroke = 0.5 * config.nominal.stroke * (1 - config.stroke_margin)  # stroke check [m]
-        # each row's bounds on (p_b, p_t of each post [Pa], x_p of each post [m]): -0.1 p_S and
-        # -half stroke below, 1.5 p_S and the half stroke above (_termination_reasons)
-        self._lower, self._upper = np.full((nsim, 3 * n), -self._half_stroke), np.full((nsim, 3 * n), self._half_stroke)
+        # each row's lower, then upper bounds on (p_b, p_t of each post [Pa], x_p of each post
+        # [m]): -0.1 p_S and -half stroke, 1.5 p_S and the half stroke; they ride in the step's
+        # source rows (_Gather), for _termination_reasons
+        self._bounds = np.empty((nsim, 6 * n))
+        self._bounds[:, 2 * n:3 * n], self._bounds[:, 5 * n:] = -self._half_stroke, self._half_stroke
         self._denominators = np.ones((nsim, self.observation_size))  # each observation entry's scale
         self._gather = None  # the step's reading columns, made at the first step (_Gather)
         self._rows = np.arange(nsim)
@@ -206,7 +208,7 @@ class TrackingTask:
         bounds the pressure check."""
         self.params[r] = params
         p_s, n = params.supply_pressure, self.config.n_posts
-        self._lower[r, :2 * n], self._upper[r, :2 * n] = -0.1 * p_s, 1.5 * p_s
+        self._bounds[r, :2 * n], self._bounds[r, 3 * n:5 * n] = -0.1 * p_s, 1.5 * p_s
         per_post = POST_FEATURES + self.config.preview
         self._denominators[r] = _Gather.denominators(self.config, per_post, self.has_accelerations, p_s)
 
@@ -296,7 +298,8 @@ class TrackingTask:
         np.subtract(g.got_x, g.got_x_d, out=self.last_error)
         self.sq_error += self.last_error**2
         np.divide(self.last_error, self._tracking_scale, out=self._reward_inputs[:, 0])
-        self.reasons, self._terminated = self._termination_reasons(g.state, g.got_faults.astype(int), g.got_checked)
+        self.reasons, self._terminated = self._termination_reasons(g.state, g.got_faults.astype(int), g.got_low_sides,
+                                                                   g.got_high_sides)
         at_end = self.k >= self._episode_steps
         ended = self._terminated | at_end
         if np.count_nonzero(ended):
@@ -327,17 +330,20 @@ class TrackingTask:
     def _read(self, physics: RigPhysics, rows=None) -> tuple[np.ndarray, np.ndarray]:
         """(the source rows of ``rows`` (None: all, into the gather's buffers):
         ``physics.readings`` with the reference window k .. k + preview, the constants 0
-        and g and a specimen's load force after them; their ``_Gather.index`` columns)."""
+        and g, a specimen's load force and the rows' bounds after them; their
+        ``_Gather.index`` columns)."""
         g = self._gathering(physics)
         windows = self._windows()
         if rows is None:
             k = np.minimum(self.k, windows.shape[1] - 1)
-            extra = (windows[self._rows, k], g.constants) + ((physics.load_forces(),) if g.specimen else ())
+            extra = (windows[self._rows, k], g.constants) + ((physics.load_forces(),) if g.specimen else ()) + (
+                self._bounds,)
             source = physics.readings(*extra, out=g.source)
             return source, np.take(source, g.index, axis=1, out=g.got)
         rows = np.asarray(rows, dtype=int)
         k = np.minimum(self.k[rows], windows.shape[1] - 1)
-        extra = (windows[rows, k], g.constants[:rows.size]) + ((physics.load_forces()[rows],) if g.specimen else ())
+        extra = (windows[rows, k], g.constants[:rows.size]) + ((physics.load_forces()[rows],) if g.specimen else ()) + (
+            self._bounds[rows],)
         source = np.concatenate((physics.readings()[rows],) + extra, axis=1)
         return source, source[:, g.index]
 
@@ -359,30 +365,30 @@ class TrackingTask:
         """The reward of every simulation after the last step, (nsim,)."""
         return total_reward(self.reward_terms())
 
-    def _termination_reasons(self, state, faults, checked) -> tuple[list, np.ndarray]:
+    def _termination_reasons(self, state, faults, low, high) -> tuple[list, np.ndarray]:
         """Each row's first reason in this order, or None: non-finite state, diverged
         (MuJoCo reset the state: it looks finite), integration failure, pressure outside
         (-0.1 p_S, 1.5 p_S), piston past the stroke margin; and the rows that ended, (nsim,).
         From each row's state (qpos, qvel, plugin_state side by side), fault bitmasks
-        (nsim, n_posts) and ``checked`` (nsim, 3 n_posts): its chamber pressures p_b, p_t
-        and plate positions x_p per post, against ``_lower`` and ``_upper`` (|x_p| > half
-        stroke as x_p outside +-half stroke). Most steps end no row, which one test per
-        kind over all rows shows (every state entry finite, no ending fault bit, no bound
-        crossed); otherwise ``_reasons_by_table`` names them."""
+        (nsim, n_posts) and the ordered pairs ``low`` = [lower bounds | checked] and ``high``
+        = [checked | upper bounds], (nsim, 6 n_posts), ``checked`` its chamber pressures
+        p_b, p_t and plate positions x_p per post: a bound is crossed where low > high (|x_p|
+        > half stroke as x_p outside +-half stroke). Most steps end no row, which one test
+        per kind over all rows shows (every state entry finite, no ending fault bit, no
+        bound crossed); otherwise ``_reasons_by_table`` names them."""
         if (np.count_nonzero(np.isfinite(state)) == state.size and not np.count_nonzero(faults & _ENDING_FAULTS)
-                and not np.count_nonzero(checked < self._lower) and not np.count_nonzero(checked > self._upper)):
+                and not np.count_nonzero(np.greater(low, high))):
             return [None] * self.nsim, np.zeros(self.nsim, dtype=bool)
-        return self._reasons_by_table(state, faults, checked)
+        return self._reasons_by_table(state, faults, low, high)
 
-    def _reasons_by_table(self, state, faults, checked) -> tuple[list, np.ndarray]:
+    def _reasons_by_table(self, state, faults, low, high) -> tuple[list, np.ndarray]:
         """``_termination_reasons`` from every test as a column of one table: one reduction
         finds the rows that ended, a row's reason is the first of its failed columns'."""
         n, columns = self._n, state.shape[1]
         failed = np.empty((self.nsim, columns + 8 * n), dtype=bool)
         np.logical_not(np.isfinite(state), out=failed[:, :columns])
         np.not_equal(faults[:, None, :] & _FAULT_BITS, 0, out=failed[:, columns:columns + 2 * n].reshape(-1, 2, n))
-        np.less(checked, self._lower, out=failed[:, columns + 2 * n:columns + 5 * n])
-        np.greater(checked, self._upper, out=failed[:, columns + 5 * n:])
+        np.greater(low, high, out=failed[:, columns + 2 * n:])
         ended = np.logical_or.reduce(failed, axis=1)
         # each column's reason: state, diverged, integration, then below and above bounds for
         # p_b, p_t (pressure) and x_p (stroke)
@@ -410,23 +416,25 @@ class TrackingTask:
 
     def metrics(self, physics: RigPhysics, r: int) -> dict:
         """``running_metrics`` of simulation r as a dict by post name, with its road and speed."""
-        m = {key: value.tolist()[r] for key, value in self.running_metrics(physics).items()}
-        m["euclidean_position_error_mm"] = dict(zip(self.post_names, m["euclidean_position_error_mm"]))
+        m = self.running_metrics(physics)
         episode = self.episodes[r]
-        m.update(road=episode.road_name, speed_mph=episode.speed / MPH)
-        return m
+        return {"time": m["time"].tolist()[r],
+                "euclidean_position_error_mm": dict(zip(self.post_names, m["euclidean_position_error_mm"].tolist()[r])),
+                "valve_current_a": m["valve_current_a"].tolist()[r],
+                "road": episode.road_name, "speed_mph": episode.speed / MPH}
 
 
 class _Gather:
     """Where a step finds what it reads: columns of a source row, ``RigPhysics.readings``
     ([qpos | qvel | plugin_state | sensordata]) followed by the reference window (blocks k
-    .. k + preview, ``TrackingTask._window``), the constants 0 and g, and a specimen's load
-    forces (``specimen``; a tire's is a sensor). ``index`` takes, in one gather, the
-    observation's numerators and subtrahends (entry = (numerator - subtrahend) / scale:
-    p_L = p_b - p_t, x_p - x_d, x_d(t + j T) - x_p, a - g, and x - 0 = x bit for bit
-    where nothing is subtracted), then ``checked`` (p_b, p_t and x_p of each post), the
-    fault words and x_d; ``blocks`` are the source columns of the reference blocks at k.
-    A step reads all rows into the buffers ``source`` and ``got`` (``TrackingTask._read``)
+    .. k + preview, ``TrackingTask._window``), the constants 0 and g, a specimen's load
+    forces (``specimen``; a tire's is a sensor) and the row's bounds (``TrackingTask._bounds``).
+    ``index`` takes, in one gather, the observation's numerators and subtrahends (entry =
+    (numerator - subtrahend) / scale: p_L = p_b - p_t, x_p - x_d, x_d(t + j T) - x_p, a - g,
+    and x - 0 = x bit for bit where nothing is subtracted), then the lower bounds, p_b, p_t
+    and x_p of each post and the upper bounds (inside the bounds the first two thirds lie
+    entry by entry at or below the last two), the fault words and x_d; ``blocks`` are the
+    source columns of the reference blocks at k. A step reads all rows into the buffers ``source`` and ``got`` (``TrackingTask._read``)
     and takes their parts (``state``, ``next_blocks``, ``got_x``, ...) as views made once."""
 
     def __init__(self, layout: RigLayout, config: RigEnvConfig, has_accelerations: bool, nsim: int):
@@ -439,6 +447,7 @@ class _Gather:
         self.blocks = slice(start, start + n * REFERENCE_SIZE)
         self.constants = np.tile([0.0, layout.gravity], (nsim, 1))
         load = np.arange(zero + 2, zero + 2 + n) if self.specimen else c["load"]
+        bounds = zero + 2 + (n if self.specimen else 0)  # the lower, then the upper bounds
 
         def window(j, p, entry=1):  # x_d (entry 1) or its derivatives of post p at step k + j
             return start + (j * n + p) * REFERENCE_SIZE + entry
@@ -455,17 +464,20 @@ class _Gather:
         if has_accelerations:
             num[n * per_post:], sub[n * per_post:] = c["accelerations"], zero + 1
         x_d = [window(0, p) for p in range(n)]
-        self.index = np.concatenate((num, sub, c["p_b"], c["p_t"], c["x"], c["faults"], x_d))
-        ends = np.cumsum([0, size, size, 3 * n, n, n])
-        self.numerators, self.subtrahends, self.checked, self.faults, self.x_d = (
+        self.index = np.concatenate((num, sub, np.arange(bounds, bounds + 3 * n), c["p_b"], c["p_t"], c["x"],
+                                     np.arange(bounds + 3 * n, bounds + 6 * n), c["faults"], x_d))
+        ends = np.cumsum([0, size, size, 9 * n, n, n])
+        self.numerators, self.subtrahends, ordered, self.faults, self.x_d = (
             slice(a, b) for a, b in zip(ends[:-1], ends[1:]))
-        self.x = slice(ends[3] - n, ends[3])  # the last of checked
-        self.source = np.empty((nsim, zero + 2 + (n if self.specimen else 0)))
+        self.x = slice(ordered.start + 5 * n, ordered.start + 6 * n)  # in the middle third of ordered
+        self.source = np.empty((nsim, bounds + 6 * n))
         self.got = np.empty((nsim, self.index.size))
         self.state, self.next_blocks = self.source[:, :self.finite], self.source[:, self.blocks]
-        self.got_numerators, self.got_subtrahends, self.got_x, self.got_x_d, self.got_checked, self.got_faults = (
-            self.got[:, part] for part in (self.numerators, self.subtrahends, self.x, self.x_d, self.checked,
-                                           self.faults))
+        self.got_numerators, self.got_subtrahends, self.got_x, self.got_x_d, self.got_faults = (
+            self.got[:, part] for part in (self.numerators, self.subtrahends, self.x, self.x_d, self.faults))
+        # ``_termination_reasons``'s pairs: [lower | p_b, p_t, x_p] and [p_b, p_t, x_p | upper]
+        self.got_low_sides = self.got[:, ordered.start:ordered.stop - 3 * n]
+        self.got_high_sides = self.got[:, ordered.start + 3 * n:ordered.stop]
 
     @staticmethod
     def denominators(config: RigEnvConfig, per_post: int, has_accelerations: bool, p_s: float) -> np.ndarray:

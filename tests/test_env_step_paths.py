@@ -32,6 +32,14 @@ def test_steps_without_sensors_end_in_the_same_state_and_sensors():
     assert np.ptp(plain.sensordata) > 0
 
 
+def _ordered_pairs(task, checked):
+    """[lower bounds | checked] and [checked | upper bounds], the pairs the termination
+    checks compare."""
+    m = checked.shape[1]
+    return (np.concatenate((task._bounds[:, :m], checked), axis=1),
+            np.concatenate((checked, task._bounds[:, m:]), axis=1))
+
+
 def test_termination_reasons_follow_the_documented_order():
     from roadsim.envs.task import TrackingTask
 
@@ -54,7 +62,7 @@ def test_termination_reasons_follow_the_documented_order():
     def reasons():
         state = np.ones((4, 5))
         state[~finite, 3] = np.inf
-        return task._termination_reasons(state, faults, np.concatenate((p, x), axis=1))
+        return task._termination_reasons(state, faults, *_ordered_pairs(task, np.concatenate((p, x), axis=1)))
 
     assert reasons()[0] == [None, "pressure", "non_finite", "integration_failure"]
     p[1, n + 1] = 0.5 * p_s
@@ -79,24 +87,25 @@ def test_the_one_test_per_kind_check_names_the_tables_reasons():
     n, rng = task.config.n_posts, np.random.default_rng(0)
     ending = [schema.FAULTS[k][0] for k in ("diverged", "integration_failure")]
     other = [schema.FAULTS[k][0] for k in ("cavitation", "end_stop")]
+    lower, upper = task._bounds[:, :3 * n], task._bounds[:, 3 * n:]
     ended = 0
     for trial in range(400):
-        checked = rng.uniform(task._lower, task._upper)
+        checked = rng.uniform(lower, upper)
         on_bound = rng.random(checked.shape) < 0.1
-        checked[on_bound] = np.where(rng.random(checked.shape) < 0.5, task._lower, task._upper)[on_bound]
+        checked[on_bound] = np.where(rng.random(checked.shape) < 0.5, lower, upper)[on_bound]
         faults = rng.choice([0] + other, (8, n))
         state = rng.normal(size=(8, 30))
         r, kind = rng.integers(8), trial % 5
         if kind == 1:
             c = rng.integers(3 * n)
-            checked[r, c] = np.nextafter(task._upper[r, c], np.inf) if rng.random() < 0.5 else np.nextafter(
-                task._lower[r, c], -np.inf)
+            checked[r, c] = np.nextafter(upper[r, c], np.inf) if rng.random() < 0.5 else np.nextafter(
+                lower[r, c], -np.inf)
         elif kind == 2:
             state[r, rng.integers(30)] = rng.choice([np.inf, -np.inf, np.nan])
         elif kind == 3:
             faults[r, rng.integers(n)] |= rng.choice(ending)
-        reasons, rows = task._termination_reasons(state, faults, checked)
-        table_reasons, table_rows = task._reasons_by_table(state, faults, checked)
+        reasons, rows = task._termination_reasons(state, faults, *_ordered_pairs(task, checked))
+        table_reasons, table_rows = task._reasons_by_table(state, faults, *_ordered_pairs(task, checked))
         assert reasons == table_reasons and np.array_equal(rows, table_rows)
         ended += bool(rows.any())
         assert rows.any() == (kind in (1, 2, 3))
