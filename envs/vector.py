@@ -101,7 +101,7 @@ class RigVectorEnv(VectorEnv):
     def step(self, actions):
         obs, terms, terminated, truncated = self.core.step(checked_actions(actions, self.action_space.shape))
         reward = total_reward(terms)
-        rows = np.flatnonzero(self._autoreset)
+        rows = self._autoreset.nonzero()[0]
         if rows.size:
             # NEXT_STEP: these ended at the last call; they start over, their step discarded
             self.core.reset_rows(rows, [self._rngs[r] for r in rows])
