@@ -37,6 +37,7 @@ import numpy as np
 from mujoco import batch
 
 from roadsim.benchmarks.timing import interleaved, median_ratio, seconds
+from roadsim.envs.physics import RigPhysics, mjdata_array
 from roadsim.envs.rig_env import FourPostEnv
 from roadsim.experiments import road
 
@@ -86,23 +87,26 @@ def following_data(env: FourPostEnv) -> tuple[mujoco.MjData, Callable[[], None]]
     """A bare MjData of ``env``'s model in the state its reset left (keyframe, ctrl and the
     first reference blocks in userdata, forward pass), and the call that, after each agent
     period of plain MuJoCo steps, writes the episode's next reference blocks as the env's
-    step does."""
+    step does (an env with an inner loop: one without reads none)."""
     model = env.model
     bare = mujoco.MjData(model)
     mujoco.mj_resetDataKeyframe(model, bare, env.core.keyframe)
     bare.ctrl[:], bare.userdata[:] = env.data.ctrl, env.data.userdata
     mujoco.mj_forward(model, bare)
-    return bare, _follower(env.task.reference_blocks()[0], bare.userdata)
+    return bare, follower(env, {"userdata": mjdata_array(bare, "userdata")})
 
 
-def _follower(table: np.ndarray, userdata: np.ndarray) -> Callable[[], None]:
-    """Writes ``table[..., k, :]`` (k = 1, 2, ... per call) into the first columns of
-    ``userdata``."""
-    k, width = [0], table.shape[-1]
+def follower(env, arrays: dict) -> Callable[[], None]:
+    """Writes the reference blocks of ``env``'s (a ``FourPostEnv`` or ``RigVectorEnv``)
+    episodes at agent step k = 1, 2, ... (one per call) into the userdata of ``arrays``
+    (``{"userdata": (nsim, nuserdata) array}``), through ``RigPhysics.set_reference_blocks``."""
+    physics = RigPhysics(env.core.physics.layout, arrays.get)
+    table = env.core.task.reference_blocks()
+    k = [0]
 
     def follow():
         k[0] += 1
-        userdata[..., :width] = table[..., k[0], :]
+        physics.set_reference_blocks(table[:, k[0]])
     return follow
 
 
@@ -115,7 +119,7 @@ def following_batch(venv, nthread: int) -> tuple[batch.Batch, Callable[[], None]
     for name in ("ctrl", "userdata"):
         bare.bind(name)[:] = backend.arrays(name)
     bare.forward()
-    return bare, _follower(venv.core.task.reference_blocks(), bare.bind("userdata"))
+    return bare, follower(venv, {"userdata": bare.bind("userdata")})
 
 
 def vector_against_batch(nthread: int, steps: int = 50, rounds: int = 9) -> tuple[float, float]:

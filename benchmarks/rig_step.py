@@ -32,7 +32,7 @@ import numpy as np
 
 from roadsim.assets import four_poster
 from roadsim.assets.single_actuator import SingleActuatorRig, with_lines
-from roadsim.benchmarks.env_step import _follower, following_data
+from roadsim.benchmarks.env_step import follower, following_data
 from roadsim.benchmarks.timing import interleaved, median_ratio, stepper
 from roadsim.envs.rig_env import FourPostEnv
 from roadsim.envs.road_evaluation import rig_for
@@ -47,12 +47,12 @@ def fourpost_ratios(steps: int, rounds: int) -> dict:
     env = FourPostEnv(episode_length=40.0)
     env.reset(seed=0)
     road, follow = following_data(env)
-    plain = rig.plain_model()
+    plain, period = rig.plain_model(), env.config.substeps
+    spare = follower(env, {"userdata": np.zeros((1, env.model.nuserdata))})  # the same writes, read by none
     runs = {"bare": stepper(plain, steps),
             "nlc": stepper(rig_for("nlc").model(), steps, four_poster.reset),
-            "bare_periods": by_periods(plain, mujoco.MjData(plain), steps, _follower(
-                env.task.reference_blocks()[0], np.zeros_like(env.data.userdata))),
-            "nlc_road": by_periods(env.model, road, steps, follow),
+            "bare_periods": by_periods(plain, mujoco.MjData(plain), steps, period, spare),
+            "nlc_road": by_periods(env.model, road, steps, period, follow),
             "nlc_lines": stepper(rig_for("nlc", rig=lined).model(), steps, four_poster.reset)}
     t = interleaved(runs, rounds)
     return {"fourpost_bare_step_us": float(1e6 * t["bare"].min() / steps),
@@ -61,11 +61,11 @@ def fourpost_ratios(steps: int, rounds: int) -> dict:
             "fourpost_lines_full_step_vs_bare_mechanics_ratio": median_ratio(t, "nlc_lines", "bare")}
 
 
-def by_periods(model: mujoco.MjModel, data: mujoco.MjData, steps: int, follow: Callable[[], None],
-               period: int = 10) -> Callable[[], None]:
+def by_periods(model: mujoco.MjModel, data: mujoco.MjData, steps: int, period: int,
+               follow: Callable[[], None]) -> Callable[[], None]:
     """A run of ``steps`` ``mj_step`` calls on ``data`` (kept between runs) as ``steps /
-    period`` calls of ``mj_step(nstep=period)``, each followed by ``follow()``: the loop of
-    an agent at 500 Hz on the 5 kHz rig."""
+    period`` calls of ``mj_step(nstep=period)``, each followed by ``follow()``: an agent's
+    loop (period 10: 500 Hz on the 5 kHz rig)."""
     if steps % period:
         raise ValueError(f"steps = {steps}; allowed: a multiple of the agent period, {period} steps")
 
