@@ -38,7 +38,10 @@ add_library(roadsim_hydraulics SHARED
   hydraulics/plugin/suspension.cc)
 target_include_directories(roadsim_hydraulics PRIVATE "${MUJOCO_DIR}/include")
 target_link_libraries(roadsim_hydraulics PRIVATE "${MUJOCO_LIBRARY}")
-target_compile_options(roadsim_hydraulics PRIVATE -Wall -Wextra -Wno-unused-parameter)
+# -ffp-contract=off: no fused multiply-adds where a target has them (x86-64 without -march
+# has none), so the plugin's doubles are the same on every target; site_motion.h repeats
+# MuJoCo's own arithmetic and relies on it.
+target_compile_options(roadsim_hydraulics PRIVATE -Wall -Wextra -Wno-unused-parameter -ffp-contract=off)
 set_target_properties(roadsim_hydraulics PROPERTIES
   CXX_VISIBILITY_PRESET hidden
   BUILD_RPATH "${MUJOCO_DIR}"

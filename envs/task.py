@@ -58,8 +58,8 @@ def checked_actions(actions, shape: tuple) -> np.ndarray:
     return a
 
 
-def total_reward(terms: dict[str, np.ndarray]) -> np.ndarray:
-    """The reward: the sum of its ``REWARD_TERMS``."""
+def total_reward(terms: dict) -> np.ndarray | float:
+    """The reward: the sum of its ``REWARD_TERMS`` (arrays by row, or one row's floats)."""
     return terms["reward_tracking"] + terms["reward_effort"]
 
 
@@ -91,7 +91,7 @@ class TrackingTask:
         self.speeds_mph = np.zeros(nsim)
         self.k = np.zeros(nsim, dtype=int)  # agent steps into the episode
         self.sq_error = np.zeros((nsim, n))  # sum of squared tracking errors [m^2]
-        self.last_error = np.zeros((nsim, n))  # x_p - x_d after the last step [m]
+        self.last_error = np.zeros((nsim, n))  # x_p - x_d after the last step [m], updated in place
         # the reward's normalized errors (x_p - x_d) / tracking_scale and the last actions
         self._reward_inputs = np.zeros((nsim, 2, n))
         self._reward_weights = np.array([-1.0, -config.effort_weight])
@@ -420,9 +420,9 @@ class TrackingTask:
         """``running_metrics`` of simulation r as a dict by post name, with its road and speed."""
         m = self.running_metrics(physics)
         episode = self.episodes[r]
-        return {"time": m["time"].tolist()[r],
-                "euclidean_position_error_mm": dict(zip(self.post_names, m["euclidean_position_error_mm"].tolist()[r])),
-                "valve_current_a": m["valve_current_a"].tolist()[r],
+        return {"time": m["time"][r].item(),
+                "euclidean_position_error_mm": dict(zip(self.post_names, m["euclidean_position_error_mm"][r].tolist())),
+                "valve_current_a": m["valve_current_a"][r].tolist(),
                 "road": episode.road_name, "speed_mph": episode.speed / MPH}
 
 

@@ -5,7 +5,10 @@ quantities in SI units and never index MuJoCo arrays themselves.
 States (chamber pressures, spool, faults) come from ``plugin_state`` and are always
 current. Derived quantities (p_S and p_R at the valve, port flows, forces) come from the
 plugin's sensor, which MuJoCo computes in ``mj_forward``, so after ``mj_step`` they
-describe the state at the start of that step, like every MuJoCo sensor.
+describe the state at the start of that step, like every MuJoCo sensor. The plugins'
+sensors are evaluated at the acceleration stage (``kSensorStage``,
+hydraulics/plugin/bound_instance.h): ``mj_forward``, ``mj_step2`` and a batch's
+``mjSTAGE_ACC`` write them, ``mj_step1`` alone and a batch step's ``mjSTAGE_VEL`` do not.
 """
 
 from __future__ import annotations

@@ -93,28 +93,32 @@ def test_forces_and_sensors_are_mujocos_jacobian_and_velocities_bit_for_bit():
     rng = np.random.default_rng(7)
     data.qpos[:] += 0.3 * rng.standard_normal(model.nq)
     mujoco.mj_normalizeQuat(model, data.qpos)
-    data.qvel[:] = rng.standard_normal(model.nv)
-    mujoco.mj_forward(model, data)
+    qvel = rng.standard_normal(model.nv)
+    rates = []
+    for sign in (1.0, -1.0):  # -qvel flips every rate's sign exactly: both damper segments
+        data.qvel[:] = sign * qvel
+        mujoco.mj_forward(model, data)
+        expected = [0.0] * model.nv  # qfrc_passive: the elements' forces alone, in instance order
+        for name, body_site, axle_site, reference in elements:
+            jac = {}
+            for site in (body_site, axle_site):
+                jac[site] = np.zeros((3, model.nv))
+                mujoco.mj_jacSite(model, data, jac[site], None, model.site(site).id)
+            row = [float(a) - float(b) for a, b in zip(jac[axle_site][2], jac[body_site][2])]
+            rate = 0.0
+            for r, v in zip(row, data.qvel):
+                rate += r * float(v)
+            delta = (float(data.site(axle_site).xpos[2]) - float(data.site(body_site).xpos[2])) - reference
+            force = _table_value(SPRING, delta) + _table_value(DAMPER, rate)
+            expected = [e - force * r for e, r in zip(expected, row)]
 
-    expected = [0.0] * model.nv  # qfrc_passive: the elements' forces alone, in instance order
-    for name, body_site, axle_site, reference in elements:
-        jac = {}
-        for site in (body_site, axle_site):
-            jac[site] = np.zeros((3, model.nv))
-            mujoco.mj_jacSite(model, data, jac[site], None, model.site(site).id)
-        row = [float(a) - float(b) for a, b in zip(jac[axle_site][2], jac[body_site][2])]
-        rate = 0.0
-        for r, v in zip(row, data.qvel):
-            rate += r * float(v)
-        delta = (float(data.site(axle_site).xpos[2]) - float(data.site(body_site).xpos[2])) - reference
-        force = _table_value(SPRING, delta) + _table_value(DAMPER, rate)
-        expected = [e - force * r for e, r in zip(expected, row)]
-
-        vel = {}
-        for site in (body_site, axle_site):
-            vel[site] = np.zeros(6)
-            mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_SITE, model.site(site).id, vel[site], 0)
-        sensed_rate = float(vel[axle_site][5]) - float(vel[body_site][5])
-        sensed = [delta, sensed_rate, _table_value(SPRING, delta) + _table_value(DAMPER, sensed_rate)]
-        assert data.sensor(name + "_suspension").data.tolist() == sensed
-    assert data.qfrc_passive.tolist() == expected
+            vel = {}
+            for site in (body_site, axle_site):
+                vel[site] = np.zeros(6)
+                mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_SITE, model.site(site).id, vel[site], 0)
+            sensed_rate = float(vel[axle_site][5]) - float(vel[body_site][5])
+            rates.append(sensed_rate)
+            sensed = [delta, sensed_rate, _table_value(SPRING, delta) + _table_value(DAMPER, sensed_rate)]
+            assert data.sensor(name + "_suspension").data.tolist() == sensed
+        assert data.qfrc_passive.tolist() == expected
+    assert min(rates) < 0 < max(rates)

@@ -17,13 +17,18 @@
 
 namespace roadsim::hydraulics {
 
-// The stage our plugins' sensors are evaluated at (mjpPlugin.needstage). Their values are
-// functions of the position and velocity stages and the plugin state, which no later stage
-// of mj_forward changes, so they are the same doubles at the acceleration stage; there MuJoCo
-// calls them after the accelerometers' mj_rnePostConstraint, while at the velocity stage it
-// ran mj_subtreeVel first for them (the four-poster's step: 2.7 % of its instructions;
-// subtree_linvel and subtree_angmom are then left unset, as without plugins). Their values
-// are therefore written by mj_step2 (or mj_forward), not by mj_step1.
+// The stage the plugins' sensors (servo-actuator and suspension) are evaluated at
+// (mjpPlugin.needstage; here, shared by both plugins' registration). Their values are
+// functions of the position and velocity stages, the plugin state and ctrl, so at the
+// acceleration stage they are the doubles the velocity stage gave unless mjcb_control changed
+// ctrl in between (the valve current without inner loop reads it; the project sets no
+// control callback). At the velocity stage MuJoCo ran mj_subtreeVel first for them (the
+// four-poster's step: 2.7 % of its instructions); at the acceleration stage it runs
+// mj_rnePostConstraint, which the bus's accelerometers need anyway (a model without
+// acceleration sensors, e.g. the single-actuator rig, pays about as much for it as for
+// mj_subtreeVel). subtree_linvel and subtree_angmom are then left unset, as without plugins.
+// The sensors are therefore written by mj_forward, mj_step2 or a batch's mjSTAGE_ACC, not by
+// mj_step1 alone or a batch step's mjSTAGE_VEL (hydraulics/accessor.py).
 inline constexpr int kSensorStage = mjSTAGE_ACC;
 
 template <class T>

@@ -25,19 +25,26 @@ void ScaledJacobian(const Chambers& ch, const PressureRates& r, const double g[4
 
 bool ImplicitPressureStep::operator()(double h, double x, double v, double x_v,
                                       const PortModel& ports, PortState* z) const {
-  return ports.affine ? Solve<4>(h, x, v, x_v, ports, 30, z) : Solve<2>(h, x, v, x_v, ports, 30, z);
+  return Solve(h, x, v, x_v, ports, 30, z);
 }
 
 bool ImplicitPressureStep::LinearlyImplicit(double h, double x, double v, double x_v,
                                             const PortModel& ports, PortState* z) const {
-  return ports.affine ? Solve<4>(h, x, v, x_v, ports, 1, z) : Solve<2>(h, x, v, x_v, ports, 1, z);
+  return Solve(h, x, v, x_v, ports, 1, z);
+}
+
+bool ImplicitPressureStep::Solve(double h, double x, double v, double x_v, const PortModel& ports,
+                                 int iterations, PortState* z) const {
+  // the block size as a constant: 4 with the lines' affine ports, else 2
+  return ports.affine ? Solve<4>(h, x, v, x_v, ports, iterations, z)
+                      : Solve<2>(h, x, v, x_v, ports, iterations, z);
 }
 
 template <int n>
 bool ImplicitPressureStep::Solve(double h, double x, double v, double x_v, const PortModel& ports,
                                  int iterations, PortState* z) const {
   const Chambers& ch = chambers;
-  const double tolerance = kNewtonTolerance * (ports.affine ? pump_pressure : supply_pressure);
+  const double tolerance = kNewtonTolerance * (n == 4 ? pump_pressure : supply_pressure);
   const double pb0 = z->p_b, pt0 = z->p_t;
   double u[4] = {z->p_b, z->p_t, z->p_s, z->p_r};
   for (int it = 0; it < iterations; ++it) {

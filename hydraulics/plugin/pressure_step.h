@@ -114,6 +114,9 @@ struct ImplicitPressureStep {
                         PortState* z) const;
 
  private:
+  // Newton's method of at most ``iterations`` updates on the block of Solve<n>
+  bool Solve(double h, double x, double v, double x_v, const PortModel& ports, int iterations,
+             PortState* z) const;
   // n = 2 (held ports) or 4 (affine): the block's size a constant, so its elimination unrolls
   template <int n>
   bool Solve(double h, double x, double v, double x_v, const PortModel& ports, int iterations,

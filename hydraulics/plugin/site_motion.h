@@ -29,7 +29,7 @@ void ForEachVerticalJacobianEntry(const mjModel* m, const mjData* d, int site, V
   const mjtNum* p = d->site_xpos + 3 * site;
   const mjtNum* c = d->subtree_com + 3 * m->body_rootid[body];
   const double o_x = p[0] - c[0], o_y = p[1] - c[1];
-  const int weld = m->body_weldid[body];  // the first ancestor (or itself) that has dofs
+  const int weld = m->body_weldid[body];  // the nearest ancestor-or-self with joints or mocap, else the world
   if (m->body_dofnum[weld] == 0) return;
   for (int i = m->body_dofadr[weld] + m->body_dofnum[weld] - 1; i >= 0; i = m->dof_parentid[i]) {
     const mjtNum* axis = d->cdof + 6 * i;
@@ -38,7 +38,7 @@ void ForEachVerticalJacobianEntry(const mjModel* m, const mjData* d, int site, V
 }
 
 // The site's vertical velocity [m/s] in the world frame (mj_objectVelocity(m, d, mjOBJ_SITE,
-// site, res, 0): res[5]); zero where its body has no dofs.
+// site, res, 0): res[5]); zero where its weld root has no dofs (static or mocap).
 inline double SiteVerticalVelocity(const mjModel* m, const mjData* d, int site) {
   const int body = m->site_bodyid[site];
   if (m->body_dofnum[m->body_weldid[body]] == 0) return 0;

@@ -88,8 +88,8 @@ void Suspension::Compute(const mjModel* m, mjData* d, int instance) const {
   // on the axle) is the generalised force -F r^T (what two mj_applyFT calls would add).
   // r is mj_jacSite's z rows subtracted entry by entry (site_motion.h), dense over nv.
   const int nv = m->nv;
+  row_.assign(nv, 0.0);  // no reallocation at the same nv
   double* row = row_.data();
-  std::fill(row_.begin(), row_.end(), 0.0);
   ForEachVerticalJacobianEntry(m, d, axle_site_, [row](int i, double dz) { row[i] = dz; });
   ForEachVerticalJacobianEntry(m, d, body_site_, [row](int i, double dz) { row[i] -= dz; });
   double rate = 0;
