@@ -416,6 +416,7 @@ def _bench(args) -> int:
     for name in ("steps", "rounds"):
         if getattr(args, name) < 1:
             raise ValueError(f"--{name} = {getattr(args, name)}; allowed: an integer >= 1")
+    check_outputs(json=args.json)
     result = {**plugin_step.run(steps=args.steps, rounds=args.rounds), **rig_step.run(), **env_step.run(),
               **training.run()}
     for key, value in result.items():
@@ -471,8 +472,10 @@ def _train(args) -> int:
 def _evaluate(args) -> int:
     from roadsim.train import evaluation
 
-    result = evaluation.evaluate(args.policy, args.base, args.speed_mph, args.road, progress=not args.quiet,
-                                 plot_dir=args.plot_dir, seconds=args.seconds)
+    check_outputs(json=args.json, plot_dir=args.plot_dir)
+    result, runs = evaluation.Evaluator(args.base, args.speed_mph, args.road, args.seconds,
+                                        progress=not args.quiet)(args.policy)
+    _write(result, args.json)
     print(f"{result['base_controller']} alone against + residual {args.policy} on {args.road} at "
           f"{args.speed_mph:g} mph" + (f", plant {result['plant']}" if result["plant"] else ""))
     print(f"{'post':>5s} {'base [mm]':>10s} {'residual [mm]':>14s} {'reduction':>10s}")
@@ -486,7 +489,13 @@ def _evaluate(args) -> int:
         print("base on the nominal plant [mm]: " + ", ".join(f"{w} {v:.4f}" for w, v in nominal.items()))
         print("share of the mismatch's error increase recovered: "
               + ", ".join(f"{w} {'-' if v is None else f'{v:.0f}%'}" for w, v in result["mismatch_recovery_pct"].items()))
-    _write(result, args.json)
+    for name in ("base", "residual", "base_nominal_plant"):
+        if name in result and result[name]["termination_reason"] is not None:
+            print(f"the {name.replace('_', ' ')} run ended early, the rig could not follow: "
+                  f"{result[name]['termination_reason']} after {result[name]['steps']} steps")
+    if args.plot_dir:
+        evaluation.plot(runs, result, args.plot_dir)
+        print(f"plots in {args.plot_dir}")
     return 0
 
 

@@ -35,11 +35,20 @@ def median_ratio(times: dict[str, np.ndarray], numerator: str, denominator: str)
 
 def stepper(model: mujoco.MjModel, steps: int,
             prepare: Callable[[mujoco.MjModel, mujoco.MjData], None] | None = None) -> Callable[[], None]:
-    """A run of ``steps`` ``mj_step`` calls on one ``MjData`` of ``model``, kept between runs;
-    the data prepared once by ``prepare(model, data)`` (e.g. a keyframe), else ctrl = 1e-3."""
+    """A run of ``steps`` ``mj_step`` calls on one ``MjData`` of ``model`` from the same state
+    each time: the data prepared once by ``prepare(model, data)`` (e.g. a keyframe), else
+    ctrl = 1e-3, and that state restored before each run (else a rig under a constant
+    current drifts into its end stop over the rounds and the later rounds time it there)."""
     data = mujoco.MjData(model)
     if prepare is not None:
         prepare(model, data)
     else:
         data.ctrl[:] = 1e-3
-    return lambda: mujoco.mj_step(model, data, nstep=steps)
+    spec = mujoco.mjtState.mjSTATE_INTEGRATION
+    start = np.empty(mujoco.mj_stateSize(model, spec))
+    mujoco.mj_getState(model, data, start, spec)
+
+    def run():
+        mujoco.mj_setState(model, data, start, spec)
+        mujoco.mj_step(model, data, nstep=steps)
+    return run

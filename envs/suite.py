@@ -95,6 +95,7 @@ class TrackRoad(control.Task):
         self.tracking = TrackingTask(config, 1)
         self._keyframe = config.keyframe(base_model)
         self._model = base_model
+        self._readings = None  # what the last after_step read, until get_observation takes it
 
     def initialize_episode(self, physics: Physics) -> None:
         (factors,) = self.tracking.draw_episodes([0], [self._rng])
@@ -104,12 +105,13 @@ class TrackRoad(control.Task):
             self._model = model
         physics.reset_to(self._keyframe)
         self.tracking.start_episodes(physics, [0])
+        self._readings = None
 
     def before_step(self, action, physics: Physics) -> None:
         self.tracking.before_step(np.asarray(action)[None], physics)
 
     def after_step(self, physics: Physics) -> None:
-        self.tracking.after_step(physics)
+        self._readings = self.tracking.after_step(physics)
 
     def action_spec(self, physics: Physics) -> specs.BoundedArray:
         return specs.BoundedArray((self.config.n_posts,), np.float32, -1.0, 1.0, name="residual_current")
@@ -119,7 +121,8 @@ class TrackRoad(control.Task):
                            for name, part in self.tracking.observation_parts().items())
 
     def get_observation(self, physics: Physics) -> OrderedDict:
-        obs = self.tracking.observation(physics, [0])[0]
+        obs = self.tracking.observation(physics, readings=self._readings)[0]
+        self._readings = None  # taken: a second call reads the state anew
         return OrderedDict((name, obs[part]) for name, part in self.tracking.observation_parts().items())
 
     def get_reward(self, physics: Physics) -> float:

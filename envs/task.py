@@ -317,37 +317,32 @@ class TrackingTask:
         """Observations of ``rows`` (None: all), (rows, observation_size) float32 (computed
         in float64; the table of ``FourPostEnv``): each entry (numerator - subtrahend) /
         scale, its two readings gathered at once (``_Gather``). ``readings``: what
-        ``after_step`` returned, for all rows, if the state has not changed since."""
+        ``after_step`` returned (all rows), if the state has not changed since."""
         if readings is None:
-            got, g = self._read(physics, rows)[1], self._gather
-            readings = got[:, g.numerators], got[:, g.subtrahends]
+            self._read(physics)
+            readings = self._gather.got_numerators, self._gather.got_subtrahends
         numerators, subtrahends = readings
-        scale = self._denominators if rows is None else self._denominators[np.asarray(rows, dtype=int)]
+        scale = self._denominators
+        if rows is not None:  # entry by entry: the same bits as a read of these rows alone
+            rows = np.asarray(rows, dtype=int)
+            numerators, subtrahends, scale = numerators[rows], subtrahends[rows], scale[rows]
         obs = (numerators - subtrahends) / scale
         if self.config.observation_noise > 0:
             rows = self._rows if rows is None else rows
             obs = obs + np.stack([self.rngs[r].normal(0.0, self.config.observation_noise, obs.shape[1]) for r in rows])
         return obs.astype(np.float32)
 
-    def _read(self, physics: RigPhysics, rows=None) -> tuple[np.ndarray, np.ndarray]:
-        """(the source rows of ``rows`` (None: all, into the gather's buffers):
-        ``physics.readings`` with the reference window k .. k + preview, the constants 0
-        and g, a specimen's load force and the rows' bounds after them; their
-        ``_Gather.index`` columns)."""
+    def _read(self, physics: RigPhysics) -> tuple[np.ndarray, np.ndarray]:
+        """(every row's source, into the gather's buffer: ``physics.readings`` with the
+        reference window k .. k + preview, the constants 0 and g, a specimen's load force and
+        the rows' bounds after them; its ``_Gather.index`` columns, into the other buffer)."""
         g = self._gathering(physics)
         windows = self._windows()
-        if rows is None:
-            k = np.minimum(self.k, windows.shape[1] - 1)
-            extra = (windows[self._rows, k], g.constants) + ((physics.load_forces(),) if g.specimen else ()) + (
-                self._bounds,)
-            source = physics.readings(*extra, out=g.source)
-            return source, np.take(source, g.index, axis=1, out=g.got)
-        rows = np.asarray(rows, dtype=int)
-        k = np.minimum(self.k[rows], windows.shape[1] - 1)
-        extra = (windows[rows, k], g.constants[:rows.size]) + ((physics.load_forces()[rows],) if g.specimen else ()) + (
-            self._bounds[rows],)
-        source = np.concatenate((physics.readings()[rows],) + extra, axis=1)
-        return source, source[:, g.index]
+        k = np.minimum(self.k, windows.shape[1] - 1)
+        extra = (windows[self._rows, k], g.constants) + ((physics.load_forces(),) if g.specimen else ()) + (
+            self._bounds,)
+        source = physics.readings(*extra, out=g.source)
+        return source, np.take(source, g.index, axis=1, out=g.got)
 
     def _gathering(self, physics: RigPhysics) -> "_Gather":
         """The step's columns for ``physics``'s layout, made once."""
@@ -429,7 +424,7 @@ class TrackingTask:
 class _Gather:
     """Where a step finds what it reads: columns of a source row, ``RigPhysics.readings``
     ([qpos | qvel | plugin_state | sensordata]) followed by the reference window (blocks k
-    .. k + preview, ``TrackingTask._window``), the constants 0 and g, a specimen's load
+    .. k + preview, ``TrackingTask._windows``), the constants 0 and g, a specimen's load
     forces (``specimen``; a tire's is a sensor) and the row's bounds (``TrackingTask._bounds``).
     ``index`` takes, in one gather, the observation's numerators and subtrahends (entry =
     (numerator - subtrahend) / scale: p_L = p_b - p_t, x_p - x_d, x_d(t + j T) - x_p, a - g,

@@ -111,6 +111,7 @@ class RigVectorEnv(VectorEnv):
                 values[rows] = 0.0
         self._autoreset = terminated | truncated
         return obs, reward, terminated, truncated, self._infos(terminated, terms)
+
     def reset_done(self, done) -> np.ndarray:
         """Resets the sub-environments flagged in ``done`` now; returns their observations
         (all rows, the others unchanged) and clears the pending autoreset."""

@@ -7,6 +7,7 @@ Observation Space table states."""
 
 import mujoco
 import numpy as np
+import pytest
 
 from roadsim.envs import backends
 from roadsim.hydraulics import schema
@@ -88,7 +89,6 @@ def test_the_one_test_per_kind_check_names_the_tables_reasons():
     ending = [schema.FAULTS[k][0] for k in ("diverged", "integration_failure")]
     other = [schema.FAULTS[k][0] for k in ("cavitation", "end_stop")]
     lower, upper = task._bounds[:, :3 * n], task._bounds[:, 3 * n:]
-    ended = 0
     for trial in range(400):
         checked = rng.uniform(lower, upper)
         on_bound = rng.random(checked.shape) < 0.1
@@ -107,9 +107,7 @@ def test_the_one_test_per_kind_check_names_the_tables_reasons():
         reasons, rows = task._termination_reasons(state, faults, *_ordered_pairs(task, checked))
         table_reasons, table_rows = task._reasons_by_table(state, faults, *_ordered_pairs(task, checked))
         assert reasons == table_reasons and np.array_equal(rows, table_rows)
-        ended += bool(rows.any())
         assert rows.any() == (kind in (1, 2, 3))
-    assert ended == 3 * 400 // 5
 
 
 def _table_observation(env) -> np.ndarray:
@@ -154,3 +152,17 @@ def test_a_state_past_mujocos_limits_ends_the_episode_as_diverged_at_one_substep
     mujoco.mj_forward(env.model, env.data)
     _, _, terminated, _, info = env.step(np.zeros(4, np.float32))
     assert terminated and info["termination_reason"] == "diverged"
+
+
+@pytest.mark.parametrize("where, reason", [("p_t", "pressure"), ("x", "stroke")])
+def test_a_step_past_a_bound_in_the_rig_state_ends_with_its_reason(where, reason):
+    # end to end through the step's gather: the bounds columns read from the rig's own state
+    env = FourPostEnv()
+    env.reset(seed=0)
+    task, physics, layout = env.task, env.physics, env.physics.layout
+    if where == "p_t":  # the FR post's top chamber above 1.5 p_S
+        env.data.plugin_state[layout.chambers[1, 1]] = 1.5 * task.params[0].supply_pressure * (1 + 1e-9)
+    else:  # the RL plate past the stroke margin
+        env.data.qpos[layout.qpos[3]] = 0.5 * task.params[0].stroke * (1 - env.config.stroke_margin) * (1 + 1e-9)
+    task.after_step(physics)
+    assert task.reasons[0] == reason and task.terminated()[0]

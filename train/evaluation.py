@@ -21,6 +21,7 @@ import pathlib
 import numpy as np
 from scipy import signal
 
+from roadsim.envs.episode import parse_road
 from roadsim.envs.road_profile import MPH, WHEELS
 
 POLICY_DIR = pathlib.Path(__file__).resolve().parent / "policies"
@@ -144,6 +145,9 @@ class Evaluator:
                  seconds: float | None = None, progress: bool = False):
         if seconds is not None and not seconds > SKIP_S:
             raise ValueError(f"seconds = {seconds!r}; allowed: more than {SKIP_S} (the metrics start after {SKIP_S} s)")
+        if isinstance(parse_road(road), tuple):
+            raise ValueError(f"road = {road!r}; allowed: 'default' or a profile file (a fixed road: the bus on it "
+                             "is the reference; an ISO 8608 class draws a new road per episode)")
         self.base, self.speed_mph, self.road, self.seconds, self.progress = base, speed_mph, road, seconds, progress
         self.kwargs = self.base_run = self.road_sprung_g = self.nominal_run = None
 

@@ -1,4 +1,4 @@
-"""Training a residual policy with stable-baselines3 (SAC, TD3 or PPO).
+"""Training a residual policy with stable-baselines3 (SAC, TD3 or PPO), on PyTorch or on JAX (sbx).
 
 The agent adds a residual current to the base loop (``pid_dp``, ``nlc`` or ``nlc_valve``) of each post of
 the batched four-poster (``envs/sb3.py``), at the agent rate (500 Hz by default; up to the
@@ -361,6 +361,9 @@ def train(base: str, algo: str, timesteps: int, out, *, n_envs: int = 8, seed: i
     cls, eval_every, hyperparameters = learner(algo, backend, timesteps, n_envs, utd, eval_every)
     entered = time.perf_counter()
     out = pathlib.Path(out)
+    # held-out evaluations stored by an earlier run into this folder belong to its policies
+    # (train.heldout reads them back by checkpoint name): gone with them
+    shutil.rmtree(out / "heldout", ignore_errors=True)
     for folder in ("eval", "checkpoints", "best"):
         (out / folder).mkdir(parents=True, exist_ok=True)
     torch.set_num_threads(1)
