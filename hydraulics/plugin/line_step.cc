@@ -69,6 +69,7 @@ constexpr int kMaxSideStates = 2 * 2 * schema::kMaxLineModes + 2;
 struct SideStart {
   double p_src, p_gas;  // source and gas pressure [Pa]
   double c_y2;          // valve pressure of the free response at h [Pa]
+  double a_full;        // valve pressure at h for no valve flow: c_y2 + cg_full (p_src, p_gas) [Pa]
   double src0, acc0;    // source and accumulator flows now [m^3/s]
   double y2[kMaxSideStates];  // free response at h (modal); fixed-size, nothing allocated
 };
@@ -100,6 +101,13 @@ void StartSide(const LineSide& side, const LinePlant& p, const mjtNum* z, double
   }
   s->c_y2 = 0;
   for (int i = 0; i < n; ++i) s->c_y2 += p.c[i] * s->y2[i];
+  s->a_full = s->c_y2 + p.cg_full[0] * s->p_src + p.cg_full[1] * s->p_gas;
+}
+
+// The modal states of the supply (x[0]) and return (x[1]) sides in `lines`, one after the other.
+void SideModes(LineStateView<mjtNum> lines, const LinePlant* const plants[2], mjtNum* x[2]) {
+  x[0] = lines.modes();
+  x[1] = x[0] + plants[0]->sys.n;
 }
 
 // The valve pressure of a side's free response at h/2 [Pa] (the Richardson scheme's half step).
@@ -137,20 +145,18 @@ bool StepWithLines(const ImplicitPressureStep& step, const LineSide* const sides
   // its valve-port pressure at the end of a step is affine in the held valve flow q_v:
   // p_valve = a + b q_v. The chambers and both ports are solved together for that flow.
   mjtNum* x[2];
-  x[0] = lines.modes();
-  x[1] = x[0] + plants[0]->sys.n;
+  SideModes(lines, plants, x);
   SideStart st[2];
-  double a_full[2], a_h1[2], b_full[2], b_half[2];
+  double a_h1[2], b_full[2], b_half[2];
   for (int k = 0; k < 2; ++k) {
     const LinePlant& p = *plants[k];
     StartSide(*sides[k], p, x[k], lines.gas_volume(k), h, &st[k]);
-    a_full[k] = st[k].c_y2 + p.cg_full[0] * st[k].p_src + p.cg_full[1] * st[k].p_gas;
     a_h1[k] = HalfStepFreeResponse(p, x[k]) + p.cg_half[0] * st[k].p_src + p.cg_half[1] * st[k].p_gas;
     b_full[k] = p.cg_full[2];
     b_half[k] = p.cg_half[2];
   }
   // the return side's flow input is toward the valve: q_v = -q_r
-  if (!step(h, x_end, v_end, xv_end, PortModel::Affine(a_full[0], b_full[0], a_full[1], b_full[1]),
+  if (!step(h, x_end, v_end, xv_end, PortModel::Affine(st[0].a_full, b_full[0], st[1].a_full, b_full[1]),
             full)) {
     return false;
   }
@@ -193,20 +199,15 @@ bool RosenbrockWithLines(const RosenbrockPressureStep& step, const LineSide* con
                          const StagePoint& start, const StagePoint& end, double pressure_floor,
                          PortState* z) {
   mjtNum* x[2];
-  x[0] = lines.modes();
-  x[1] = x[0] + plants[0]->sys.n;
+  SideModes(lines, plants, x);
   SideStart st[2];
-  double a[2];
-  for (int k = 0; k < 2; ++k) {
-    const LinePlant& p = *plants[k];
-    StartSide(*sides[k], p, x[k], lines.gas_volume(k), h, &st[k]);
-    a[k] = st[k].c_y2 + p.cg_full[0] * st[k].p_src + p.cg_full[1] * st[k].p_gas;
-  }
+  for (int k = 0; k < 2; ++k) StartSide(*sides[k], *plants[k], x[k], lines.gas_volume(k), h, &st[k]);
   // the return side's flow input is toward the valve: q_v = -q_r
   const LinePlant &s = *plants[0], &r = *plants[1];
   double q_start[2];
   PortState trial = *z;
-  if (!step(h, start, end, PortModel::Affine(a[0], s.cg_full[2], a[1], r.cg_full[2], s.cg_ramp, r.cg_ramp),
+  if (!step(h, start, end,
+            PortModel::Affine(st[0].a_full, s.cg_full[2], st[1].a_full, r.cg_full[2], s.cg_ramp, r.cg_ramp),
             &trial, q_start) ||
       trial.p_b < pressure_floor || trial.p_t < pressure_floor) {
     return false;
@@ -227,7 +228,8 @@ bool RosenbrockWithLines(const RosenbrockPressureStep& step, const LineSide* con
 
 void ResetLines(const LineSide* const sides[2], const LinePlant* const plants[2],
                 LineStateView<mjtNum> lines) {
-  mjtNum* x = lines.modes();
+  mjtNum* x[2];
+  SideModes(lines, plants, x);
   for (int k = 0; k < 2; ++k) {
     const double p = sides[k]->source_pressure;
     const Accumulator& acc = sides[k]->accumulator;
@@ -240,10 +242,9 @@ void ResetLines(const LineSide* const sides[2], const LinePlant* const plants[2]
     const int n = plants[k]->sys.n;
     const std::vector<double>& t_inv = plants[k]->basis.t_inv;
     for (int i = 0; i < n; ++i) {  // z = T^-1 x
-      x[i] = 0;
-      for (int j = 0; j < n; ++j) x[i] += t_inv[i * n + j] * rest[j];
+      x[k][i] = 0;
+      for (int j = 0; j < n; ++j) x[k][i] += t_inv[i * n + j] * rest[j];
     }
-    x += n;
   }
 }
 
