@@ -30,6 +30,8 @@ struct Accumulator {
   double capacity;    // gas volume at precharge [m^3]
   double precharge;   // [Pa]
   double polytropic;  // m
+  // the gas volume charged slowly (isothermally, Boyle) from the precharge to p [Pa]: V_0 p_0 / p [m^3]
+  double ChargedVolume(double p) const { return capacity * precharge / p; }
 };
 
 struct LineSide {

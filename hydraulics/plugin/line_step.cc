@@ -87,7 +87,7 @@ void StartSide(const LineSide& side, const LinePlant& p, const mjtNum* z, double
   }
   // gas pressure (Eq 3.33) at the gas volume predicted for the substep's midpoint from
   // the flow into the accumulator now, so the gas coupling is second order too
-  const double v_charged = acc.capacity * acc.precharge / s->p_src;
+  const double v_charged = acc.ChargedVolume(s->p_src);
   s->p_gas = s->p_src * std::pow(v_charged / (gas_volume - 0.5 * h * s->acc0), acc.polytropic);
   // the free response: a 2x2 rotation-decay per pole pair, a decay per real pole
   for (int b = 0; b < p.basis.pairs; ++b) {
@@ -232,9 +232,8 @@ void ResetLines(const LineSide* const sides[2], const LinePlant* const plants[2]
   SideModes(lines, plants, x);
   for (int k = 0; k < 2; ++k) {
     const double p = sides[k]->source_pressure;
-    const Accumulator& acc = sides[k]->accumulator;
     lines.port_pressure(k) = p;
-    lines.gas_volume(k) = acc.capacity * acc.precharge / p;
+    lines.gas_volume(k) = sides[k]->accumulator.ChargedVolume(p);
     lines.source_volume(k) = 0;
     const double u[3] = {p, p, 0.0};
     std::vector<double> rest;
