@@ -163,7 +163,7 @@ bool RosenbrockPressureStep::operator()(double h, const StagePoint& start, const
     const double gr = w[1] * f1.dr[1] + w[2] * f1.dr[2];
     pr2 += (ports.a_r - (ports.b_r - ports.d_r) * f1.q_r() - cr * qr0 - z->p_r) / (1 - cr * gr);
   }
-  const OrificeFlows f2 = ComputeOrificeFlows(orifices, end.x_v, pb2, pt2, ps2, pr2);
+  const OrificeFlows f2 = ComputeOrificeFlows(orifices, w, pb2, pt2, ps2, pr2);  // the lands at end.x_v
   const PressureRates r2 = ComputePressureRates(ch, end.x, end.v, pb2, pt2, f2.q_b(), f2.q_t());
   const double e_b = h * r2.dpb - 2 * k1b - ft_b, e_t = h * r2.dpt - 2 * k1t - ft_t;
   const double k2b = i00 * e_b + i01 * e_t, k2t = i10 * e_b + i11 * e_t;

@@ -15,9 +15,16 @@ void OrificeWeights(const ValveOrifices& v, double x_v, double w[4]) {
 
 OrificeFlows ComputeOrificeFlows(const ValveOrifices& v, double x_v, double p_b, double p_t,
                                  double p_s, double p_r) {
+  double w[4];
+  OrificeWeights(v, x_v, w);
+  return ComputeOrificeFlows(v, w, p_b, p_t, p_s, p_r);
+}
+
+OrificeFlows ComputeOrificeFlows(const ValveOrifices& v, const double w[4], double p_b, double p_t,
+                                 double p_s, double p_r) {
   const double dp_t = v.transition_pressure;
   OrificeFlows f;
-  OrificeWeights(v, x_v, f.w);
+  for (int k = 0; k < 4; ++k) f.w[k] = w[k];
   f.r[0] = SignedRoot(p_s - p_b, dp_t, &f.dr[0]);
   f.r[1] = SignedRoot(p_b - p_r, dp_t, &f.dr[1]);
   f.r[2] = SignedRoot(p_t - p_r, dp_t, &f.dr[2]);

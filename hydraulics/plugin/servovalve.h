@@ -31,6 +31,10 @@ void OrificeWeights(const ValveOrifices& v, double x_v, double w[4]);
 OrificeFlows ComputeOrificeFlows(const ValveOrifices& v, double x_v, double p_b, double p_t,
                                  double p_s, double p_r);
 
+// The same flows for the lands' weights w already taken from OrificeWeights at x_v.
+OrificeFlows ComputeOrificeFlows(const ValveOrifices& v, const double w[4], double p_b, double p_t,
+                                 double p_s, double p_r);
+
 // Exact zero-order-hold discretisation of the second-order spool model of Eq 3.44,
 //   x_v'' = w^2 (G_v i - x_v) - 2 zeta w x_v',
 // over one interval h: [x_v, v_v](t+h) = phi [x_v, v_v](t) + gamma * (G_v i).
