@@ -226,8 +226,8 @@ namespace {
 
 // expm(M) of the row-major m x m M by scaling and squaring of a Taylor series, on the
 // balanced D^-1 M D (states and inputs mix Pa and m^3/s, so rows differ by ~1e12
-// unbalanced): writes expm(D^-1 M D) to *e and returns D (expm(M) = D *e D^-1).
-std::vector<double> BalancedExpm(std::vector<double> aug, int m, std::vector<double>* e) {
+// unbalanced): writes expm(M) = D expm(D^-1 M D) D^-1 to *e.
+void BalancedExpm(std::vector<double> aug, int m, std::vector<double>* e) {
   const std::vector<double> balance = Balance(&aug, m);  // Parlett-Reinsch, powers of 2
   double norm = 0;
   for (int i = 0; i < m; ++i) {
@@ -256,7 +256,9 @@ std::vector<double> BalancedExpm(std::vector<double> aug, int m, std::vector<dou
     next = MatMul(*e, *e, m, m, m);
     e->swap(next);
   }
-  return balance;
+  for (int i = 0; i < m; ++i) {
+    for (int j = 0; j < m; ++j) (*e)[i * m + j] = balance[i] * (*e)[i * m + j] / balance[j];
+  }
 }
 
 // The augmented M = [[a h, b h, 0], [0, 0, r], [0, 0, 0]] of n + 3 + ramps rows, r the
@@ -279,12 +281,12 @@ void Discretise(const SideSystem& s, double h, std::vector<double>* phi,
   // expm of the augmented M = [[a h, b h], [0, 0]]
   const int n = s.n, m = n + 3;
   std::vector<double> e;
-  const std::vector<double> balance = BalancedExpm(Augmented(s, h, 0, 0), m, &e);
+  BalancedExpm(Augmented(s, h, 0, 0), m, &e);
   phi->assign(n * n, 0.0);
   gamma->assign(n * 3, 0.0);
   for (int i = 0; i < n; ++i) {
-    for (int j = 0; j < n; ++j) (*phi)[i * n + j] = balance[i] * e[i * m + j] / balance[j];
-    for (int j = 0; j < 3; ++j) (*gamma)[i * 3 + j] = balance[i] * e[i * m + n + j] / balance[n + j];
+    for (int j = 0; j < n; ++j) (*phi)[i * n + j] = e[i * m + j];
+    for (int j = 0; j < 3; ++j) (*gamma)[i * 3 + j] = e[i * m + n + j];
   }
 }
 
@@ -293,9 +295,9 @@ void RampResponse(const SideSystem& s, double h, int input, std::vector<double>*
   // the last column of expm([[a h, b h, 0], [0, 0, e_j], [0, 0, 0]])
   const int n = s.n, m = n + 4;
   std::vector<double> e;
-  const std::vector<double> balance = BalancedExpm(Augmented(s, h, 1, input), m, &e);
+  BalancedExpm(Augmented(s, h, 1, input), m, &e);
   ramp->assign(n, 0.0);
-  for (int i = 0; i < n; ++i) (*ramp)[i] = balance[i] * e[i * m + n + 3] / balance[n + 3];
+  for (int i = 0; i < n; ++i) (*ramp)[i] = e[i * m + n + 3];
 }
 
 bool RestState(const SideSystem& s, const double u[3], std::vector<double>* x) {
