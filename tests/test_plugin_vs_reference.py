@@ -83,16 +83,22 @@ def test_every_shipped_parameter_set_compiles(name):
     assert np.all(np.isfinite(data.plugin_state))
 
 
+def _sine_rig(layout):
+    """The rig at 0.4 ms steps with the test system's lines in ``layout`` (None: none), and
+    its 20 mA 5 Hz sine current."""
+    rig = SingleActuatorRig(params=SMOOTH, timestep=4e-4)
+    if layout is not None:
+        rig = with_lines(rig, layout)
+    return rig, lambda t: 20e-3 * np.sin(2 * np.pi * 5.0 * t)
+
+
 @pytest.mark.parametrize("layout", [None, "full"])
 def test_rosenbrock_and_richardson_agree_to_second_order(layout):
     # Both pressure schemes are second order in the substep h (pressure_step.h), so on one
     # run their difference falls ~4x per halving of h; 0.4 ms MuJoCo steps, h = 0.4/n ms,
     # measured for n = 1, 2, 4: 1.8e-3, 4.9e-4, 1.2e-4 of range (no lines), 2.1e-3, 5.9e-4,
     # 1.4e-4 (full lines).
-    rig = SingleActuatorRig(params=SMOOTH, timestep=4e-4)
-    if layout is not None:
-        rig = with_lines(rig, layout)
-    current = lambda t: 20e-3 * np.sin(2 * np.pi * 5.0 * t)  # noqa: E731
+    rig, current = _sine_rig(layout)
     differences = []
     for n in (1, 2, 4):
         runs = [dataclasses.replace(rig, params=rig.params.replace(pressure_scheme=s, substeps=n))
@@ -108,10 +114,7 @@ def test_rosenbrock_and_richardson_agree_to_second_order(layout):
 def test_the_auto_pressure_scheme_is_richardson_without_lines_and_rosenbrock_with_them(layout, scheme):
     # servo_actuator_schema.h: auto takes Richardson without lines, ROS2 with them; the two
     # schemes differ on this run (second-order agreement above), so equality names the scheme
-    rig = SingleActuatorRig(params=SMOOTH, timestep=4e-4)
-    if layout is not None:
-        rig = with_lines(rig, layout)
-    current = lambda t: 20e-3 * np.sin(2 * np.pi * 5.0 * t)  # noqa: E731
+    rig, current = _sine_rig(layout)
     runs = {s: dataclasses.replace(rig, params=rig.params.replace(pressure_scheme=s)).simulate(current, 0.05)
             for s in ("auto", "rosenbrock", "richardson")}
     other = "rosenbrock" if scheme == "richardson" else "richardson"
