@@ -132,13 +132,13 @@ def _train(settings: TrainSettings, folder: pathlib.Path) -> dict:
     from roadsim.train import residual
 
     config = residual.train(out=folder, progress=False, **dataclasses.asdict(settings))
-    curve = np.load(folder / "eval" / "evaluations.npz")
-    rewards = curve["results"].mean(axis=1)
+    log = residual.validation_log(folder)
+    rewards = np.array(log["reward"])
     record = {"timesteps": config["timesteps"], "wall_s": config["wall_s"],
               "validation_base_reward": config["validation_base_reward"],
               "final_reward": float(rewards[-1]) if rewards.size else None,
               "best_reward": float(rewards.max()) if rewards.size else None,
-              "learning_curve": {"timesteps": curve["timesteps"].tolist(), "reward": rewards.tolist()}}
+              "learning_curve": {"timesteps": log["timesteps"], "reward": log["reward"]}}
     json.dumps(record, allow_nan=False)
     return record
 

@@ -28,6 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from roadsim import plotting
+from roadsim.envs.drive import require_speed_mph
 from roadsim.envs.road_profile import WHEELS
 from roadsim.experiments.protocol import Result, option
 from roadsim.setups import CONTROLLER_NAMES
@@ -54,8 +55,7 @@ class Settings:
         if not (isinstance(self.target_pct, (int, float)) and math.isfinite(self.target_pct)
                 and 0 < self.target_pct < 100):
             raise ValueError(f"target_pct = {self.target_pct!r}; allowed: a finite number, 0 < target_pct < 100 [%]")
-        if not (math.isfinite(self.speed_mph) and self.speed_mph > 0):
-            raise ValueError(f"speed_mph = {self.speed_mph!r}; allowed: a finite number > 0")
+        require_speed_mph(self.speed_mph)
         if self.seconds is not None and not (math.isfinite(self.seconds) and self.seconds > evaluation.SKIP_S):
             raise ValueError(f"seconds = {self.seconds!r}; allowed: a finite number > {evaluation.SKIP_S} "
                              "(the metrics start after it), or none: the whole road")

@@ -23,25 +23,15 @@ import json
 import pathlib
 import zipfile
 
-import numpy as np
+from roadsim.train import residual
 
 TARGET_PCT = 30.0
 """Issue 15 item 4: at least 30 % lower plate error at every post on the held-out road (the
 bundled ``pid_dp`` residual's claim)."""
 
 
-def log(run_dir) -> dict:
-    """The run's validation log (``eval/evaluations.npz``, read once): "timesteps",
-    "reward" (the validation reward), "wall_s" (seconds since training started, when each
-    validation began) and "cpu_s" (the training process's CPU seconds by then), lists;
-    a clock the log lacks is None."""
-    data = np.load(pathlib.Path(run_dir) / "eval" / "evaluations.npz")
-    return {"timesteps": [int(s) for s in data["timesteps"]], "reward": data["results"].mean(axis=1).tolist(),
-            **{k: data[k].tolist() if k in data.files else None for k in ("wall_s", "cpu_s")}}
-
-
 def checkpoints(run_log: dict) -> list[dict]:
-    """The run's checkpoints in step order (``run_log``: ``log``): {"step", "wall_s",
+    """The run's checkpoints in step order (``run_log``: ``residual.validation_log``): {"step", "wall_s",
     "cpu_s" (None in a log without that clock), "checkpoint" (path in the run's folder)}."""
     steps = run_log["timesteps"]
     clocks = {k: run_log[k] if run_log[k] is not None else [None] * len(steps) for k in ("wall_s", "cpu_s")}
@@ -78,7 +68,7 @@ def missing(run_dir, speed_mph: float = 35.0, road: str = "default", seconds: fl
     if (run_dir / "checkpoints").is_dir():
         return None
     on = {"speed_mph": speed_mph, "road": road, "seconds": seconds}
-    needed = [c["checkpoint"] for c in checkpoints(log(run_dir))] + ["policy.zip"]
+    needed = [c["checkpoint"] for c in checkpoints(residual.validation_log(run_dir))] + ["policy.zip"]
     if not all(_stored(run_dir, c, on).is_file() for c in needed):
         return f"no checkpoints/ and no held-out evaluation of every checkpoint stored in {store(run_dir, **on)}"
     return None
@@ -165,13 +155,13 @@ def curve(run_dir, target_pct: float = TARGET_PCT, every: bool = False, evaluate
     the evaluated checkpoints whose run the rig could not follow to the end: ``reached``),
     ``kept`` (the kept ``policy.zip``: its step, wall time, reductions and whether the rig
     followed it; its checkpoint's evaluation where that was evaluated and ``same_policy``),
-    the run's ``config`` and its validation log (``log``); ``on``: ``speed_mph``, ``road``,
+    the run's ``config`` and its validation log (``residual.validation_log``); ``on``: ``speed_mph``, ``road``,
     ``seconds`` of ``evaluation``."""
     from roadsim.train import evaluation as heldout_evaluation
 
     run_dir = pathlib.Path(run_dir)
     config = json.loads((run_dir / "config.json").read_text())
-    run_log = log(run_dir)
+    run_log = residual.validation_log(run_dir)
     every_checkpoint = checkpoints(run_log)
     evaluator = heldout_evaluation.Evaluator(progress=progress, **on) if evaluate else None
     points, results, first = [], {}, None

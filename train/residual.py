@@ -401,6 +401,17 @@ def train(base: str, algo: str, timesteps: int, out, *, n_envs: int = 8, seed: i
     return config
 
 
+def validation_log(out) -> dict:
+    """The run's validation log (``eval/evaluations.npz``, written by ``train``'s
+    evaluation callback, read once): "timesteps", "reward" (the validation reward: the mean
+    over its episodes), "wall_s" (seconds since training started, when each validation
+    began) and "cpu_s" (the training process's CPU seconds by then), lists; a clock the log
+    lacks is None."""
+    data = np.load(pathlib.Path(out) / "eval" / "evaluations.npz")
+    return {"timesteps": [int(s) for s in data["timesteps"]], "reward": data["results"].mean(axis=1).tolist(),
+            **{k: data[k].tolist() if k in data.files else None for k in ("wall_s", "cpu_s")}}
+
+
 def plot_learning_curve(out) -> None:
     """The validation reward against environment steps (step 0: the base loop) beside
     the base loop alone: ``learning_curve.png`` and ``.svg``."""
@@ -409,10 +420,10 @@ def plot_learning_curve(out) -> None:
 
     plt = plotting.pyplot()
     out = pathlib.Path(out)
-    data = np.load(out / "eval" / "evaluations.npz")
+    log = validation_log(out)
     config = json.loads((out / "config.json").read_text()) if (out / "config.json").exists() else {}
     fig, ax = plt.subplots(figsize=(7, 4))
-    ax.plot(data["timesteps"], data["results"].mean(axis=1), "o-", ms=3, label="base + residual")
+    ax.plot(log["timesteps"], log["reward"], "o-", ms=3, label="base + residual")
     if "validation_base_reward" in config:
         ax.axhline(config["validation_base_reward"], color="k", ls="--", lw=0.8,
                    label=f"{CONTROLLER_NAMES.get(config['base'], config['base'])} alone")
