@@ -35,7 +35,8 @@ add_library(roadsim_hydraulics SHARED
   hydraulics/plugin/servovalve.cc
   hydraulics/plugin/line_modes.cc
   hydraulics/plugin/modal_form.cc
-  hydraulics/plugin/suspension.cc)
+  hydraulics/plugin/suspension.cc
+  envs/native/task_step.cc)
 target_include_directories(roadsim_hydraulics PRIVATE "${MUJOCO_DIR}/include")
 target_link_libraries(roadsim_hydraulics PRIVATE "${MUJOCO_LIBRARY}")
 # -ffp-contract=off: no fused multiply-adds where a target has them (x86-64 without -march

@@ -55,7 +55,7 @@ class RigLayout:
     damper: np.ndarray  # B_L [N s/m] of a specimen
     accelerometers: np.ndarray | None  # sensordata of the vertical accelerations
     gravity: float  # [m/s^2]
-    sizes: tuple[int, int, int, int]  # nq, nv, the plugin state's and sensordata's sizes (``readings``)
+    sizes: tuple[int, int, int, int]  # nq, nv, the plugin state's and sensordata's sizes
 
     @classmethod
     def of(cls, model: mujoco.MjModel, load_sensors=None, vehicle_prefix=None) -> "RigLayout":
@@ -84,33 +84,15 @@ class RigLayout:
         return np.stack([self.state + _P_BOTTOM, self.state + _P_TOP], axis=-1)
 
     @cached_property
+    def fault_words(self) -> np.ndarray:
+        """Plugin-state addresses of each post's fault bitmask (hydraulics.accessor.FAULTS)."""
+        return self.state + _FAULTS
+
+    @cached_property
     def ctrl_columns(self) -> slice | np.ndarray:
         """``ctrl`` as a slice where the posts' controls are contiguous and in order."""
         contiguous = np.array_equal(self.ctrl, np.arange(self.ctrl[0], self.ctrl[0] + len(self.ctrl)))
         return slice(int(self.ctrl[0]), int(self.ctrl[0]) + len(self.ctrl)) if contiguous else self.ctrl
-
-    @property
-    def finite_columns(self) -> int:
-        """Columns of ``RigPhysics.readings`` that ``state_is_finite`` covers: qpos, qvel
-        and the plugin state, its first ones."""
-        return sum(self.sizes[:3])
-
-    @cached_property
-    def columns(self) -> dict[str, np.ndarray]:
-        """Columns of the posts' quantities in a row of ``RigPhysics.readings``
-        ([qpos | qvel | plugin_state | sensordata | extra]), (n_posts,) each, made once:
-        ``x``, ``v``, ``p_b``, ``p_t``, ``faults``, ``current``, ``load`` (with tires: their
-        force sensors; a specimen's load is computed, ``load_forces``), ``accelerations``
-        (3, with a vehicle)."""
-        nq, nv = self.sizes[:2]
-        state, sensors = nq + nv + self.state, self.finite_columns
-        out = {"x": self.qpos, "v": nq + self.dof, "p_b": state + _P_BOTTOM, "p_t": state + _P_TOP,
-               "faults": state + _FAULTS, "current": sensors + self.current}
-        if self.load is not None:
-            out["load"] = sensors + self.load
-        if self.accelerometers is not None:
-            out["accelerations"] = sensors + self.accelerometers
-        return out
 
 
 def mjdata_array(data: mujoco.MjData, name: str) -> np.ndarray:
@@ -125,8 +107,7 @@ class RigPhysics:
     subclass may define it as a method). Readings: ``plate_positions()`` [m],
     ``plate_velocities()`` [m/s], ``chamber_pressures()`` and ``load_pressures()`` [Pa],
     ``load_forces()`` [N], ``valve_currents()`` [A], ``vehicle_accelerations()`` [m/s^2],
-    ``rest_currents()`` [A], ``faults()``, ``state_is_finite()``, and all at once
-    ``readings()``; writes: ``set_residuals()`` (ctrl [A]), ``set_reference_blocks()``
+    ``rest_currents()`` [A], ``faults()``, ``state_is_finite()``; writes: ``set_residuals()`` (ctrl [A]), ``set_reference_blocks()``
     (userdata).
     """
 
@@ -157,19 +138,12 @@ class RigPhysics:
 
     def faults(self) -> np.ndarray:
         """Fault bitmasks (hydraulics.accessor.FAULTS), int."""
-        return self.arrays("plugin_state")[:, self.layout.state + _FAULTS].astype(int)
+        return self.arrays("plugin_state")[:, self.layout.fault_words].astype(int)
 
     def state_is_finite(self) -> np.ndarray:
         """Whether qpos, qvel and the plugin state of each simulation are finite, (nsim,)."""
         return (np.isfinite(self.arrays("qpos")).all(axis=1) & np.isfinite(self.arrays("qvel")).all(axis=1)
                 & np.isfinite(self.arrays("plugin_state")).all(axis=1))
-
-    def readings(self, *extra, out: np.ndarray | None = None) -> np.ndarray:
-        """qpos, qvel, plugin_state, sensordata and the (nsim, k) arrays ``extra`` side by
-        side, one copied (nsim, columns) array (into ``out`` if given): the task's step
-        reads every quantity from it with one gather (``RigLayout.columns``)."""
-        a = self.arrays
-        return np.concatenate((a("qpos"), a("qvel"), a("plugin_state"), a("sensordata")) + extra, axis=1, out=out)
 
     def load_forces(self) -> np.ndarray:
         """Force of the load on each plate [N]: the tire's (sensor, as of the last forward

@@ -7,14 +7,12 @@ single and the vectorized Gymnasium environment (one task over one or n simulati
 the dm_env environment of ``envs/suite.py`` compute the same bits. The manual of what it
 observes and rewards is ``FourPostEnv``'s docstring (``envs/rig_env.py``).
 
-A step reads the rig once: ``RigPhysics.readings`` (qpos, qvel, plugin state and sensors
-side by side) with the reference window beside it, and one gather of its columns
-(``_Gather``) gives the observation, the tracking errors and what the termination tests
-check, over all simulations at once, each entry with the arithmetic of the accessors
-(tests/test_env_step_paths.py computes the observation from them). The step reads into
-buffers made once and takes their parts as views; its termination tests are one test per
-kind over all simulations, and only when one fails the table of every test names each
-row's reason (the same test file checks the two against each other).
+A step's bookkeeping after the physics (step count, tracking errors, termination, the next
+references, the observation) runs natively over all simulations in one call
+(``envs/task_step.py``), with the arithmetic of the NumPy expressions it stands for, on the
+columns this task names (``_step_columns``, the Observation Space table):
+tests/test_env_step_paths.py computes the observation from the named accessors and the
+termination reasons from their documented order.
 """
 
 from __future__ import annotations
@@ -28,7 +26,7 @@ from roadsim.envs.config import RigEnvConfig
 from roadsim.envs.episode import Episode
 from roadsim.envs.physics import ACCELERATIONS, RigLayout, RigPhysics
 from roadsim.envs.road_profile import MPH, WHEELS
-from roadsim.hydraulics import schema
+from roadsim.envs.task_step import REASONS, StepKernel
 
 POSITION_SCALE = 0.01  # m: x_p in the observation
 ERROR_SCALE = 1e-3  # m: tracking error and preview
@@ -37,11 +35,10 @@ FORCE_SCALE = 5e4  # N: load (tire) force
 ACCEL_SCALE = 9.81  # m/s^2
 POST_FEATURES = 7  # observation entries per post before its preview
 TERMINATIONS = ("stroke", "non_finite", "pressure", "integration_failure", "diverged")
-_DIVERGED = schema.FAULTS["diverged"][0]  # the plugin's fault bit, kept across MuJoCo's reset
-_INTEGRATION = schema.FAULTS["integration_failure"][0]
-_CHECKED_REASONS = ("non_finite", "diverged", "integration_failure", "pressure", "stroke")  # checking order
-_FAULT_BITS = np.array([[_DIVERGED], [_INTEGRATION]])  # the fault bits of diverged and integration_failure
-_ENDING_FAULTS = _DIVERGED | _INTEGRATION  # either bit ends the episode
+"""Why an episode terminates; checked in ``task_step.REASONS`` order: a non-finite state
+entry, the plugin's diverged fault bit (MuJoCo reset the state: it looks finite), its
+integration failure bit, a chamber pressure outside (-0.1 p_S, 1.5 p_S), a plate past the
+stroke margin."""
 REWARD_TERMS = ("reward_tracking", "reward_effort")
 """The reward's terms, each also in ``info``; they sum to the reward."""
 
@@ -84,7 +81,6 @@ class TrackingTask:
         # per row and agent step k, each post's userdata block: t_k = k T, then x_d and its
         # three derivatives at t_k; the rows padded with their last entry (``reference``)
         self._blocks = np.zeros((nsim, config.preview + 1, n * REFERENCE_SIZE))
-        self._window_view = None  # _windows, made from _blocks on demand
         self.rngs: list = [None] * nsim
         self.episodes: list = [None] * nsim
         self.road_names = np.full(nsim, "", dtype=object)  # each episode's road and speed [mph]
@@ -105,12 +101,11 @@ class TrackingTask:
         self._action_scale = i_max if config.controller == "none" else config.residual_fraction * i_max
         self._half_stroke = 0.5 * config.nominal.stroke * (1 - config.stroke_margin)  # stroke check [m]
         # each row's lower, then upper bounds on (p_b, p_t of each post [Pa], x_p of each post
-        # [m]): -0.1 p_S and -half stroke, 1.5 p_S and the half stroke; they ride in the step's
-        # source rows (_Gather), for _termination_reasons
+        # [m]): -0.1 p_S and -half stroke, 1.5 p_S and the half stroke (the termination checks)
         self._bounds = np.empty((nsim, 6 * n))
         self._bounds[:, 2 * n:3 * n], self._bounds[:, 5 * n:] = -self._half_stroke, self._half_stroke
         self._denominators = np.ones((nsim, self.observation_size))  # each observation entry's scale
-        self._gather = None  # the step's reading columns, made at the first step (_Gather)
+        self._kernel = None  # the native step, made at the first read (_stepping)
         self._rows = np.arange(nsim)
         for r in range(nsim):
             self._set_plant(r, config.nominal)
@@ -210,7 +205,7 @@ class TrackingTask:
         p_s, n = params.supply_pressure, self.config.n_posts
         self._bounds[r, :2 * n], self._bounds[r, 3 * n:5 * n] = -0.1 * p_s, 1.5 * p_s
         per_post = POST_FEATURES + self.config.preview
-        self._denominators[r] = _Gather.denominators(self.config, per_post, self.has_accelerations, p_s)
+        self._denominators[r] = _denominators(self.config, per_post, self.has_accelerations, p_s)
 
     def reference(self, rows, offset=0, count=1) -> np.ndarray:
         """x_d [m] and its three time derivatives of each row at agent steps k + offset ..
@@ -227,17 +222,6 @@ class TrackingTask:
         k = self.k[rows, None] + (offset + np.arange(count))
         return self._blocks[rows[:, None], np.minimum(k, self._blocks.shape[1] - 1)]
 
-    def _windows(self) -> np.ndarray:
-        """A (nsim, steps, (1 + preview) n_posts REFERENCE_SIZE) view of ``_blocks``: at [r,
-        k] row r's blocks k .. k + preview side by side (the table is padded by the
-        preview, so a start clipped to its last k holds each row's last entry, as
-        ``_window`` does)."""
-        if self._window_view is None:
-            b, span = self._blocks, self.config.preview + 1
-            self._window_view = np.lib.stride_tricks.as_strided(
-                b, (b.shape[0], b.shape[1] - span + 1, span * b.shape[2]), b.strides, writeable=False)
-        return self._window_view
-
     def reference_blocks(self) -> np.ndarray:
         """The plugin's reference blocks of every row by agent step, a read-only view
         (nsim, longest episode + preview, n_posts REFERENCE_SIZE): at [r, k] what row r's
@@ -249,19 +233,19 @@ class TrackingTask:
         return view
 
     def __getstate__(self) -> dict:
-        return {**self.__dict__, "_window_view": None, "_gather": None}  # views, made again on demand
+        return {**self.__dict__, "_kernel": None}  # holds addresses: made again on demand
 
     def _store_reference(self, r: int, table: np.ndarray) -> None:
         """Row r's episode references (steps, 4, n_posts) as blocks into the rows' common
         (nsim, longest + preview, n_posts REFERENCE_SIZE) table, t_k = k T beside them,
-        each row padded with its last entry, so ``_window`` and ``_windows`` index all at
-        once."""
+        each row padded with its last entry, so ``_window`` and the native step index all at
+        once (a window clipped to the last start holds each row's last entry)."""
         held, needed = self._blocks.shape[1], len(table) + self.config.preview
         if needed > held:
             grown = np.empty((self.nsim, needed, self._blocks.shape[2]))
             grown[:, :held] = self._blocks
             grown[:, held:] = self._blocks[:, -1:]
-            self._blocks, self._window_view = grown, None
+            self._blocks = grown
         block = self._blocks[r, :len(table)].reshape(len(table), self.config.n_posts, REFERENCE_SIZE)
         block[:, :, 0] = (np.arange(len(table)) * self._periods[r])[:, None]  # t_ref = k T [s]
         block[:, :, 1:] = table.transpose(0, 2, 1)
@@ -289,66 +273,65 @@ class TrackingTask:
         self._reward_inputs[:, 1] = a
         physics.set_residuals(a * self._action_scale)
 
-    def after_step(self, physics: RigPhysics) -> tuple[np.ndarray, np.ndarray]:
-        """After the physics ran one agent period: the tracking errors, the termination
-        reasons, and the next references of the simulations that go on. Returns the
-        observation's readings, its numerators and subtrahends of all rows (valid until
-        the next read), which ``observation`` takes instead of reading them again."""
-        self.k += 1
-        self._read(physics)
-        g = self._gather
-        np.subtract(g.got_x, g.got_x_d, out=self.last_error)
-        self.sq_error += self.last_error**2
-        np.divide(self.last_error, self._tracking_scale, out=self._reward_inputs[:, 0])
-        self.reasons, self._terminated = self._termination_reasons(g.state, g.got_faults.astype(int), g.got_low_sides,
-                                                                   g.got_high_sides)
-        at_end = self.k >= self._episode_steps
-        ended = self._terminated | at_end
-        if np.count_nonzero(ended):
-            self._truncated = at_end & ~self._terminated
-            live = ~ended
-            self._write_references(physics, np.flatnonzero(live), g.next_blocks[live])
+    def after_step(self, physics: RigPhysics) -> np.ndarray:
+        """After the physics ran one agent period: every row's step k, tracking error
+        (x_p - x_d at the new k) and its squared sum, the termination ``reasons``, the
+        truncation, and the next references of the rows that go on (``task_step``). Returns
+        the observations of all rows before the float32 cast (valid until the next read),
+        which ``observation`` takes instead of reading again."""
+        kernel = self._stepping(physics)
+        if kernel.after_step(physics):
+            self.reasons = [REASONS[code] for code in kernel.reasons.tolist()]
         else:
-            self._truncated = at_end  # all False
-            self._write_references(physics, None, g.next_blocks)
-        return g.got_numerators, g.got_subtrahends
+            self.reasons = [None] * self.nsim
+        return kernel.observations
 
     def observation(self, physics: RigPhysics, rows=None, readings=None) -> np.ndarray:
         """Observations of ``rows`` (None: all), (rows, observation_size) float32 (computed
         in float64; the table of ``FourPostEnv``): each entry (numerator - subtrahend) /
-        scale, its two readings gathered at once (``_Gather``). ``readings``: what
-        ``after_step`` returned (all rows), if the state has not changed since."""
+        scale (``_step_columns``). ``readings``: what ``after_step`` returned, if the state
+        has not changed since."""
         if readings is None:
-            self._read(physics)
-            readings = self._gather.got_numerators, self._gather.got_subtrahends
-        numerators, subtrahends = readings
-        scale = self._denominators
-        if rows is not None:  # entry by entry: the same bits as a read of these rows alone
-            rows = np.asarray(rows, dtype=int)
-            numerators, subtrahends, scale = numerators[rows], subtrahends[rows], scale[rows]
-        obs = (numerators - subtrahends) / scale
+            kernel = self._stepping(physics)
+            kernel.observe(physics)
+            readings = kernel.observations
+        obs = readings if rows is None else readings[np.asarray(rows, dtype=int)]
         if self.config.observation_noise > 0:
             rows = self._rows if rows is None else rows
             obs = obs + np.stack([self.rngs[r].normal(0.0, self.config.observation_noise, obs.shape[1]) for r in rows])
         return obs.astype(np.float32)
 
-    def _read(self, physics: RigPhysics) -> tuple[np.ndarray, np.ndarray]:
-        """(every row's source, into the gather's buffer: ``physics.readings`` with the
-        reference window k .. k + preview, the constants 0 and g, a specimen's load force and
-        the rows' bounds after them; its ``_Gather.index`` columns, into the other buffer)."""
-        g = self._gathering(physics)
-        windows = self._windows()
-        k = np.minimum(self.k, windows.shape[1] - 1)
-        extra = (windows[self._rows, k], g.constants) + ((physics.load_forces(),) if g.specimen else ()) + (
-            self._bounds,)
-        source = physics.readings(*extra, out=g.source)
-        return source, np.take(source, g.index, axis=1, out=g.got)
+    def _stepping(self, physics: RigPhysics) -> StepKernel:
+        """The native step for ``physics``'s layout, made once."""
+        if self._kernel is None or self._kernel.layout is not physics.layout:
+            self._kernel = StepKernel(physics.layout, self, *self._step_columns(physics.layout))
+        return self._kernel
 
-    def _gathering(self, physics: RigPhysics) -> "_Gather":
-        """The step's columns for ``physics``'s layout, made once."""
-        if self._gather is None or self._gather.layout is not physics.layout:
-            self._gather = _Gather(physics.layout, self.config, self.has_accelerations, self.nsim)
-        return self._gather
+    def _step_columns(self, layout: RigLayout) -> tuple[list, list]:
+        """Per observation entry, in the Observation Space table's order, its numerator and
+        subtrahend as (``task_step.SOURCES`` entry, column): p_L = p_b - p_t, x_p - x_d,
+        x_d(t + j T) - x_p, a - g, and x - 0 = x bit for bit where nothing is subtracted;
+        "window" columns count in blocks k .. k + preview side by side."""
+        n, preview = self._n, self.config.preview
+        per_post = POST_FEATURES + preview
+
+        def window(j, p, entry=1):  # x_d (entry 1) or its derivatives of post p at step k + j
+            return "window", (j * n + p) * REFERENCE_SIZE + entry
+
+        num, sub = [None] * self.observation_size, [("constant", 0)] * self.observation_size
+        for p in range(n):
+            b = p * per_post
+            x, v = ("qpos", int(layout.qpos[p])), ("qvel", int(layout.dof[p]))
+            load = ("specimen_load", p) if layout.load is None else ("sensordata", int(layout.load[p]))
+            num[b:b + POST_FEATURES] = [x, v, ("plugin_state", int(layout.chambers[p, 0])), x, load,
+                                        window(0, p, 2), ("sensordata", int(layout.current[p]))]
+            sub[b + 2], sub[b + 3] = ("plugin_state", int(layout.chambers[p, 1])), window(0, p)
+            num[b + POST_FEATURES:b + per_post] = [window(j, p) for j in range(1, preview + 1)]
+            sub[b + POST_FEATURES:b + per_post] = [x] * preview
+        if self.has_accelerations:
+            num[n * per_post:] = [("sensordata", int(c)) for c in layout.accelerometers]
+            sub[n * per_post:] = [("constant", 1)] * len(ACCELERATIONS)
+        return num, sub
 
     def reward_terms(self) -> dict[str, np.ndarray]:
         """``REWARD_TERMS`` of every simulation after the last step, (nsim,) each:
@@ -362,39 +345,6 @@ class TrackingTask:
         """The reward of every simulation after the last step, (nsim,)."""
         return total_reward(self.reward_terms())
 
-    def _termination_reasons(self, state, faults, low, high) -> tuple[list, np.ndarray]:
-        """Each row's first reason in this order, or None: non-finite state, diverged
-        (MuJoCo reset the state: it looks finite), integration failure, pressure outside
-        (-0.1 p_S, 1.5 p_S), piston past the stroke margin; and the rows that ended, (nsim,).
-        From each row's state (qpos, qvel, plugin_state side by side), fault bitmasks
-        (nsim, n_posts) and the ordered pairs ``low`` = [lower bounds | checked] and ``high``
-        = [checked | upper bounds], (nsim, 6 n_posts), ``checked`` its chamber pressures
-        p_b, p_t and plate positions x_p per post: a bound is crossed where low > high (|x_p|
-        > half stroke as x_p outside +-half stroke). Most steps end no row, which one test
-        per kind over all rows shows (every state entry finite, no ending fault bit, no
-        bound crossed); otherwise ``_reasons_by_table`` names them."""
-        if (np.count_nonzero(np.isfinite(state)) == state.size and not np.count_nonzero(faults & _ENDING_FAULTS)
-                and not np.count_nonzero(np.greater(low, high))):
-            return [None] * self.nsim, np.zeros(self.nsim, dtype=bool)
-        return self._reasons_by_table(state, faults, low, high)
-
-    def _reasons_by_table(self, state, faults, low, high) -> tuple[list, np.ndarray]:
-        """``_termination_reasons`` from every test as a column of one table: one reduction
-        finds the rows that ended, a row's reason is the first of its failed columns'."""
-        n, columns = self._n, state.shape[1]
-        failed = np.empty((self.nsim, columns + 8 * n), dtype=bool)
-        np.logical_not(np.isfinite(state), out=failed[:, :columns])
-        np.not_equal(faults[:, None, :] & _FAULT_BITS, 0, out=failed[:, columns:columns + 2 * n].reshape(-1, 2, n))
-        np.greater(low, high, out=failed[:, columns + 2 * n:])
-        ended = np.logical_or.reduce(failed, axis=1)
-        # each column's reason: state, diverged, integration, then below and above bounds for
-        # p_b, p_t (pressure) and x_p (stroke)
-        reason = np.repeat([0, 1, 2, 3, 3, 4, 3, 3, 4], [columns] + [n] * 8)
-        out = [None] * self.nsim
-        for r in np.flatnonzero(ended):
-            out[r] = _CHECKED_REASONS[int(reason[failed[r]].min())]
-        return out, ended
-
     def terminated(self) -> np.ndarray:
         return self._terminated.copy()
 
@@ -406,10 +356,11 @@ class TrackingTask:
 
     def running_metrics(self, physics: RigPhysics) -> dict:
         """Running metrics of every simulation: time [s], the Euclidean position error so
-        far per post [mm] (Eq 5.15), the last valve currents [A]; arrays with a leading axis."""
-        return {"time": self.k * self._periods,
-                "euclidean_position_error_mm": 1e3 * np.sqrt(self.sq_error / np.maximum(self.k, 1)[:, None]),
-                "valve_current_a": physics.valve_currents()}
+        far per post [mm] (Eq 5.15), the last valve currents [A]; (nsim, ...) views of one
+        new array (``StepKernel.metrics``)."""
+        table, n = self._stepping(physics).metrics(physics), self._n
+        return {"time": table[:, 0], "euclidean_position_error_mm": table[:, 1:1 + n],
+                "valve_current_a": table[:, 1 + n:]}
 
     def metrics(self, physics: RigPhysics, r: int) -> dict:
         """``running_metrics`` of simulation r as a dict by post name, with its road and speed."""
@@ -421,65 +372,9 @@ class TrackingTask:
                 "road": episode.road_name, "speed_mph": episode.speed / MPH}
 
 
-class _Gather:
-    """Where a step finds what it reads: columns of a source row, ``RigPhysics.readings``
-    ([qpos | qvel | plugin_state | sensordata]) followed by the reference window (blocks k
-    .. k + preview, ``TrackingTask._windows``), the constants 0 and g, a specimen's load
-    forces (``specimen``; a tire's is a sensor) and the row's bounds (``TrackingTask._bounds``).
-    ``index`` takes, in one gather, the observation's numerators and subtrahends (entry =
-    (numerator - subtrahend) / scale: p_L = p_b - p_t, x_p - x_d, x_d(t + j T) - x_p, a - g,
-    and x - 0 = x bit for bit where nothing is subtracted), then the lower bounds, p_b, p_t
-    and x_p of each post and the upper bounds (inside the bounds the first two thirds lie
-    entry by entry at or below the last two), the fault words and x_d; ``blocks`` are the
-    source columns of the reference blocks at k. A step reads all rows into the buffers ``source`` and ``got`` (``TrackingTask._read``)
-    and takes their parts (``state``, ``next_blocks``, ``got_x``, ...) as views made once."""
-
-    def __init__(self, layout: RigLayout, config: RigEnvConfig, has_accelerations: bool, nsim: int):
-        n, preview = config.n_posts, config.preview
-        per_post = POST_FEATURES + preview
-        c = layout.columns
-        start = sum(layout.sizes)  # the window's first column
-        zero = start + (preview + 1) * n * REFERENCE_SIZE
-        self.layout, self.finite, self.specimen = layout, layout.finite_columns, "load" not in c
-        self.blocks = slice(start, start + n * REFERENCE_SIZE)
-        self.constants = np.tile([0.0, layout.gravity], (nsim, 1))
-        load = np.arange(zero + 2, zero + 2 + n) if self.specimen else c["load"]
-        bounds = zero + 2 + (n if self.specimen else 0)  # the lower, then the upper bounds
-
-        def window(j, p, entry=1):  # x_d (entry 1) or its derivatives of post p at step k + j
-            return start + (j * n + p) * REFERENCE_SIZE + entry
-
-        size = n * per_post + (len(ACCELERATIONS) if has_accelerations else 0)
-        num, sub = np.empty(size, dtype=int), np.full(size, zero)
-        for p in range(n):  # the Observation Space table's order
-            b = p * per_post
-            num[b:b + POST_FEATURES] = (c["x"][p], c["v"][p], c["p_b"][p], c["x"][p], load[p], window(0, p, 2),
-                                        c["current"][p])
-            sub[b + 2], sub[b + 3] = c["p_t"][p], window(0, p)
-            num[b + POST_FEATURES:b + per_post] = [window(j, p) for j in range(1, preview + 1)]
-            sub[b + POST_FEATURES:b + per_post] = c["x"][p]
-        if has_accelerations:
-            num[n * per_post:], sub[n * per_post:] = c["accelerations"], zero + 1
-        x_d = [window(0, p) for p in range(n)]
-        self.index = np.concatenate((num, sub, np.arange(bounds, bounds + 3 * n), c["p_b"], c["p_t"], c["x"],
-                                     np.arange(bounds + 3 * n, bounds + 6 * n), c["faults"], x_d))
-        ends = np.cumsum([0, size, size, 9 * n, n, n])
-        self.numerators, self.subtrahends, ordered, self.faults, self.x_d = (
-            slice(a, b) for a, b in zip(ends[:-1], ends[1:]))
-        self.x = slice(ordered.start + 5 * n, ordered.start + 6 * n)  # in the middle third of ordered
-        self.source = np.empty((nsim, bounds + 6 * n))
-        self.got = np.empty((nsim, self.index.size))
-        self.state, self.next_blocks = self.source[:, :self.finite], self.source[:, self.blocks]
-        self.got_numerators, self.got_subtrahends, self.got_x, self.got_x_d, self.got_faults = (
-            self.got[:, part] for part in (self.numerators, self.subtrahends, self.x, self.x_d, self.faults))
-        # ``_termination_reasons``'s pairs: [lower | p_b, p_t, x_p] and [p_b, p_t, x_p | upper]
-        self.got_low_sides = self.got[:, ordered.start:ordered.stop - 3 * n]
-        self.got_high_sides = self.got[:, ordered.start + 3 * n:ordered.stop]
-
-    @staticmethod
-    def denominators(config: RigEnvConfig, per_post: int, has_accelerations: bool, p_s: float) -> np.ndarray:
-        """Each observation entry's scale (the table's units) for a plant of supply
-        pressure ``p_s`` [Pa]."""
-        post = [POSITION_SCALE, VELOCITY_SCALE, p_s, ERROR_SCALE, FORCE_SCALE, VELOCITY_SCALE,
-                config.nominal.valve.current_max] + [ERROR_SCALE] * (per_post - POST_FEATURES)
-        return np.array(post * config.n_posts + ([ACCEL_SCALE] * len(ACCELERATIONS) if has_accelerations else []))
+def _denominators(config: RigEnvConfig, per_post: int, has_accelerations: bool, p_s: float) -> np.ndarray:
+    """Each observation entry's scale (the table's units) for a plant of supply pressure
+    ``p_s`` [Pa]."""
+    post = [POSITION_SCALE, VELOCITY_SCALE, p_s, ERROR_SCALE, FORCE_SCALE, VELOCITY_SCALE,
+            config.nominal.valve.current_max] + [ERROR_SCALE] * (per_post - POST_FEATURES)
+    return np.array(post * config.n_posts + ([ACCEL_SCALE] * len(ACCELERATIONS) if has_accelerations else []))

@@ -84,6 +84,8 @@ class RigVectorEnv(VectorEnv):
         self.observation_space = gym.vector.utils.batch_space(self.single_observation_space, num_envs)
         self._rngs = [None] * num_envs
         self._autoreset = np.zeros(num_envs, dtype=bool)
+        self._every = _read_only(np.ones(num_envs, dtype=bool))  # the mask of a key every row has
+        self._episodes_info = None  # the episodes' roads and speeds for the infos, until a reset
 
     def reset(self, *, seed=None, options=None):
         """Resets every sub-environment (``options``: the single env's, for all of them)."""
@@ -94,7 +96,7 @@ class RigVectorEnv(VectorEnv):
             raise ValueError(f"seed: give one int or {self.num_envs} seeds")
         self._rngs = [seeding.np_random(s)[0] for s in seeds]
         rows = np.arange(self.num_envs)
-        self.core.reset_rows(rows, self._rngs, options)
+        self._reset_rows(rows, options)
         self._autoreset[:] = False
         return self.core.observe(rows), self._infos(np.zeros(self.num_envs, dtype=bool))
 
@@ -104,7 +106,7 @@ class RigVectorEnv(VectorEnv):
         rows = self._autoreset.nonzero()[0]
         if rows.size:
             # NEXT_STEP: these ended at the last call; they start over, their step discarded
-            self.core.reset_rows(rows, [self._rngs[r] for r in rows])
+            self._reset_rows(rows)
             obs[rows] = self.core.observe(rows)
             reward[rows], terminated[rows], truncated[rows] = 0.0, False, False
             for values in terms.values():
@@ -116,23 +118,31 @@ class RigVectorEnv(VectorEnv):
         """Resets the sub-environments flagged in ``done`` now; returns their observations
         (all rows, the others unchanged) and clears the pending autoreset."""
         rows = np.flatnonzero(done)
-        self.core.reset_rows(rows, [self._rngs[r] for r in rows])
+        self._reset_rows(rows)
         self._autoreset[rows] = False
         return self.core.observe()
+
+    def _reset_rows(self, rows, options=None) -> None:
+        """New episodes for ``rows`` from their generators."""
+        self.core.reset_rows(rows, [self._rngs[r] for r in rows], options)
+        self._episodes_info = None
 
     def _infos(self, terminated, terms=None) -> dict:
         """The single env's info keys in Gymnasium's vector form: a (num_envs,) array per
         key (the per-post errors a dict of them by post), each with its ``_key`` mask;
-        ``termination_reason`` where ``terminated`` (the task's reasons of the last step)."""
+        ``termination_reason`` where ``terminated`` (the task's reasons of the last step).
+        The masks, roads and speeds are read-only arrays, shared by the infos of the steps
+        between two resets."""
         task = self.core.task
         metrics = task.running_metrics(self.core.physics)
-        every = np.ones(self.num_envs, dtype=bool)
+        every = self._every
         errors = {}
         for i, post in enumerate(task.post_names):
             errors[post], errors["_" + post] = metrics["euclidean_position_error_mm"][:, i], every
+        if self._episodes_info is None:
+            self._episodes_info = {"road": _read_only(task.road_names), "speed_mph": _read_only(task.speeds_mph)}
         info = {"time": metrics["time"], "euclidean_position_error_mm": errors,
-                "valve_current_a": metrics["valve_current_a"],
-                "road": task.road_names.copy(), "speed_mph": task.speeds_mph.copy()}
+                "valve_current_a": metrics["valve_current_a"], **self._episodes_info}
         info.update(terms or {})
         info.update({"_" + key: every for key in list(info)})
         if np.count_nonzero(terminated):
@@ -140,6 +150,13 @@ class RigVectorEnv(VectorEnv):
                                                   dtype=object)
             info["_termination_reason"] = terminated.copy()
         return info
+
+
+def _read_only(values: np.ndarray) -> np.ndarray:
+    """A read-only copy of ``values``."""
+    out = values.copy()
+    out.flags.writeable = False
+    return out
 
 
 def four_post(num_envs: int, **kwargs) -> RigVectorEnv:

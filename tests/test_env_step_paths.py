@@ -1,9 +1,8 @@
 """The env's fast paths against the plain computation: the physics steps without sensors
 (backends.step_data) give the same state and, after the final forward pass, the same
 sensors bit for bit as mj_step with every sensor on; the termination checks, made over all
-rows at once, keep their order, and one test per kind over all rows agrees with their
-table; the observation gathered at once equals the accessors' quantities scaled as the
-Observation Space table states."""
+rows at once by the native step, keep their documented order; the step's observation
+equals the accessors' quantities scaled as the Observation Space table states."""
 
 import mujoco
 import numpy as np
@@ -33,81 +32,121 @@ def test_steps_without_sensors_end_in_the_same_state_and_sensors():
     assert np.ptp(plain.sensordata) > 0
 
 
-def _ordered_pairs(task, checked):
-    """[lower bounds | checked] and [checked | upper bounds], the pairs the termination
-    checks compare."""
-    m = checked.shape[1]
-    return (np.concatenate((task._bounds[:, :m], checked), axis=1),
-            np.concatenate((checked, task._bounds[:, m:]), axis=1))
+class _Rig:
+    """``nsim`` simulations of ``env``'s rig as plain arrays (qpos, qvel, plugin state,
+    sensors and userdata per row), and a ``TrackingTask`` of them mid-episode: what the
+    task's step reads, set entry by entry."""
+
+    def __init__(self, env, nsim, supply_factors=None):
+        from roadsim.envs.physics import RigPhysics
+        from roadsim.envs.task import TrackingTask
+
+        layout, cfg = env.physics.layout, env.config
+        self.arrays = {name: np.tile(env.physics.arrays(name), (nsim, 1)).astype(float)
+                       for name in ("qpos", "qvel", "plugin_state", "sensordata", "userdata")}
+        self.physics = RigPhysics(layout, self.arrays.get)
+        self.task = task = TrackingTask(cfg, nsim)
+        for r, factor in enumerate(supply_factors or [1.0] * nsim):
+            task._set_plant(r, cfg.nominal.replace(supply_pressure=factor * cfg.nominal.supply_pressure))
+        task._episode_steps[:] = 10**6
+        self.n, self.layout = cfg.n_posts, layout
+        self.half_stroke = 0.5 * cfg.nominal.stroke * (1 - cfg.stroke_margin)
+
+    def reasons(self) -> list:
+        """The task's reasons after one step from these arrays (the step count set back)."""
+        self.task.k[:] = 5
+        self.task.after_step(self.physics)
+        return self.task.reasons
+
+    def documented_reasons(self) -> list:
+        """Each row's first reason in the documented order, from the arrays directly."""
+        out = []
+        for r in range(len(self.task.k)):
+            state = np.concatenate([self.arrays[k][r] for k in ("qpos", "qvel", "plugin_state")])
+            words = self.arrays["plugin_state"][r, self.layout.fault_words]
+            p = self.arrays["plugin_state"][r, self.layout.chambers]  # (posts, 2)
+            x = self.arrays["qpos"][r, self.layout.qpos]
+            p_s = self.task.params[r].supply_pressure
+            if not np.isfinite(state).all():
+                out.append("non_finite")
+            elif any(int(w) & schema.FAULTS["diverged"][0] for w in words):
+                out.append("diverged")
+            elif any(int(w) & schema.FAULTS["integration_failure"][0] for w in words):
+                out.append("integration_failure")
+            elif (p < -0.1 * p_s).any() or (p > 1.5 * p_s).any():
+                out.append("pressure")
+            elif (np.abs(x) > self.half_stroke).any():
+                out.append("stroke")
+            else:
+                out.append(None)
+        return out
 
 
 def test_termination_reasons_follow_the_documented_order():
-    from roadsim.envs.task import TrackingTask
-
-    env = FourPostEnv()
-    cfg = env.config
-    n, p_s, half = cfg.n_posts, cfg.nominal.supply_pressure, 0.5 * cfg.nominal.stroke * (1 - cfg.stroke_margin)
-    task = TrackingTask(cfg, 4)
+    rig = _Rig(FourPostEnv(), 4)
+    n, p_s, half, a, layout = rig.n, rig.task.params[0].supply_pressure, rig.half_stroke, rig.arrays, rig.layout
+    faults = layout.fault_words
     # rows: 0 fine; 1 past the stroke with a pressure out of range (pressure comes first);
     # 2 non-finite and flagged diverged (non-finite comes first); 3 integration failure and
     # a pressure below -0.1 p_S (the fault comes first)
-    finite = np.array([True, True, False, True])
-    x = np.zeros((4, n))
-    x[1, 1] = 1.1 * half
-    p = np.full((4, 2 * n), 0.5 * p_s)  # (p_b of each post, p_t of each post)
-    p[1, n + 1] = 1.6 * p_s
-    p[3, 2] = -0.2 * p_s
-    faults = np.zeros((4, n), dtype=int)
-    faults[2, 1] = schema.FAULTS["diverged"][0]
-    faults[3, 3] = schema.FAULTS["integration_failure"][0]
-    def reasons():
-        state = np.ones((4, 5))
-        state[~finite, 3] = np.inf
-        return task._termination_reasons(state, faults, *_ordered_pairs(task, np.concatenate((p, x), axis=1)))
-
-    assert reasons()[0] == [None, "pressure", "non_finite", "integration_failure"]
-    p[1, n + 1] = 0.5 * p_s
-    faults[3, 3] = 0
-    out, ended = reasons()
-    assert out == [None, "stroke", "non_finite", "pressure"] and ended.tolist() == [False, True, True, True]
-    finite[2] = True
-    assert reasons()[0][2] == "diverged"
-    x[1, 1] = -half  # at the margin: still inside
-    assert reasons()[0][1] is None
-    x[1, 1] = -1.01 * half
-    assert reasons()[0][1] == "stroke"
+    a["plugin_state"][:, layout.chambers] = 0.5 * p_s
+    a["qpos"][:, layout.qpos] = 0.0
+    a["qpos"][1, layout.qpos[1]] = 1.1 * half
+    a["plugin_state"][1, layout.chambers[1, 1]] = 1.6 * p_s
+    a["qvel"][2, 3] = np.inf
+    a["plugin_state"][2, faults[1]] = schema.FAULTS["diverged"][0]
+    a["plugin_state"][3, layout.chambers[2, 0]] = -0.2 * p_s
+    a["plugin_state"][3, faults[3]] = schema.FAULTS["integration_failure"][0]
+    assert rig.reasons() == [None, "pressure", "non_finite", "integration_failure"]
+    a["plugin_state"][1, layout.chambers[1, 1]] = 0.5 * p_s
+    a["plugin_state"][3, faults[3]] = 0
+    assert rig.reasons() == [None, "stroke", "non_finite", "pressure"]
+    assert rig.task.terminated().tolist() == [False, True, True, True] and not rig.task.truncated().any()
+    a["qvel"][2, 3] = 0.0
+    assert rig.reasons()[2] == "diverged"
+    a["qpos"][1, layout.qpos[1]] = -half  # at the margin: still inside
+    assert rig.reasons()[1] is None
+    a["qpos"][1, layout.qpos[1]] = -1.01 * half
+    assert rig.reasons()[1] == "stroke"
 
 
-def test_the_one_test_per_kind_check_names_the_tables_reasons():
+def test_the_steps_termination_reasons_are_the_documented_order_on_random_states():
     # rows on their bounds (inside), with non-ending fault bits (cavitation, end stop) and
     # finite states, then one entry of one row moved just past a bound, made non-finite or
-    # given an ending fault bit: the check over all rows and the full table agree
-    from roadsim.envs.task import TrackingTask
-
-    task = TrackingTask(FourPostEnv(randomize={"supply_pressure": 0.1}).config, 8)
-    n, rng = task.config.n_posts, np.random.default_rng(0)
+    # given an ending fault bit: the step's reasons equal the documented order's
+    rng = np.random.default_rng(0)
+    rig = _Rig(FourPostEnv(), 8, supply_factors=list(rng.uniform(0.9, 1.1, 8)))
+    n, a, layout = rig.n, rig.arrays, rig.layout
+    faults = layout.fault_words
     ending = [schema.FAULTS[k][0] for k in ("diverged", "integration_failure")]
     other = [schema.FAULTS[k][0] for k in ("cavitation", "end_stop")]
-    lower, upper = task._bounds[:, :3 * n], task._bounds[:, 3 * n:]
+    p_s = np.array([rig.task.params[r].supply_pressure for r in range(8)])[:, None, None]
+    lower, upper = np.broadcast_to(-0.1 * p_s, (8, n, 2)), np.broadcast_to(1.5 * p_s, (8, n, 2))
     for trial in range(400):
-        checked = rng.uniform(lower, upper)
-        on_bound = rng.random(checked.shape) < 0.1
-        checked[on_bound] = np.where(rng.random(checked.shape) < 0.5, lower, upper)[on_bound]
-        faults = rng.choice([0] + other, (8, n))
-        state = rng.normal(size=(8, 30))
+        p = rng.uniform(lower, upper)
+        x = rng.uniform(-rig.half_stroke, rig.half_stroke, (8, n))
+        on_bound = rng.random(p.shape) < 0.1
+        p[on_bound] = np.where(rng.random(p.shape) < 0.5, lower, upper)[on_bound]
+        x[rng.random(x.shape) < 0.1] = rig.half_stroke
+        a["plugin_state"][:, faults] = rng.choice([0] + other, (8, n))
+        a["qvel"][:] = rng.normal(size=a["qvel"].shape)
         r, kind = rng.integers(8), trial % 5
         if kind == 1:
-            c = rng.integers(3 * n)
-            checked[r, c] = np.nextafter(upper[r, c], np.inf) if rng.random() < 0.5 else np.nextafter(
-                lower[r, c], -np.inf)
+            post, side = rng.integers(n), rng.integers(2)
+            p[r, post, side] = np.nextafter(upper[r, post, side], np.inf) if rng.random() < 0.5 else np.nextafter(
+                lower[r, post, side], -np.inf)
         elif kind == 2:
-            state[r, rng.integers(30)] = rng.choice([np.inf, -np.inf, np.nan])
+            a["qvel"][r, rng.integers(a["qvel"].shape[1])] = rng.choice([np.inf, -np.inf, np.nan])
         elif kind == 3:
-            faults[r, rng.integers(n)] |= rng.choice(ending)
-        reasons, rows = task._termination_reasons(state, faults, *_ordered_pairs(task, checked))
-        table_reasons, table_rows = task._reasons_by_table(state, faults, *_ordered_pairs(task, checked))
-        assert reasons == table_reasons and np.array_equal(rows, table_rows)
-        assert rows.any() == (kind in (1, 2, 3))
+            a["plugin_state"][r, faults[rng.integers(n)]] += rng.choice(ending)
+        elif kind == 4:
+            x[r, rng.integers(n)] = np.nextafter(-rig.half_stroke, -np.inf)
+        a["plugin_state"][:, layout.chambers] = p
+        a["qpos"][:, layout.qpos] = x
+        documented = rig.documented_reasons()
+        assert rig.reasons() == documented
+        assert rig.task.terminated().tolist() == [d is not None for d in documented]
+        assert (documented[r] is not None) == (kind != 0)
 
 
 def _table_observation(env) -> np.ndarray:
@@ -129,7 +168,7 @@ def _table_observation(env) -> np.ndarray:
     return np.array(out, dtype=np.float32)
 
 
-def test_the_gathered_observation_is_the_tables():
+def test_the_steps_observation_is_the_tables():
     from roadsim.envs.rig_env import SingleActuatorEnv
 
     rng = np.random.default_rng(2)
@@ -156,7 +195,7 @@ def test_a_state_past_mujocos_limits_ends_the_episode_as_diverged_at_one_substep
 
 @pytest.mark.parametrize("where, reason", [("p_t", "pressure"), ("x", "stroke")])
 def test_a_step_past_a_bound_in_the_rig_state_ends_with_its_reason(where, reason):
-    # end to end through the step's gather: the bounds columns read from the rig's own state
+    # end to end through the step: the bounds checked on the rig's own state
     env = FourPostEnv()
     env.reset(seed=0)
     task, physics, layout = env.task, env.physics, env.physics.layout

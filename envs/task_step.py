@@ -1,0 +1,186 @@
+"""The tracking task's agent step in native code: ``StepKernel`` runs
+``envs/native/task_step.cc`` (compiled into the plugin library) through ctypes over all
+simulations in one call.
+
+After the physics ran one agent period, ``after_step`` advances each row's step k, its
+tracking error and squared-error sum, the reward's normalized error, its termination reason
+and truncation, writes the next reference block of the rows that go on into userdata, and
+computes every row's observation (float64, before the float32 cast); ``observe`` computes
+the observations of the present state (after a reset), ``metrics`` the running metrics. The arithmetic is that of the NumPy
+expressions of ``TrackingTask``'s manual, operation for operation, so the doubles are the
+same on every path (tests/test_env_step_paths.py computes them from the named accessors).
+
+The kernel reads the rig through ``RigPhysics.arrays`` (qpos, qvel, plugin state,
+sensordata, userdata: live (nsim, size) arrays, rows strided, entries contiguous) and the
+task's own arrays, by address: ``StepKernel`` keeps every array it hands over, and takes the
+rig's again when ``physics`` gives other array objects (new models or a new MjData) or the
+task grows its reference table.
+"""
+
+from __future__ import annotations
+
+import ctypes
+
+import numpy as np
+
+from roadsim.controllers.native import REFERENCE_SIZE
+from roadsim.envs.physics import RigLayout
+from roadsim.hydraulics import schema
+from roadsim.hydraulics.plugin import PluginLoadError, library_path
+
+SOURCES = ("qpos", "qvel", "plugin_state", "sensordata", "window", "constant", "specimen_load")
+"""Where a column is read, in task_step.cc's ``Source`` order."""
+REASONS = (None, "non_finite", "diverged", "integration_failure", "pressure", "stroke")
+"""task_step.cc's reason codes: none, then the checking order."""
+_MAX_POSTS = 8  # task_step.cc kMaxPosts
+_OPTIONAL = ("spring", "damper", "userdata")  # null: no specimen, no inner loop
+# the task's arrays the kernel reads or writes in place, besides its reference table:
+# (argument field, TrackingTask attribute, dtype)
+_TASK_ARRAYS = (("bounds", "_bounds", np.float64), ("scale", "_denominators", np.float64),
+                ("period", "_periods", np.float64), ("episode_steps", "_episode_steps", np.int64),
+                ("k", "k", np.int64), ("last_error", "last_error", np.float64), ("sq_error", "sq_error", np.float64),
+                ("reward_error", "_reward_inputs", np.float64),  # its [:, 0]: row stride 2 n_posts
+                ("terminated", "_terminated", np.bool_), ("truncated", "_truncated", np.bool_))
+_WINDOW, _CONSTANT = SOURCES.index("window"), SOURCES.index("constant")
+_I32, _I64, _PTR = ctypes.c_int32, ctypes.c_int64, ctypes.c_void_p
+
+
+class _Arguments(ctypes.Structure):
+    """task_step.cc's ``roadsim_task_step``, field by field."""
+
+    _fields_ = [("nsim", _I32), ("n_posts", _I32), ("size", _I32), ("block_size", _I32),
+                ("state_width", _I32 * 3), ("diverged_bit", _I32), ("integration_bit", _I32),
+                ("source", _PTR * len(SOURCES)), ("stride", _I64 * len(SOURCES)), ("last_window", _I64),
+                ("num_source", _PTR), ("num_column", _PTR), ("sub_source", _PTR), ("sub_column", _PTR),
+                ("scale", _PTR), ("x", _PTR), ("v", _PTR), ("p_b", _PTR), ("p_t", _PTR), ("faults", _PTR),
+                ("x_d", _PTR), ("spring", _PTR), ("damper", _PTR), ("bounds", _PTR), ("tracking_scale", _PTR),
+                ("episode_steps", _PTR), ("k", _PTR), ("last_error", _PTR), ("sq_error", _PTR),
+                ("reward_error", _PTR), ("reason", _PTR), ("terminated", _PTR), ("truncated", _PTR),
+                ("userdata", _PTR), ("userdata_stride", _I64), ("observation", _PTR),
+                ("period", _PTR), ("current", _PTR), ("metrics", _PTR)]
+
+
+def _library():
+    """The plugin library's task functions (after_step, observe, metrics), typed once per
+    process, after ``_Arguments`` was checked against the compiled struct (its size and
+    every field's offset)."""
+    if _library.functions is None:
+        lib = ctypes.CDLL(str(library_path()))
+        names = [name for name, _ in _Arguments._fields_]
+        compiled = (ctypes.c_int64 * (len(names) + 1))()
+        count = lib.roadsim_task_step_layout(compiled, len(compiled))
+        mirror = [ctypes.sizeof(_Arguments)] + [getattr(_Arguments, name).offset for name in names]
+        if count != len(mirror) or list(compiled) != mirror:
+            raise PluginLoadError(f"{library_path()}: its task step's arguments (size and offsets {list(compiled)}) "
+                                  f"are not envs/task_step.py's ({mirror}): reinstall roadsim")
+        functions = lib.roadsim_task_after_step, lib.roadsim_task_observe, lib.roadsim_task_metrics
+        for f, result in zip(functions, (ctypes.c_int, None, None)):
+            f.argtypes, f.restype = [ctypes.POINTER(_Arguments)], result
+        _library.functions = functions
+    return _library.functions
+
+
+_library.functions = None
+
+
+def _address(array: np.ndarray, dtype, whole: bool = False) -> int:
+    """The address of ``array``'s first entry; it must be of ``dtype`` with contiguous rows
+    (``whole``: C-contiguous as a whole)."""
+    if array.dtype != dtype or array.strides[-1] != array.itemsize or (whole and not array.flags.c_contiguous):
+        raise TypeError(f"the task step needs {np.dtype(dtype)} arrays with contiguous rows, not {array.dtype} "
+                        f"with strides {array.strides}")
+    return array.ctypes.data
+
+
+class StepKernel:
+    """The native step of ``task`` (a ``TrackingTask``) on rigs of ``layout``, whose
+    observation entry j is (numerator_j - subtrahend_j) / scale: ``numerators`` and
+    ``subtrahends`` name per entry a (source, column) of a row (``SOURCES``; "window": the
+    column in blocks k .. k + preview side by side, "constant": 0 or 1 for 0 and g,
+    "specimen_load": the post)."""
+
+    def __init__(self, layout: RigLayout, task, numerators: list, subtrahends: list):
+        n = task.config.n_posts
+        if n > _MAX_POSTS:
+            raise ValueError(f"n_posts = {n}; allowed: at most {_MAX_POSTS} for the native task step")
+        self.layout, self.task = layout, task
+        columns = lambda pairs, i: np.array([SOURCES.index(p[0]) if i == 0 else p[1] for p in pairs], dtype=np.int32)
+        posts = lambda values: np.asarray(values).astype(np.int32)
+        self._kept = {  # every array whose address the kernel holds
+            "num_source": columns(numerators, 0), "num_column": columns(numerators, 1),
+            "sub_source": columns(subtrahends, 0), "sub_column": columns(subtrahends, 1),
+            "x": posts(layout.qpos), "v": posts(layout.dof), "p_b": posts(layout.chambers[:, 0]),
+            "p_t": posts(layout.chambers[:, 1]), "faults": posts(layout.fault_words),
+            "x_d": np.arange(n, dtype=np.int32) * REFERENCE_SIZE + 1,  # x_d of each post in block k
+            "constant": np.array([0.0, layout.gravity]),
+            "spring": layout.spring.astype(float), "damper": layout.damper.astype(float),
+            "tracking_scale": np.broadcast_to(task._tracking_scale, (n,)).astype(float),  # [m] per post
+            "observation": np.empty((task.nsim, len(numerators))), "reason": np.zeros(task.nsim, dtype=np.int8),
+            "current": posts(layout.current), "metrics": np.empty((task.nsim, 1 + 2 * n)),
+        }
+        a = self._arguments = _Arguments()
+        a.nsim, a.n_posts, a.size, a.block_size = task.nsim, n, len(numerators), n * REFERENCE_SIZE
+        a.state_width[:] = layout.sizes[:3]
+        a.diverged_bit, a.integration_bit = schema.FAULTS["diverged"][0], schema.FAULTS["integration_failure"][0]
+        for name in ("num_source", "num_column", "sub_source", "sub_column", "x", "v", "p_b", "p_t", "faults", "x_d"):
+            setattr(a, name, _address(self._kept[name], np.int32))
+        a.source[_CONSTANT], a.stride[_CONSTANT] = _address(self._kept["constant"], np.float64), 0
+        if layout.load is None:  # a specimen: its load force is computed
+            a.spring, a.damper = (_address(self._kept[k], np.float64) for k in ("spring", "damper"))
+        a.observation = _address(self._kept["observation"], np.float64)
+        a.reason = _address(self._kept["reason"], np.int8)
+        a.current, a.metrics = _address(self._kept["current"], np.int32), _address(self._kept["metrics"], np.float64)
+        a.tracking_scale = _address(self._kept["tracking_scale"], np.float64)
+        self._rig = self._tables = None  # the arrays the addresses were last taken from
+
+    @property
+    def observations(self) -> np.ndarray:
+        """Every row's observation of the last call, float64 (valid until the next call)."""
+        return self._kept["observation"]
+
+    @property
+    def reasons(self) -> np.ndarray:
+        """Every row's ``REASONS`` code after the last ``after_step``, int8."""
+        return self._kept["reason"]
+
+    def after_step(self, physics) -> int:
+        """The step (module docstring) of every row; returns how many ended."""
+        return _library()[0](ctypes.byref(self._bind(physics)))
+
+    def observe(self, physics) -> None:
+        """Every row's observation of the present state into ``observations``."""
+        _library()[1](ctypes.byref(self._bind(physics)))
+
+    def metrics(self, physics) -> np.ndarray:
+        """Every row's running metrics, a new (nsim, 1 + 2 n_posts) array: time [s] (k T),
+        the Euclidean position error so far per post [mm] (1e3 sqrt(sum e^2 / max(k, 1)),
+        Eq 5.15), the valve currents [A] (sensor)."""
+        _library()[2](ctypes.byref(self._bind(physics)))
+        return self._kept["metrics"].copy()
+
+    def _bind(self, physics) -> _Arguments:
+        """The arguments, with the addresses of ``physics``'s arrays and the task's (taken
+        again where an array object changed: new models, a new MjData, a longer reference
+        table, a copied task)."""
+        a, task = self._arguments, self.task
+        arrays = physics.arrays
+        rig = (arrays("qpos"), arrays("qvel"), arrays("plugin_state"), arrays("sensordata"), arrays("userdata"))
+        if self._rig is None or any(x is not y for x, y in zip(rig, self._rig)):
+            for s, array in enumerate(rig[:4]):
+                a.source[s], a.stride[s] = _address(array, np.float64), array.strides[0] // 8
+            a.userdata = _address(rig[4], np.float64) if task.config.controller != "none" else None
+            a.userdata_stride = rig[4].strides[0] // 8
+            self._rig = rig
+        tables = (task._blocks,) + tuple(getattr(task, attribute) for _, attribute, _ in _TASK_ARRAYS)
+        if self._tables is None or any(x is not y for x, y in zip(tables, self._tables)):
+            blocks = tables[0]
+            a.source[_WINDOW], a.stride[_WINDOW] = _address(blocks, np.float64, whole=True), blocks.strides[0] // 8
+            a.last_window = blocks.shape[1] - (task.config.preview + 1)
+            for (field, _, dtype), array in zip(_TASK_ARRAYS, tables[1:]):
+                setattr(a, field, _address(array, dtype, whole=True))
+            self._tables = tables
+            unset = [name for name, kind in _Arguments._fields_ if kind is _PTR and not getattr(a, name)
+                     and name not in _OPTIONAL]
+            if unset:  # a bug here, not the caller's: the kernel would read through a null pointer
+                raise RuntimeError(f"the task step's arguments {unset} have no array")
+        return a
