@@ -469,6 +469,14 @@ def _train(args) -> int:
     return 0
 
 
+def _cell(value, spec: str, suffix: str = "") -> str:
+    """``value`` in the format ``spec`` (e.g. "10.4f") with ``suffix``, or "-" in the
+    same width where it is None (a metric of a run that ended before the metrics start)."""
+    if value is None:
+        return "-".rjust(int(spec.lstrip("+").split(".")[0] or 0) + len(suffix))
+    return f"{value:{spec}}{suffix}"
+
+
 def _evaluate(args) -> int:
     from roadsim.train import evaluation
 
@@ -481,18 +489,21 @@ def _evaluate(args) -> int:
     print(f"{'post':>5s} {'base [mm]':>10s} {'residual [mm]':>14s} {'reduction':>10s}")
     for w in result["base"]["euclidean_position_error_mm"]:
         b, r = result["base"]["euclidean_position_error_mm"][w], result["residual"]["euclidean_position_error_mm"][w]
-        print(f"{w:>5s} {b:10.4f} {r:14.4f} {result['position_error_reduction_pct'][w]:+9.0f}%")
-    print(f"sprung PSD error [1e-6 g^2/Hz]: base {result['base']['psd_euclidean_error'] * 1e6:.4f}, "
-          f"residual {result['residual']['psd_euclidean_error'] * 1e6:.4f}")
+        reduction = result["position_error_reduction_pct"][w]
+        print(f"{w:>5s} {_cell(b, '10.4f')} {_cell(r, '14.4f')} {_cell(reduction, '+9.0f', '%')}")
+    psd = {name: result[name]["psd_euclidean_error"] for name in ("base", "residual")}
+    psd = {name: None if v is None else v * 1e6 for name, v in psd.items()}
+    print(f"sprung PSD error [1e-6 g^2/Hz]: base {_cell(psd['base'], '.4f')}, residual {_cell(psd['residual'], '.4f')}")
     if "mismatch_recovery_pct" in result:
         nominal = result["base_nominal_plant"]["euclidean_position_error_mm"]
-        print("base on the nominal plant [mm]: " + ", ".join(f"{w} {v:.4f}" for w, v in nominal.items()))
+        print("base on the nominal plant [mm]: " + ", ".join(f"{w} {_cell(v, '.4f')}" for w, v in nominal.items()))
         print("share of the mismatch's error increase recovered: "
-              + ", ".join(f"{w} {'-' if v is None else f'{v:.0f}%'}" for w, v in result["mismatch_recovery_pct"].items()))
+              + ", ".join(f"{w} {_cell(v, '.0f', '%')}" for w, v in result["mismatch_recovery_pct"].items()))
     for name in ("base", "residual", "base_nominal_plant"):
         if name in result and result[name]["termination_reason"] is not None:
             print(f"the {name.replace('_', ' ')} run ended early, the rig could not follow: "
-                  f"{result[name]['termination_reason']} after {result[name]['steps']} steps")
+                  f"{result[name]['termination_reason']} after {result[name]['steps']} steps"
+                  + (": no metrics (it ended before they start)" if result[name]["psd_euclidean_error"] is None else ""))
     if args.plot_dir:
         evaluation.plot(runs, result, args.plot_dir)
         print(f"plots in {args.plot_dir}")

@@ -293,3 +293,72 @@ def test_the_bundled_sbx_policy_reproduces_its_stored_held_out_evaluation():
     stored = json.loads((heldout.store(training.RUN) / "policy.json").read_text())["result"]
     here = evaluation.evaluate("bundled:pid_dp_10min")  # the whole held-out road, as stored
     assert here["base"] == stored["base"] and here["residual"] == stored["residual"]
+
+
+class ConstantPolicy:
+    """A policy of one constant action on every post (``predict``'s face)."""
+
+    def __init__(self, action: float):
+        self.action = action
+
+    def predict(self, obs, deterministic=True):
+        return np.full(4, self.action), None
+
+
+def test_a_held_out_run_that_ended_before_the_metrics_start_is_null_with_its_reason(monkeypatch, tmp_path, capsys):
+    from roadsim import cli
+    from roadsim.envs.road_profile import WHEELS
+    from roadsim.train import heldout
+
+    # open loop (base "none": the action is the whole current): a constant full current
+    # drives the plates into their end stops within 0.1 s, before the metrics' 0.5 s
+    config = {"base": "none", "algo": "sac", "env": {}}
+    monkeypatch.setattr(evaluation, "load", lambda spec, checkpoint="policy.zip": (ConstantPolicy(1.0), config))
+    result, runs = evaluation.Evaluator(seconds=1.0)("full-current")
+    ended = result["residual"]
+    assert ended["termination_reason"] == "stroke" and ended["steps"] == len(runs["residual"]["error_m"])
+    assert ended["steps"] * runs["residual"]["period_s"] < evaluation.SKIP_S
+    assert ended["euclidean_position_error_mm"] == dict.fromkeys(WHEELS) and ended["psd_euclidean_error"] is None
+    for key in ("euclidean_position_error_mm_reason", "psd_euclidean_error_reason"):
+        assert f"the run ended (stroke) after {ended['steps']} steps" in ended[key]
+    assert result["position_error_reduction_pct"] == dict.fromkeys(WHEELS)
+    assert result["position_error_reduction_pct_reason"].startswith("residual: the run ended (stroke)")
+    # the base loop alone (zero current: the plates at rest under the moving road) ran to the end
+    base = result["base"]
+    assert base["termination_reason"] is None and base["steps"] == 500
+    assert all(e > 0 for e in base["euclidean_position_error_mm"].values()) and base["psd_euclidean_error"] > 0
+    # stored as JSON (no NaN) and read back; the rig did not follow it: never at the mark
+    stored = heldout.evaluation(tmp_path, "policy.zip", seconds=1.0, evaluator=evaluation.Evaluator(seconds=1.0))
+    assert {**stored, "policy": "full-current"} == json.loads(json.dumps(result, allow_nan=False))
+    point = heldout._point(stored)
+    assert not point["followed"] and not heldout.reached(point, 0.0)
+    # the command says so on the console and in its JSON
+    path = tmp_path / "evaluate.json"
+    argv = ["evaluate", "--policy", "full-current", "--seconds", "1", "--quiet", "--json", str(path),
+            "--plot-dir", str(tmp_path)]
+    assert cli.main(argv) == 0
+    out = capsys.readouterr().out
+    assert (tmp_path / "evaluate_none_default_35mph_errors.png").is_file()  # the ended run drawn to its end
+    assert f"the residual run ended early, the rig could not follow: stroke after {ended['steps']} steps" in out
+    assert json.loads(path.read_text())["residual"] == ended
+
+
+def test_a_policys_metrics_do_not_depend_on_the_base_run_ending_early(monkeypatch):
+    # the same policy's run (its row is the single env's run bit for bit), with the base
+    # loop's run cut short at 0.2 s: the policy's run is compared with the bus on the road
+    # over all of it, so its metrics are the same numbers
+    config = {"base": "pid_dp", "algo": "sac", "env": {}}
+    monkeypatch.setattr(evaluation, "load", lambda spec, checkpoint="policy.zip": (ConstantPolicy(0.5), config))
+    whole, _ = evaluation.Evaluator(seconds=1.0)("constant")
+    run_rows = evaluation.run_rows
+
+    def base_cut_short(venv, policies, progress=False, desc=""):
+        return [{**r, "error_m": r["error_m"][:100], "sprung_g": r["sprung_g"][:100], "termination_reason": "stroke"}
+                if p is None else r for r, p in zip(run_rows(venv, policies, progress, desc), policies)]
+
+    monkeypatch.setattr(evaluation, "run_rows", base_cut_short)
+    cut, runs = evaluation.Evaluator(seconds=1.0)("constant")
+    assert len(runs["base"]["error_m"]) == 100 and len(runs["residual"]["error_m"]) == 500
+    assert cut["residual"] == whole["residual"] and whole["residual"]["psd_euclidean_error"] > 0
+    assert cut["base"]["psd_euclidean_error"] is None and "base: the run ended (stroke) after 100 steps" in (
+        cut["position_error_reduction_pct_reason"])

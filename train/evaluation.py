@@ -8,7 +8,8 @@ evaluates several policies on one road with the base loop's run and the bus on t
 made once, each later policy's row alone, the same bits). Metrics after the first 0.5 s:
 the Euclidean plate error per post (Eq 5.15, sampled at the agent rate) and the Euclidean
 error between the sprung-mass acceleration PSDs on the rig and on the road (Welch at the
-agent rate, band 0-50 Hz, [g^2/Hz]). A policy is a directory with ``policy.zip`` and
+agent rate, band 0-50 Hz, [g^2/Hz]); a run that ended (terminated) by then has none of
+them (``_metrics``: null with the reason beside). A policy is a directory with ``policy.zip`` and
 ``config.json`` (``residual.train``'s output) or ``bundled:<name>``
 (``train/policies/<name>``).
 """
@@ -105,7 +106,27 @@ def run_rows(venv, policies: list, progress: bool = False, desc: str = "") -> li
 
 
 def _metrics(run: dict, road_sprung_g: np.ndarray) -> dict:
+    """The run's metrics after ``SKIP_S`` (module docstring) against the bus on the road's
+    sprung acceleration ``road_sprung_g`` [g], with its ``termination_reason`` and
+    ``steps``.
+
+    A run that ended (terminated: end stop, cavitation, saturation, divergence) at or
+    before ``SKIP_S`` has no sample to measure: each metric is None (JSON null), every
+    post's error and the PSD error, with ``<key>_reason`` beside saying why and when it
+    ended. Not a number of the samples before ``SKIP_S`` (the base loop's settling from
+    rest, which the metrics leave out on every other run, so such a number would compare
+    with nothing), nor the NaN of an empty mean (which the JSON cannot hold), nor an
+    error raised (the run is a result: the rig could not follow this policy, which a
+    study of checkpoints must list, ``heldout.reached``). A run that ended later is
+    measured over what it ran, its ``termination_reason`` beside."""
     skip = int(round(SKIP_S / run["period_s"]))
+    steps = len(run["error_m"])
+    if steps <= skip:
+        reason = (f"the run ended ({run['termination_reason']}) after {steps} steps "
+                  f"({steps * run['period_s']:.3g} s), before the metrics start at {SKIP_S:g} s: nothing measured")
+        return {"euclidean_position_error_mm": {w: None for w in WHEELS}, "euclidean_position_error_mm_reason": reason,
+                "psd_euclidean_error": None, "psd_euclidean_error_reason": reason,
+                "termination_reason": run["termination_reason"], "steps": steps}
     err = run["error_m"][skip:]
     fs = 1.0 / run["period_s"]
     n = min(len(run["sprung_g"]), len(road_sprung_g))
@@ -115,7 +136,15 @@ def _metrics(run: dict, road_sprung_g: np.ndarray) -> dict:
     band = f <= 50.0
     return {"euclidean_position_error_mm": {w: float(1e3 * np.sqrt(np.mean(err[:, i] ** 2))) for i, w in enumerate(WHEELS)},
             "psd_euclidean_error": float(np.sqrt(np.mean((p_rig[band] - p_road[band]) ** 2))),
-            "termination_reason": run["termination_reason"], "steps": int(len(run["error_m"]))}
+            "termination_reason": run["termination_reason"], "steps": steps}
+
+
+def _unmeasured(result: dict, names) -> str | None:
+    """Which of the runs ``names`` of ``result`` ended before the metrics start
+    (``_metrics``), each with its reason; None: every one was measured."""
+    ended = [f"{name}: {result[name]['psd_euclidean_error_reason']}" for name in names
+             if "psd_euclidean_error_reason" in result[name]]
+    return "; ".join(ended) or None
 
 
 def env_settings(config: dict, base: str, speed_mph: float, road: str, seconds: float | None) -> dict:
@@ -151,20 +180,21 @@ class Evaluator:
         self.base, self.speed_mph, self.road, self.seconds, self.progress = base, speed_mph, road, seconds, progress
         self.kwargs = self.base_run = self.road_sprung_g = self.nominal_run = None
 
-    def _shared(self, kwargs: dict, base_run: dict, substeps: int) -> None:
+    def _shared(self, kwargs: dict, base_run: dict, substeps: int, steps: int) -> None:
         """The runs every policy's metrics compare with on the env settings ``kwargs``, from
         the base loop's ``base_run`` (each result's metrics of them computed anew: no
-        result shares a mapping with another)."""
+        result shares a mapping with another); the bus on the road over the episode's
+        ``steps`` agent steps, the base run's own when it ran to the end, so that a policy's
+        run is compared over all of it where the base run ended early."""
         from roadsim.assets.vehicles import TRANSIT_BUS, run_on_road, vertical_acceleration_address
         from roadsim.envs.episode import file_drive
         from roadsim.envs.vector import RigVectorEnv
 
         period = base_run["period_s"]
         inputs, _ = file_drive(self.road, self.speed_mph * MPH, TRANSIT_BUS.wheelbase)  # the drive the env plays
-        n = len(base_run["sprung_g"])
-        _, sensors, road_model = run_on_road(TRANSIT_BUS, inputs, (n + 1) * period)
+        _, sensors, road_model = run_on_road(TRANSIT_BUS, inputs, (steps + 1) * period)
         adr = vertical_acceleration_address(road_model, "acc_body")
-        road_sprung_g = ((sensors[substeps::substeps, adr] - 9.81) / 9.81)[:n]  # at t = k T, k = 1, 2, ...
+        road_sprung_g = ((sensors[substeps::substeps, adr] - 9.81) / 9.81)[:steps]  # at t = k T, k = 1, 2, ...
         if "plant" in kwargs:
             nominal = RigVectorEnv(1, **{k: v for k, v in kwargs.items() if k != "plant"})
             desc = f"{kwargs['controller']} alone, nominal plant"
@@ -180,7 +210,7 @@ class Evaluator:
         if self.kwargs is None:
             venv = RigVectorEnv(2, **kwargs)
             base_run, run = run_rows(venv, [None, policy], self.progress, f"{base} alone and + residual")
-            self._shared(kwargs, base_run, venv.config.substeps)
+            self._shared(kwargs, base_run, venv.config.substeps, venv.core.task.episodes[0].steps)
         elif kwargs != self.kwargs:
             raise ValueError(f"policy {spec!r} ({checkpoint}): env settings {kwargs}; allowed: those of the "
                              f"evaluator's first policy, {self.kwargs}")
@@ -192,16 +222,24 @@ class Evaluator:
         for name, r in runs.items():
             result[name] = _metrics(r, self.road_sprung_g)
         err = {name: result[name]["euclidean_position_error_mm"] for name in ("base", "residual")}
-        result["position_error_reduction_pct"] = {w: 100 * (1 - err["residual"][w] / err["base"][w]) for w in WHEELS}
+        # None where a run has no metrics (ended before SKIP_S), the reason beside
+        unmeasured = _unmeasured(result, ("base", "residual"))
+        result["position_error_reduction_pct"] = {
+            w: None if unmeasured else 100 * (1 - err["residual"][w] / err["base"][w]) for w in WHEELS}
+        if unmeasured:
+            result["position_error_reduction_pct_reason"] = unmeasured
         if "plant" in kwargs:
             # how much of the mismatch's error increase the residual recovers,
             # (e_mismatch - e_residual) / (e_mismatch - e_nominal)
             result["base_nominal_plant"] = _metrics(self.nominal_run, self.road_sprung_g)
             e_nom = result["base_nominal_plant"]["euclidean_position_error_mm"]
+            unmeasured = _unmeasured(result, ("base", "residual", "base_nominal_plant"))
             # None where the mismatch did not raise the error: nothing to recover (JSON has no NaN)
             result["mismatch_recovery_pct"] = {
                 w: 100 * (err["base"][w] - err["residual"][w]) / (err["base"][w] - e_nom[w])
-                if err["base"][w] != e_nom[w] else None for w in WHEELS}
+                if not unmeasured and err["base"][w] != e_nom[w] else None for w in WHEELS}
+            if unmeasured:
+                result["mismatch_recovery_pct_reason"] = unmeasured
         return result, runs
 
 
@@ -222,12 +260,12 @@ def evaluate(spec: str, base: str | None = None, speed_mph: float = 35.0, road: 
 def plot(runs: dict, result: dict, plot_dir) -> None:
     """Each post's plate error, the base loop alone and with the residual, over the whole
     run (left) and 2 s from mid-run (right): ``evaluate_<base>_<road>_<speed>mph_errors``
-    (PNG and SVG)."""
+    (PNG and SVG); a run that ended early drawn up to its end."""
     from roadsim import plotting
     from roadsim.setups import CONTROLLER_NAMES
 
     period = runs["base"]["period_s"]
-    n = len(runs["base"]["error_m"])
+    n = max(len(run["error_m"]) for run in runs.values())
     zoom = slice(n // 2, n // 2 + int(2.0 / period))
     t = np.arange(n) * period
     base = CONTROLLER_NAMES.get(result["base_controller"], result["base_controller"])
@@ -235,7 +273,12 @@ def plot(runs: dict, result: dict, plot_dir) -> None:
     road = pathlib.Path(result["road"]).stem
     name = f"evaluate_{result['base_controller']}_{road}_{result['speed_mph']:g}mph_errors.png"
     plotting.posts_whole_and_zoom(pathlib.Path(plot_dir) / name, t, zoom,
-                                  [(1e3 * run["error_m"], dict(lw=0.8, label=labels[run_name]))
+                                  [(1e3 * _padded(run["error_m"], n), dict(lw=0.8, label=labels[run_name]))
                                    for run_name, run in runs.items()],
                                   WHEELS, "{post} error [mm]",
                                   (f"Plate error, {base} alone and + residual: whole run", "2 s from mid-run"))
+
+
+def _padded(error_m: np.ndarray, n: int) -> np.ndarray:
+    """A run's plate errors (steps, posts) as ``n`` rows, NaN after its end (no line drawn)."""
+    return np.vstack([error_m, np.full((n - len(error_m), error_m.shape[1]), np.nan)])
