@@ -14,7 +14,9 @@ it (on a shared machine the share it got). The evaluations are stored in each ru
 algorithm, library (stable-baselines3 on PyTorch, sbx on JAX), update-to-data ratio
 (gradient steps per collected transition), agent steps and steps per second, minutes
 and steps to the mark (and, with ``--every-checkpoint``, from when on every checkpoint
-stayed at it), the kept policy's step and reductions; plots of the smallest
+stayed at it), the kept policy's step and reductions; each evaluated checkpoint's and the
+kept policy's held-out run with its ``termination_reason`` (and the base loop's), a run the
+rig could not follow listed under the table with its reason; plots of the smallest
 reduction on the held-out road and of the validation reward against wall time.
 """
 
@@ -35,6 +37,8 @@ from roadsim.setups import CONTROLLER_NAMES
 from roadsim.train import evaluation, heldout
 
 LIBRARIES = {"sb3": "stable-baselines3", "sbx": "sbx (JAX)"}
+POINT_KEYS = ("step", "wall_s", "reduction_pct", "followed", "termination_reason", "base_termination_reason")
+"""What a row keeps of each evaluated checkpoint (``heldout.curve``'s points)."""
 EXAMPLE = ("roadsim experiment training-study --runs runs/sac runs/ppo --json out/training-study.json "
            "--plot-dir out")
 
@@ -86,6 +90,8 @@ def summary(curve: dict) -> dict:
             "kept_step": kept["step"], "kept_minutes": kept["wall_s"] / 60 if kept["wall_s"] is not None else None,
             "kept_reduction_pct": kept["reduction_pct"], "kept_error_mm": kept["error_mm"],
             "base_error_mm": kept["base_error_mm"], "kept_followed": kept["followed"],
+            "kept_termination_reason": kept["termination_reason"],
+            "kept_base_termination_reason": kept["base_termination_reason"],
             "not_followed_steps": curve["not_followed"]}
 
 
@@ -120,7 +126,7 @@ def run(settings: Settings, progress: bool = True) -> Result:
         log = curve["log"]
         validation = {"timesteps": log["timesteps"], "reward": log["reward"], "wall_s": log["wall_s"],
                       "base_reward": curve["config"]["validation_base_reward"]}
-        points = [{k: c[k] for k in ("step", "wall_s", "reduction_pct", "followed")} for c in curve["checkpoints"]]
+        points = [{k: c[k] for k in POINT_KEYS} for c in curve["checkpoints"]]
         rows.append({**summary(curve), "run": spec, "checkpoints": points, "validation": validation})
         traces.append(curve)
     return Result({"target_pct": settings.target_pct, "speed_mph": settings.speed_mph, "road": settings.road,
@@ -128,7 +134,13 @@ def run(settings: Settings, progress: bool = True) -> Result:
 
 
 def _pct(values: dict | None) -> str:
-    return " / ".join(f"{values[w]:.0f}" for w in WHEELS) if values else "-"
+    """Reductions per post [%]; "-" for none, or for a post's None (a run with no metrics)."""
+    return " / ".join("-" if values[w] is None else f"{values[w]:.0f}" for w in WHEELS) if values else "-"
+
+
+def _ended(reason: str | None, base_reason: str | None) -> str:
+    """How a held-out run the rig could not follow ended (``envs.task`` reasons)."""
+    return ", ".join(f"{run} {r}" for run, r in (("residual", reason), ("base loop", base_reason)) if r is not None)
 
 
 def table(result: Result) -> str:
@@ -145,7 +157,10 @@ def table(result: Result) -> str:
                      f"{r['kept_step']:9d} "
                      f"{_pct(r['kept_reduction_pct']):>32s}")
     for r in result["runs"]:
-        cut = [str(step) for step in r["not_followed_steps"]] + ([] if r["kept_followed"] else ["the kept policy"])
+        cut = [f"{c['step']} ({_ended(c['termination_reason'], c['base_termination_reason'])})"
+               for c in r["checkpoints"] if not c["followed"]]
+        if not r["kept_followed"]:
+            cut.append(f"the kept policy ({_ended(r['kept_termination_reason'], r['kept_base_termination_reason'])})")
         if cut:
             lines.append(f"{r['label']}: the rig could not follow the held-out run of checkpoint(s) {', '.join(cut)} "
                          "to the end (not counted at the mark)")
@@ -154,14 +169,15 @@ def table(result: Result) -> str:
 
 def plots(result: Result, plot_dir) -> None:
     """The smallest reduction over the posts on the held-out road at each evaluated
-    checkpoint (the kept policy marked) and the validation reward, against wall time."""
+    checkpoint (the kept policy marked) and the validation reward, against wall time; a
+    held-out run without metrics (it ended before they start) has no point."""
     plt = plotting.pyplot()
     fig, (ax, av) = plt.subplots(1, 2, figsize=(12, 4.5))
     for r in result["runs"]:
-        points = [c for c in r["checkpoints"] if c["wall_s"] is not None]
+        points = [c for c in r["checkpoints"] if c["wall_s"] is not None and None not in c["reduction_pct"].values()]
         line, = ax.plot([c["wall_s"] / 60 for c in points], [min(c["reduction_pct"].values()) for c in points],
                         "o-", ms=3, label=r["label"])
-        if r["kept_minutes"] is not None:
+        if r["kept_minutes"] is not None and None not in r["kept_reduction_pct"].values():
             ax.plot(r["kept_minutes"], min(r["kept_reduction_pct"].values()), "*", ms=11, color=line.get_color())
         v = r["validation"]
         if v["wall_s"] is not None:

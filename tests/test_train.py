@@ -362,3 +362,36 @@ def test_a_policys_metrics_do_not_depend_on_the_base_run_ending_early(monkeypatc
     assert cut["residual"] == whole["residual"] and whole["residual"]["psd_euclidean_error"] > 0
     assert cut["base"]["psd_euclidean_error"] is None and "base: the run ended (stroke) after 100 steps" in (
         cut["position_error_reduction_pct_reason"])
+
+
+def test_the_training_study_lists_a_checkpoint_whose_held_out_run_ended_with_its_reason(monkeypatch, tmp_path):
+    from roadsim.experiments import training_study
+    from roadsim.train import heldout
+
+    # a run folder of two checkpoints, open loop (base "none"): step 0 the zero residual,
+    # step 300 (also the kept policy) a full current that ends in the end stops at once;
+    # their held-out evaluations stored, so the study reads them back
+    run = tmp_path / "run"
+    (run / "eval").mkdir(parents=True)
+    np.savez(run / "eval" / "evaluations.npz", timesteps=np.array([0, 300]), results=np.array([[-1.0], [-2.0]]),
+             wall_s=np.array([0.0, 60.0]), cpu_s=np.array([0.0, 60.0]))
+    config = {"base": "none", "algo": "sac", "backend": "sb3", "utd": 1.0, "n_envs": 2, "hyperparameters": {},
+              "timesteps": 300, "wall_s": 70.0, "validation_base_reward": -1.0, "env": {},
+              "policy": {"kept": "best", "step": 300}}
+    (run / "config.json").write_text(json.dumps(config))
+    actions = {"checkpoints/policy_0_steps.zip": 0.0, "checkpoints/policy_300_steps.zip": 1.0, "policy.zip": 1.0}
+    monkeypatch.setattr(evaluation, "load", lambda spec, checkpoint: (ConstantPolicy(actions[checkpoint]), config))
+    evaluator = evaluation.Evaluator(seconds=1.0)
+    for checkpoint in actions:
+        heldout.evaluation(run, checkpoint, seconds=1.0, evaluator=evaluator)
+    result = training_study.run(training_study.Settings(runs=(str(run),), seconds=1.0), False)
+    row = result["runs"][0]
+    assert [(c["step"], c["followed"], c["termination_reason"], c["base_termination_reason"])
+            for c in row["checkpoints"]] == [(0, True, None, None), (300, False, "stroke", None)]
+    assert row["kept_termination_reason"] == "stroke" and row["kept_base_termination_reason"] is None
+    assert row["steps_to_target"] is None and row["not_followed_steps"] == [300]
+    assert ("the rig could not follow the held-out run of checkpoint(s) 300 (residual stroke), the kept policy "
+            "(residual stroke) to the end") in training_study.table(result)
+    json.dumps(dict(result), allow_nan=False)
+    training_study.plots(result, tmp_path)  # the ended run has no metrics: no point, the rest drawn
+    assert (tmp_path / "training_study.png").is_file()
