@@ -46,7 +46,6 @@ import dataclasses
 import hashlib
 import itertools
 import json
-import os
 import pathlib
 import time
 import tomllib
@@ -55,6 +54,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from roadsim.experiments.targets import TARGETS, Target
+from roadsim.files import write_whole
 
 SPEC_DIR = pathlib.Path(__file__).resolve().parent / "sweeps"
 TIMING = ("realtime_factor", "wall_s")
@@ -227,13 +227,6 @@ def run_case(target: str, settings: dict, folder) -> dict:
     return out
 
 
-def _write(path: pathlib.Path, data: bytes) -> None:
-    """Writes ``path`` whole or not at all (a temporary file renamed)."""
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    tmp.write_bytes(data)
-    os.replace(tmp, path)
-
-
 class Results:
     """A sweep's output folder: the finished cases' JSON and the table of them."""
 
@@ -242,7 +235,7 @@ class Results:
         self.cases_dir = self.out / "cases"
         self.cases_dir.mkdir(parents=True, exist_ok=True)
         if spec.text:
-            _write(self.out / "spec.toml", spec.text.encode())
+            write_whole(self.out / "spec.toml", spec.text.encode())
         self.records = {}
         for case in spec.cases:
             path = self.cases_dir / f"{case.hash}.json"
@@ -258,7 +251,8 @@ class Results:
 
     def add(self, record: dict) -> None:
         """Keeps a finished case: its JSON, then the table rewritten with it."""
-        _write(self.cases_dir / f"{record['hash']}.json", json.dumps(record, indent=1, allow_nan=False).encode())
+        write_whole(self.cases_dir / f"{record['hash']}.json",
+                    json.dumps(record, indent=1, allow_nan=False).encode())
         self.records[record["hash"]] = record
         self.write_table()
 
@@ -280,7 +274,7 @@ class Results:
 
         sink = pa.BufferOutputStream()
         pq.write_table(pa.Table.from_pylist(self.rows()), sink)
-        _write(self.table_path, sink.getvalue().to_pybytes())
+        write_whole(self.table_path, sink.getvalue().to_pybytes())
 
 
 def check_installed(serial: bool) -> None:

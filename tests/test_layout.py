@@ -1,4 +1,4 @@
-"""The package layout: library packages import no experiment, and every experiment module
+"""The package layout: library packages (``train`` too) import no experiment, and every experiment module
 has the shape the command line runs (``roadsim.experiments.protocol``)."""
 
 import ast
@@ -14,7 +14,7 @@ from roadsim import experiments
 from roadsim.cli import build_parser
 
 ROOT = pathlib.Path(roadsim.__file__).parent
-LIBRARY = ("hydraulics", "controllers", "assets", "envs", "metrics")
+LIBRARY = ("hydraulics", "controllers", "assets", "envs", "metrics", "train")
 
 
 def _imported(path: pathlib.Path):

@@ -395,3 +395,27 @@ def test_the_training_study_lists_a_checkpoint_whose_held_out_run_ended_with_its
     json.dumps(dict(result), allow_nan=False)
     training_study.plots(result, tmp_path)  # the ended run has no metrics: no point, the rest drawn
     assert (tmp_path / "training_study.png").is_file()
+
+
+def test_the_held_out_store_writes_each_evaluation_whole_or_not_at_all(monkeypatch, tmp_path):
+    import pathlib
+
+    from roadsim.train import heldout
+
+    settings = {"road": "default", "speed_mph": 35.0, "seconds": 1.0}
+    heldout._store(tmp_path, "policy.zip", settings, {"x": 1.0})
+    path = heldout._stored(tmp_path, "policy.zip", settings)
+    before = path.read_bytes()
+
+    def cut_short(self, data, *args, **kwargs):  # a write stopped halfway (the process killed, a full disk)
+        with open(self, "wb" if isinstance(data, bytes) else "w") as f:
+            f.write(data[:len(data) // 2])
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(pathlib.Path, "write_bytes", cut_short)
+    monkeypatch.setattr(pathlib.Path, "write_text", cut_short)
+    with pytest.raises(OSError, match="No space left"):
+        heldout._store(tmp_path, "policy.zip", settings, {"x": 2.0})
+    # the stored evaluation as it was, readable, and no temporary file left beside it
+    assert path.read_bytes() == before and json.loads(before)["result"] == {"x": 1.0}
+    assert list(path.parent.iterdir()) == [path]

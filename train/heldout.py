@@ -11,7 +11,8 @@ run got there, never a choice of policy (the held-out road chooses nothing). One
 for all of them, and the kept policy, saved beside its checkpoint at the same step, takes
 that checkpoint's evaluation where the two files hold the same bytes (``same_policy``). A checkpoint
 whose held-out run the rig could not follow to the end (``reached``) never counts. Each
-evaluation is stored as JSON in ``DIR/heldout/<road>_<speed>mph_<seconds>/`` (``store``)
+evaluation is stored as JSON in ``DIR/heldout/<road>_<speed>mph_<seconds>/`` (``store``; each
+file written whole or not at all, ``files.write_whole``)
 with the road, speed and seconds it ran on, and read back instead of run again for the
 same ones (``evaluate=False``: only read
 back; a missing one is an error), so a run's folder is its own log of these numbers.
@@ -23,6 +24,7 @@ import json
 import pathlib
 import zipfile
 
+from roadsim.files import write_whole
 from roadsim.train import residual
 
 TARGET_PCT = 30.0
@@ -75,10 +77,12 @@ def missing(run_dir, speed_mph: float = 35.0, road: str = "default", seconds: fl
 
 
 def _store(run_dir, checkpoint: str, settings: dict, result: dict) -> None:
+    """Stores ``result`` (``evaluation``'s) of ``checkpoint`` on ``settings``, whole or not at
+    all (``files.write_whole``: a run stopped mid-write leaves no half JSON to read back)."""
     path = _stored(run_dir, checkpoint, settings)
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps({"on": {"checkpoint": checkpoint, **settings}, "result": result}, indent=1,
-                               allow_nan=False))
+    write_whole(path, json.dumps({"on": {"checkpoint": checkpoint, **settings}, "result": result}, indent=1,
+                                 allow_nan=False).encode())
 
 
 def evaluation(run_dir, checkpoint: str, speed_mph: float = 35.0, road: str = "default",
