@@ -18,6 +18,7 @@ import typing
 import numpy as np
 
 from roadsim.experiments import REGISTRY, sweep
+from roadsim.experiments.targets import TrainSettings
 from roadsim.experiments.protocol import EXIT_BAD_INPUT, EXIT_END_STOP, EXIT_RUN_FAILED
 
 
@@ -425,22 +426,15 @@ def _bench(args) -> int:
     return 0
 
 
-def _train_seeds(args) -> int:
-    """``train --seeds``: one sweep case per seed (Ray tasks), then the mean learning curve."""
+def _train_seeds(args, settings) -> int:
+    """``train --seeds``: one sweep case per seed of ``settings`` (Ray tasks), then the mean
+    learning curve."""
     from roadsim.train import residual
 
-    settings = {"base": args.base, "algo": args.algo, "timesteps": args.timesteps, "n_envs": args.n_envs,
-                "eval_every": args.eval_every, "randomize": args.randomize, "mismatch": args.mismatch,
-                "agent_rate_hz": args.agent_rate_hz, "residual_fraction": args.residual_fraction,
-                "minutes": args.minutes, "tracking_scale_mm": args.tracking_scale_mm, "utd": args.utd,
-                "backend": args.backend}
-    try:
-        residual.learner(args.algo, args.backend, args.timesteps, args.n_envs, args.utd, args.eval_every)
-        spec = sweep.Spec.from_dict({"name": "train", "target": "train", "grid": {"seed": list(args.seeds)},
-                                     "settings": {k: v for k, v in settings.items() if v is not None}})
-        sweep.check_installed(args.serial)
-    except (ValueError, ImportError) as e:
-        return _fail(args, e)
+    fixed = {k: v for k, v in dataclasses.asdict(settings).items() if k != "seed" and v is not None}
+    spec = sweep.Spec.from_dict({"name": "train", "target": "train", "grid": {"seed": list(args.seeds)},
+                                 "settings": fixed})
+    sweep.check_installed(args.serial)
     results = _run_sweep(spec, args, args.out)
     records = [results.records[c.hash] for c in spec.cases]
     path = residual.plot_seed_curves([r["record"]["learning_curve"] for r in records],
@@ -450,15 +444,14 @@ def _train_seeds(args) -> int:
 
 
 def _train(args) -> int:
+    """``roadsim train``: its options are ``TrainSettings`` (checked there, a bad one refused
+    in one line before anything is built), trained here or, with ``--seeds``, as a sweep."""
     from roadsim.train import residual
 
+    settings = settings_from(args, TrainSettings)
     if args.seeds:
-        return _train_seeds(args)
-    config = residual.train(args.base, args.algo, args.timesteps, args.out, n_envs=args.n_envs, seed=args.seed,
-                            randomize=args.randomize, mismatch=args.mismatch, eval_every=args.eval_every,
-                            progress=not args.quiet, agent_rate_hz=args.agent_rate_hz,
-                            residual_fraction=args.residual_fraction, minutes=args.minutes,
-                            tracking_scale_mm=args.tracking_scale_mm, utd=args.utd, backend=args.backend)
+        return _train_seeds(args, settings)
+    config = residual.train(out=args.out, progress=not args.quiet, **dataclasses.asdict(settings))
     kept = config["policy"]
     print(f"trained {args.algo} residual on {args.base} for {config['timesteps']} steps in {config['wall_s']:.0f} s, "
           f"{kept['evaluations']} evaluations on the validation road (every {config['eval_every']} steps and at the end)")
@@ -588,34 +581,13 @@ def build_parser() -> argparse.ArgumentParser:
                     "(CSV, TensorBoard), eval/, checkpoints/ and learning_curve.png to DIR.",
                     ["roadsim train --base pid_dp --algo sac --timesteps 200000 --out runs/pid_dp",
                      "roadsim train --base nlc --timesteps 100000 --seeds 0 1 2 --serial --out runs/nlc_seeds"])
-    train.add_argument("--base", required=True, choices=["pid_dp", "nlc", "nlc_valve"],
-                       help="the base loop the residual is added to: PID+Delta p, NLC or valve-aware NLC")
-    train.add_argument("--algo", default="sac", choices=["sac", "td3", "ppo"], help="stable-baselines3 algorithm")
-    train.add_argument("--timesteps", type=int, required=True,
-                       help="environment steps to train for, all simulations counted")
+    add_settings(train, TrainSettings)
     train.add_argument("--out", required=True, metavar="DIR", help="write the policy, config, logs and plots here")
-    train.add_argument("--n-envs", type=int, default=8, help="batched simulations")
-    train.add_argument("--seed", type=int, default=0, help="seed of the training roads, randomization and learner")
     train.add_argument("--seeds", type=int, nargs="+", metavar="SEED",
                        help="train each seed as a Ray task (extra 'distributed'; cases in DIR/cases/) and plot the "
                             "mean learning curve with its range")
     train.add_argument("--address", metavar="ADDR", help="with --seeds: a Ray cluster's address (default: this machine)")
     train.add_argument("--serial", action="store_true", help="with --seeds: one seed after another, without Ray")
-    train.add_argument("--eval-every", type=int, default=None,
-                       help="environment steps between evaluations on the validation road (default: a tenth of "
-                            "--timesteps)")
-    train.add_argument("--randomize", action="store_true", help="randomize beta_e, C_v, C_L, friction (Ch. 4 ranges)")
-    train.add_argument("--mismatch", action="store_true", help="plant beta_e -50 %%, C_v +15 %% against the controller")
-    train.add_argument("--agent-rate-hz", type=float, default=500.0, help="agent steps per second [Hz]")
-    train.add_argument("--residual-fraction", type=float, default=0.1, help="residual range as a fraction of i_max")
-    train.add_argument("--minutes", type=float, default=None, help="stop after this much wall time [min] (default: no limit)")
-    train.add_argument("--tracking-scale-mm", type=float, default=None,
-                       help="reward error scale [mm] (default: each post's base-loop error on training roads)")
-    train.add_argument("--utd", type=float, default=None, metavar="RATIO",
-                       help="update-to-data ratio: gradient steps per collected transition, all simulations counted "
-                            "(sac, td3; k/n-envs or 1/(k n-envs); default 2 per vector step, 0.25 at 8 simulations)")
-    train.add_argument("--backend", default="sb3", choices=list(residual.BACKENDS),
-                       help="stable-baselines3 (PyTorch) or sbx, its JAX build (extra 'sbx'; sac only)")
     train.add_argument("--quiet", action="store_true", help="no progress bar")
     train.set_defaults(func=_train)
 

@@ -21,7 +21,7 @@ from typing import Callable
 
 from roadsim.experiments import REGISTRY
 from roadsim.experiments.protocol import option
-from roadsim.train.residual import BACKENDS
+from roadsim.train.residual import ALGOS, BACKENDS, BASES
 
 
 @dataclass(frozen=True)
@@ -105,23 +105,41 @@ def _evaluate(settings: EvaluateSettings, folder) -> dict:
 
 @dataclass(frozen=True)
 class TrainSettings:
-    """The options of ``roadsim train`` (``--out`` is the case's folder)."""
+    """The options of ``roadsim train`` (the command's own, besides ``--out``, ``--seeds``
+    and how they run, are these fields; ``--out`` is a sweep case's folder)."""
 
-    base: str = option(help="the base loop the residual is added to", choices=("pid_dp", "nlc", "nlc_valve"))
-    timesteps: int = option(help="environment steps, all simulations counted")
-    algo: str = option("sac", "stable-baselines3 algorithm", choices=("sac", "td3", "ppo"))
+    base: str = option(help="the base loop the residual is added to: PID+Delta p, NLC or valve-aware NLC",
+                       choices=BASES)
+    timesteps: int = option(help="environment steps to train for, all simulations counted")
+    algo: str = option("sac", "stable-baselines3 algorithm", choices=ALGOS)
     n_envs: int = option(8, "batched simulations")
-    seed: int = option(0, "seed of roads, randomization and learner")
-    eval_every: int | None = option(None, "steps between evaluations on the validation road (default: a tenth of "
-                                          "timesteps)")
+    seed: int = option(0, "seed of the training roads, randomization and learner")
+    eval_every: int | None = option(None, "environment steps between evaluations on the validation road (default: "
+                                          "a tenth of --timesteps)")
     randomize: bool = option(False, "randomize beta_e, C_v, C_L, friction (Ch. 4 ranges)")
     mismatch: bool = option(False, "plant beta_e -50 %, C_v +15 % against the controller")
-    agent_rate_hz: float = option(500.0, "agent steps per second")
+    agent_rate_hz: float = option(500.0, "agent steps per second [Hz]")
     residual_fraction: float = option(0.1, "residual range as a fraction of i_max")
     minutes: float | None = option(None, "stop after this much wall time [min] (default: no limit)")
-    tracking_scale_mm: float | None = option(None, "reward error scale [mm] (default: the base loop's)")
-    utd: float | None = option(None, "gradient steps per collected transition (sac, td3; default 2 per vector step)")
-    backend: str = option("sb3", "stable-baselines3 (PyTorch) or sbx, its JAX build (sac only)", choices=tuple(BACKENDS))
+    tracking_scale_mm: float | None = option(None, "reward error scale [mm] (default: each post's base-loop error "
+                                                   "on training roads)")
+    utd: float | None = option(None, "update-to-data ratio: gradient steps per collected transition, all "
+                                     "simulations counted (sac, td3; k/n-envs or 1/(k n-envs); default 2 per vector "
+                                     "step, 0.25 at 8 simulations)", metavar="RATIO")
+    backend: str = option("sb3", "stable-baselines3 (PyTorch) or sbx, its JAX build (extra 'sbx'; sac only)",
+                          choices=tuple(BACKENDS))
+
+    def __post_init__(self):
+        """Refuses a bad base loop (``residual.env_kwargs``) or learner setting
+        (``residual.learner``: algorithm and library, steps, simulations, validation
+        interval, update-to-data ratio) in one line naming it, its value and what is
+        allowed, as ``residual.train`` does before it builds anything: a sweep's train
+        cases (``roadsim train --seeds`` among them) are checked when the spec is made,
+        before any case runs."""
+        from roadsim.train import residual
+
+        residual.env_kwargs(self.base)
+        residual.learner(self.algo, self.backend, self.timesteps, self.n_envs, self.utd, self.eval_every)
 
 
 def _train(settings: TrainSettings, folder: pathlib.Path) -> dict:

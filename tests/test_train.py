@@ -419,3 +419,32 @@ def test_the_held_out_store_writes_each_evaluation_whole_or_not_at_all(monkeypat
     # the stored evaluation as it was, readable, and no temporary file left beside it
     assert path.read_bytes() == before and json.loads(before)["result"] == {"x": 1.0}
     assert list(path.parent.iterdir()) == [path]
+
+
+def test_train_settings_refuse_what_roadsim_train_refuses_in_one_line(tmp_path, capsys):
+    from roadsim import cli
+    from roadsim.experiments import sweep
+    from roadsim.experiments.targets import TrainSettings
+
+    # 0.3 gradient steps per transition at 8 simulations is 2.4 per vector step: 2/8 or 3/8 the nearest
+    bad = {"utd": (0.3, "utd = 0.3; allowed: k / n_envs or 1 / (k n_envs), k an integer >= 1 (n_envs = 8; "
+                        "nearest: 0.25 or 0.375)"),
+           "timesteps": (0, "timesteps = 0; allowed: an integer > 0"),
+           "n_envs": (0, "n_envs = 0; allowed: an integer > 0"),
+           "eval_every": (-5, "eval_every = -5; allowed: an integer > 0"),
+           "algo": ("ppo2", "algo = 'ppo2' with backend = 'sb3'; allowed: sac, td3, ppo"),
+           "base": ("lqr", "base = 'lqr'; allowed: pid_dp, nlc, nlc_valve")}
+    for name, (value, message) in bad.items():
+        with pytest.raises(ValueError) as refused:
+            TrainSettings(**{"base": "pid_dp", "timesteps": 100, name: value})
+        assert str(refused.value).startswith(message), str(refused.value)
+    # a sweep of train cases is refused when its spec is made, before any case runs
+    with pytest.raises(ValueError, match="utd = 0.3; allowed"):
+        sweep.Spec.from_dict({"name": "t", "target": "train", "grid": {"seed": [0, 1]},
+                              "settings": {"base": "pid_dp", "timesteps": 100, "utd": 0.3}})
+    # the command's options are the settings' fields, with their defaults
+    args = cli.build_parser().parse_args(["train", "--base", "nlc", "--timesteps", "100", "--out", str(tmp_path)])
+    assert cli.settings_from(args, TrainSettings) == TrainSettings(base="nlc", timesteps=100)
+    assert cli.main(["train", "--base", "nlc", "--timesteps", "100", "--out", str(tmp_path), "--n-envs", "0"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == "roadsim train: n_envs = 0; allowed: an integer > 0" and not any(tmp_path.iterdir())

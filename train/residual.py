@@ -331,8 +331,9 @@ def learner(algo: str, backend: str, timesteps: int, n_envs: int, utd: float | N
     hyperparameters with the update schedule (``update_schedule``); a ValueError or
     ImportError (one line) for a bad one."""
     cls = algorithm_class(algo, backend)
-    if not (isinstance(timesteps, int) and timesteps > 0):
-        raise ValueError(f"timesteps = {timesteps!r}; allowed: an integer > 0")
+    for name, value in (("timesteps", timesteps), ("n_envs", n_envs)):
+        if not (isinstance(value, int) and not isinstance(value, bool) and value > 0):
+            raise ValueError(f"{name} = {value!r}; allowed: an integer > 0")
     return (cls, eval_interval(timesteps, n_envs, eval_every),
             {**HYPERPARAMETERS[algo], **update_schedule(algo, n_envs, utd)})
 
