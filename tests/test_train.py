@@ -293,3 +293,158 @@ def test_the_bundled_sbx_policy_reproduces_its_stored_held_out_evaluation():
     stored = json.loads((heldout.store(training.RUN) / "policy.json").read_text())["result"]
     here = evaluation.evaluate("bundled:pid_dp_10min")  # the whole held-out road, as stored
     assert here["base"] == stored["base"] and here["residual"] == stored["residual"]
+
+
+class ConstantPolicy:
+    """A policy of one constant action on every post (``predict``'s face)."""
+
+    def __init__(self, action: float):
+        self.action = action
+
+    def predict(self, obs, deterministic=True):
+        return np.full(4, self.action), None
+
+
+def test_a_held_out_run_that_ended_before_the_metrics_start_is_null_with_its_reason(monkeypatch, tmp_path, capsys):
+    from roadsim import cli
+    from roadsim.envs.road_profile import WHEELS
+    from roadsim.train import heldout
+
+    # open loop (base "none": the action is the whole current): a constant full current
+    # drives the plates into their end stops within 0.1 s, before the metrics' 0.5 s
+    config = {"base": "none", "algo": "sac", "env": {}}
+    monkeypatch.setattr(evaluation, "load", lambda spec, checkpoint="policy.zip": (ConstantPolicy(1.0), config))
+    result, runs = evaluation.Evaluator(seconds=1.0)("full-current")
+    ended = result["residual"]
+    assert ended["termination_reason"] == "stroke" and ended["steps"] == len(runs["residual"]["error_m"])
+    assert ended["steps"] * runs["residual"]["period_s"] < evaluation.SKIP_S
+    assert ended["euclidean_position_error_mm"] == dict.fromkeys(WHEELS) and ended["psd_euclidean_error"] is None
+    for key in ("euclidean_position_error_mm_reason", "psd_euclidean_error_reason"):
+        assert f"the run ended (stroke) after {ended['steps']} steps" in ended[key]
+    assert result["position_error_reduction_pct"] == dict.fromkeys(WHEELS)
+    assert result["position_error_reduction_pct_reason"].startswith("residual: the run ended (stroke)")
+    # the base loop alone (zero current: the plates at rest under the moving road) ran to the end
+    base = result["base"]
+    assert base["termination_reason"] is None and base["steps"] == 500
+    assert all(e > 0 for e in base["euclidean_position_error_mm"].values()) and base["psd_euclidean_error"] > 0
+    # stored as JSON (no NaN) and read back; the rig did not follow it: never at the mark
+    stored = heldout.evaluation(tmp_path, "policy.zip", seconds=1.0, evaluator=evaluation.Evaluator(seconds=1.0))
+    assert {**stored, "policy": "full-current"} == json.loads(json.dumps(result, allow_nan=False))
+    point = heldout._point(stored)
+    assert not point["followed"] and not heldout.reached(point, 0.0)
+    # the command says so on the console and in its JSON
+    path = tmp_path / "evaluate.json"
+    argv = ["evaluate", "--policy", "full-current", "--seconds", "1", "--quiet", "--json", str(path),
+            "--plot-dir", str(tmp_path)]
+    assert cli.main(argv) == 0
+    out = capsys.readouterr().out
+    assert (tmp_path / "evaluate_none_default_35mph_errors.png").is_file()  # the ended run drawn to its end
+    assert f"the residual run ended early, the rig could not follow: stroke after {ended['steps']} steps" in out
+    assert json.loads(path.read_text())["residual"] == ended
+
+
+def test_a_policys_metrics_do_not_depend_on_the_base_run_ending_early(monkeypatch):
+    # the same policy's run (its row is the single env's run bit for bit), with the base
+    # loop's run cut short at 0.2 s: the policy's run is compared with the bus on the road
+    # over all of it, so its metrics are the same numbers
+    config = {"base": "pid_dp", "algo": "sac", "env": {}}
+    monkeypatch.setattr(evaluation, "load", lambda spec, checkpoint="policy.zip": (ConstantPolicy(0.5), config))
+    whole, _ = evaluation.Evaluator(seconds=1.0)("constant")
+    run_rows = evaluation.run_rows
+
+    def base_cut_short(venv, policies, progress=False, desc=""):
+        return [{**r, "error_m": r["error_m"][:100], "sprung_g": r["sprung_g"][:100], "termination_reason": "stroke"}
+                if p is None else r for r, p in zip(run_rows(venv, policies, progress, desc), policies)]
+
+    monkeypatch.setattr(evaluation, "run_rows", base_cut_short)
+    cut, runs = evaluation.Evaluator(seconds=1.0)("constant")
+    assert len(runs["base"]["error_m"]) == 100 and len(runs["residual"]["error_m"]) == 500
+    assert cut["residual"] == whole["residual"] and whole["residual"]["psd_euclidean_error"] > 0
+    assert cut["base"]["psd_euclidean_error"] is None and "base: the run ended (stroke) after 100 steps" in (
+        cut["position_error_reduction_pct_reason"])
+
+
+def test_the_training_study_lists_a_checkpoint_whose_held_out_run_ended_with_its_reason(monkeypatch, tmp_path):
+    from roadsim.experiments import training_study
+    from roadsim.train import heldout
+
+    # a run folder of two checkpoints, open loop (base "none"): step 0 the zero residual,
+    # step 300 (also the kept policy) a full current that ends in the end stops at once;
+    # their held-out evaluations stored, so the study reads them back
+    run = tmp_path / "run"
+    (run / "eval").mkdir(parents=True)
+    np.savez(run / "eval" / "evaluations.npz", timesteps=np.array([0, 300]), results=np.array([[-1.0], [-2.0]]),
+             wall_s=np.array([0.0, 60.0]), cpu_s=np.array([0.0, 60.0]))
+    config = {"base": "none", "algo": "sac", "backend": "sb3", "utd": 1.0, "n_envs": 2, "hyperparameters": {},
+              "timesteps": 300, "wall_s": 70.0, "validation_base_reward": -1.0, "env": {},
+              "policy": {"kept": "best", "step": 300}}
+    (run / "config.json").write_text(json.dumps(config))
+    actions = {"checkpoints/policy_0_steps.zip": 0.0, "checkpoints/policy_300_steps.zip": 1.0, "policy.zip": 1.0}
+    monkeypatch.setattr(evaluation, "load", lambda spec, checkpoint: (ConstantPolicy(actions[checkpoint]), config))
+    evaluator = evaluation.Evaluator(seconds=1.0)
+    for checkpoint in actions:
+        heldout.evaluation(run, checkpoint, seconds=1.0, evaluator=evaluator)
+    result = training_study.run(training_study.Settings(runs=(str(run),), seconds=1.0), False)
+    row = result["runs"][0]
+    assert [(c["step"], c["followed"], c["termination_reason"], c["base_termination_reason"])
+            for c in row["checkpoints"]] == [(0, True, None, None), (300, False, "stroke", None)]
+    assert row["kept_termination_reason"] == "stroke" and row["kept_base_termination_reason"] is None
+    assert row["steps_to_target"] is None and row["not_followed_steps"] == [300]
+    assert ("the rig could not follow the held-out run of checkpoint(s) 300 (residual stroke), the kept policy "
+            "(residual stroke) to the end") in training_study.table(result)
+    json.dumps(dict(result), allow_nan=False)
+    training_study.plots(result, tmp_path)  # the ended run has no metrics: no point, the rest drawn
+    assert (tmp_path / "training_study.png").is_file()
+
+
+def test_the_held_out_store_writes_each_evaluation_whole_or_not_at_all(monkeypatch, tmp_path):
+    import pathlib
+
+    from roadsim.train import heldout
+
+    settings = {"road": "default", "speed_mph": 35.0, "seconds": 1.0}
+    heldout._store(tmp_path, "policy.zip", settings, {"x": 1.0})
+    path = heldout._stored(tmp_path, "policy.zip", settings)
+    before = path.read_bytes()
+
+    def cut_short(self, data, *args, **kwargs):  # a write stopped halfway (the process killed, a full disk)
+        with open(self, "wb" if isinstance(data, bytes) else "w") as f:
+            f.write(data[:len(data) // 2])
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(pathlib.Path, "write_bytes", cut_short)
+    monkeypatch.setattr(pathlib.Path, "write_text", cut_short)
+    with pytest.raises(OSError, match="No space left"):
+        heldout._store(tmp_path, "policy.zip", settings, {"x": 2.0})
+    # the stored evaluation as it was, readable, and no temporary file left beside it
+    assert path.read_bytes() == before and json.loads(before)["result"] == {"x": 1.0}
+    assert list(path.parent.iterdir()) == [path]
+
+
+def test_train_settings_refuse_what_roadsim_train_refuses_in_one_line(tmp_path, capsys):
+    from roadsim import cli
+    from roadsim.experiments import sweep
+    from roadsim.experiments.targets import TrainSettings
+
+    # 0.3 gradient steps per transition at 8 simulations is 2.4 per vector step: 2/8 or 3/8 the nearest
+    bad = {"utd": (0.3, "utd = 0.3; allowed: k / n_envs or 1 / (k n_envs), k an integer >= 1 (n_envs = 8; "
+                        "nearest: 0.25 or 0.375)"),
+           "timesteps": (0, "timesteps = 0; allowed: an integer > 0"),
+           "n_envs": (0, "n_envs = 0; allowed: an integer > 0"),
+           "eval_every": (-5, "eval_every = -5; allowed: an integer > 0"),
+           "algo": ("ppo2", "algo = 'ppo2' with backend = 'sb3'; allowed: sac, td3, ppo"),
+           "base": ("lqr", "base = 'lqr'; allowed: pid_dp, nlc, nlc_valve")}
+    for name, (value, message) in bad.items():
+        with pytest.raises(ValueError) as refused:
+            TrainSettings(**{"base": "pid_dp", "timesteps": 100, name: value})
+        assert str(refused.value).startswith(message), str(refused.value)
+    # a sweep of train cases is refused when its spec is made, before any case runs
+    with pytest.raises(ValueError, match="utd = 0.3; allowed"):
+        sweep.Spec.from_dict({"name": "t", "target": "train", "grid": {"seed": [0, 1]},
+                              "settings": {"base": "pid_dp", "timesteps": 100, "utd": 0.3}})
+    # the command's options are the settings' fields, with their defaults
+    args = cli.build_parser().parse_args(["train", "--base", "nlc", "--timesteps", "100", "--out", str(tmp_path)])
+    assert cli.settings_from(args, TrainSettings) == TrainSettings(base="nlc", timesteps=100)
+    assert cli.main(["train", "--base", "nlc", "--timesteps", "100", "--out", str(tmp_path), "--n-envs", "0"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == "roadsim train: n_envs = 0; allowed: an integer > 0" and not any(tmp_path.iterdir())
