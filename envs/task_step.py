@@ -12,9 +12,8 @@ same on every path (tests/test_env_step_paths.py computes them from the named ac
 
 The kernel reads the rig through ``RigPhysics.arrays`` (qpos, qvel, plugin state,
 sensordata, userdata: live (nsim, size) arrays, rows strided, entries contiguous) and the
-task's own arrays, by address: ``StepKernel`` keeps every array it hands over, and takes the
-rig's again when ``physics`` gives other array objects (new models or a new MjData) or the
-task grows its reference table.
+task's own arrays, by address: ``StepKernel`` keeps every array it hands over and takes
+the addresses again when the arrays are replaced (``_bind``).
 """
 
 from __future__ import annotations
@@ -131,7 +130,7 @@ class StepKernel:
         a.reason = _address(self._kept["reason"], np.int8)
         a.current, a.metrics = _address(self._kept["current"], np.int32), _address(self._kept["metrics"], np.float64)
         a.tracking_scale = _address(self._kept["tracking_scale"], np.float64)
-        self._rig = self._tables = None  # the arrays the addresses were last taken from
+        self._qpos = self._blocks = None  # the arrays the addresses were last taken from (_bind)
 
     @property
     def observations(self) -> np.ndarray:
@@ -159,28 +158,28 @@ class StepKernel:
         return self._kept["metrics"].copy()
 
     def _bind(self, physics) -> _Arguments:
-        """The arguments, with the addresses of ``physics``'s arrays and the task's (taken
-        again where an array object changed: new models, a new MjData, a longer reference
-        table, a copied task)."""
-        a, task = self._arguments, self.task
-        arrays = physics.arrays
-        rig = (arrays("qpos"), arrays("qvel"), arrays("plugin_state"), arrays("sensordata"), arrays("userdata"))
-        if self._rig is None or any(x is not y for x, y in zip(rig, self._rig)):
-            for s, array in enumerate(rig[:4]):
-                a.source[s], a.stride[s] = _address(array, np.float64), array.strides[0] // 8
-            a.userdata = _address(rig[4], np.float64) if task.config.controller != "none" else None
-            a.userdata_stride = rig[4].strides[0] // 8
-            self._rig = rig
-        tables = (task._blocks,) + tuple(getattr(task, attribute) for _, attribute, _ in _TASK_ARRAYS)
-        if self._tables is None or any(x is not y for x, y in zip(tables, self._tables)):
-            blocks = tables[0]
-            a.source[_WINDOW], a.stride[_WINDOW] = _address(blocks, np.float64, whole=True), blocks.strides[0] // 8
-            a.last_window = blocks.shape[1] - (task.config.preview + 1)
-            for (field, _, dtype), array in zip(_TASK_ARRAYS, tables[1:]):
-                setattr(a, field, _address(array, dtype, whole=True))
-            self._tables = tables
-            unset = [name for name, kind in _Arguments._fields_ if kind is _PTR and not getattr(a, name)
-                     and name not in _OPTIONAL]
-            if unset:  # a bug here, not the caller's: the kernel would read through a null pointer
-                raise RuntimeError(f"the task step's arguments {unset} have no array")
+        """The arguments, with the addresses of ``physics``'s arrays and the task's, taken
+        again when ``physics`` gives another qpos array (a backend's new models or MjData
+        give new arrays for every field; the dm_env physics a new view at each call) or the
+        task another reference table (a longer episode); the task's other arrays change in
+        place (a copied task has its own kernel)."""
+        a, task, arrays = self._arguments, self.task, physics.arrays
+        qpos = arrays("qpos")
+        if qpos is self._qpos and task._blocks is self._blocks:
+            return a
+        for s, array in enumerate((qpos, arrays("qvel"), arrays("plugin_state"), arrays("sensordata"))):
+            a.source[s], a.stride[s] = _address(array, np.float64), array.strides[0] // 8
+        userdata = arrays("userdata")
+        a.userdata = _address(userdata, np.float64) if task.config.controller != "none" else None
+        a.userdata_stride = userdata.strides[0] // 8
+        blocks = task._blocks
+        a.source[_WINDOW], a.stride[_WINDOW] = _address(blocks, np.float64, whole=True), blocks.strides[0] // 8
+        a.last_window = blocks.shape[1] - (task.config.preview + 1)
+        for field, attribute, dtype in _TASK_ARRAYS:
+            setattr(a, field, _address(getattr(task, attribute), dtype, whole=True))
+        unset = [name for name, kind in _Arguments._fields_ if kind is _PTR and not getattr(a, name)
+                 and name not in _OPTIONAL]
+        if unset:  # a bug here, not the caller's: the kernel would read through a null pointer
+            raise RuntimeError(f"the task step's arguments {unset} have no array")
+        self._qpos, self._blocks = qpos, blocks
         return a
