@@ -87,14 +87,16 @@ def _info(args) -> int:
 
 
 def _write(result, path) -> None:
-    """Writes ``result`` as JSON to ``path`` (nothing without a path), a NaN or infinity
-    as null with the reason beside it (``protocol.json_ready``)."""
+    """Writes ``result`` as JSON to ``path`` (nothing without a path), whole or not at all
+    (``files.write_whole``), a NaN or infinity as null with the reason beside it
+    (``protocol.json_ready``)."""
     from roadsim.experiments.protocol import json_ready
+    from roadsim.files import write_whole
 
     if path:
         out = pathlib.Path(path)
         out.parent.mkdir(parents=True, exist_ok=True)
-        out.write_text(json.dumps(json_ready(result), indent=2, allow_nan=False))
+        write_whole(out, json.dumps(json_ready(result), indent=2, allow_nan=False).encode())
         print(f"wrote {path}")
 
 

@@ -32,6 +32,7 @@ import time
 
 import numpy as np
 
+from roadsim.files import write_whole
 from roadsim.hydraulics.uncertainty import THESIS_RANGES
 
 ALGOS = ("sac", "td3", "ppo")
@@ -397,7 +398,7 @@ def train(base: str, algo: str, timesteps: int, out, *, n_envs: int = 8, seed: i
               "validation_base_reward": validation_base_reward(kwargs),
               "policy": {"kept": "best", "step": best_step, "validation_reward": best_reward,
                          "evaluations": len(validation.steps)}}
-    (out / "config.json").write_text(json.dumps(config, indent=2, allow_nan=False))
+    write_whole(out / "config.json", json.dumps(config, indent=2, allow_nan=False).encode())
     plot_learning_curve(out)
     return config
 
