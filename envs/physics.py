@@ -1,11 +1,13 @@
 """Named accessors of the rig's simulations (cf. dm_control's ``suite/cartpole.py``
-``Physics.cart_position()``): the task reads and writes the rig only through them.
+``Physics.cart_position()``): the task reads and writes the rig through them (and, for its
+native step, through the arrays they read, ``envs/task_step.py``).
 
 ``RigPhysics`` works on state arrays with a leading simulation axis, whatever holds them:
 one ``MjData`` (``mjdata_array``), a ``mujoco.batch.Batch`` (its ``bind``) or the
-dm_control ``Physics`` of ``envs/suite.py`` (a subclass). The same NumPy code then serves
-the single, the vectorized and the dm_env environment, which is what makes their
-trajectories bit-identical. ``RigLayout`` holds every address into those arrays: the one
+dm_control ``Physics`` of ``envs/suite.py`` (a subclass). The same code then serves the
+single, the vectorized and the dm_env environment, which is what makes their trajectories
+bit-identical. ``arrays`` replaces all its arrays at once when it replaces one (new models,
+a new MjData), as the native step relies on. ``RigLayout`` holds every address into those arrays: the one
 place that knows the plugin's state and sensor layout (hydraulics/plugin/servo_actuator.h).
 """
 
@@ -107,8 +109,8 @@ class RigPhysics:
     subclass may define it as a method). Readings: ``plate_positions()`` [m],
     ``plate_velocities()`` [m/s], ``chamber_pressures()`` and ``load_pressures()`` [Pa],
     ``load_forces()`` [N], ``valve_currents()`` [A], ``vehicle_accelerations()`` [m/s^2],
-    ``rest_currents()`` [A], ``faults()``, ``state_is_finite()``; writes: ``set_residuals()`` (ctrl [A]), ``set_reference_blocks()``
-    (userdata).
+    ``rest_currents()`` [A], ``faults()``, ``state_is_finite()``; writes:
+    ``set_residuals()`` (ctrl [A]), ``set_reference_blocks()`` (userdata).
     """
 
     def __init__(self, layout: RigLayout, arrays):

@@ -1,10 +1,11 @@
 """The road-tracking task of the rigs (cf. a dm_control ``Task``): each episode's road,
-speed and plant, the observation, the reward terms and the termination, in NumPy over a
-leading simulation axis.
+speed and plant, the observation, the reward terms and the termination, over a leading
+simulation axis.
 
-``TrackingTask`` reads and writes the rig only through ``RigPhysics``'s accessors, so the
-single and the vectorized Gymnasium environment (one task over one or n simulations) and
-the dm_env environment of ``envs/suite.py`` compute the same bits. The manual of what it
+``TrackingTask`` reads and writes the rig through ``RigPhysics`` (its accessors, and its
+arrays for the native step), so the single and the vectorized Gymnasium environment (one
+task over one or n simulations) and the dm_env environment of ``envs/suite.py`` compute
+the same bits. The manual of what it
 observes and rewards is ``FourPostEnv``'s docstring (``envs/rig_env.py``).
 
 A step's bookkeeping after the physics (step count, tracking errors, termination, the next
@@ -34,11 +35,10 @@ VELOCITY_SCALE = 0.1  # m/s
 FORCE_SCALE = 5e4  # N: load (tire) force
 ACCEL_SCALE = 9.81  # m/s^2
 POST_FEATURES = 7  # observation entries per post before its preview
-TERMINATIONS = ("stroke", "non_finite", "pressure", "integration_failure", "diverged")
-"""Why an episode terminates; checked in ``task_step.REASONS`` order: a non-finite state
-entry, the plugin's diverged fault bit (MuJoCo reset the state: it looks finite), its
-integration failure bit, a chamber pressure outside (-0.1 p_S, 1.5 p_S), a plate past the
-stroke margin."""
+TERMINATIONS = REASONS[1:]
+"""Why an episode terminates, in checking order: a non-finite state entry, the plugin's
+diverged fault bit (MuJoCo reset the state: it looks finite), its integration failure
+bit, a chamber pressure outside (-0.1 p_S, 1.5 p_S), a plate past the stroke margin."""
 REWARD_TERMS = ("reward_tracking", "reward_effort")
 """The reward's terms, each also in ``info``; they sum to the reward."""
 

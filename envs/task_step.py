@@ -3,17 +3,18 @@
 simulations in one call.
 
 After the physics ran one agent period, ``after_step`` advances each row's step k, its
-tracking error and squared-error sum, the reward's normalized error, its termination reason
-and truncation, writes the next reference block of the rows that go on into userdata, and
-computes every row's observation (float64, before the float32 cast); ``observe`` computes
-the observations of the present state (after a reset), ``metrics`` the running metrics. The arithmetic is that of the NumPy
-expressions of ``TrackingTask``'s manual, operation for operation, so the doubles are the
-same on every path (tests/test_env_step_paths.py computes them from the named accessors).
+tracking error and squared-error sum, the reward's normalized error, its termination
+reason and truncation, writes the next reference block of the rows that go on into
+userdata, and computes every row's observation (float64, before the float32 cast);
+``observe`` computes the observations of the present state (after a reset), ``metrics``
+the running metrics. The arithmetic is that of the NumPy expressions of
+``TrackingTask``'s manual, operation for operation, so the doubles are the same on every
+path (tests/test_env_step_paths.py computes them from the named accessors).
 
 The kernel reads the rig through ``RigPhysics.arrays`` (qpos, qvel, plugin state,
 sensordata, userdata: live (nsim, size) arrays, rows strided, entries contiguous) and the
 task's own arrays, by address: ``StepKernel`` keeps every array it hands over and takes
-the addresses again when the arrays are replaced (``_bind``).
+the addresses again when one is replaced (``_bind``).
 """
 
 from __future__ import annotations
@@ -61,18 +62,23 @@ class _Arguments(ctypes.Structure):
 
 def _library():
     """The plugin library's task functions (after_step, observe, metrics), typed once per
-    process, after ``_Arguments`` was checked against the compiled struct (its size and
-    every field's offset)."""
+    process, after ``_Arguments``, ``SOURCES`` and ``_MAX_POSTS`` were checked against the
+    compiled library (the struct's size and every field's offset, the number of sources,
+    the most posts)."""
     if _library.functions is None:
         lib = ctypes.CDLL(str(library_path()))
         names = [name for name, _ in _Arguments._fields_]
-        compiled = (ctypes.c_int64 * (len(names) + 1))()
-        count = lib.roadsim_task_step_layout(compiled, len(compiled))
-        mirror = [ctypes.sizeof(_Arguments)] + [getattr(_Arguments, name).offset for name in names]
+        mirror = [ctypes.sizeof(_Arguments)] + [getattr(_Arguments, name).offset for name in names] + [
+            len(SOURCES), len(REASONS), _MAX_POSTS]
+        compiled = (ctypes.c_int64 * len(mirror))()
+        try:
+            count = lib.roadsim_task_step_layout(compiled, len(compiled))
+            functions = lib.roadsim_task_after_step, lib.roadsim_task_observe, lib.roadsim_task_metrics
+        except AttributeError as err:
+            raise PluginLoadError(f"{library_path()} has no task step ({err}): reinstall roadsim") from err
         if count != len(mirror) or list(compiled) != mirror:
-            raise PluginLoadError(f"{library_path()}: its task step's arguments (size and offsets {list(compiled)}) "
-                                  f"are not envs/task_step.py's ({mirror}): reinstall roadsim")
-        functions = lib.roadsim_task_after_step, lib.roadsim_task_observe, lib.roadsim_task_metrics
+            raise PluginLoadError(f"{library_path()}: its task step's layout {list(compiled)} is not "
+                                  f"envs/task_step.py's {mirror}: reinstall roadsim")
         for f, result in zip(functions, (ctypes.c_int, None, None)):
             f.argtypes, f.restype = [ctypes.POINTER(_Arguments)], result
         _library.functions = functions
@@ -130,7 +136,7 @@ class StepKernel:
         a.reason = _address(self._kept["reason"], np.int8)
         a.current, a.metrics = _address(self._kept["current"], np.int32), _address(self._kept["metrics"], np.float64)
         a.tracking_scale = _address(self._kept["tracking_scale"], np.float64)
-        self._qpos = self._blocks = None  # the arrays the addresses were last taken from (_bind)
+        self._bound = None  # the arrays the addresses were last taken from (_bind)
 
     @property
     def observations(self) -> np.ndarray:
@@ -159,27 +165,47 @@ class StepKernel:
 
     def _bind(self, physics) -> _Arguments:
         """The arguments, with the addresses of ``physics``'s arrays and the task's, taken
-        again when ``physics`` gives another qpos array (a backend's new models or MjData
-        give new arrays for every field; the dm_env physics a new view at each call) or the
-        task another reference table (a longer episode); the task's other arrays change in
-        place (a copied task has its own kernel)."""
+        again when ``physics`` gives another array object (a backend's new models or MjData,
+        the dm_env physics' new views at each call) or the task another reference table (a
+        longer episode); the task changes its other arrays in place (a copied task has its
+        own kernel). Every array whose address is held is kept (``_bound``), so a stale
+        address cannot outlive its memory; shapes are checked before the first call."""
         a, task, arrays = self._arguments, self.task, physics.arrays
-        qpos = arrays("qpos")
-        if qpos is self._qpos and task._blocks is self._blocks:
+        rig = (arrays("qpos"), arrays("qvel"), arrays("plugin_state"), arrays("sensordata"), arrays("userdata"),
+               task._blocks)
+        if self._bound is not None and all(x is y for x, y in zip(rig, self._bound)):
             return a
-        for s, array in enumerate((qpos, arrays("qvel"), arrays("plugin_state"), arrays("sensordata"))):
+        self._check_shapes(rig)
+        for s, array in enumerate(rig[:4]):
             a.source[s], a.stride[s] = _address(array, np.float64), array.strides[0] // 8
-        userdata = arrays("userdata")
+        userdata, blocks = rig[4:]
         a.userdata = _address(userdata, np.float64) if task.config.controller != "none" else None
         a.userdata_stride = userdata.strides[0] // 8
-        blocks = task._blocks
         a.source[_WINDOW], a.stride[_WINDOW] = _address(blocks, np.float64, whole=True), blocks.strides[0] // 8
         a.last_window = blocks.shape[1] - (task.config.preview + 1)
-        for field, attribute, dtype in _TASK_ARRAYS:
-            setattr(a, field, _address(getattr(task, attribute), dtype, whole=True))
+        tables = tuple(getattr(task, attribute) for _, attribute, _ in _TASK_ARRAYS)
+        for (field, _, dtype), array in zip(_TASK_ARRAYS, tables):
+            setattr(a, field, _address(array, dtype, whole=True))
         unset = [name for name, kind in _Arguments._fields_ if kind is _PTR and not getattr(a, name)
                  and name not in _OPTIONAL]
         if unset:  # a bug here, not the caller's: the kernel would read through a null pointer
             raise RuntimeError(f"the task step's arguments {unset} have no array")
-        self._qpos, self._blocks = qpos, blocks
+        self._bound = rig + tables
         return a
+
+    def _check_shapes(self, rig) -> None:
+        """ValueError unless the rig's arrays have a row per simulation and the layout's
+        widths (userdata: room for every post's reference block) and the task's reference
+        table a row per simulation and room for a preview window."""
+        task, nsim, n = self.task, self.task.nsim, self.task.config.n_posts
+        names = ("qpos", "qvel", "plugin_state", "sensordata", "userdata")
+        widths = tuple(self.layout.sizes) + (n * REFERENCE_SIZE if task.config.controller != "none" else 0,)
+        for name, array, width in zip(names, rig, widths):
+            enough = array.shape[1] >= width if name == "userdata" else array.shape[1] == width
+            if array.ndim != 2 or array.shape[0] != nsim or not enough:
+                raise ValueError(f"physics {name} of shape {array.shape}; allowed: ({nsim}, "
+                                 f"{'>= ' if name == 'userdata' else ''}{width}) for this task")
+        blocks = rig[5]
+        if blocks.shape[0] != nsim or blocks.shape[1] < task.config.preview + 1 or blocks.shape[2] != n * REFERENCE_SIZE:
+            raise ValueError(f"reference table of shape {blocks.shape}; allowed: ({nsim}, >= {task.config.preview + 1}, "
+                             f"{n * REFERENCE_SIZE})")

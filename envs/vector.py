@@ -25,10 +25,11 @@ class RigVectorEnv(VectorEnv):
     ``FourPostEnv`` (``rig="four_post"``) or ``SingleActuatorEnv`` (``"single_actuator"``)
     ``num_envs`` times: the simulations run on ``nthread`` threads of one
     ``mujoco.batch.Batch``, the inner loops natively in each (they live in the plugin), the
-    task's NumPy code over all of them at once. Sub-environment i, reset with seed s, runs
-    exactly as the single env reset with seed s + i: the trajectories are bit-identical
-    (tests/test_envs.py). ``gymnasium.make_vec("roadsim/FourPost-v0", num_envs=16,
-    vector_kwargs={"nthread": 2})`` builds it; ``envs/sb3.py`` wraps it for stable-baselines3.
+    task's step over all of them at once (its bookkeeping natively, ``envs/task_step.py``).
+    Sub-environment i, reset with seed s, runs exactly as the single env reset with seed
+    s + i: the trajectories are bit-identical (tests/test_envs.py).
+    ``gymnasium.make_vec("roadsim/FourPost-v0", num_envs=16, vector_kwargs={"nthread": 2})``
+    builds it; ``envs/sb3.py`` wraps it for stable-baselines3.
 
     ## Action Space
 
@@ -86,6 +87,13 @@ class RigVectorEnv(VectorEnv):
         self._autoreset = np.zeros(num_envs, dtype=bool)
         self._every = _read_only(np.ones(num_envs, dtype=bool))  # the mask of a key every row has
         self._episodes_info = None  # the episodes' roads and speeds for the infos, until a reset
+
+    def __getstate__(self) -> dict:
+        return {**self.__dict__, "_every": None, "_episodes_info": None}  # read-only arrays, made again
+
+    def __setstate__(self, saved: dict) -> None:
+        self.__dict__.update(saved)
+        self._every = _read_only(np.ones(self.num_envs, dtype=bool))
 
     def reset(self, *, seed=None, options=None):
         """Resets every sub-environment (``options``: the single env's, for all of them)."""

@@ -58,3 +58,19 @@ def test_a_copy_resets_and_steps_on_its_own():
     del twin
     gc.collect()
     assert env.task.k[0] == 0 and np.all(np.isfinite(env.step(np.zeros(4))[0]))
+
+
+@pytest.mark.parametrize("copy_of", [copy.deepcopy, lambda env: pickle.loads(pickle.dumps(env))])
+def test_a_vector_envs_copy_keeps_its_shared_info_arrays_read_only(copy_of):
+    # the masks, roads and speeds are shared by the steps' infos: a write into one would
+    # change every later info, so they are refused, in a copy too
+    from roadsim.envs.vector import RigVectorEnv
+
+    venv = RigVectorEnv(2, episode_length=0.2)
+    venv.reset(seed=0)
+    venv = copy_of(venv)
+    _, _, _, _, info = venv.step(np.zeros((2, 4)))
+    for key in ("_time", "_FL", "road", "speed_mph"):
+        values = info["euclidean_position_error_mm"][key] if key == "_FL" else info[key]
+        with pytest.raises(ValueError, match="read-only"):
+            values[0] = values[1]

@@ -150,7 +150,8 @@ def test_the_steps_termination_reasons_are_the_documented_order_on_random_states
 
 
 def _table_observation(env) -> np.ndarray:
-    """The Observation Space table computed from the named accessors, entry by entry."""
+    """The Observation Space table computed from the named accessors, entry by entry, in
+    float64."""
     from roadsim.envs import task as t
 
     ph, task, cfg = env.physics, env.task, env.config
@@ -165,20 +166,52 @@ def _table_observation(env) -> np.ndarray:
         out += [(ref[j, 0, p] - x[p]) / t.ERROR_SCALE for j in range(1, cfg.preview + 1)]
     if task.has_accelerations:
         out += list(ph.vehicle_accelerations()[0] / t.ACCEL_SCALE)
-    return np.array(out, dtype=np.float32)
+    return np.array(out)
 
 
 def test_the_steps_observation_is_the_tables():
+    # the native step's float64 observation equals the table's doubles, and the float32
+    # observation their cast
     from roadsim.envs.rig_env import SingleActuatorEnv
 
     rng = np.random.default_rng(2)
     for env in (FourPostEnv(preview=3, randomize={"supply_pressure": 0.1}), SingleActuatorEnv()):
         obs, _ = env.reset(seed=4)
-        assert np.array_equal(obs, _table_observation(env))
+        assert np.array_equal(obs, _table_observation(env).astype(np.float32))
         for _ in range(30):
             obs, *_ = env.step(rng.uniform(-1, 1, env.action_space.shape))
-            assert np.array_equal(obs, _table_observation(env))
+            table = _table_observation(env)
+            kernel = env.task._stepping(env.physics)
+            kernel.observe(env.physics)
+            assert np.array_equal(kernel.observations[0], table)
+            assert np.array_equal(obs, table.astype(np.float32))
         assert np.ptp(obs) > 0
+
+
+@pytest.mark.parametrize("controller", ["pid_dp", "none"])
+def test_the_step_gives_the_next_reference_block_only_to_the_rows_that_go_on(controller):
+    # rows: 0 goes on, 1 reaches its episode's last step (truncated), 2 leaves the stroke
+    # (terminated): only row 0's userdata gets block k of its table (t_ref, x_d and its
+    # derivatives per post), and without an inner loop no row's
+    from roadsim.controllers.native import REFERENCE_SIZE
+
+    rig = _Rig(FourPostEnv(controller=controller), 3)
+    task, a, n = rig.task, rig.arrays, rig.n
+    rng = np.random.default_rng(3)
+    task._blocks = rng.uniform(-1e-3, 1e-3, (3, 20 + task.config.preview, n * REFERENCE_SIZE))
+    a["qpos"][:, rig.layout.qpos] = 0.0
+    a["qpos"][2, rig.layout.qpos[0]] = 1.5 * rig.half_stroke
+    task._episode_steps[1] = 6
+    before = a["userdata"].copy()
+    assert rig.reasons() == [None, None, "stroke"]
+    assert task.truncated().tolist() == [False, True, False] and task.terminated().tolist() == [False, False, True]
+    assert task.k.tolist() == [6, 6, 6]
+    if controller == "none":
+        assert np.array_equal(a["userdata"], before)
+    else:
+        assert np.array_equal(a["userdata"][0, :n * REFERENCE_SIZE], task._blocks[0, 6])
+        assert np.array_equal(a["userdata"][1:], before[1:])
+        assert not np.array_equal(before[0, :n * REFERENCE_SIZE], task._blocks[0, 6])
 
 
 def test_a_state_past_mujocos_limits_ends_the_episode_as_diverged_at_one_substep_per_step():
@@ -205,3 +238,17 @@ def test_a_step_past_a_bound_in_the_rig_state_ends_with_its_reason(where, reason
         env.data.qpos[layout.qpos[3]] = 0.5 * task.params[0].stroke * (1 - env.config.stroke_margin) * (1 + 1e-9)
     task.after_step(physics)
     assert task.reasons[0] == reason and task.terminated()[0]
+
+
+def test_the_step_reads_an_array_that_replaced_its_predecessor_and_refuses_a_wrong_shape():
+    # the physics hands over a new plugin-state array (NaN in row 1): the step reads it, not
+    # the old one's memory; an array of another row count is refused before the native call
+    rig = _Rig(FourPostEnv(), 2)
+    assert rig.reasons() == [None, None]
+    replaced = rig.arrays["plugin_state"].copy()
+    replaced[1, 0] = np.nan
+    rig.arrays["plugin_state"] = replaced
+    assert rig.reasons() == [None, "non_finite"]
+    rig.arrays["qvel"] = rig.arrays["qvel"][:1].copy()
+    with pytest.raises(ValueError, match=r"physics qvel of shape \(1, \d+\); allowed: \(2, \d+\)"):
+        rig.reasons()

@@ -6,7 +6,7 @@
 // layout and calls it through ctypes; nothing here allocates.
 //
 // Per row r, after the physics ran one agent period:
-//   k_r += 1; the reference window starts at min(k_r, last window)     (task._windows)
+//   k_r += 1; the reference window starts at min(k_r, last window) (the table is padded)
 //   e = x_p - x_d(k_r); sum e^2 += e^2; e / tracking scale              (Eq 5.15, the reward)
 //   the termination reason, first of: a non-finite state entry (qpos, qvel, plugin state),
 //   the plugin's diverged bit, its integration failure bit, a chamber pressure outside
@@ -26,8 +26,8 @@ namespace {
 // the constants 0 and g, and a specimen's load force K_L x_p + B_L v_p per post.
 enum Source : int32_t { kQpos, kQvel, kPluginState, kSensordata, kWindow, kConstant, kSpecimenLoad, kSources };
 
-// Reason codes, in checking order (envs/task.py _CHECKED_REASONS, from 1; 0: none).
-enum Reason : int8_t { kNone, kNonFinite, kDiverged, kIntegrationFailure, kPressure, kStroke };
+// Reason codes, in checking order (envs/task_step.py REASONS; 0: none).
+enum Reason : int8_t { kNone, kNonFinite, kDiverged, kIntegrationFailure, kPressure, kStroke, kReasons };
 
 constexpr int kMaxPosts = 8;  // the most posts a rig has here is 4 (envs/task_step.py checks)
 
@@ -173,8 +173,9 @@ __attribute__((visibility("default"))) int roadsim_task_after_step(const roadsim
   return ended;
 }
 
-// The argument struct's size and each field's offset, in declaration order, into
-// offsets[0 .. n): envs/task_step.py checks its ctypes mirror against them when it loads.
+// The argument struct's size and each field's offset in declaration order, then the
+// numbers of sources and reasons and kMaxPosts, into offsets[0 .. n): envs/task_step.py
+// checks its ctypes mirror and its tables against them when it loads.
 __attribute__((visibility("default"))) int roadsim_task_step_layout(int64_t* offsets, int n) {
 #define ROADSIM_FIELD(name) offsetof(roadsim_task_step, name),
   const int64_t table[] = {
@@ -188,7 +189,8 @@ __attribute__((visibility("default"))) int roadsim_task_step_layout(int64_t* off
       ROADSIM_FIELD(bounds) ROADSIM_FIELD(tracking_scale) ROADSIM_FIELD(episode_steps) ROADSIM_FIELD(k)
       ROADSIM_FIELD(last_error) ROADSIM_FIELD(sq_error) ROADSIM_FIELD(reward_error) ROADSIM_FIELD(reason)
       ROADSIM_FIELD(terminated) ROADSIM_FIELD(truncated) ROADSIM_FIELD(userdata) ROADSIM_FIELD(userdata_stride)
-      ROADSIM_FIELD(observation) ROADSIM_FIELD(period) ROADSIM_FIELD(current) ROADSIM_FIELD(metrics)};
+      ROADSIM_FIELD(observation) ROADSIM_FIELD(period) ROADSIM_FIELD(current) ROADSIM_FIELD(metrics)
+      kSources, kReasons, kMaxPosts};
 #undef ROADSIM_FIELD
   const int count = sizeof(table) / sizeof(table[0]);
   for (int i = 0; i < count && i < n; ++i) offsets[i] = table[i];
