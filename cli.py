@@ -18,7 +18,7 @@ import typing
 import numpy as np
 
 from roadsim.experiments import REGISTRY, sweep
-from roadsim.experiments.targets import TrainSettings
+from roadsim.experiments.targets import EvaluateSettings, TrainSettings
 from roadsim.experiments.protocol import EXIT_BAD_INPUT, EXIT_END_STOP, EXIT_RUN_FAILED
 
 
@@ -274,21 +274,24 @@ def _experiment(module):
             print(f"plots in {args.plot_dir}")
         for path in module.outputs(result, settings, progress=not args.quiet) if hasattr(module, "outputs") else ():
             print(f"wrote {path}")
-        return result.exit_status or _fault_status(args, result)
+        ended = module.ended_early(result) if hasattr(module, "ended_early") else ()
+        return result.exit_status or _fault_status(args, result, ended)
 
     return handler
 
 
-def _fault_status(args, record) -> int:
+def _fault_status(args, record, ended=()) -> int:
     """0, or ``EXIT_END_STOP`` with one line on stderr naming the runs and posts that
-    touched an end stop, unless ``args.allow_faults``."""
+    touched an end stop and the runs that ended early (``ended``: "RUN: how" strings of
+    a module's ``ended_early``), unless ``args.allow_faults``."""
     from roadsim.envs.road_evaluation import end_stop_posts
 
-    found = end_stop_posts(record)
+    found = [f"end-stop contact ({'; '.join(contacts)})"] if (contacts := end_stop_posts(record)) else []
+    found += [f"ended early ({'; '.join(ended)})"] if ended else []
     if not found or getattr(args, "allow_faults", True):
         return 0
-    print(f"roadsim {args.command}: end-stop contact ({'; '.join(found)}): the rig could not follow the drive; "
-          "--allow-faults to exit 0", file=sys.stderr)
+    print(f"roadsim {args.command}: {', '.join(found)}: the rig could not follow the drive; --allow-faults to exit 0",
+          file=sys.stderr)
     return EXIT_END_STOP
 
 
@@ -302,7 +305,7 @@ def _experiment_options(cmd, module) -> None:
     else:
         cmd.set_defaults(plot_dir=None)
     cmd.add_argument("--quiet", action="store_true", help="no progress bar")
-    _add_allow_faults(cmd, getattr(module, "REPORTS_FAULTS", False))
+    _add_allow_faults(cmd, getattr(module, "REPORTS_FAULTS", False), hasattr(module, "ended_early"))
     cmd.set_defaults(func=_experiment(module))
 
 
@@ -445,12 +448,26 @@ def _train_seeds(args, settings) -> int:
     return 0
 
 
+def _train_settings(args) -> TrainSettings:
+    """``roadsim train``'s ``TrainSettings`` (checked there); ``--seed`` (its parser default
+    None: given or not, the field's default otherwise) refused with ``--seeds``, and
+    ``--address`` or ``--serial`` without it, in one line (they would be dropped)."""
+    if args.seeds and args.seed is not None:
+        raise ValueError(f"--seed = {args.seed} with --seeds {' '.join(map(str, args.seeds))}; allowed: one of them")
+    if not args.seeds and (args.address or args.serial):
+        raise ValueError(f"--{'address' if args.address else 'serial'} without --seeds; allowed: with --seeds only "
+                         "(a single run trains in this process)")
+    seed = TrainSettings.seed if args.seed is None else args.seed
+    return settings_from(argparse.Namespace(**{**vars(args), "seed": seed}), TrainSettings)
+
+
 def _train(args) -> int:
-    """``roadsim train``: its options are ``TrainSettings`` (checked there, a bad one refused
-    in one line before anything is built), trained here or, with ``--seeds``, as a sweep."""
+    """``roadsim train``: its options are ``TrainSettings`` (``_train_settings``, a bad one
+    refused in one line before anything is built), trained here or, with ``--seeds``, as a
+    sweep."""
     from roadsim.train import residual
 
-    settings = settings_from(args, TrainSettings)
+    settings = _train_settings(args)
     if args.seeds:
         return _train_seeds(args, settings)
     config = residual.train(out=args.out, progress=not args.quiet, **dataclasses.asdict(settings))
@@ -473,11 +490,15 @@ def _cell(value, spec: str, suffix: str = "") -> str:
 
 
 def _evaluate(args) -> int:
+    """``roadsim evaluate``: its options are ``EvaluateSettings``; the JSON, the table, the
+    plots, then exit status 3 where a run ended early (``evaluation.ended_early``) unless
+    ``--allow-faults``."""
     from roadsim.train import evaluation
 
+    settings = settings_from(args, EvaluateSettings)
     check_outputs(json=args.json, plot_dir=args.plot_dir)
-    result, runs = evaluation.Evaluator(args.base, args.speed_mph, args.road, args.seconds,
-                                        progress=not args.quiet)(args.policy)
+    result, runs = evaluation.Evaluator(settings.base, settings.speed_mph, settings.road, settings.seconds,
+                                        progress=not args.quiet)(settings.policy)
     _write(result, args.json)
     print(f"{result['base_controller']} alone against + residual {args.policy} on {args.road} at "
           f"{args.speed_mph:g} mph" + (f", plant {result['plant']}" if result["plant"] else ""))
@@ -494,22 +515,26 @@ def _evaluate(args) -> int:
         print("base on the nominal plant [mm]: " + ", ".join(f"{w} {_cell(v, '.4f')}" for w, v in nominal.items()))
         print("share of the mismatch's error increase recovered: "
               + ", ".join(f"{w} {_cell(v, '.0f', '%')}" for w, v in result["mismatch_recovery_pct"].items()))
-    for name in ("base", "residual", "base_nominal_plant"):
-        if name in result and result[name]["termination_reason"] is not None:
-            print(f"the {name.replace('_', ' ')} run ended early, the rig could not follow: "
-                  f"{result[name]['termination_reason']} after {result[name]['steps']} steps"
-                  + (": no metrics (it ended before they start)" if result[name]["psd_euclidean_error"] is None else ""))
+    for name in (n for n in ("base", "residual", "base_nominal_plant") if n in result):
+        run, words = result[name], name.replace("_", " ")
+        if run["termination_reason"] is not None:
+            print(f"the {words} run ended early, the rig could not follow: {run['termination_reason']} after "
+                  f"{run['steps']} steps")
+        if run["psd_euclidean_error"] is None:
+            print(f"the {words} run has no metrics: {run['psd_euclidean_error_reason']}")
     if args.plot_dir:
         evaluation.plot(runs, result, args.plot_dir)
         print(f"plots in {args.plot_dir}")
-    return 0
+    return _fault_status(args, result, evaluation.ended_early(result))
 
 
-def _add_allow_faults(parser, reports_faults: bool) -> None:
-    """``--allow-faults`` on a command whose runs report faults."""
+def _add_allow_faults(parser, reports_faults: bool, ends_early: bool = False) -> None:
+    """``--allow-faults`` on a command whose runs report faults (``ends_early``: runs
+    that end early, ``ended_early``)."""
     if reports_faults:
+        what = "ended early (the rig could not follow)" if ends_early else "touched an end stop"
         parser.add_argument("--allow-faults", action="store_true",
-                            help=f"exit 0 even when a run touched an end stop (else exit status {EXIT_END_STOP}, "
+                            help=f"exit 0 even when a run {what} (else exit status {EXIT_END_STOP}, "
                                  "after the JSON is written)")
 
 
@@ -519,7 +544,6 @@ def _example(*lines: str) -> str:
 
 def build_parser() -> argparse.ArgumentParser:
     import roadsim
-    from roadsim.train import residual
 
     parser = Parser(prog="roadsim", description=DESCRIPTION)
     parser.add_argument("--version", action="version", version=f"roadsim {roadsim.__version__}")
@@ -584,6 +608,7 @@ def build_parser() -> argparse.ArgumentParser:
                     ["roadsim train --base pid_dp --algo sac --timesteps 200000 --out runs/pid_dp",
                      "roadsim train --base nlc --timesteps 100000 --seeds 0 1 2 --serial --out runs/nlc_seeds"])
     add_settings(train, TrainSettings)
+    train.set_defaults(seed=None)  # given or not (_train_settings); its default, shown in the help, is the field's
     train.add_argument("--out", required=True, metavar="DIR", help="write the policy, config, logs and plots here")
     train.add_argument("--seeds", type=int, nargs="+", metavar="SEED",
                        help="train each seed as a Ray task (extra 'distributed'; cases in DIR/cases/) and plot the "
@@ -596,16 +621,11 @@ def build_parser() -> argparse.ArgumentParser:
     evaluate = command(sub, "evaluate", "base loop alone against base + residual on a road (Tables 5-1, 5-3)",
                        example=["roadsim evaluate --policy bundled:pid_dp --seconds 5 --json out/evaluate.json "
                                 "--plot-dir out"])
-    evaluate.add_argument("--policy", required=True, help="a training DIR or bundled:<name> (pid_dp, nlc_mismatch)")
-    evaluate.add_argument("--base", default=None, choices=["pid_dp", "nlc", "nlc_valve"],
-                          help="the base loop (default: the policy's)")
-    evaluate.add_argument("--speed-mph", type=float, default=35.0, help="vehicle speed [mph]")
-    evaluate.add_argument("--road", default="default",
-                          help="'default' (the bundled 500 m IRI-170 road) or a profile file")
-    evaluate.add_argument("--seconds", type=float, default=None, help="only the road's first seconds (default: all)")
+    add_settings(evaluate, EvaluateSettings)
     evaluate.add_argument("--json", metavar="PATH", help="write the results as JSON")
     evaluate.add_argument("--plot-dir", metavar="DIR", help="write the plots here (150 dpi PNG and SVG)")
     evaluate.add_argument("--quiet", action="store_true", help="no progress bar")
+    _add_allow_faults(evaluate, True, True)
     evaluate.set_defaults(func=_evaluate)
 
     bench = command(sub, "bench", "plugin overhead, speed against the SciPy reference, road-run and env speed, "

@@ -17,7 +17,9 @@ has
   ``--json`` and ``--plot-dir``), for a command with required options;
 * optionally ``REPORTS_FAULTS = True``: its records hold runs' ``faults``
   (``envs.road_evaluation.Faults``), and the command exits with status 3 after writing
-  its JSON when a run touched an end stop, unless ``--allow-faults``.
+  its JSON when a run touched an end stop, unless ``--allow-faults``; with it optionally
+  ``ended_early(result) -> list[str]``: the runs that ended early ("RUN: how"), which do
+  the same.
 """
 
 from __future__ import annotations
@@ -51,8 +53,8 @@ EXIT_BAD_INPUT = 2
 install), as argparse's usage errors."""
 
 EXIT_END_STOP = 3
-"""Exit status of a command whose run touched an end stop (without ``--allow-faults``),
-after its JSON is written."""
+"""Exit status of a command whose run touched an end stop or ended early (without
+``--allow-faults``), after its JSON is written."""
 
 
 class Result(dict):

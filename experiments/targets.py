@@ -90,7 +90,7 @@ class EvaluateSettings:
     """The options of ``roadsim evaluate``."""
 
     policy: str = option(help="a training DIR or bundled:<name> (pid_dp, nlc_mismatch)")
-    base: str | None = option(None, "the base loop (default: the policy's)", choices=("pid_dp", "nlc", "nlc_valve"))
+    base: str | None = option(None, "the base loop (default: the policy's)", choices=BASES)
     speed_mph: float = option(35.0, "vehicle speed [mph]")
     road: str = option("default", "'default' (the bundled 500 m IRI-170 road) or a profile file")
     seconds: float | None = option(None, "only the road's first seconds (default: all)")
@@ -130,16 +130,14 @@ class TrainSettings:
                           choices=tuple(BACKENDS))
 
     def __post_init__(self):
-        """Refuses a bad base loop (``residual.env_kwargs``) or learner setting
-        (``residual.learner``: algorithm and library, steps, simulations, validation
-        interval, update-to-data ratio) in one line naming it, its value and what is
-        allowed, as ``residual.train`` does before it builds anything: a sweep's train
-        cases (``roadsim train --seeds`` among them) are checked when the spec is made,
-        before any case runs."""
+        """Refuses a bad setting (``residual.checked``: the learner's, the seed, the minutes
+        and the env's, built from the same keywords the run gets) in one line naming it,
+        its value and what is allowed, as ``residual.train`` does before it builds,
+        removes or makes anything: a sweep's train cases (``roadsim train --seeds`` among
+        them) are checked when the spec is made, before any case runs."""
         from roadsim.train import residual
 
-        residual.env_kwargs(self.base)
-        residual.learner(self.algo, self.backend, self.timesteps, self.n_envs, self.utd, self.eval_every)
+        residual.checked(**dataclasses.asdict(self))
 
 
 def _train(settings: TrainSettings, folder: pathlib.Path) -> dict:

@@ -37,8 +37,11 @@ from roadsim.setups import CONTROLLER_NAMES
 from roadsim.train import evaluation, heldout
 
 LIBRARIES = {"sb3": "stable-baselines3", "sbx": "sbx (JAX)"}
-POINT_KEYS = ("step", "wall_s", "reduction_pct", "followed", "termination_reason", "base_termination_reason")
-"""What a row keeps of each evaluated checkpoint (``heldout.curve``'s points)."""
+POINT_KEYS = ("step", "wall_s", "reduction_pct", "reduction_pct_reason", "followed", "termination_reason",
+              "base_termination_reason")
+"""What a row keeps of each evaluated checkpoint (``heldout.curve``'s points; the reason
+where its reductions are null)."""
+REPORTS_FAULTS = True  # exit status 3 when a held-out run ended early (``ended_early``), unless --allow-faults
 EXAMPLE = ("roadsim experiment training-study --runs runs/sac runs/ppo --json out/training-study.json "
            "--plot-dir out")
 
@@ -60,9 +63,7 @@ class Settings:
                 and 0 < self.target_pct < 100):
             raise ValueError(f"target_pct = {self.target_pct!r}; allowed: a finite number, 0 < target_pct < 100 [%]")
         require_speed_mph(self.speed_mph)
-        if self.seconds is not None and not (math.isfinite(self.seconds) and self.seconds > evaluation.SKIP_S):
-            raise ValueError(f"seconds = {self.seconds!r}; allowed: a finite number > {evaluation.SKIP_S} "
-                             "(the metrics start after it), or none: the whole road")
+        # the seconds: each run's check on its agent rate (run_folder, evaluation.check_length)
 
 
 def label(config: dict) -> str:
@@ -88,8 +89,10 @@ def summary(curve: dict) -> dict:
             "steps_to_hold_target": held["step"] if held else None,
             "reduction_at_target_pct": first["reduction_pct"] if first else None,
             "kept_step": kept["step"], "kept_minutes": kept["wall_s"] / 60 if kept["wall_s"] is not None else None,
-            "kept_reduction_pct": kept["reduction_pct"], "kept_error_mm": kept["error_mm"],
-            "base_error_mm": kept["base_error_mm"], "kept_followed": kept["followed"],
+            **heldout.beside("kept_reduction_pct", kept, "reduction_pct"),
+            **heldout.beside("kept_error_mm", kept, "error_mm"),
+            **heldout.beside("base_error_mm", kept, "base_error_mm"),
+            "kept_followed": kept["followed"],
             "kept_termination_reason": kept["termination_reason"],
             "kept_base_termination_reason": kept["base_termination_reason"],
             "not_followed_steps": curve["not_followed"]}
@@ -111,8 +114,9 @@ def run_folder(spec: str, settings: Settings) -> pathlib.Path:
         raise ValueError(f"runs = {spec!r}: {lacks}; allowed: a run folder (roadsim train --out DIR) with config.json, "
                          f"eval/evaluations.npz and checkpoints/, or a bundled run with stored held-out evaluations on "
                          f"these settings ({bundled or 'none'}; on {on})")
+    config = json.loads((path / "config.json").read_text())
+    evaluation.check_length(settings.seconds, evaluation.agent_period(config))
     if (path / "checkpoints").is_dir():
-        config = json.loads((path / "config.json").read_text())
         algorithm_class(config["algo"], config.get("backend", "sb3"))
     return path
 
@@ -126,7 +130,7 @@ def run(settings: Settings, progress: bool = True) -> Result:
         log = curve["log"]
         validation = {"timesteps": log["timesteps"], "reward": log["reward"], "wall_s": log["wall_s"],
                       "base_reward": curve["config"]["validation_base_reward"]}
-        points = [{k: c[k] for k in POINT_KEYS} for c in curve["checkpoints"]]
+        points = [{k: c[k] for k in POINT_KEYS if k in c} for c in curve["checkpoints"]]
         rows.append({**summary(curve), "run": spec, "checkpoints": points, "validation": validation})
         traces.append(curve)
     return Result({"target_pct": settings.target_pct, "speed_mph": settings.speed_mph, "road": settings.road,
@@ -141,6 +145,20 @@ def _pct(values: dict | None) -> str:
 def _ended(reason: str | None, base_reason: str | None) -> str:
     """How a held-out run the rig could not follow ended (``envs.task`` reasons)."""
     return ", ".join(f"{run} {r}" for run, r in (("residual", reason), ("base loop", base_reason)) if r is not None)
+
+
+def ended_early(result: Result) -> list[str]:
+    """The held-out runs that ended early (the rig could not follow: ``envs.task``
+    reasons), each as "RUN step N: how" or "RUN kept policy: how"; the command names them
+    on stderr and exits with status 3 unless ``--allow-faults``."""
+    found = []
+    for r in result["runs"]:
+        found += [f"{r['run']} step {c['step']}: {_ended(c['termination_reason'], c['base_termination_reason'])}"
+                  for c in r["checkpoints"] if not c["followed"]]
+        if not r["kept_followed"]:
+            found.append(f"{r['run']} kept policy: "
+                         f"{_ended(r['kept_termination_reason'], r['kept_base_termination_reason'])}")
+    return found
 
 
 def table(result: Result) -> str:

@@ -320,7 +320,7 @@ def test_a_held_out_run_that_ended_before_the_metrics_start_is_null_with_its_rea
     assert ended["steps"] * runs["residual"]["period_s"] < evaluation.SKIP_S
     assert ended["euclidean_position_error_mm"] == dict.fromkeys(WHEELS) and ended["psd_euclidean_error"] is None
     for key in ("euclidean_position_error_mm_reason", "psd_euclidean_error_reason"):
-        assert f"the run ended (stroke) after {ended['steps']} steps" in ended[key]
+        assert ended[key].startswith(f"the run ended (stroke) after {ended['steps']} steps: ")
     assert result["position_error_reduction_pct"] == dict.fromkeys(WHEELS)
     assert result["position_error_reduction_pct_reason"].startswith("residual: the run ended (stroke)")
     # the base loop alone (zero current: the plates at rest under the moving road) ran to the end
@@ -332,15 +332,20 @@ def test_a_held_out_run_that_ended_before_the_metrics_start_is_null_with_its_rea
     assert {**stored, "policy": "full-current"} == json.loads(json.dumps(result, allow_nan=False))
     point = heldout._point(stored)
     assert not point["followed"] and not heldout.reached(point, 0.0)
-    # the command says so on the console and in its JSON
+    # the command says so on the console and in its JSON, then exit status 3 (as a road
+    # run's end-stop contact), one line on stderr naming the run; --allow-faults exits 0
     path = tmp_path / "evaluate.json"
     argv = ["evaluate", "--policy", "full-current", "--seconds", "1", "--quiet", "--json", str(path),
             "--plot-dir", str(tmp_path)]
-    assert cli.main(argv) == 0
-    out = capsys.readouterr().out
+    assert cli.main(argv) == cli.EXIT_END_STOP
+    captured = capsys.readouterr()
     assert (tmp_path / "evaluate_none_default_35mph_errors.png").is_file()  # the ended run drawn to its end
+    out = captured.out
     assert f"the residual run ended early, the rig could not follow: stroke after {ended['steps']} steps" in out
+    assert captured.err == (f"roadsim evaluate: ended early (residual: stroke after {ended['steps']} steps): the rig "
+                            "could not follow the drive; --allow-faults to exit 0\n")
     assert json.loads(path.read_text())["residual"] == ended
+    assert cli.main(argv + ["--allow-faults"]) == 0 and capsys.readouterr().err == ""
 
 
 def test_a_policys_metrics_do_not_depend_on_the_base_run_ending_early(monkeypatch):
@@ -364,7 +369,8 @@ def test_a_policys_metrics_do_not_depend_on_the_base_run_ending_early(monkeypatc
         cut["position_error_reduction_pct_reason"])
 
 
-def test_the_training_study_lists_a_checkpoint_whose_held_out_run_ended_with_its_reason(monkeypatch, tmp_path):
+def test_the_training_study_lists_a_checkpoint_whose_held_out_run_ended_with_its_reason(monkeypatch, tmp_path,
+                                                                                        capsys):
     from roadsim.experiments import training_study
     from roadsim.train import heldout
 
@@ -393,6 +399,26 @@ def test_the_training_study_lists_a_checkpoint_whose_held_out_run_ended_with_its
     assert ("the rig could not follow the held-out run of checkpoint(s) 300 (residual stroke), the kept policy "
             "(residual stroke) to the end") in training_study.table(result)
     json.dumps(dict(result), allow_nan=False)
+    # every null of the ended run with its reason beside (the JSON's rule)
+    ended = row["checkpoints"][1]
+    assert ended["reduction_pct"] == dict.fromkeys(ended["reduction_pct"]) and "reduction_pct_reason" not in (
+        row["checkpoints"][0])
+    for key, reason in (("kept_reduction_pct", "residual: the run ended (stroke)"),
+                        ("kept_error_mm", "the run ended (stroke)")):
+        assert set(row[key].values()) == {None} and row[f"{key}_reason"].startswith(reason), key
+    assert ended["reduction_pct_reason"] == row["kept_reduction_pct_reason"]
+    assert None not in row["base_error_mm"].values() and "base_error_mm_reason" not in row
+    # the command: the JSON written, then exit status 3 naming the runs that ended early
+    from roadsim import cli
+
+    path = tmp_path / "study.json"
+    argv = ["experiment", "training-study", "--runs", str(run), "--seconds", "1", "--quiet", "--json", str(path)]
+    assert cli.main(argv) == cli.EXIT_END_STOP
+    assert json.loads(path.read_text())["runs"][0]["not_followed_steps"] == [300]
+    assert capsys.readouterr().err == (f"roadsim experiment: ended early ({run} step 300: residual stroke; {run} kept "
+                                       "policy: residual stroke): the rig could not follow the drive; --allow-faults "
+                                       "to exit 0\n")
+    assert cli.main(argv + ["--allow-faults"]) == 0
     training_study.plots(result, tmp_path)  # the ended run has no metrics: no point, the rest drawn
     assert (tmp_path / "training_study.png").is_file()
 
@@ -444,7 +470,169 @@ def test_train_settings_refuse_what_roadsim_train_refuses_in_one_line(tmp_path, 
                               "settings": {"base": "pid_dp", "timesteps": 100, "utd": 0.3}})
     # the command's options are the settings' fields, with their defaults
     args = cli.build_parser().parse_args(["train", "--base", "nlc", "--timesteps", "100", "--out", str(tmp_path)])
-    assert cli.settings_from(args, TrainSettings) == TrainSettings(base="nlc", timesteps=100)
+    assert cli._train_settings(args) == TrainSettings(base="nlc", timesteps=100)
     assert cli.main(["train", "--base", "nlc", "--timesteps", "100", "--out", str(tmp_path), "--n-envs", "0"]) == 2
     err = capsys.readouterr().err.strip()
     assert err == "roadsim train: n_envs = 0; allowed: an integer > 0" and not any(tmp_path.iterdir())
+
+
+def test_a_run_too_short_for_its_metrics_is_refused_before_it_runs_and_null_after(monkeypatch, tmp_path, capsys):
+    from scipy import signal
+
+    from roadsim import cli
+    from roadsim.envs.road_profile import WHEELS
+    from roadsim.experiments import training_study
+    from roadsim.train import heldout
+
+    period = 0.002  # 500 Hz
+    # Welch's frequencies are k fs / nperseg: a segment of 9 samples at 500 Hz has none in
+    # (0, 50] Hz, one of 10 has 50 Hz; the metrics skip 0.5 s = 250 steps first
+    bins = {n: signal.welch(np.random.default_rng(0).normal(size=n), fs=1 / period, nperseg=n)[0] for n in (9, 10)}
+    assert not np.any((bins[9] > 0) & (bins[9] <= 50)) and np.any((bins[10] > 0) & (bins[10] <= 50))
+    assert evaluation.least_steps(period) == 250 + 10
+    # 0.501 s is floor(250.5) = 250 agent steps, all skipped: refused before any run, one line
+    config = {"base": "none", "algo": "sac", "env": {}}
+    monkeypatch.setattr(evaluation, "load", lambda spec, checkpoint="policy.zip": (ConstantPolicy(0.0), config))
+    with pytest.raises(ValueError, match=r"^seconds = 0.501: 250 agent steps \(0.5 s at 2 ms\); the metrics need at "
+                                         r"least 260: .*allowed: at least 0.52 s"):
+        evaluation.Evaluator(seconds=0.501)("zero")
+    assert cli.main(["evaluate", "--policy", "zero", "--seconds", "0.501", "--quiet"]) == 2
+    assert capsys.readouterr().err.startswith("roadsim evaluate: seconds = 0.501: 250 agent steps")
+    # the training study refuses it for every run before any evaluation (its agent rate)
+    run = tmp_path / "run"
+    (run / "eval").mkdir(parents=True)
+    (run / "checkpoints").mkdir()
+    (run / "config.json").write_text(json.dumps({**config, "env": {"agent_rate_hz": 1000.0}}))
+    np.savez(run / "eval" / "evaluations.npz", timesteps=np.array([0]), results=np.array([[-1.0]]))
+    with pytest.raises(ValueError, match=r"^seconds = 0.509: 509 agent steps \(0.509 s at 1 ms\); the metrics need "
+                                         r"at least 520"):
+        training_study.run(training_study.Settings(runs=(str(run),), seconds=0.509), False)
+    # a run that measured too few steps without ending (a short road) is null, worded so,
+    # and never at the mark (no comparison of None)
+    rng = np.random.default_rng(1)
+    short = {"error_m": rng.normal(size=(255, 4)), "sprung_g": rng.normal(size=255), "period_s": period,
+             "termination_reason": None}
+    metrics = evaluation._metrics(short, rng.normal(size=300))
+    assert metrics["euclidean_position_error_mm"] == dict.fromkeys(WHEELS) and metrics["psd_euclidean_error"] is None
+    assert metrics["psd_euclidean_error_reason"].startswith("the run: 255 agent steps (0.51 s at 2 ms)")
+    assert evaluation._metrics({**short, "error_m": short["error_m"][:4].repeat(65, 0)[:260],
+                                "sprung_g": rng.normal(size=260)}, rng.normal(size=300))["psd_euclidean_error"] > 0
+    result = {"position_error_reduction_pct": dict.fromkeys(WHEELS), "position_error_reduction_pct_reason": "short",
+              "base": metrics, "residual": metrics}
+    point = heldout._point(result)
+    assert point["followed"] and point["reduction_pct_reason"] == "short" and not heldout.reached(point, 0.0)
+
+
+def test_a_run_that_diverged_has_null_metrics_with_the_reason_and_is_stored(monkeypatch, tmp_path):
+    from roadsim.envs.road_profile import WHEELS
+    from roadsim.train import heldout
+
+    # the env computes the last step's error before it terminates non_finite: that row is NaN
+    config = {"base": "pid_dp", "algo": "sac", "env": {}}
+    monkeypatch.setattr(evaluation, "load", lambda spec, checkpoint="policy.zip": (ConstantPolicy(0.0), config))
+    run_rows = evaluation.run_rows
+
+    def diverged(venv, policies, progress=False, desc=""):
+        rows = run_rows(venv, policies, progress, desc)
+        cut = rows[-1]["error_m"][:300].copy()
+        cut[-1] = np.nan
+        return rows[:-1] + [{**rows[-1], "error_m": cut, "sprung_g": rows[-1]["sprung_g"][:300],
+                             "termination_reason": "non_finite"}]
+
+    monkeypatch.setattr(evaluation, "run_rows", diverged)
+    evaluator = evaluation.Evaluator(seconds=0.7)
+    result, _ = evaluator("zero")
+    ended = result["residual"]
+    assert ended["euclidean_position_error_mm"] == dict.fromkeys(WHEELS) and ended["psd_euclidean_error"] is None
+    assert ended["psd_euclidean_error_reason"] == ("the run ended (non_finite) after 300 steps: its samples are not "
+                                                   "finite from step 300: not a number to compare")
+    assert result["position_error_reduction_pct"] == dict.fromkeys(WHEELS)
+    assert result["position_error_reduction_pct_reason"].startswith("residual: the run ended (non_finite)")
+    assert all(v > 0 for v in result["base"]["euclidean_position_error_mm"].values())
+    stored = heldout.evaluation(tmp_path, "policy.zip", seconds=0.7, evaluator=evaluator)  # JSON: no NaN
+    assert not heldout.reached(heldout._point(stored), 0.0)
+
+
+def test_a_mismatch_that_changes_nothing_has_no_recovery_and_says_why(monkeypatch):
+    from roadsim.envs.road_profile import WHEELS
+
+    # a plant "mismatch" of 0 % is the nominal plant: the base loop's error the same on both
+    config = {"base": "pid_dp", "algo": "sac", "env": {"plant": {"bulk_modulus": 0.0}}}
+    monkeypatch.setattr(evaluation, "load", lambda spec, checkpoint="policy.zip": (ConstantPolicy(0.2), config))
+    result, _ = evaluation.Evaluator(seconds=0.6)("constant")
+    err, nominal = result["base"]["euclidean_position_error_mm"], result["base_nominal_plant"]["euclidean_position_error_mm"]
+    assert err == nominal and result["residual"]["euclidean_position_error_mm"] != err
+    assert result["mismatch_recovery_pct"] == dict.fromkeys(WHEELS)
+    assert result["mismatch_recovery_pct_reason"] == (", ".join(
+        f"{w}: the base loop's error is {err[w]:.6g} mm on both plants" for w in WHEELS)
+        + ": the mismatch raised nothing to recover")
+
+
+def test_bad_train_settings_are_refused_before_the_run_folder_is_touched(tmp_path, capsys):
+    from roadsim import cli
+    from roadsim.experiments.targets import TrainSettings
+
+    bad = {"agent_rate_hz": (0.0, "agent_rate_hz = 0.0; allowed: a rate dividing the physics rate"),
+           "residual_fraction": (-1.0, "residual_fraction = -1.0; allowed: (0, 1]"),
+           "tracking_scale_mm": (0.0, "tracking_scale_mm = 0.0; allowed: a number > 0"),
+           "minutes": (0.0, "minutes = 0.0; allowed: a finite number > 0 [min], or none"),
+           "seed": (-1, "seed = -1; allowed: an integer >= 0")}
+    stored = tmp_path / "heldout" / "default_35mph_whole" / "policy.json"
+    stored.parent.mkdir(parents=True)
+    stored.write_text("{}")
+    for name, (value, message) in bad.items():
+        with pytest.raises(ValueError) as refused:
+            TrainSettings(base="pid_dp", timesteps=100, **{name: value})
+        assert str(refused.value).startswith(message), str(refused.value)
+        with pytest.raises(ValueError, match=f"^{name} = "):
+            residual.train("pid_dp", "sac", 100, tmp_path, progress=False, **{name: value})
+        option = "--" + name.replace("_", "-")
+        assert cli.main(["train", "--base", "pid_dp", "--timesteps", "100", "--out", str(tmp_path), option,
+                         str(value)]) == 2
+        assert capsys.readouterr().err.startswith(f"roadsim train: {message}")
+        # the earlier run's stored held-out evaluation kept, no folder made
+        assert stored.read_text() == "{}" and sorted(p.name for p in tmp_path.iterdir()) == ["heldout"], name
+    # --seed with --seeds would be dropped, --serial or --address without it ignored
+    for extra, message in ((["--seed", "1", "--seeds", "0", "2"], "--seed = 1 with --seeds 0 2; allowed: one of them"),
+                           (["--serial"], "--serial without --seeds; allowed: with --seeds only"),
+                           (["--address", "ray://x:1"], "--address without --seeds; allowed: with --seeds only")):
+        assert cli.main(["train", "--base", "pid_dp", "--timesteps", "100", "--out", str(tmp_path)] + extra) == 2
+        assert capsys.readouterr().err.startswith(f"roadsim train: {message}")
+
+
+def test_a_stopped_save_leaves_the_old_checkpoint_and_log(monkeypatch, tmp_path):
+    import pathlib
+
+    from stable_baselines3 import SAC
+
+    model = SAC("MlpPolicy", FourPostEnv(controller="pid_dp", episode_length=0.1), seed=0, device="cpu",
+                policy_kwargs={"net_arch": [8]})
+    checkpoint, log = tmp_path / "policy_0_steps.zip", tmp_path / "evaluations.npz"
+    residual.save_whole(checkpoint, model.save)
+    residual.save_whole(log, lambda f: np.savez(f, timesteps=np.array([0])))
+    before = {path: path.read_bytes() for path in (checkpoint, log)}
+    assert SAC.load(checkpoint, device="cpu").policy.state_dict().keys() == model.policy.state_dict().keys()
+
+    def cut_short(self, data, *args, **kwargs):  # a write stopped halfway (the process killed, a full disk)
+        with open(self, "wb") as f:
+            f.write(data[:len(data) // 2])
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(pathlib.Path, "write_bytes", cut_short)
+    with pytest.raises(OSError, match="No space left"):
+        residual.save_whole(checkpoint, model.save)
+    with pytest.raises(OSError, match="No space left"):
+        residual.save_whole(log, lambda f: np.savez(f, timesteps=np.array([0, 300])))
+    assert {path: path.read_bytes() for path in (checkpoint, log)} == before
+    assert np.load(log)["timesteps"].tolist() == [0] and sorted(tmp_path.iterdir()) == sorted(before)
+
+
+def test_evaluates_options_are_its_settings_fields():
+    from roadsim import cli
+    from roadsim.experiments.targets import EvaluateSettings
+
+    args = cli.build_parser().parse_args(["evaluate", "--policy", "bundled:pid_dp"])
+    assert cli.settings_from(args, EvaluateSettings) == EvaluateSettings(policy="bundled:pid_dp")
+    args = cli.build_parser().parse_args(["evaluate", "--policy", "p", "--base", "nlc_valve", "--seconds", "2"])
+    assert cli.settings_from(args, EvaluateSettings) == EvaluateSettings(policy="p", base="nlc_valve", seconds=2.0)
+    assert EvaluateSettings.__dataclass_fields__["base"].metadata["choices"] == residual.BASES

@@ -8,8 +8,11 @@ evaluates several policies on one road with the base loop's run and the bus on t
 made once, each later policy's row alone, the same bits). Metrics after the first 0.5 s:
 the Euclidean plate error per post (Eq 5.15, sampled at the agent rate) and the Euclidean
 error between the sprung-mass acceleration PSDs on the rig and on the road (Welch at the
-agent rate, band 0-50 Hz, [g^2/Hz]); a run that ended (terminated) by then has none of
-them (``_metrics``: null with the reason beside). A policy is a directory with ``policy.zip`` and
+agent rate, band 0-50 Hz, [g^2/Hz]); a run too short for them (``too_short``) or whose
+samples are not finite has none of them (``_metrics``: null with the reason beside). A
+run that ended early (terminated) keeps its ``termination_reason`` (``ended_early``: what
+``roadsim evaluate`` names on stderr, exit status 3 unless ``--allow-faults``). A policy is
+a directory with ``policy.zip`` and
 ``config.json`` (``residual.train``'s output) or ``bundled:<name>``
 (``train/policies/<name>``).
 """
@@ -17,6 +20,7 @@ them (``_metrics``: null with the reason beside). A policy is a directory with `
 from __future__ import annotations
 
 import json
+import math
 import pathlib
 
 import numpy as np
@@ -27,6 +31,7 @@ from roadsim.envs.road_profile import MPH, WHEELS
 
 POLICY_DIR = pathlib.Path(__file__).resolve().parent / "policies"
 SKIP_S = 0.5
+BAND_HZ = 50.0  # the PSD error's band, 0-50 Hz (Table 5-3)
 
 
 def bundled() -> list[str]:
@@ -105,38 +110,92 @@ def run_rows(venv, policies: list, progress: bool = False, desc: str = "") -> li
              "termination_reason": reasons[r]} for r in rows]
 
 
+def skip_steps(period_s: float) -> int:
+    """The agent steps of ``period_s`` [s] the metrics leave out, ``SKIP_S``."""
+    return int(round(SKIP_S / period_s))
+
+
+def least_steps(period_s: float) -> int:
+    """The fewest agent steps of ``period_s`` [s] a run's metrics need: the
+    ``skip_steps`` before they start, and after them a Welch segment with a
+    frequency above 0 in the PSD's band, ``nperseg >= fs / BAND_HZ`` samples (10 at
+    500 Hz; Welch's frequencies are k fs / nperseg): a shorter segment's band holds 0 Hz
+    alone, where the detrended segment leaves only its windowed remainder of the mean,
+    none of the band's content to compare."""
+    return skip_steps(period_s) + math.ceil(1.0 / (period_s * BAND_HZ) - 1e-9)
+
+
+def too_short(steps: int, period_s: float) -> str | None:
+    """Why a run of ``steps`` agent steps of ``period_s`` [s] has no metrics, in words
+    (None: it has them, ``least_steps``): the one check of a run's length, on what it
+    measured (``_metrics``) and on what it will run before it runs (``check_length``)."""
+    least = least_steps(period_s)
+    if steps >= least:
+        return None
+    skip = skip_steps(period_s)
+    return (f"{steps} agent steps ({steps * period_s:.4g} s at {period_s * 1e3:g} ms); the metrics need at least "
+            f"{least}: {skip} before they start at {SKIP_S:g} s and {least - skip} for a PSD in the "
+            f"0-{BAND_HZ:g} Hz band")
+
+
+def check_length(seconds: float | None, period_s: float) -> None:
+    """Refuses ``seconds`` of the road (None: all, measured after the run, ``_metrics``)
+    in one line unless the run of its ``floor(seconds / period_s)`` agent steps (the
+    episode's count) can be measured (``too_short``): before any run (``Evaluator``, the
+    training study's runs)."""
+    if seconds is None:
+        return
+    if not (isinstance(seconds, (int, float)) and not isinstance(seconds, bool) and math.isfinite(seconds)):
+        raise ValueError(f"seconds = {seconds!r}; allowed: a finite number [s], or none: the whole road")
+    short = too_short(int(math.floor(seconds / period_s + 1e-9)), period_s)
+    if short is not None:
+        raise ValueError(f"seconds = {seconds!r}: {short}; allowed: at least "
+                         f"{least_steps(period_s) * period_s:.4g} s at this agent rate, or none: the whole road")
+
+
 def _metrics(run: dict, road_sprung_g: np.ndarray) -> dict:
     """The run's metrics after ``SKIP_S`` (module docstring) against the bus on the road's
     sprung acceleration ``road_sprung_g`` [g], with its ``termination_reason`` and
     ``steps``.
 
-    A run that ended (terminated: end stop, cavitation, saturation, divergence) at or
-    before ``SKIP_S`` has no sample to measure: each metric is None (JSON null), every
-    post's error and the PSD error, with ``<key>_reason`` beside saying why and when it
-    ended. Not a number of the samples before ``SKIP_S`` (the base loop's settling from
-    rest, which the metrics leave out on every other run, so such a number would compare
-    with nothing), nor the NaN of an empty mean (which the JSON cannot hold), nor an
-    error raised (the run is a result: the rig could not follow this policy, which a
-    study of checkpoints must list, ``heldout.reached``). A run that ended later is
-    measured over what it ran, its ``termination_reason`` beside."""
-    skip = int(round(SKIP_S / run["period_s"]))
-    steps = len(run["error_m"])
-    if steps <= skip:
-        reason = (f"the run ended ({run['termination_reason']}) after {steps} steps "
-                  f"({steps * run['period_s']:.3g} s), before the metrics start at {SKIP_S:g} s: nothing measured")
+    A run too short to measure (``too_short``: it ended, terminated by an end stop,
+    cavitation, saturation or divergence, at or soon after ``SKIP_S``, or the road's
+    seconds were that few) has each metric None (JSON null), every post's error and the
+    PSD error, with ``<key>_reason`` beside saying why and when it ended. Not a number of
+    the samples before ``SKIP_S`` (the base loop's settling from rest, which the metrics
+    leave out on every other run, so such a number would compare with nothing), nor the
+    NaN of an empty mean (which the JSON cannot hold), nor an error raised (the run is a
+    result: the rig could not follow this policy, which a study of checkpoints must list,
+    ``heldout.reached``). A run whose samples are not all finite (it diverged: the env
+    computes the error of its last step before it terminates ``non_finite``, so that
+    step's row is NaN) has its metrics None too, with the reason: the samples before the
+    divergence are a run heading into it, no tracking error to compare, and dropping
+    the last row would report them as one. A run that ended later is measured over what
+    it ran, its ``termination_reason`` beside."""
+    steps, period = len(run["error_m"]), run["period_s"]
+    ended = run["termination_reason"]
+    how = f"the run ended ({ended}) after {steps} steps" if ended else "the run"
+    reason = too_short(steps, period)
+    if reason is not None:
+        reason = f"{how}: {reason}: nothing measured"
+    elif not (np.all(np.isfinite(run["error_m"])) and np.all(np.isfinite(run["sprung_g"]))):
+        first = int(np.argmin(np.all(np.isfinite(run["error_m"]), axis=1) & np.isfinite(run["sprung_g"])))
+        reason = f"{how}: its samples are not finite from step {first + 1}: not a number to compare"
+    if reason is not None:
         return {"euclidean_position_error_mm": {w: None for w in WHEELS}, "euclidean_position_error_mm_reason": reason,
                 "psd_euclidean_error": None, "psd_euclidean_error_reason": reason,
-                "termination_reason": run["termination_reason"], "steps": steps}
+                "termination_reason": ended, "steps": steps}
+    skip = skip_steps(period)
     err = run["error_m"][skip:]
-    fs = 1.0 / run["period_s"]
+    fs = 1.0 / period
     n = min(len(run["sprung_g"]), len(road_sprung_g))
     nperseg = min(4096, n - skip)
     f, p_rig = signal.welch(run["sprung_g"][skip:n], fs=fs, nperseg=nperseg)
     _, p_road = signal.welch(road_sprung_g[skip:n], fs=fs, nperseg=nperseg)
-    band = f <= 50.0
+    band = f <= BAND_HZ
     return {"euclidean_position_error_mm": {w: float(1e3 * np.sqrt(np.mean(err[:, i] ** 2))) for i, w in enumerate(WHEELS)},
             "psd_euclidean_error": float(np.sqrt(np.mean((p_rig[band] - p_road[band]) ** 2))),
-            "termination_reason": run["termination_reason"], "steps": steps}
+            "termination_reason": ended, "steps": steps}
 
 
 def _unmeasured(result: dict, names) -> str | None:
@@ -145,6 +204,14 @@ def _unmeasured(result: dict, names) -> str | None:
     ended = [f"{name}: {result[name]['psd_euclidean_error_reason']}" for name in names
              if "psd_euclidean_error_reason" in result[name]]
     return "; ".join(ended) or None
+
+
+def agent_period(config: dict) -> float:
+    """The agent step [s] of a policy trained with ``config``: its env's agent rate, by
+    default the environments' (``RigEnvConfig``)."""
+    from roadsim.envs.config import RigEnvConfig
+
+    return 1.0 / config["env"].get("agent_rate_hz", RigEnvConfig.agent_rate_hz)
 
 
 def env_settings(config: dict, base: str, speed_mph: float, road: str, seconds: float | None) -> dict:
@@ -172,8 +239,6 @@ class Evaluator:
 
     def __init__(self, base: str | None = None, speed_mph: float = 35.0, road: str = "default",
                  seconds: float | None = None, progress: bool = False):
-        if seconds is not None and not seconds > SKIP_S:
-            raise ValueError(f"seconds = {seconds!r}; allowed: more than {SKIP_S} (the metrics start after {SKIP_S} s)")
         if isinstance(parse_road(road), tuple):
             raise ValueError(f"road = {road!r}; allowed: 'default' or a profile file (a fixed road: the bus on it "
                              "is the reference; an ISO 8608 class draws a new road per episode)")
@@ -205,6 +270,7 @@ class Evaluator:
         from roadsim.envs.vector import RigVectorEnv
 
         policy, config = load(spec, checkpoint)
+        check_length(self.seconds, agent_period(config))
         base = config["base"] if self.base is None else self.base
         kwargs = env_settings(config, base, self.speed_mph, self.road, self.seconds)
         if self.kwargs is None:
@@ -222,7 +288,7 @@ class Evaluator:
         for name, r in runs.items():
             result[name] = _metrics(r, self.road_sprung_g)
         err = {name: result[name]["euclidean_position_error_mm"] for name in ("base", "residual")}
-        # None where a run has no metrics (ended before SKIP_S), the reason beside
+        # None where a run has no metrics (too short, not finite: _metrics), the reason beside
         unmeasured = _unmeasured(result, ("base", "residual"))
         result["position_error_reduction_pct"] = {
             w: None if unmeasured else 100 * (1 - err["residual"][w] / err["base"][w]) for w in WHEELS}
@@ -234,21 +300,32 @@ class Evaluator:
             result["base_nominal_plant"] = _metrics(self.nominal_run, self.road_sprung_g)
             e_nom = result["base_nominal_plant"]["euclidean_position_error_mm"]
             unmeasured = _unmeasured(result, ("base", "residual", "base_nominal_plant"))
-            # None where the mismatch did not raise the error: nothing to recover (JSON has no NaN)
+            # None where the mismatch did not change the error: nothing to recover (0 / 0; JSON has no NaN)
+            unchanged = [] if unmeasured else [w for w in WHEELS if err["base"][w] == e_nom[w]]
             result["mismatch_recovery_pct"] = {
                 w: 100 * (err["base"][w] - err["residual"][w]) / (err["base"][w] - e_nom[w])
-                if not unmeasured and err["base"][w] != e_nom[w] else None for w in WHEELS}
-            if unmeasured:
-                result["mismatch_recovery_pct_reason"] = unmeasured
+                if not unmeasured and w not in unchanged else None for w in WHEELS}
+            if unmeasured or unchanged:
+                result["mismatch_recovery_pct_reason"] = unmeasured or (
+                    ", ".join(f"{w}: the base loop's error is {err['base'][w]:.6g} mm on both plants" for w in unchanged)
+                    + ": the mismatch raised nothing to recover")
         return result, runs
+
+
+def ended_early(result: dict) -> list[str]:
+    """The runs of an ``evaluate`` result that ended early (terminated: the rig could not
+    follow), each as "NAME: REASON after N steps"; empty where every run went to its end."""
+    return [f"{name}: {result[name]['termination_reason']} after {result[name]['steps']} steps"
+            for name in ("base", "residual", "base_nominal_plant")
+            if name in result and result[name]["termination_reason"] is not None]
 
 
 def evaluate(spec: str, base: str | None = None, speed_mph: float = 35.0, road: str = "default",
              progress: bool = False, plot_dir=None, seconds: float | None = None,
              checkpoint: str = "policy.zip") -> dict:
     """The ``evaluate`` JSON: {"base": metrics, "residual": metrics, "policy", "config"};
-    over the whole road, or its first ``seconds`` (more than the ``SKIP_S`` the metrics
-    leave out). For a policy trained against a plant mismatch also the base loop on the
+    over the whole road, or its first ``seconds`` (enough for the metrics:
+    ``check_length``). For a policy trained against a plant mismatch also the base loop on the
     nominal plant and ``mismatch_recovery_pct``. ``checkpoint``: which of the run's
     policies (``load``). (``Evaluator`` for several policies on the same road.)"""
     result, runs = Evaluator(base, speed_mph, road, seconds, progress)(spec, checkpoint)

@@ -134,19 +134,30 @@ def same_policy(run_dir, a: str, b: str) -> bool:
 
 
 def _point(result: dict) -> dict:
+    """A checkpoint's held-out numbers of its evaluation ``result``: reductions, errors,
+    how its runs ended; a null's reason (``evaluation._metrics``) beside it as
+    ``<key>_reason``."""
     reasons = {run: result[run]["termination_reason"] for run in ("base", "residual")}
-    return {"reduction_pct": result["position_error_reduction_pct"],
-            "error_mm": result["residual"]["euclidean_position_error_mm"],
-            "base_error_mm": result["base"]["euclidean_position_error_mm"],
+    return {**beside("reduction_pct", result, "position_error_reduction_pct"),
+            **beside("error_mm", result["residual"], "euclidean_position_error_mm"),
+            **beside("base_error_mm", result["base"], "euclidean_position_error_mm"),
             "termination_reason": reasons["residual"], "base_termination_reason": reasons["base"],
             "followed": all(reason is None for reason in reasons.values())}
 
 
+def beside(name: str, values: dict, key: str) -> dict:
+    """``{name: values[key]}``, with ``values``' ``<key>_reason`` (why it is null) beside
+    as ``<name>_reason`` where it has one."""
+    reason = values.get(f"{key}_reason")
+    return {name: values[key]} if reason is None else {name: values[key], f"{name}_reason": reason}
+
+
 def reached(point: dict, target_pct: float) -> bool:
     """Every post's error lower by at least ``target_pct`` [%] on a run the rig followed
-    to its end (base loop and residual: no termination, ``envs.task`` reasons); a run cut
-    short by an end stop, cavitation, saturation or divergence never counts."""
-    return point["followed"] and all(v >= target_pct for v in point["reduction_pct"].values())
+    to its end (base loop and residual: no termination, ``envs.task`` reasons) and
+    measured (no reduction None: a run too short or not finite, ``evaluation._metrics``);
+    a run cut short by an end stop, cavitation, saturation or divergence never counts."""
+    return point["followed"] and all(v is not None and v >= target_pct for v in point["reduction_pct"].values())
 
 
 def curve(run_dir, target_pct: float = TARGET_PCT, every: bool = False, evaluate: bool = True,

@@ -24,6 +24,7 @@ and the learning curve (PNG and SVG) to DIR.
 
 from __future__ import annotations
 
+import io
 import json
 import math
 import pathlib
@@ -269,13 +270,14 @@ def _callbacks(out, eval_env, eval_every: int, n_envs: int, scale_a: float, star
             self.logger.record("validation/residual_rms", r["residual_rms"])
             self.logger.record("validation/residual_rms_ma", r["residual_rms_ma"])
             self.logger.dump(step)
-            self.model.save(out / "checkpoints" / f"policy_{step}_steps.zip")
+            save_whole(out / "checkpoints" / f"policy_{step}_steps.zip", self.model.save)
             if r["reward"] > self.best[0]:
                 self.best = (r["reward"], step)
-                self.model.save(out / "best" / "policy.zip")
-            np.savez(out / "eval" / "evaluations.npz", timesteps=np.array(self.steps), results=np.array(self.results),
-                     plate_error_mm=np.array(self.errors), residual_rms_ma=np.array(self.effort),
-                     wall_s=np.array(self.wall), cpu_s=np.array(self.cpu))
+                save_whole(out / "best" / "policy.zip", self.model.save)
+            log = {"timesteps": self.steps, "results": self.results, "plate_error_mm": self.errors,
+                   "residual_rms_ma": self.effort, "wall_s": self.wall, "cpu_s": self.cpu}
+            # rewritten at each validation, read back by validation_log
+            save_whole(out / "eval" / "evaluations.npz", lambda f: np.savez(f, **{k: np.array(v) for k, v in log.items()}))
             self.next = step + eval_every
 
         def _on_training_start(self):
@@ -324,6 +326,42 @@ def _callbacks(out, eval_env, eval_every: int, n_envs: int, scale_a: float, star
     return Validation(), TrainingEpisodes(), WallClock(), Progress
 
 
+def save_whole(path, save) -> None:
+    """Writes the file ``save(file object)`` makes (a model's ``save``: stable-baselines3's
+    or sbx's zip; ``np.savez``) to ``path`` whole or not at all, through memory
+    (``files.write_whole``): the checkpoints, policies and validation log are read back by
+    evaluation and the training study, and a stopped run must leave the old file or the
+    new one."""
+    buffer = io.BytesIO()
+    save(buffer)
+    write_whole(path, buffer.getvalue())
+
+
+def checked(base: str, algo: str, timesteps: int, *, n_envs: int, seed: int, randomize: bool, mismatch: bool,
+            eval_every: int | None, agent_rate_hz: float, residual_fraction: float, minutes: float | None,
+            tracking_scale_mm: float | None, utd: float | None, backend: str) -> tuple:
+    """Every setting of a run (``train``'s keywords) checked before anything is built,
+    removed or made (``train``, and ``TrainSettings`` before a sweep of train cases
+    starts): the learner (``learner``), the seed (an integer >= 0: the learner's and the
+    roads' generators), the wall-time limit (``minutes`` > 0 or None) and the env settings
+    of the run as its training env gets them (``env_kwargs`` into ``RigEnvConfig``, with
+    ``tracking_scale_mm`` where given: agent rate, residual range, reward scale). Returns
+    (``learner``'s tuple, the env keywords); a bad one is a one-line ValueError (ImportError)."""
+    from roadsim.envs.config import RigEnvConfig
+
+    settings = learner(algo, backend, timesteps, n_envs, utd, eval_every)
+    if not (isinstance(seed, int) and not isinstance(seed, bool) and seed >= 0):
+        raise ValueError(f"seed = {seed!r}; allowed: an integer >= 0")
+    if minutes is not None and not (isinstance(minutes, (int, float)) and not isinstance(minutes, bool)
+                                    and math.isfinite(minutes) and minutes > 0):
+        raise ValueError(f"minutes = {minutes!r}; allowed: a finite number > 0 [min], or none: no limit")
+    kwargs = env_kwargs(base, randomize=randomize, mismatch=mismatch, agent_rate_hz=agent_rate_hz,
+                        residual_fraction=residual_fraction)
+    scale = {} if tracking_scale_mm is None else {"tracking_scale_mm": tracking_scale_mm}
+    RigEnvConfig(**TRAIN_ENV, **kwargs, **scale)
+    return settings, kwargs
+
+
 def learner(algo: str, backend: str, timesteps: int, n_envs: int, utd: float | None = None,
             eval_every: int | None = None) -> tuple:
     """The checked learner settings of a run, before anything is built (``train``, and
@@ -360,7 +398,10 @@ def train(base: str, algo: str, timesteps: int, out, *, n_envs: int = 8, seed: i
 
     from roadsim.envs.sb3 import RigSB3VecEnv
 
-    cls, eval_every, hyperparameters = learner(algo, backend, timesteps, n_envs, utd, eval_every)
+    (cls, eval_every, hyperparameters), kwargs = checked(
+        base, algo, timesteps, n_envs=n_envs, seed=seed, randomize=randomize, mismatch=mismatch, eval_every=eval_every,
+        agent_rate_hz=agent_rate_hz, residual_fraction=residual_fraction, minutes=minutes,
+        tracking_scale_mm=tracking_scale_mm, utd=utd, backend=backend)  # all before anything is removed or made
     entered = time.perf_counter()
     out = pathlib.Path(out)
     # held-out evaluations stored by an earlier run into this folder belong to its policies
@@ -369,8 +410,6 @@ def train(base: str, algo: str, timesteps: int, out, *, n_envs: int = 8, seed: i
     for folder in ("eval", "checkpoints", "best"):
         (out / folder).mkdir(parents=True, exist_ok=True)
     torch.set_num_threads(1)
-    kwargs = env_kwargs(base, randomize=randomize, mismatch=mismatch, agent_rate_hz=agent_rate_hz,
-                        residual_fraction=residual_fraction)
     kwargs["tracking_scale_mm"] = tuple(base_error_scale(kwargs)) if tracking_scale_mm is None else tracking_scale_mm
     venv = VecMonitor(RigSB3VecEnv.make(n_envs, **TRAIN_ENV, **kwargs))  # episode stats in the logs
     venv.seed(seed)
@@ -386,8 +425,8 @@ def train(base: str, algo: str, timesteps: int, out, *, n_envs: int = 8, seed: i
     callbacks = [validation, episodes, wall_clock] + ([progress_bar()] if progress else [])
     model.learn(total_timesteps=timesteps, callback=callbacks)
     wall, cpu = time.perf_counter() - start[0], time.process_time() - start[1]
-    model.save(out / "last_policy.zip")
-    shutil.copyfile(out / "best" / "policy.zip", out / "policy.zip")
+    save_whole(out / "last_policy.zip", model.save)
+    write_whole(out / "policy.zip", (out / "best" / "policy.zip").read_bytes())
     best_reward, best_step = validation.best
     config = {"base": base, "algo": algo, "backend": backend, "timesteps": int(model.num_timesteps), "n_envs": n_envs,
               "seed": seed,
