@@ -413,7 +413,10 @@ def _sweep(args) -> int:
         print(f"roadsim sweep: interrupted; the finished cases are in {out}, the same command finishes the rest",
               file=sys.stderr)
         return 130
-    return _fault_status(args, {r["hash"]: r["record"] for r in results.records.values()})
+    records = {r["hash"]: r["record"] for r in results.records.values()}
+    ended = [f"case {h}: {line}" for h, record in records.items()
+             for line in (spec.target.ended_early(record) if spec.target.ended_early else ())]
+    return _fault_status(args, records, ended)
 
 
 def _bench(args) -> int:

@@ -32,11 +32,14 @@ class Target:
       name: the spec's ``target``.
       settings_type: frozen dataclass of the case's settings (``protocol.option`` fields).
       run: (settings, case folder) -> the case's record (JSON-ready, no NaN).
+      ended_early: record -> the runs of it that ended early ("RUN: how"; exit status 3
+        of the sweep, as of the target's own command), or None where a record has none.
     """
 
     name: str
     settings_type: type
     run: Callable[[object, pathlib.Path], dict]
+    ended_early: Callable[[dict], list] | None = None
 
     def settings(self, values: dict):
         """The settings of ``values`` (the dataclass's defaults for the rest); raises
@@ -82,7 +85,8 @@ def _experiment(module) -> Target:
     def run(settings, folder):
         return dict(module.run(settings, progress=False))
 
-    return Target(module.__name__.rsplit(".", 1)[1].replace("_", "-"), module.Settings, run)
+    return Target(module.__name__.rsplit(".", 1)[1].replace("_", "-"), module.Settings, run,
+                  getattr(module, "ended_early", None))
 
 
 @dataclass(frozen=True)
@@ -94,6 +98,12 @@ class EvaluateSettings:
     speed_mph: float = option(35.0, "vehicle speed [mph]")
     road: str = option("default", "'default' (the bundled 500 m IRI-170 road) or a profile file")
     seconds: float | None = option(None, "only the road's first seconds (default: all)")
+
+
+def _ended_early(record: dict) -> list:
+    from roadsim.train import evaluation
+
+    return evaluation.ended_early(record)
 
 
 def _evaluate(settings: EvaluateSettings, folder) -> dict:
@@ -160,6 +170,6 @@ def _train(settings: TrainSettings, folder: pathlib.Path) -> dict:
 
 
 TARGETS = {**{name: _experiment(module) for name, module in REGISTRY.items()},
-           "evaluate": Target("evaluate", EvaluateSettings, _evaluate),
+           "evaluate": Target("evaluate", EvaluateSettings, _evaluate, _ended_early),
            "train": Target("train", TrainSettings, _train)}
 """Target name -> ``Target``: the experiments of ``REGISTRY``, ``evaluate``, ``train``."""

@@ -63,7 +63,7 @@ class Settings:
                 and 0 < self.target_pct < 100):
             raise ValueError(f"target_pct = {self.target_pct!r}; allowed: a finite number, 0 < target_pct < 100 [%]")
         require_speed_mph(self.speed_mph)
-        # the seconds: each run's check on its agent rate (run_folder, evaluation.check_length)
+        evaluation.require_seconds(self.seconds)  # the fewest: each run's, at its agent rate (run_folder)
 
 
 def label(config: dict) -> str:
@@ -106,6 +106,9 @@ def run_folder(spec: str, settings: Settings) -> pathlib.Path:
     from roadsim.train.residual import algorithm_class
 
     path = evaluation.POLICY_DIR / spec.split(":", 1)[1] if spec.startswith("bundled:") else pathlib.Path(spec)
+    config_file = path / "config.json"
+    if config_file.is_file():  # the length first: a run too short has no stored evaluation either
+        evaluation.check_length(settings.seconds, evaluation.agent_period(json.loads(config_file.read_text())))
     on = {"speed_mph": settings.speed_mph, "road": settings.road, "seconds": settings.seconds}
     lacks = heldout.missing(path, **on)
     if lacks is not None:
@@ -114,8 +117,7 @@ def run_folder(spec: str, settings: Settings) -> pathlib.Path:
         raise ValueError(f"runs = {spec!r}: {lacks}; allowed: a run folder (roadsim train --out DIR) with config.json, "
                          f"eval/evaluations.npz and checkpoints/, or a bundled run with stored held-out evaluations on "
                          f"these settings ({bundled or 'none'}; on {on})")
-    config = json.loads((path / "config.json").read_text())
-    evaluation.check_length(settings.seconds, evaluation.agent_period(config))
+    config = json.loads(config_file.read_text())
     if (path / "checkpoints").is_dir():
         algorithm_class(config["algo"], config.get("backend", "sb3"))
     return path

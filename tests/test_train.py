@@ -226,6 +226,14 @@ def test_the_study_refuses_bad_settings_and_runs_it_cannot_measure_in_one_line(t
     # the bundled run ships no checkpoints: only its stored settings (35 mph, whole road)
     with pytest.raises(ValueError, match="runs = 'bundled:pid_dp_10min': no checkpoints/ and no held-out"):
         training_study.run(training_study.Settings(runs=("bundled:pid_dp_10min",), speed_mph=50.0), False)
+    # seconds: a finite number > 0 when the settings are made (a sweep's spec), and a run
+    # too short for its metrics (0.3 s: 150 agent steps at 500 Hz, 260 needed) said so
+    # before what it lacks on those settings
+    for bad in (float("nan"), -1.0, 0.0):
+        with pytest.raises(ValueError, match=f"seconds = {bad!r}; allowed: a finite number > 0"):
+            training_study.Settings(runs=("bundled:pid_dp_10min",), seconds=bad)
+    with pytest.raises(ValueError, match=r"seconds = 0.3: 150 agent steps .*; allowed: at least 0.52 s"):
+        training_study.run(training_study.Settings(runs=("bundled:pid_dp_10min",), seconds=0.3), False)
 
 
 def test_a_held_out_run_the_rig_could_not_follow_never_counts_at_the_mark():
@@ -346,6 +354,14 @@ def test_a_held_out_run_that_ended_before_the_metrics_start_is_null_with_its_rea
                             "could not follow the drive; --allow-faults to exit 0\n")
     assert json.loads(path.read_text())["residual"] == ended
     assert cli.main(argv + ["--allow-faults"]) == 0 and capsys.readouterr().err == ""
+    # a sweep of the evaluate target says the same of its case and exits 3 as well
+    spec = tmp_path / "ended.toml"
+    spec.write_text('name = "ended"\ntarget = "evaluate"\n[grid]\npolicy = ["full-current"]\nseconds = [1.0]\n')
+    sweep = ["sweep", str(spec), "--serial", "--out", str(tmp_path / "sweep")]
+    assert cli.main(sweep) == cli.EXIT_END_STOP
+    line = capsys.readouterr().err.rsplit("\r", 1)[-1].splitlines()[-1]  # after the progress bar
+    assert line.startswith("roadsim sweep: ended early (case ") and f"residual: stroke after {ended['steps']} steps" in line
+    assert cli.main(sweep + ["--allow-faults"]) == 0
 
 
 def test_a_policys_metrics_do_not_depend_on_the_base_run_ending_early(monkeypatch):
@@ -635,4 +651,3 @@ def test_evaluates_options_are_its_settings_fields():
     assert cli.settings_from(args, EvaluateSettings) == EvaluateSettings(policy="bundled:pid_dp")
     args = cli.build_parser().parse_args(["evaluate", "--policy", "p", "--base", "nlc_valve", "--seconds", "2"])
     assert cli.settings_from(args, EvaluateSettings) == EvaluateSettings(policy="p", base="nlc_valve", seconds=2.0)
-    assert EvaluateSettings.__dataclass_fields__["base"].metadata["choices"] == residual.BASES

@@ -138,15 +138,23 @@ def too_short(steps: int, period_s: float) -> str | None:
             f"0-{BAND_HZ:g} Hz band")
 
 
+def require_seconds(seconds: float | None) -> None:
+    """Refuses ``seconds`` of the road in one line unless it is None (all) or a finite
+    number > 0 (what a run's length is checked on before its agent rate is known; the
+    fewest it may be, ``check_length``)."""
+    if seconds is not None and not (isinstance(seconds, (int, float)) and not isinstance(seconds, bool)
+                                    and math.isfinite(seconds) and seconds > 0):
+        raise ValueError(f"seconds = {seconds!r}; allowed: a finite number > 0 [s], or none: the whole road")
+
+
 def check_length(seconds: float | None, period_s: float) -> None:
     """Refuses ``seconds`` of the road (None: all, measured after the run, ``_metrics``)
     in one line unless the run of its ``floor(seconds / period_s)`` agent steps (the
     episode's count) can be measured (``too_short``): before any run (``Evaluator``, the
     training study's runs)."""
+    require_seconds(seconds)
     if seconds is None:
         return
-    if not (isinstance(seconds, (int, float)) and not isinstance(seconds, bool) and math.isfinite(seconds)):
-        raise ValueError(f"seconds = {seconds!r}; allowed: a finite number [s], or none: the whole road")
     short = too_short(int(math.floor(seconds / period_s + 1e-9)), period_s)
     if short is not None:
         raise ValueError(f"seconds = {seconds!r}: {short}; allowed: at least "
@@ -199,8 +207,8 @@ def _metrics(run: dict, road_sprung_g: np.ndarray) -> dict:
 
 
 def _unmeasured(result: dict, names) -> str | None:
-    """Which of the runs ``names`` of ``result`` ended before the metrics start
-    (``_metrics``), each with its reason; None: every one was measured."""
+    """Which of the runs ``names`` of ``result`` have no metrics (ended early, too short
+    or not finite: ``_metrics``), each with its reason; None: every one was measured."""
     ended = [f"{name}: {result[name]['psd_euclidean_error_reason']}" for name in names
              if "psd_euclidean_error_reason" in result[name]]
     return "; ".join(ended) or None
