@@ -37,7 +37,7 @@ add_library(roadsim_hydraulics SHARED
   hydraulics/plugin/modal_form.cc
   hydraulics/plugin/suspension.cc
   envs/native/task_step.cc)
-target_include_directories(roadsim_hydraulics PRIVATE "${MUJOCO_DIR}/include")
+target_include_directories(roadsim_hydraulics PRIVATE "${MUJOCO_DIR}/include" hydraulics/plugin envs/native)
 target_link_libraries(roadsim_hydraulics PRIVATE "${MUJOCO_LIBRARY}")
 # -ffp-contract=off: no fused multiply-adds where a target has them (x86-64 without -march
 # has none), so the plugin's doubles are the same on every target; site_motion.h repeats
@@ -51,6 +51,7 @@ set_target_properties(roadsim_hydraulics PROPERTIES
 # The plugins' tables as a Python module (roadsim.hydraulics._schema), printed by a small
 # exporter compiled from the same headers.
 add_executable(roadsim_schema_export hydraulics/plugin/schema_export.cc)
+target_include_directories(roadsim_schema_export PRIVATE envs/native)
 add_custom_command(
   OUTPUT "${CMAKE_BINARY_DIR}/_schema.py"
   COMMAND roadsim_schema_export > "${CMAKE_BINARY_DIR}/_schema.py"

@@ -6,9 +6,10 @@ native step, through the arrays they read, ``envs/task_step.py``).
 one ``MjData`` (``mjdata_array``), a ``mujoco.batch.Batch`` (its ``bind``) or the
 dm_control ``Physics`` of ``envs/suite.py`` (a subclass). The same code then serves the
 single, the vectorized and the dm_env environment, which is what makes their trajectories
-bit-identical. ``arrays`` replaces all its arrays at once when it replaces one (new models,
-a new MjData), as the native step relies on. ``RigLayout`` holds every address into those arrays: the one
-place that knows the plugin's state and sensor layout (hydraulics/plugin/servo_actuator.h).
+bit-identical. ``arrays`` returns the same array for a field until its MjData changes (new
+models, a new MjData), so the native step takes their addresses once. ``RigLayout`` holds
+every address into those arrays: the one place that knows the plugin's state and sensor
+layout (hydraulics/plugin/servo_actuator.h).
 """
 
 from __future__ import annotations
@@ -86,11 +87,6 @@ class RigLayout:
         return np.stack([self.state + _P_BOTTOM, self.state + _P_TOP], axis=-1)
 
     @cached_property
-    def fault_words(self) -> np.ndarray:
-        """Plugin-state addresses of each post's fault bitmask (hydraulics.accessor.FAULTS)."""
-        return self.state + _FAULTS
-
-    @cached_property
     def ctrl_columns(self) -> slice | np.ndarray:
         """``ctrl`` as a slice where the posts' controls are contiguous and in order."""
         contiguous = np.array_equal(self.ctrl, np.arange(self.ctrl[0], self.ctrl[0] + len(self.ctrl)))
@@ -140,7 +136,7 @@ class RigPhysics:
 
     def faults(self) -> np.ndarray:
         """Fault bitmasks (hydraulics.accessor.FAULTS), int."""
-        return self.arrays("plugin_state")[:, self.layout.fault_words].astype(int)
+        return self.arrays("plugin_state")[:, self.layout.state + _FAULTS].astype(int)
 
     def state_is_finite(self) -> np.ndarray:
         """Whether qpos, qvel and the plugin state of each simulation are finite, (nsim,)."""

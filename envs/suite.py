@@ -66,7 +66,13 @@ class Physics(dm_mujoco.Physics, RigPhysics):
         return physics
 
     def arrays(self, name: str) -> np.ndarray:
-        return mjdata_array(self.data.ptr, name)
+        """The live view, made once per MjData (a reload or a copy has another)."""
+        data = self.data.ptr
+        if getattr(self, "_views_of", None) is not data:
+            self._views, self._views_of = {}, data
+        if name not in self._views:
+            self._views[name] = mjdata_array(data, name)
+        return self._views[name]
 
     def reload(self, model: mujoco.MjModel) -> None:
         """Switches to ``model`` (the same rig with another plant), with a fresh MjData."""

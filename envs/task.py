@@ -118,6 +118,11 @@ class TrackingTask:
         return self._action_scale
 
     @property
+    def has_inner_loop(self) -> bool:
+        """Whether the posts run an inner loop (which reads the references in userdata)."""
+        return self.config.controller != "none"
+
+    @property
     def has_accelerations(self) -> bool:
         return self.config.vehicle_accelerations and self.config.rig == "four_post"
 
@@ -254,7 +259,7 @@ class TrackingTask:
     def _write_references(self, physics, rows, blocks) -> None:
         """The plugin's reference blocks of ``rows`` (None: all): ``blocks``, the rows'
         entries at their agent step k."""
-        if self.config.controller != "none":
+        if self.has_inner_loop:
             physics.set_reference_blocks(blocks, rows)
 
     # -- one agent step -----------------------------------------------------------------
@@ -307,11 +312,12 @@ class TrackingTask:
             self._kernel = StepKernel(physics.layout, self, *self._step_columns(physics.layout))
         return self._kernel
 
-    def _step_columns(self, layout: RigLayout) -> tuple[list, list]:
+    def _step_columns(self, layout: RigLayout) -> tuple[list, list, list]:
         """Per observation entry, in the Observation Space table's order, its numerator and
         subtrahend as (``task_step.SOURCES`` entry, column): p_L = p_b - p_t, x_p - x_d,
         x_d(t + j T) - x_p, a - g, and x - 0 = x bit for bit where nothing is subtracted;
-        "window" columns count in blocks k .. k + preview side by side."""
+        "window" columns count in blocks k .. k + preview side by side; then each post's
+        x_d window column (the tracking error's)."""
         n, preview = self._n, self.config.preview
         per_post = POST_FEATURES + preview
 
@@ -331,7 +337,7 @@ class TrackingTask:
         if self.has_accelerations:
             num[n * per_post:] = [("sensordata", int(c)) for c in layout.accelerometers]
             sub[n * per_post:] = [("constant", 1)] * len(ACCELERATIONS)
-        return num, sub
+        return num, sub, [window(0, p)[1] for p in range(n)]
 
     def reward_terms(self) -> dict[str, np.ndarray]:
         """``REWARD_TERMS`` of every simulation after the last step, (nsim,) each:

@@ -28,11 +28,10 @@ from roadsim.envs.physics import RigLayout
 from roadsim.hydraulics import schema
 from roadsim.hydraulics.plugin import PluginLoadError, library_path
 
-SOURCES = ("qpos", "qvel", "plugin_state", "sensordata", "window", "constant", "specimen_load")
-"""Where a column is read, in task_step.cc's ``Source`` order."""
-REASONS = (None, "non_finite", "diverged", "integration_failure", "pressure", "stroke")
-"""task_step.cc's reason codes: none, then the checking order."""
-_MAX_POSTS = 8  # task_step.cc kMaxPosts
+SOURCES = schema.TASK_SOURCES
+"""Where a column is read (envs/native/task_step_schema.h, through the generated schema)."""
+REASONS = (None,) + schema.TASK_REASONS
+"""The kernel's reason codes: 0 none, then the checking order."""
 _OPTIONAL = ("spring", "damper", "userdata")  # null: no specimen, no inner loop
 # the task's arrays the kernel reads or writes in place, besides its reference table:
 # (argument field, TrackingTask attribute, dtype)
@@ -42,43 +41,30 @@ _TASK_ARRAYS = (("bounds", "_bounds", np.float64), ("scale", "_denominators", np
                 ("reward_error", "_reward_inputs", np.float64),  # its [:, 0]: row stride 2 n_posts
                 ("terminated", "_terminated", np.bool_), ("truncated", "_truncated", np.bool_))
 _WINDOW, _CONSTANT = SOURCES.index("window"), SOURCES.index("constant")
-_I32, _I64, _PTR = ctypes.c_int32, ctypes.c_int64, ctypes.c_void_p
+_KINDS = {"i32": ctypes.c_int32, "i64": ctypes.c_int64, "ptr": ctypes.c_void_p}
 
 
 class _Arguments(ctypes.Structure):
-    """task_step.cc's ``roadsim_task_step``, field by field."""
+    """The kernel's argument struct, from its schema's field table."""
 
-    _fields_ = [("nsim", _I32), ("n_posts", _I32), ("size", _I32), ("block_size", _I32),
-                ("state_width", _I32 * 3), ("diverged_bit", _I32), ("integration_bit", _I32),
-                ("source", _PTR * len(SOURCES)), ("stride", _I64 * len(SOURCES)), ("last_window", _I64),
-                ("num_source", _PTR), ("num_column", _PTR), ("sub_source", _PTR), ("sub_column", _PTR),
-                ("scale", _PTR), ("x", _PTR), ("v", _PTR), ("p_b", _PTR), ("p_t", _PTR), ("faults", _PTR),
-                ("x_d", _PTR), ("spring", _PTR), ("damper", _PTR), ("bounds", _PTR), ("tracking_scale", _PTR),
-                ("episode_steps", _PTR), ("k", _PTR), ("last_error", _PTR), ("sq_error", _PTR),
-                ("reward_error", _PTR), ("reason", _PTR), ("terminated", _PTR), ("truncated", _PTR),
-                ("userdata", _PTR), ("userdata_stride", _I64), ("observation", _PTR),
-                ("period", _PTR), ("current", _PTR), ("metrics", _PTR)]
+    _fields_ = [(name, _KINDS[kind] * count if count > 1 else _KINDS[kind])
+                for name, kind, count in schema.TASK_STEP_FIELDS]
 
 
 def _library():
     """The plugin library's task functions (after_step, observe, metrics), typed once per
-    process, after ``_Arguments``, ``SOURCES`` and ``_MAX_POSTS`` were checked against the
-    compiled library (the struct's size and every field's offset, the number of sources,
-    the most posts)."""
+    process, after the library's argument struct was found of ``_Arguments``'s size (a
+    library of another build is refused)."""
     if _library.functions is None:
         lib = ctypes.CDLL(str(library_path()))
-        names = [name for name, _ in _Arguments._fields_]
-        mirror = [ctypes.sizeof(_Arguments)] + [getattr(_Arguments, name).offset for name in names] + [
-            len(SOURCES), len(REASONS), _MAX_POSTS]
-        compiled = (ctypes.c_int64 * len(mirror))()
         try:
-            count = lib.roadsim_task_step_layout(compiled, len(compiled))
+            size = lib.roadsim_task_step_size()
             functions = lib.roadsim_task_after_step, lib.roadsim_task_observe, lib.roadsim_task_metrics
         except AttributeError as err:
             raise PluginLoadError(f"{library_path()} has no task step ({err}): reinstall roadsim") from err
-        if count != len(mirror) or list(compiled) != mirror:
-            raise PluginLoadError(f"{library_path()}: its task step's layout {list(compiled)} is not "
-                                  f"envs/task_step.py's {mirror}: reinstall roadsim")
+        if size != ctypes.sizeof(_Arguments):
+            raise PluginLoadError(f"{library_path()}: its task step's arguments take {size} bytes, "
+                                  f"envs/task_step.py's {ctypes.sizeof(_Arguments)}: reinstall roadsim")
         for f, result in zip(functions, (ctypes.c_int, None, None)):
             f.argtypes, f.restype = [ctypes.POINTER(_Arguments)], result
         _library.functions = functions
@@ -102,22 +88,18 @@ class StepKernel:
     observation entry j is (numerator_j - subtrahend_j) / scale: ``numerators`` and
     ``subtrahends`` name per entry a (source, column) of a row (``SOURCES``; "window": the
     column in blocks k .. k + preview side by side, "constant": 0 or 1 for 0 and g,
-    "specimen_load": the post)."""
+    "specimen_load": the post); ``x_d`` each post's window column of x_d at step k."""
 
-    def __init__(self, layout: RigLayout, task, numerators: list, subtrahends: list):
+    def __init__(self, layout: RigLayout, task, numerators: list, subtrahends: list, x_d: list):
         n = task.config.n_posts
-        if n > _MAX_POSTS:
-            raise ValueError(f"n_posts = {n}; allowed: at most {_MAX_POSTS} for the native task step")
         self.layout, self.task = layout, task
         columns = lambda pairs, i: np.array([SOURCES.index(p[0]) if i == 0 else p[1] for p in pairs], dtype=np.int32)
         posts = lambda values: np.asarray(values).astype(np.int32)
         self._kept = {  # every array whose address the kernel holds
             "num_source": columns(numerators, 0), "num_column": columns(numerators, 1),
             "sub_source": columns(subtrahends, 0), "sub_column": columns(subtrahends, 1),
-            "x": posts(layout.qpos), "v": posts(layout.dof), "p_b": posts(layout.chambers[:, 0]),
-            "p_t": posts(layout.chambers[:, 1]), "faults": posts(layout.fault_words),
-            "x_d": np.arange(n, dtype=np.int32) * REFERENCE_SIZE + 1,  # x_d of each post in block k
-            "constant": np.array([0.0, layout.gravity]),
+            "x": posts(layout.qpos), "v": posts(layout.dof), "state": posts(layout.state), "x_d": posts(x_d),
+            "constant": np.array([0.0, layout.gravity]), "load": np.zeros((task.nsim, n)),
             "spring": layout.spring.astype(float), "damper": layout.damper.astype(float),
             "tracking_scale": np.broadcast_to(task._tracking_scale, (n,)).astype(float),  # [m] per post
             "observation": np.empty((task.nsim, len(numerators))), "reason": np.zeros(task.nsim, dtype=np.int8),
@@ -126,16 +108,14 @@ class StepKernel:
         a = self._arguments = _Arguments()
         a.nsim, a.n_posts, a.size, a.block_size = task.nsim, n, len(numerators), n * REFERENCE_SIZE
         a.state_width[:] = layout.sizes[:3]
-        a.diverged_bit, a.integration_bit = schema.FAULTS["diverged"][0], schema.FAULTS["integration_failure"][0]
-        for name in ("num_source", "num_column", "sub_source", "sub_column", "x", "v", "p_b", "p_t", "faults", "x_d"):
+        for name in ("num_source", "num_column", "sub_source", "sub_column", "x", "v", "state", "x_d", "current"):
             setattr(a, name, _address(self._kept[name], np.int32))
         a.source[_CONSTANT], a.stride[_CONSTANT] = _address(self._kept["constant"], np.float64), 0
         if layout.load is None:  # a specimen: its load force is computed
             a.spring, a.damper = (_address(self._kept[k], np.float64) for k in ("spring", "damper"))
-        a.observation = _address(self._kept["observation"], np.float64)
+        for name in ("observation", "metrics", "tracking_scale", "load"):
+            setattr(a, name, _address(self._kept[name], np.float64))
         a.reason = _address(self._kept["reason"], np.int8)
-        a.current, a.metrics = _address(self._kept["current"], np.int32), _address(self._kept["metrics"], np.float64)
-        a.tracking_scale = _address(self._kept["tracking_scale"], np.float64)
         self._bound = None  # the arrays the addresses were last taken from (_bind)
 
     @property
@@ -179,17 +159,18 @@ class StepKernel:
         for s, array in enumerate(rig[:4]):
             a.source[s], a.stride[s] = _address(array, np.float64), array.strides[0] // 8
         userdata, blocks = rig[4:]
-        a.userdata = _address(userdata, np.float64) if task.config.controller != "none" else None
+        a.userdata = _address(userdata, np.float64) if task.has_inner_loop else None
         a.userdata_stride = userdata.strides[0] // 8
         a.source[_WINDOW], a.stride[_WINDOW] = _address(blocks, np.float64, whole=True), blocks.strides[0] // 8
         a.last_window = blocks.shape[1] - (task.config.preview + 1)
         tables = tuple(getattr(task, attribute) for _, attribute, _ in _TASK_ARRAYS)
         for (field, _, dtype), array in zip(_TASK_ARRAYS, tables):
             setattr(a, field, _address(array, dtype, whole=True))
-        unset = [name for name, kind in _Arguments._fields_ if kind is _PTR and not getattr(a, name)
-                 and name not in _OPTIONAL]
-        if unset:  # a bug here, not the caller's: the kernel would read through a null pointer
-            raise RuntimeError(f"the task step's arguments {unset} have no array")
+        if self._bound is None:  # the first bind sets every pointer: a bug here if one is left null
+            unset = [name for name, kind, _ in schema.TASK_STEP_FIELDS
+                     if kind == "ptr" and not getattr(a, name) and name not in _OPTIONAL]
+            if unset:
+                raise RuntimeError(f"the task step's arguments {unset} have no array")
         self._bound = rig + tables
         return a
 
@@ -199,7 +180,7 @@ class StepKernel:
         table a row per simulation and room for a preview window."""
         task, nsim, n = self.task, self.task.nsim, self.task.config.n_posts
         names = ("qpos", "qvel", "plugin_state", "sensordata", "userdata")
-        widths = tuple(self.layout.sizes) + (n * REFERENCE_SIZE if task.config.controller != "none" else 0,)
+        widths = tuple(self.layout.sizes) + (n * REFERENCE_SIZE if task.has_inner_loop else 0,)
         for name, array, width in zip(names, rig, widths):
             enough = array.shape[1] >= width if name == "userdata" else array.shape[1] == width
             if array.ndim != 2 or array.shape[0] != nsim or not enough:

@@ -85,15 +85,11 @@ class RigVectorEnv(VectorEnv):
         self.observation_space = gym.vector.utils.batch_space(self.single_observation_space, num_envs)
         self._rngs = [None] * num_envs
         self._autoreset = np.zeros(num_envs, dtype=bool)
-        self._every = _read_only(np.ones(num_envs, dtype=bool))  # the mask of a key every row has
+        self._every = None  # the mask of a key every row has, read-only, made by _infos
         self._episodes_info = None  # the episodes' roads and speeds for the infos, until a reset
 
     def __getstate__(self) -> dict:
         return {**self.__dict__, "_every": None, "_episodes_info": None}  # read-only arrays, made again
-
-    def __setstate__(self, saved: dict) -> None:
-        self.__dict__.update(saved)
-        self._every = _read_only(np.ones(self.num_envs, dtype=bool))
 
     def reset(self, *, seed=None, options=None):
         """Resets every sub-environment (``options``: the single env's, for all of them)."""
@@ -143,6 +139,8 @@ class RigVectorEnv(VectorEnv):
         between two resets."""
         task = self.core.task
         metrics = task.running_metrics(self.core.physics)
+        if self._every is None:
+            self._every = _read_only(np.ones(self.num_envs, dtype=bool))
         every = self._every
         errors = {}
         for i, post in enumerate(task.post_names):

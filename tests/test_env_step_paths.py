@@ -59,23 +59,21 @@ class _Rig:
         return self.task.reasons
 
     def documented_reasons(self) -> list:
-        """Each row's first reason in the documented order, from the arrays directly."""
-        out = []
+        """Each row's first reason in the documented order, from the named accessors."""
+        ph, out = self.physics, []
+        finite, words = ph.state_is_finite(), ph.faults()
+        p, x = ph.chamber_pressures(), ph.plate_positions()
         for r in range(len(self.task.k)):
-            state = np.concatenate([self.arrays[k][r] for k in ("qpos", "qvel", "plugin_state")])
-            words = self.arrays["plugin_state"][r, self.layout.fault_words]
-            p = self.arrays["plugin_state"][r, self.layout.chambers]  # (posts, 2)
-            x = self.arrays["qpos"][r, self.layout.qpos]
             p_s = self.task.params[r].supply_pressure
-            if not np.isfinite(state).all():
+            if not finite[r]:
                 out.append("non_finite")
-            elif any(int(w) & schema.FAULTS["diverged"][0] for w in words):
+            elif (words[r] & schema.FAULTS["diverged"][0]).any():
                 out.append("diverged")
-            elif any(int(w) & schema.FAULTS["integration_failure"][0] for w in words):
+            elif (words[r] & schema.FAULTS["integration_failure"][0]).any():
                 out.append("integration_failure")
-            elif (p < -0.1 * p_s).any() or (p > 1.5 * p_s).any():
+            elif (p[r] < -0.1 * p_s).any() or (p[r] > 1.5 * p_s).any():
                 out.append("pressure")
-            elif (np.abs(x) > self.half_stroke).any():
+            elif (np.abs(x[r]) > self.half_stroke).any():
                 out.append("stroke")
             else:
                 out.append(None)
@@ -85,7 +83,7 @@ class _Rig:
 def test_termination_reasons_follow_the_documented_order():
     rig = _Rig(FourPostEnv(), 4)
     n, p_s, half, a, layout = rig.n, rig.task.params[0].supply_pressure, rig.half_stroke, rig.arrays, rig.layout
-    faults = layout.fault_words
+    faults = layout.state + schema.ACTUATOR_STATE["faults"].offset
     # rows: 0 fine; 1 past the stroke with a pressure out of range (pressure comes first);
     # 2 non-finite and flagged diverged (non-finite comes first); 3 integration failure and
     # a pressure below -0.1 p_S (the fault comes first)
@@ -117,7 +115,7 @@ def test_the_steps_termination_reasons_are_the_documented_order_on_random_states
     rng = np.random.default_rng(0)
     rig = _Rig(FourPostEnv(), 8, supply_factors=list(rng.uniform(0.9, 1.1, 8)))
     n, a, layout = rig.n, rig.arrays, rig.layout
-    faults = layout.fault_words
+    faults = layout.state + schema.ACTUATOR_STATE["faults"].offset
     ending = [schema.FAULTS[k][0] for k in ("diverged", "integration_failure")]
     other = [schema.FAULTS[k][0] for k in ("cavitation", "end_stop")]
     p_s = np.array([rig.task.params[r].supply_pressure for r in range(8)])[:, None, None]
