@@ -518,17 +518,16 @@ def _evaluate(args) -> int:
         print("base on the nominal plant [mm]: " + ", ".join(f"{w} {_cell(v, '.4f')}" for w, v in nominal.items()))
         print("share of the mismatch's error increase recovered: "
               + ", ".join(f"{w} {_cell(v, '.0f', '%')}" for w, v in result["mismatch_recovery_pct"].items()))
-    for name in (n for n in ("base", "residual", "base_nominal_plant") if n in result):
-        run, words = result[name], name.replace("_", " ")
-        if run["termination_reason"] is not None:
-            print(f"the {words} run ended early, the rig could not follow: {run['termination_reason']} after "
-                  f"{run['steps']} steps")
-        if run["psd_euclidean_error"] is None:
-            print(f"the {words} run has no metrics: {run['psd_euclidean_error_reason']}")
+    ended = evaluation.ended_early(result)
+    for line in ended:
+        print(f"ended early, the rig could not follow: {line}")
+    for name in (n for n in evaluation.RUNS if n in result):
+        if result[name]["psd_euclidean_error"] is None:
+            print(f"the {name.replace('_', ' ')} run has no metrics: {result[name]['psd_euclidean_error_reason']}")
     if args.plot_dir:
         evaluation.plot(runs, result, args.plot_dir)
         print(f"plots in {args.plot_dir}")
-    return _fault_status(args, result, evaluation.ended_early(result))
+    return _fault_status(args, result, ended)
 
 
 def _add_allow_faults(parser, reports_faults: bool, ends_early: bool = False) -> None:

@@ -99,6 +99,18 @@ class EvaluateSettings:
     road: str = option("default", "'default' (the bundled 500 m IRI-170 road) or a profile file")
     seconds: float | None = option(None, "only the road's first seconds (default: all)")
 
+    def __post_init__(self):
+        """Refuses a bad speed, road or seconds in one line naming it, its value and what
+        is allowed, as ``evaluation.Evaluator`` does before it runs: a sweep's evaluate
+        cases are checked when the spec is made, before any case runs (the fewest seconds,
+        at the policy's agent rate, when its case runs: ``evaluation.check_length``)."""
+        from roadsim.envs.drive import require_speed_mph
+        from roadsim.train import evaluation
+
+        require_speed_mph(self.speed_mph)
+        evaluation.require_fixed_road(self.road)
+        evaluation.require_seconds(self.seconds)
+
 
 def _ended_early(record: dict) -> list:
     from roadsim.train import evaluation

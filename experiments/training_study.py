@@ -63,6 +63,7 @@ class Settings:
                 and 0 < self.target_pct < 100):
             raise ValueError(f"target_pct = {self.target_pct!r}; allowed: a finite number, 0 < target_pct < 100 [%]")
         require_speed_mph(self.speed_mph)
+        evaluation.require_fixed_road(self.road)
         evaluation.require_seconds(self.seconds)  # the fewest: each run's, at its agent rate (run_folder)
 
 
@@ -107,9 +108,10 @@ def run_folder(spec: str, settings: Settings) -> pathlib.Path:
 
     path = evaluation.POLICY_DIR / spec.split(":", 1)[1] if spec.startswith("bundled:") else pathlib.Path(spec)
     config_file = path / "config.json"
-    if config_file.is_file():  # the length first: a run too short has no stored evaluation either
-        evaluation.check_length(settings.seconds, evaluation.agent_period(json.loads(config_file.read_text())))
-    on = {"speed_mph": settings.speed_mph, "road": settings.road, "seconds": settings.seconds}
+    config = json.loads(config_file.read_text()) if config_file.is_file() else None
+    if config is not None:  # the length first: a run too short has no stored evaluation either
+        evaluation.check_length(settings.seconds, evaluation.agent_period(config))
+    on = heldout.evaluated_on(settings.speed_mph, settings.road, settings.seconds)
     lacks = heldout.missing(path, **on)
     if lacks is not None:
         logs = sorted(evaluation.POLICY_DIR.glob("*/eval/evaluations.npz"))
@@ -117,7 +119,6 @@ def run_folder(spec: str, settings: Settings) -> pathlib.Path:
         raise ValueError(f"runs = {spec!r}: {lacks}; allowed: a run folder (roadsim train --out DIR) with config.json, "
                          f"eval/evaluations.npz and checkpoints/, or a bundled run with stored held-out evaluations on "
                          f"these settings ({bundled or 'none'}; on {on})")
-    config = json.loads(config_file.read_text())
     if (path / "checkpoints").is_dir():
         algorithm_class(config["algo"], config.get("backend", "sb3"))
     return path
@@ -149,18 +150,23 @@ def _ended(reason: str | None, base_reason: str | None) -> str:
     return ", ".join(f"{run} {r}" for run, r in (("residual", reason), ("base loop", base_reason)) if r is not None)
 
 
+def _not_followed(row: dict) -> list[tuple[int | None, str]]:
+    """(what, how) of each held-out run of a study's row the rig could not follow to the
+    end (``envs.task`` reasons): an evaluated checkpoint by its step, then the kept policy
+    (None), with how it ended (``_ended``)."""
+    found = [(c["step"], _ended(c["termination_reason"], c["base_termination_reason"]))
+             for c in row["checkpoints"] if not c["followed"]]
+    if not row["kept_followed"]:
+        found.append((None, _ended(row["kept_termination_reason"], row["kept_base_termination_reason"])))
+    return found
+
+
 def ended_early(result: Result) -> list[str]:
     """The held-out runs that ended early (the rig could not follow: ``envs.task``
     reasons), each as "RUN step N: how" or "RUN kept policy: how"; the command names them
     on stderr and exits with status 3 unless ``--allow-faults``."""
-    found = []
-    for r in result["runs"]:
-        found += [f"{r['run']} step {c['step']}: {_ended(c['termination_reason'], c['base_termination_reason'])}"
-                  for c in r["checkpoints"] if not c["followed"]]
-        if not r["kept_followed"]:
-            found.append(f"{r['run']} kept policy: "
-                         f"{_ended(r['kept_termination_reason'], r['kept_base_termination_reason'])}")
-    return found
+    return [f"{r['run']} {'kept policy' if step is None else f'step {step}'}: {how}"
+            for r in result["runs"] for step, how in _not_followed(r)]
 
 
 def table(result: Result) -> str:
@@ -177,10 +183,7 @@ def table(result: Result) -> str:
                      f"{r['kept_step']:9d} "
                      f"{_pct(r['kept_reduction_pct']):>32s}")
     for r in result["runs"]:
-        cut = [f"{c['step']} ({_ended(c['termination_reason'], c['base_termination_reason'])})"
-               for c in r["checkpoints"] if not c["followed"]]
-        if not r["kept_followed"]:
-            cut.append(f"the kept policy ({_ended(r['kept_termination_reason'], r['kept_base_termination_reason'])})")
+        cut = [f"{'the kept policy' if step is None else step} ({how})" for step, how in _not_followed(r)]
         if cut:
             lines.append(f"{r['label']}: the rig could not follow the held-out run of checkpoint(s) {', '.join(cut)} "
                          "to the end (not counted at the mark)")

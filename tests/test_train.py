@@ -210,8 +210,6 @@ def test_an_evaluator_shares_the_base_run_and_gives_each_policy_evaluates_bits(t
         assert result == evaluation.evaluate(str(run), seconds=1.0, checkpoint=checkpoint), checkpoint
     with pytest.raises(ValueError, match="env settings"):
         shared("bundled:pid_dp")  # trained without the mismatched plant
-    with pytest.raises(ValueError, match="base = 'pid_dp'"):  # its results would be stored as the run's own
-        heldout.evaluation(run, "policy.zip", seconds=1.0, evaluator=evaluation.Evaluator(base="pid_dp", seconds=1.0))
 
 
 def test_the_study_refuses_bad_settings_and_runs_it_cannot_measure_in_one_line(tmp_path):
@@ -232,6 +230,8 @@ def test_the_study_refuses_bad_settings_and_runs_it_cannot_measure_in_one_line(t
     for bad in (float("nan"), -1.0, 0.0):
         with pytest.raises(ValueError, match=f"seconds = {bad!r}; allowed: a finite number > 0"):
             training_study.Settings(runs=("bundled:pid_dp_10min",), seconds=bad)
+    with pytest.raises(ValueError, match="road = 'iso8608:B'; allowed: 'default' or a profile file"):
+        training_study.Settings(runs=("bundled:pid_dp_10min",), road="iso8608:B")  # no fixed road: no reference
     with pytest.raises(ValueError, match=r"seconds = 0.3: 150 agent steps .*; allowed: at least 0.52 s"):
         training_study.run(training_study.Settings(runs=("bundled:pid_dp_10min",), seconds=0.3), False)
 
@@ -336,7 +336,7 @@ def test_a_held_out_run_that_ended_before_the_metrics_start_is_null_with_its_rea
     assert base["termination_reason"] is None and base["steps"] == 500
     assert all(e > 0 for e in base["euclidean_position_error_mm"].values()) and base["psd_euclidean_error"] > 0
     # stored as JSON (no NaN) and read back; the rig did not follow it: never at the mark
-    stored = heldout.evaluation(tmp_path, "policy.zip", seconds=1.0, evaluator=evaluation.Evaluator(seconds=1.0))
+    stored = heldout.evaluation(tmp_path, "policy.zip", evaluator=evaluation.Evaluator(seconds=1.0))
     assert {**stored, "policy": "full-current"} == json.loads(json.dumps(result, allow_nan=False))
     point = heldout._point(stored)
     assert not point["followed"] and not heldout.reached(point, 0.0)
@@ -349,7 +349,7 @@ def test_a_held_out_run_that_ended_before_the_metrics_start_is_null_with_its_rea
     captured = capsys.readouterr()
     assert (tmp_path / "evaluate_none_default_35mph_errors.png").is_file()  # the ended run drawn to its end
     out = captured.out
-    assert f"the residual run ended early, the rig could not follow: stroke after {ended['steps']} steps" in out
+    assert f"ended early, the rig could not follow: residual: stroke after {ended['steps']} steps" in out
     assert captured.err == (f"roadsim evaluate: ended early (residual: stroke after {ended['steps']} steps): the rig "
                             "could not follow the drive; --allow-faults to exit 0\n")
     assert json.loads(path.read_text())["residual"] == ended
@@ -405,7 +405,7 @@ def test_the_training_study_lists_a_checkpoint_whose_held_out_run_ended_with_its
     monkeypatch.setattr(evaluation, "load", lambda spec, checkpoint: (ConstantPolicy(actions[checkpoint]), config))
     evaluator = evaluation.Evaluator(seconds=1.0)
     for checkpoint in actions:
-        heldout.evaluation(run, checkpoint, seconds=1.0, evaluator=evaluator)
+        heldout.evaluation(run, checkpoint, evaluator=evaluator)
     result = training_study.run(training_study.Settings(runs=(str(run),), seconds=1.0), False)
     row = result["runs"][0]
     assert [(c["step"], c["followed"], c["termination_reason"], c["base_termination_reason"])
@@ -565,7 +565,7 @@ def test_a_run_that_diverged_has_null_metrics_with_the_reason_and_is_stored(monk
     assert result["position_error_reduction_pct"] == dict.fromkeys(WHEELS)
     assert result["position_error_reduction_pct_reason"].startswith("residual: the run ended (non_finite)")
     assert all(v > 0 for v in result["base"]["euclidean_position_error_mm"].values())
-    stored = heldout.evaluation(tmp_path, "policy.zip", seconds=0.7, evaluator=evaluator)  # JSON: no NaN
+    stored = heldout.evaluation(tmp_path, "policy.zip", evaluator=evaluator)  # JSON: no NaN
     assert not heldout.reached(heldout._point(stored), 0.0)
 
 
@@ -651,3 +651,16 @@ def test_evaluates_options_are_its_settings_fields():
     assert cli.settings_from(args, EvaluateSettings) == EvaluateSettings(policy="bundled:pid_dp")
     args = cli.build_parser().parse_args(["evaluate", "--policy", "p", "--base", "nlc_valve", "--seconds", "2"])
     assert cli.settings_from(args, EvaluateSettings) == EvaluateSettings(policy="p", base="nlc_valve", seconds=2.0)
+
+
+@pytest.mark.parametrize("bad, message", [
+    ({"seconds": [0.0]}, "seconds = 0.0; allowed: a finite number > 0"),
+    ({"speed_mph": [500.0]}, "speed_mph = 500 mph; allowed: "),
+    ({"road": ["iso8608:B"]}, "road = 'iso8608:B'; allowed: 'default' or a profile file"),
+])
+def test_a_sweep_of_evaluate_cases_is_refused_when_its_spec_is_made(bad, message):
+    # no case run: every case's settings checked as the spec is made, as roadsim evaluate's
+    from roadsim.experiments import sweep
+
+    with pytest.raises(ValueError, match="^" + message):
+        sweep.Spec.from_dict({"name": "e", "target": "evaluate", "grid": {"policy": ["bundled:pid_dp"], **bad}})

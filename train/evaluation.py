@@ -32,6 +32,9 @@ from roadsim.envs.road_profile import MPH, WHEELS
 POLICY_DIR = pathlib.Path(__file__).resolve().parent / "policies"
 SKIP_S = 0.5
 BAND_HZ = 50.0  # the PSD error's band, 0-50 Hz (Table 5-3)
+RUNS = ("base", "residual", "base_nominal_plant")
+"""The runs of an ``evaluate`` result, each with its metrics (the last for a policy
+trained against a plant mismatch only)."""
 
 
 def bundled() -> list[str]:
@@ -147,6 +150,15 @@ def require_seconds(seconds: float | None) -> None:
         raise ValueError(f"seconds = {seconds!r}; allowed: a finite number > 0 [s], or none: the whole road")
 
 
+def require_fixed_road(road: str) -> None:
+    """Refuses ``road`` in one line unless it is one fixed road, 'default' or a profile
+    file (``envs.episode.parse_road``): the bus on it is the reference of the metrics; an
+    ISO 8608 class draws a new road per episode."""
+    if isinstance(parse_road(road), tuple):
+        raise ValueError(f"road = {road!r}; allowed: 'default' or a profile file (a fixed road: the bus on it "
+                         "is the reference; an ISO 8608 class draws a new road per episode)")
+
+
 def check_length(seconds: float | None, period_s: float) -> None:
     """Refuses ``seconds`` of the road (None: all, measured after the run, ``_metrics``)
     in one line unless the run of its ``floor(seconds / period_s)`` agent steps (the
@@ -247,9 +259,7 @@ class Evaluator:
 
     def __init__(self, base: str | None = None, speed_mph: float = 35.0, road: str = "default",
                  seconds: float | None = None, progress: bool = False):
-        if isinstance(parse_road(road), tuple):
-            raise ValueError(f"road = {road!r}; allowed: 'default' or a profile file (a fixed road: the bus on it "
-                             "is the reference; an ISO 8608 class draws a new road per episode)")
+        require_fixed_road(road)
         self.base, self.speed_mph, self.road, self.seconds, self.progress = base, speed_mph, road, seconds, progress
         self.kwargs = self.base_run = self.road_sprung_g = self.nominal_run = None
 
@@ -307,7 +317,7 @@ class Evaluator:
             # (e_mismatch - e_residual) / (e_mismatch - e_nominal)
             result["base_nominal_plant"] = _metrics(self.nominal_run, self.road_sprung_g)
             e_nom = result["base_nominal_plant"]["euclidean_position_error_mm"]
-            unmeasured = _unmeasured(result, ("base", "residual", "base_nominal_plant"))
+            unmeasured = _unmeasured(result, RUNS)
             # None where the mismatch did not change the error: nothing to recover (0 / 0; JSON has no NaN)
             unchanged = [] if unmeasured else [w for w in WHEELS if err["base"][w] == e_nom[w]]
             result["mismatch_recovery_pct"] = {
@@ -324,22 +334,18 @@ def ended_early(result: dict) -> list[str]:
     """The runs of an ``evaluate`` result that ended early (terminated: the rig could not
     follow), each as "NAME: REASON after N steps"; empty where every run went to its end."""
     return [f"{name}: {result[name]['termination_reason']} after {result[name]['steps']} steps"
-            for name in ("base", "residual", "base_nominal_plant")
+            for name in RUNS
             if name in result and result[name]["termination_reason"] is not None]
 
 
 def evaluate(spec: str, base: str | None = None, speed_mph: float = 35.0, road: str = "default",
-             progress: bool = False, plot_dir=None, seconds: float | None = None,
-             checkpoint: str = "policy.zip") -> dict:
+             progress: bool = False, seconds: float | None = None, checkpoint: str = "policy.zip") -> dict:
     """The ``evaluate`` JSON: {"base": metrics, "residual": metrics, "policy", "config"};
     over the whole road, or its first ``seconds`` (enough for the metrics:
     ``check_length``). For a policy trained against a plant mismatch also the base loop on the
     nominal plant and ``mismatch_recovery_pct``. ``checkpoint``: which of the run's
     policies (``load``). (``Evaluator`` for several policies on the same road.)"""
-    result, runs = Evaluator(base, speed_mph, road, seconds, progress)(spec, checkpoint)
-    if plot_dir is not None:
-        plot(runs, result, plot_dir)
-    return result
+    return Evaluator(base, speed_mph, road, seconds, progress)(spec, checkpoint)[0]
 
 
 def plot(runs: dict, result: dict, plot_dir) -> None:

@@ -50,7 +50,9 @@ def store(run_dir, speed_mph: float = 35.0, road: str = "default", seconds: floa
     return pathlib.Path(run_dir) / "heldout" / f"{pathlib.PurePosixPath(road).stem}_{speed_mph:g}mph_{length}"
 
 
-def _settings(speed_mph: float = 35.0, road: str = "default", seconds: float | None = None) -> dict:
+def evaluated_on(speed_mph: float = 35.0, road: str = "default", seconds: float | None = None) -> dict:
+    """The settings a held-out evaluation runs on, as stored with it (``_store``) and
+    keyed by (``store``)."""
     return {"road": road, "speed_mph": speed_mph, "seconds": seconds}
 
 
@@ -69,7 +71,7 @@ def missing(run_dir, speed_mph: float = 35.0, road: str = "default", seconds: fl
             return f"no {name}"
     if (run_dir / "checkpoints").is_dir():
         return None
-    on = {"speed_mph": speed_mph, "road": road, "seconds": seconds}
+    on = evaluated_on(speed_mph, road, seconds)
     needed = [c["checkpoint"] for c in checkpoints(residual.validation_log(run_dir))] + ["policy.zip"]
     if not all(_stored(run_dir, c, on).is_file() for c in needed):
         return f"no checkpoints/ and no held-out evaluation of every checkpoint stored in {store(run_dir, **on)}"
@@ -89,18 +91,17 @@ def evaluation(run_dir, checkpoint: str, speed_mph: float = 35.0, road: str = "d
                seconds: float | None = None, evaluate: bool = True, progress: bool = False,
                evaluator=None) -> dict:
     """``evaluation.evaluate`` of ``checkpoint`` of the run, read back from ``store``
-    when stored there for the same road, speed and seconds, else run by ``evaluator`` (an
-    ``evaluation.Evaluator`` on these settings, shared by a curve's evaluations; default a
-    new one) and stored (``evaluate=False``: a ValueError instead of a run)."""
+    when stored there for the same road, speed and seconds, else run by ``evaluator`` and
+    stored (``evaluate=False``: a ValueError instead of a run). ``evaluator``: an
+    ``evaluation.Evaluator`` with the run's own base loop (``base`` None), shared by a
+    curve's evaluations, whose road, speed and seconds are the evaluation's; without one,
+    a new one on ``speed_mph``, ``road``, ``seconds``."""
     from roadsim.train import evaluation as heldout_evaluation
 
     run_dir = pathlib.Path(run_dir)
-    settings = _settings(speed_mph, road, seconds)
-    if evaluator is not None:
-        if (shared := _settings(evaluator.speed_mph, evaluator.road, evaluator.seconds)) != settings:
-            raise ValueError(f"an evaluator on {shared}; allowed: one on {settings}")
-        if evaluator.base is not None:
-            raise ValueError(f"an evaluator with base = {evaluator.base!r}; allowed: None (the run's own base loop)")
+    if evaluator is None:
+        evaluator = heldout_evaluation.Evaluator(speed_mph=speed_mph, road=road, seconds=seconds, progress=progress)
+    settings = evaluated_on(evaluator.speed_mph, evaluator.road, evaluator.seconds)
     on = {"checkpoint": checkpoint, **settings}
     path = _stored(run_dir, checkpoint, settings)
     if path.exists():
@@ -110,8 +111,6 @@ def evaluation(run_dir, checkpoint: str, speed_mph: float = 35.0, road: str = "d
     if not evaluate:
         raise ValueError(f"{path}: no held-out evaluation of {checkpoint} on {on} stored; allowed: a run folder "
                          f"evaluated by roadsim experiment training-study")
-    if evaluator is None:
-        evaluator = heldout_evaluation.Evaluator(speed_mph=speed_mph, road=road, seconds=seconds, progress=progress)
     result = evaluator(str(run_dir), checkpoint)[0]
     _store(run_dir, checkpoint, settings, result)
     return result
@@ -171,18 +170,17 @@ def curve(run_dir, target_pct: float = TARGET_PCT, every: bool = False, evaluate
     ``kept`` (the kept ``policy.zip``: its step, wall time, reductions and whether the rig
     followed it; its checkpoint's evaluation where that was evaluated and ``same_policy``),
     the run's ``config`` and its validation log (``residual.validation_log``); ``on``: ``speed_mph``, ``road``,
-    ``seconds`` of ``evaluation``."""
+    ``seconds`` of the curve's one ``evaluation.Evaluator`` (``evaluation``)."""
     from roadsim.train import evaluation as heldout_evaluation
 
     run_dir = pathlib.Path(run_dir)
     config = json.loads((run_dir / "config.json").read_text())
     run_log = residual.validation_log(run_dir)
     every_checkpoint = checkpoints(run_log)
-    evaluator = heldout_evaluation.Evaluator(progress=progress, **on) if evaluate else None
+    evaluator = heldout_evaluation.Evaluator(progress=progress, **on)  # runs nothing until called
     points, results, first = [], {}, None
     for c in every_checkpoint:
-        results[c["step"]] = evaluation(run_dir, c["checkpoint"], evaluate=evaluate, progress=progress,
-                                        evaluator=evaluator, **on)
+        results[c["step"]] = evaluation(run_dir, c["checkpoint"], evaluate=evaluate, evaluator=evaluator)
         point = {**c, **_point(results[c["step"]])}
         points.append(point)
         if first is None and reached(point, target_pct):
@@ -198,12 +196,13 @@ def curve(run_dir, target_pct: float = TARGET_PCT, every: bool = False, evaluate
     kept_step = config["policy"]["step"]
     at_kept = next((c for c in every_checkpoint if c["step"] == kept_step), None)
     kept_wall = None if at_kept is None else at_kept["wall_s"]
-    if (evaluate and kept_step in results and not _stored(run_dir, "policy.zip", _settings(**on)).exists()
+    settings = evaluated_on(**on)
+    if (evaluate and kept_step in results and not _stored(run_dir, "policy.zip", settings).exists()
             and same_policy(run_dir, "policy.zip", at_kept["checkpoint"])):
         kept_result = results[kept_step]  # the same policy: its checkpoint's evaluation, stored as its own
-        _store(run_dir, "policy.zip", _settings(**on), kept_result)
+        _store(run_dir, "policy.zip", settings, kept_result)
     else:
-        kept_result = evaluation(run_dir, "policy.zip", evaluate=evaluate, progress=progress, evaluator=evaluator, **on)
+        kept_result = evaluation(run_dir, "policy.zip", evaluate=evaluate, evaluator=evaluator)
     kept = {"step": kept_step, "wall_s": kept_wall, "checkpoint": "policy.zip", **_point(kept_result)}
     not_followed = [p["step"] for p in points if not p["followed"]]
     return {"run": str(run_dir), "target_pct": target_pct, "checkpoints": points, "first_at_target": first,
