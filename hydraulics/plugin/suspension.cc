@@ -65,18 +65,17 @@ std::unique_ptr<Suspension> Suspension::Create(const mjModel* m, int instance) {
   }
   return std::unique_ptr<Suspension>(new Suspension(body_site, axle_site, reference,
                                                     std::move(spring), std::move(damper),
-                                                    std::move(sensor_adr), m->nv));
+                                                    std::move(sensor_adr)));
 }
 
 Suspension::Suspension(int body_site, int axle_site, double reference, Table spring,
-                       Table damper, std::vector<int> sensor_adr, int nv)
+                       Table damper, std::vector<int> sensor_adr)
     : body_site_(body_site),
       axle_site_(axle_site),
       reference_(reference),
       spring_(std::move(spring)),
       damper_(std::move(damper)),
-      sensor_adr_(std::move(sensor_adr)),
-      row_(nv) {}
+      sensor_adr_(std::move(sensor_adr)) {}
 
 double Suspension::Compression(const mjData* d) const {
   return (d->site_xpos[3 * axle_site_ + 2] - d->site_xpos[3 * body_site_ + 2]) - reference_;
@@ -86,16 +85,19 @@ void Suspension::Compute(const mjModel* m, mjData* d, int instance) const {
   // The element's vertical Jacobian row r = dz_axle/dq - dz_body/dq (1 x nv), computed once
   // and used twice: the compression rate is r qvel, and the force pair (+F on the body, -F
   // on the axle) is the generalised force -F r^T (what two mj_applyFT calls would add).
-  // r is mj_jacSite's z rows subtracted entry by entry (site_motion.h), dense over nv.
+  // r is mj_jacSite's z rows subtracted entry by entry (site_motion.h), dense over nv, on
+  // mjData's stack (freed on return, as MuJoCo's own plugins keep their scratch).
   const int nv = m->nv;
-  row_.assign(nv, 0.0);  // no reallocation at the same nv
-  double* row = row_.data();
+  mj_markStack(d);
+  mjtNum* row = mj_stackAllocNum(d, nv);
+  mju_zero(row, nv);
   ForEachVerticalJacobianEntry(m, d, axle_site_, [row](int i, double dz) { row[i] = dz; });
   ForEachVerticalJacobianEntry(m, d, body_site_, [row](int i, double dz) { row[i] -= dz; });
   double rate = 0;
   for (int j = 0; j < nv; ++j) rate += row[j] * d->qvel[j];
   const double force = spring_(Compression(d)) + damper_(rate);
   for (int j = 0; j < nv; ++j) d->qfrc_passive[j] -= force * row[j];
+  mj_freeStack(d);
 }
 
 void Suspension::Sense(const mjModel* m, mjData* d, int instance) const {

@@ -41,16 +41,13 @@ class Suspension {
 
  private:
   Suspension(int body_site, int axle_site, double reference, Table spring, Table damper,
-             std::vector<int> sensor_adr, int nv);
+             std::vector<int> sensor_adr);
   double Compression(const mjData* d) const;  // delta [m]
 
   int body_site_, axle_site_;
   double reference_;  // (z_axle - z_body) at zero compression [m]
   Table spring_, damper_;
   std::vector<int> sensor_adr_;
-  // Compute's Jacobian row (nv): scratch kept with the object, which each mjData has its
-  // own of (bound_instance.h), stepped by one thread at a time
-  mutable std::vector<double> row_;
 };
 
 }  // namespace roadsim::hydraulics
