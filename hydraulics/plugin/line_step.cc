@@ -196,8 +196,7 @@ bool StepWithLines(const ImplicitPressureStep& step, const LineSide* const sides
 
 bool RosenbrockWithLines(const RosenbrockPressureStep& step, const LineSide* const sides[2],
                          const LinePlant* const plants[2], LineStateView<mjtNum> lines, double h,
-                         const StagePoint& start, const StagePoint& end, double pressure_floor,
-                         PortState* z) {
+                         const StagePoint& start, const StagePoint& end, PortState* z) {
   mjtNum* x[2];
   SideModes(lines, plants, x);
   SideStart st[2];
@@ -205,14 +204,11 @@ bool RosenbrockWithLines(const RosenbrockPressureStep& step, const LineSide* con
   // the return side's flow input is toward the valve: q_v = -q_r
   const LinePlant &s = *plants[0], &r = *plants[1];
   double q_start[2];
-  PortState trial = *z;
   if (!step(h, start, end,
             PortModel::Affine(st[0].a_full, s.cg_full[2], st[1].a_full, r.cg_full[2], s.cg_ramp, r.cg_ramp),
-            &trial, q_start) ||
-      trial.p_b < pressure_floor || trial.p_t < pressure_floor) {
+            z, q_start)) {
     return false;
   }
-  *z = trial;
   // the line states at the step's end, the valve flow ramping from the start's to the end's
   const double q0[2] = {q_start[0], -q_start[1]}, q1[2] = {z->q_s, -z->q_r};
   for (int k = 0; k < 2; ++k) {

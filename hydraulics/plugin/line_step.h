@@ -56,13 +56,12 @@ bool StepWithLines(const ImplicitPressureStep& step, const LineSide* const sides
 // lines' fast modes follow the flow at the step's end and the coupling stays second
 // order), its source and gas pressures held: the ports' end pressures are affine in the
 // two flows. Updates the modal, gas and volume states of `lines` and leaves the chambers,
-// ports and end flows in *z; returns false, changing neither, if the step fails or a
-// chamber pressure falls below pressure_floor [Pa] (the caller then redoes the substep
-// by the Richardson scheme).
+// ports and end flows in *z; returns false, changing neither, if the step refuses (its
+// result below the pressure floor included; the caller then redoes the substep by the
+// Richardson scheme).
 bool RosenbrockWithLines(const RosenbrockPressureStep& step, const LineSide* const sides[2],
                          const LinePlant* const plants[2], LineStateView<mjtNum> lines, double h,
-                         const StagePoint& start, const StagePoint& end, double pressure_floor,
-                         PortState* z);
+                         const StagePoint& start, const StagePoint& end, PortState* z);
 
 // The line states at rest with the valve closed (Eq 3.15): every pressure equals its
 // source's, the accumulators charged slowly (isothermally) to it from their precharge.

@@ -52,7 +52,6 @@ bool ImplicitPressureStep::Solve(double h, double x, double v, double x_v, const
     const PressureRates r = ComputePressureRates(ch, x, v, u[0], u[1], f.q_b(), f.q_t());
     // d(q_b, q_t, q_s, q_r) / d(p_b, p_t, p_s, p_r)
     const double g[4] = {f.w[0] * f.dr[0], f.w[1] * f.dr[1], f.w[2] * f.dr[2], f.w[3] * f.dr[3]};
-    const double w1 = g[0], w2 = g[1], w3 = g[2], w4 = g[3];
     // residuals and Jacobian, rows: bottom, top, supply port, return port
     double res[4], jac[16] = {0}, hj[4];
     res[0] = u[0] - pb0 - h * r.dpb;
@@ -63,18 +62,18 @@ bool ImplicitPressureStep::Solve(double h, double x, double v, double x_v, const
     jac[4] = -hj[2];
     jac[5] = 1 - hj[3];
     if constexpr (n == 4) {
-      jac[2] = -h * r.kb * w1;
-      jac[3] = -h * r.kb * w2;
-      jac[6] = -h * r.kt * w4;   // -q_t grows with p_s through orifice 4
-      jac[7] = -h * r.kt * w3;   // and falls with p_r through orifice 3
+      jac[2] = -h * r.kb * g[0];
+      jac[3] = -h * r.kb * g[1];
+      jac[6] = -h * r.kt * g[3];   // -q_t grows with p_s through orifice 4
+      jac[7] = -h * r.kt * g[2];   // and falls with p_r through orifice 3
       res[2] = u[2] - ports.a_s - ports.b_s * f.q_s();
-      jac[8] = ports.b_s * w1;
-      jac[9] = ports.b_s * w4;
-      jac[10] = 1 - ports.b_s * (w1 + w4);
+      jac[8] = ports.b_s * g[0];
+      jac[9] = ports.b_s * g[3];
+      jac[10] = 1 - ports.b_s * (g[0] + g[3]);
       res[3] = u[3] - ports.a_r + ports.b_r * f.q_r();
-      jac[12] = ports.b_r * w2;
-      jac[13] = ports.b_r * w3;
-      jac[15] = 1 - ports.b_r * (w2 + w3);
+      jac[12] = ports.b_r * g[1];
+      jac[13] = ports.b_r * g[2];
+      jac[15] = 1 - ports.b_r * (g[1] + g[2]);
     }
     // the Newton update du of the n x n block
     double m[16], du[4];
@@ -155,13 +154,12 @@ bool RosenbrockPressureStep::operator()(double h, const StagePoint& start, const
     // p_s = a_s + (b_s - d_s) q1 + d_s q2 with q2 linearised about stage 1 (the flows'
     // roots and slopes of stage 1, the lands' openings at the end), and likewise p_r; each
     // port is one linear equation
-    const double cs = ports.d_s, cr = ports.d_r;
     const double qs0 = w[0] * (f1.r[0] - f1.dr[0] * k1b) + w[3] * (f1.r[3] - f1.dr[3] * k1t);
     const double gs = w[0] * f1.dr[0] + w[3] * f1.dr[3];
-    ps2 += (ports.a_s + (ports.b_s - ports.d_s) * f1.q_s() + cs * qs0 - z->p_s) / (1 - cs * gs);
+    ps2 += (ports.Supply(f1.q_s(), qs0) - z->p_s) / (1 - ports.d_s * gs);
     const double qr0 = w[1] * (f1.r[1] + f1.dr[1] * k1b) + w[2] * (f1.r[2] + f1.dr[2] * k1t);
     const double gr = w[1] * f1.dr[1] + w[2] * f1.dr[2];
-    pr2 += (ports.a_r - (ports.b_r - ports.d_r) * f1.q_r() - cr * qr0 - z->p_r) / (1 - cr * gr);
+    pr2 += (ports.Return(f1.q_r(), qr0) - z->p_r) / (1 - ports.d_r * gr);
   }
   const OrificeFlows f2 = ComputeOrificeFlows(orifices, w, pb2, pt2, ps2, pr2);  // the lands at end.x_v
   const PressureRates r2 = ComputePressureRates(ch, end.x, end.v, pb2, pt2, f2.q_b(), f2.q_t());
@@ -173,11 +171,12 @@ bool RosenbrockPressureStep::operator()(double h, const StagePoint& start, const
   out.q_s = f2.q_s();
   out.q_r = f2.q_r();
   if (ports.affine) {
-    out.p_s = ports.a_s + (ports.b_s - ports.d_s) * f1.q_s() + ports.d_s * out.q_s;
-    out.p_r = ports.a_r - (ports.b_r - ports.d_r) * f1.q_r() - ports.d_r * out.q_r;
+    out.p_s = ports.Supply(f1.q_s(), out.q_s);
+    out.p_r = ports.Return(f1.q_r(), out.q_r);
   }
   if (!(std::isfinite(out.p_b) && std::isfinite(out.p_t) && std::isfinite(out.p_s) &&
-        std::isfinite(out.p_r))) {
+        std::isfinite(out.p_r)) ||
+      out.p_b < pressure_floor || out.p_t < pressure_floor) {
     return false;
   }
   *z = out;

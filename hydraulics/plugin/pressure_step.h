@@ -29,6 +29,11 @@ struct PortModel {
   double a_s, b_s, a_r, b_r;  // [Pa], [Pa s/m^3]
   double d_s, d_r;            // [Pa s/m^3]
 
+  // The end pressures p_s, p_r [Pa] for the valve flows ramping from q0 to q1 [m^3/s]
+  // (the Rosenbrock form above; affine ports only).
+  double Supply(double q0, double q1) const { return a_s + (b_s - d_s) * q0 + d_s * q1; }
+  double Return(double q0, double q1) const { return a_r - (b_r - d_r) * q0 - d_r * q1; }
+
   static PortModel Held() { return {false, 0, 0, 0, 0, 0, 0}; }
   static PortModel Affine(double a_s, double b_s, double a_r, double b_r, double d_s = 0,
                           double d_r = 0) {
@@ -77,11 +82,13 @@ struct StagePoint {
 // at the step's end are the lines' response to the flows ramping from the first stage's
 // to the second's, solved at the second stage with its flows linearised about the
 // first's. *z gets the end pressures and the second stage's flows q_s, q_r; q_start (if
-// given) the first's. Returns false (*z unchanged) if W is singular or a value is not
-// finite.
+// given) the first's. Returns false (*z unchanged) if W is singular, a value is not
+// finite or a chamber pressure ends below pressure_floor (R's undershoot; the caller then
+// redoes the step by a scheme that keeps the floor's side, servo_actuator.cc).
 struct RosenbrockPressureStep {
   const Chambers& chambers;
   const ValveOrifices& orifices;
+  double pressure_floor;  // lowest chamber pressure accepted [Pa]
 
   bool operator()(double h, const StagePoint& start, const StagePoint& end, const PortModel& ports,
                   PortState* z, double q_start[2] = nullptr) const;

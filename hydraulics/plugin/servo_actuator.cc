@@ -285,8 +285,8 @@ std::unique_ptr<ServoActuator> ServoActuator::Create(const mjModel* m, int insta
   }
   const int loop_state = m->plugin_statenum[instance] -
                          (config->loop.kind != LoopKind::kNone ? schema::loop_state::kSize : 0);
-  std::unique_ptr<ServoActuator> plant(new ServoActuator(
-      std::move(*config), actuator, std::move(sensor_adr), m->opt.timestep, loop_state));
+  std::unique_ptr<ServoActuator> plant(
+      new ServoActuator(std::move(*config), actuator, std::move(sensor_adr), loop_state));
   const LineConfig& lc = plant->config_.lines;
   if (lc.layout != LineLayout::kNone) {
     const bool cc = lc.layout == LineLayout::kCloseCoupled;
@@ -302,29 +302,25 @@ std::unique_ptr<ServoActuator> ServoActuator::Create(const mjModel* m, int insta
                   plant->loop_state_, schema::kLineModesOffset + supply.n + ret.n);
       return nullptr;
     }
-    ModalBasis supply_basis, return_basis;
-    if (!ModalForm(supply.a, supply.n, &supply_basis, &err) ||
-        !ModalForm(ret.a, ret.n, &return_basis, &err)) {
+    LinePlant &s = plant->made_.supply, &r = plant->made_.return_;
+    if (!ModalForm(supply.a, supply.n, &s.basis, &err) || !ModalForm(ret.a, ret.n, &r.basis, &err)) {
       mju_warning("%s: %s", kServoActuatorPlugin, err.c_str());
       return nullptr;
     }
-    const double h = m->opt.timestep / plant->config_.substeps;
-    plant->made_.supply = DiscretiseLines(supply, supply_basis, h);
-    plant->made_.return_ = DiscretiseLines(ret, return_basis, h);
+    s.sys = std::move(supply);
+    r.sys = std::move(ret);
   }
+  plant->Discretise(m->opt.timestep, &plant->made_);  // the lines from the systems just set
   return plant;
 }
 
 ServoActuator::ServoActuator(Config config, int actuator, std::vector<int> sensor_adr,
-                             double timestep, int loop_state)
+                             int loop_state)
     : config_(std::move(config)),
       loop_(config_.loop),
       loop_state_(loop_state),
       actuator_(actuator),
-      sensor_adr_(std::move(sensor_adr)) {
-  made_.timestep = timestep;
-  if (config_.valve_model == ValveModel::kSecondOrder) made_.spool = DiscretiseSpoolSteps(timestep);
-}
+      sensor_adr_(std::move(sensor_adr)) {}
 
 void ServoActuator::Reset(mjtNum* state) const {
   const LineConfig& lc = config_.lines;
@@ -544,7 +540,7 @@ void ServoActuator::AdvanceStates(const mjModel* m, mjtNum* s, double x_ss, doub
   const LinePlant* plants[2] = {&discrete.supply, &discrete.return_};
   const LineSide* sides[2] = {&config_.lines.supply, &config_.lines.return_};
   const ImplicitPressureStep step = PressureStep();
-  const RosenbrockPressureStep rosenbrock{config_.chambers, config_.orifices};
+  const RosenbrockPressureStep rosenbrock{config_.chambers, config_.orifices, config_.pressure_floor};
   const PortModel held = PortModel::Held();
 
   const ActuatorStateView<mjtNum> st = ActuatorStates(s);
@@ -580,16 +576,13 @@ void ServoActuator::AdvanceStates(const mjModel* m, mjtNum* s, double x_ss, doub
       // cushion compresses a chamber's dead volume (tests/test_road_evaluation.py's post
       // spent 0.090 s in the cushion, against 0.080 s by the Richardson scheme, 0.079 s by
       // it at 4 substeps, and cavitated 1.8 ms where it does not).
-      // Such substeps (a result below the floor, or the piston beyond the stroke) are done
-      // by the Richardson scheme below, whose backward Euler steps keep the floor's side.
+      // Such substeps (a result below the floor, which the step refuses, or the piston
+      // beyond the stroke) are done by the Richardson scheme below, whose backward Euler
+      // steps keep the floor's side.
       const double half_stroke = config_.chambers.half_stroke;
       if (std::fabs(start.x) <= half_stroke && std::fabs(end.x) <= half_stroke) {
-        PortState trial = z;
-        ok = lines ? RosenbrockWithLines(rosenbrock, sides, plants, LineStates(s), h, start, end,
-                                         config_.pressure_floor, &trial)
-                   : rosenbrock(h, start, end, held, &trial) &&
-                         trial.p_b >= config_.pressure_floor && trial.p_t >= config_.pressure_floor;
-        if (ok) z = trial;
+        ok = lines ? RosenbrockWithLines(rosenbrock, sides, plants, LineStates(s), h, start, end, &z)
+                   : rosenbrock(h, start, end, held, &z);
       }
     }
     if (!ok) {

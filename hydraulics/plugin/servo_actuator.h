@@ -95,8 +95,7 @@ class ServoActuator {
   void Advance(const mjModel* m, mjData* d, int instance) const;
 
  private:
-  ServoActuator(Config config, int actuator, std::vector<int> sensor_adr, double timestep,
-                int loop_state);
+  ServoActuator(Config config, int actuator, std::vector<int> sensor_adr, int loop_state);
 
   // Saturated valve current minus the offset, i_v - i_voff [A], over the step that starts
   // now; a non-finite ctrl is 0. With an inner loop, its sample (which updates its states
@@ -133,8 +132,9 @@ class ServoActuator {
     SpoolStep force;       // over half a MuJoCo step, the force's midpoint
   };
   SpoolSteps DiscretiseSpoolSteps(double dt) const;
-  // The spool's and the lines' discretisations for a MuJoCo timestep dt [s] (the lines in
-  // the state's modal basis).
+  // The spool's and the lines' discretisations for a MuJoCo timestep dt [s], the lines'
+  // from the systems and modal bases in made_ (the state's; Create sets them, then makes
+  // made_ itself by this).
   struct Discretisation {
     double timestep = std::numeric_limits<double>::quiet_NaN();  // none yet: equal to no dt
     SpoolSteps spool;
