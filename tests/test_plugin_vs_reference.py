@@ -121,3 +121,29 @@ def test_the_auto_pressure_scheme_is_richardson_without_lines_and_rosenbrock_wit
     for k in ("x_p", "p_b", "p_t"):
         assert np.array_equal(getattr(runs["auto"], k), getattr(runs[scheme], k)), k
     assert not np.array_equal(runs["auto"].p_b, runs[other].p_b)
+
+
+
+@pytest.mark.parametrize("layout", [None, "full"])
+def test_substeps_in_an_end_stop_cushion_are_the_richardson_schemes(layout):
+    # servo_actuator.cc: ROS2 rings where the piston compresses a chamber's dead volume in
+    # an end-stop cushion (R(z) < 0), so a substep with the piston beyond +-stroke/2 is done
+    # by the Richardson scheme. Started at rest 0.05 mm into the upper cushion (the load
+    # pressure holding it there: A_b p_L = m_p g + K_stop depth) and driven into it for
+    # 5 ms, the two schemes give the same doubles while the piston stays there (measured:
+    # 7.3 ms); driven out, they part.
+    rig = SingleActuatorRig(params=SMOOTH)
+    if layout is not None:
+        rig = with_lines(rig, layout)
+    p, depth = rig.params, 5e-5
+    half = 0.5 * p.stroke
+    p_l = (rig.piston_mass * rig.gravity + p.endstop_stiffness * depth) / p.area_bottom
+    current = lambda t: 10e-3 if t < 5e-3 else -50e-3
+    runs = [dataclasses.replace(rig, params=p.replace(initial_load_pressure=p_l, pressure_scheme=s))
+            .simulate(current, 0.02, x_p0=half + depth) for s in ("rosenbrock", "richardson")]
+    inside = runs[1].x_p > half
+    stay = int(np.argmin(inside))  # the states before the first outside the cushion
+    assert stay * rig.timestep > 5e-3, stay
+    for k in ("x_p", "p_b", "p_t"):
+        assert np.array_equal(getattr(runs[0], k)[:stay], getattr(runs[1], k)[:stay]), k
+    assert not inside[-1] and not np.array_equal(runs[0].p_b, runs[1].p_b)
