@@ -101,8 +101,8 @@ def _write(result, path) -> None:
 
 
 def _road_info(args) -> int:
-    from roadsim.envs.iri import IN_PER_MI
-    from roadsim.envs.road_profile import load
+    from roadsim.roads.iri import IN_PER_MI
+    from roadsim.roads.road_profile import load
 
     check_outputs(json=args.json)
     profile = load(args.profile, elevation_unit=args.elevation_unit, distance_unit=args.distance_unit)
@@ -125,7 +125,7 @@ def _road_info(args) -> int:
 
 def _add_unit_options(parser) -> None:
     """``--elevation-unit`` and ``--distance-unit`` of a profile file (road_profile.UNITS)."""
-    from roadsim.envs.road_profile import UNITS
+    from roadsim.roads.road_profile import UNITS
 
     for what in ("elevation", "distance"):
         parser.add_argument(f"--{what}-unit", default="m", choices=list(UNITS),
@@ -134,7 +134,7 @@ def _add_unit_options(parser) -> None:
 
 
 def _drive_info(args) -> int:
-    from roadsim.envs import time_history
+    from roadsim.roads import time_history
 
     check_outputs(json=args.json)
     summary = time_history.read(args.file).summary()
@@ -160,12 +160,12 @@ def _add_drive_commands(sub, command) -> None:
 
 
 def _drive_prepare(args) -> int:
-    """``roadsim drive prepare``: a road profile's prepared drive (``envs.drive.prepare``)
+    """``roadsim drive prepare``: a road profile's prepared drive (``roads.drive.prepare``)
     written as a time history, its limit check on the console and in the JSON."""
 
     from roadsim.assets.four_poster import FourPosterRig
-    from roadsim.envs import drive, time_history
-    from roadsim.envs.road_profile import MPH, load
+    from roadsim.roads import drive, time_history
+    from roadsim.roads.road_profile import MPH, load
     from roadsim.experiments.road import drive_line
 
     time_history.require_suffix(args.out, "--out")
@@ -188,11 +188,11 @@ def _drive_prepare(args) -> int:
 
 def _add_drive_prepare(drives, command) -> None:
     """``roadsim drive prepare``."""
-    from roadsim.envs.drive import DEFAULT_HIGHPASS_WAVELENGTH_M, FILE_RATE_HZ
+    from roadsim.roads.drive import DEFAULT_HIGHPASS_WAVELENGTH_M, FILE_RATE_HZ
 
     prepare = command(drives, "prepare", "a road profile's drive for the rig: offset, grade and long wavelengths "
                                          "removed, faded in and out, checked against the rig's stroke, velocity "
-                                         "and acceleration (envs.drive)",
+                                         "and acceleration (roads.drive)",
                       example=["roadsim drive prepare road.csv --speed-mph 35 --out road_35mph.drv --json out/drive.json"])
     prepare.add_argument("profile", metavar="PROFILE", help="'default', a CSV/whitespace table or an ERD file")
     prepare.add_argument("--speed-mph", type=float, required=True, help="vehicle speed [mph]")
@@ -284,7 +284,7 @@ def _fault_status(args, record, ended=()) -> int:
     """0, or ``EXIT_END_STOP`` with one line on stderr naming the runs and posts that
     touched an end stop and the runs that ended early (``ended``: "RUN: how" strings of
     a module's ``ended_early``), unless ``args.allow_faults``."""
-    from roadsim.envs.road_evaluation import end_stop_posts
+    from roadsim.runs.road_evaluation import end_stop_posts
 
     found = [f"end-stop contact ({'; '.join(contacts)})"] if (contacts := end_stop_posts(record)) else []
     found += [f"ended early ({'; '.join(ended)})"] if ended else []

@@ -17,17 +17,9 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass
 
-from roadsim.controllers import NLCPosition, PIDDeltaP, ValveAwareNLC
+from roadsim.controllers import NLCPosition, PIDDeltaP, ValveAwareNLC, kinds
 from roadsim.hydraulics import units as u
 from roadsim.hydraulics.parameters import ROAD_SIMULATOR_ACTUATOR, TEST_ACTUATOR, ServoActuatorParams
-
-CONTROLLERS = ("nlc", "nlc_valve", "pid_dp")
-"""Inner loops with a native implementation: the NLC (Eq 4.37), the valve-aware NLC, and
-PID+Delta p (Eq D.19)."""
-
-CONTROLLER_NAMES = {"nlc": "NLC", "nlc_valve": "valve-aware NLC", "pid_dp": "PID+Delta p"}
-"""Human names of ``CONTROLLERS``, for legends and tables."""
-
 
 @dataclass(frozen=True)
 class LoopGains:
@@ -108,11 +100,10 @@ SETUPS = {s.name: s for s in (ROAD_SIMULATOR, TEST_SYSTEM)}
 def axle_controllers(kind: str, setup: Setup = ROAD_SIMULATOR, *, rate_hz: float | None = None,
                      params: ServoActuatorParams | None = None, gains: LoopGains | None = None,
                      moving_mass: float | None = None) -> tuple:
-    """(front, rear) inner loops of ``kind`` (``CONTROLLERS``) for ``setup``: its gains and
+    """(front, rear) inner loops of ``kind`` (``controllers.kinds.NAMES``) for ``setup``: its gains and
     moving mass, sampled at ``rate_hz`` (default: the setup's physics rate), on the nominal
     model ``params`` (default: the setup's actuator; the valve-aware NLC inverts its spool)."""
-    if kind not in CONTROLLERS:
-        raise ValueError(f"controller = {kind!r}; allowed: {', '.join(CONTROLLERS)}")
+    kinds.require(kind)
     rate = setup.control_rate_hz if rate_hz is None else rate_hz
     params = setup.actuator if params is None else params
     gains = setup.gains if gains is None else gains

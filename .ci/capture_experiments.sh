@@ -31,3 +31,6 @@ run thesis-gains experiment thesis-gains --quiet
 run road-info road info default
 for p in pid_dp nlc_mismatch; do run "evaluate-$p" evaluate --policy "bundled:$p" --seconds 5 --quiet; done
 run training-study experiment training-study --runs bundled:pid_dp_10min --quiet  # its stored evaluations, no sbx needed
+for s in 35 55; do for c in nlc_valve pid_dp nlc; do  # the replication table (docs/results.md)
+  run "replicate-$c-$s" replicate --controller "$c" --speed-mph "$s" --iterations 10 --all-iterations --quiet
+done; done

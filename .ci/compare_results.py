@@ -1,7 +1,7 @@
 """compare_results.py BASE CHANGE [--rtol R]: every JSON file of BASE against CHANGE's
 (both written by capture_experiments.sh): the same keys, the same strings and integers, and
 floats equal to R relative (default 1e-12; 0 asks for bit identity). Wall-clock keys
-(``wall``, ``realtime``, ``elapsed``, ``steps_per_s``) are skipped. Prints one line a file
+(``wall``, ``realtime``, ``elapsed``, ``steps_per_s``, ``timing``) are skipped. Prints one line a file
 and the first differences; exits 1 if any file differs."""
 
 import argparse
@@ -10,7 +10,7 @@ import math
 import pathlib
 import sys
 
-WALL_CLOCK = ("wall", "realtime", "elapsed", "steps_per_s")
+WALL_CLOCK = ("wall", "realtime", "elapsed", "steps_per_s", "timing")
 
 
 def differences(a, b, rtol, path="", out=None):

@@ -281,7 +281,7 @@ def table_slope(table: np.ndarray, x: float) -> float:
 def rollout_on_road(p: VehicleParams, wheel_inputs, t_end: float, consume, timestep: float = 2e-4,
                     chunk_s: float | None = None) -> mujoco.MjModel:
     """Drives the on-road vehicle (``on_road_spec``) with the wheel-base elevations of
-    ``wheel_inputs(t, 1)`` (a ``roadsim.envs.drive.Drive`` or ``road_profile.WheelInputs``:
+    ``wheel_inputs(t, 1)`` (a ``roadsim.roads.drive.Drive`` or ``road_profile.WheelInputs``:
     first row z, by wheel FL, FR, RR, RL = corners fl, fr, rr, rl, relative to t = 0, each
     held over its step) for t_end [s] from static equilibrium, natively (``mujoco.rollout``
     with mocap positions as controls), ``chunk_s`` [s] at a time (None: at once):

@@ -35,7 +35,7 @@ from roadsim.assets.single_actuator import SingleActuatorRig, with_lines
 from roadsim.benchmarks.env_step import follower, following_data
 from roadsim.benchmarks.timing import interleaved, median_ratio, stepper
 from roadsim.envs.rig_env import FourPostEnv
-from roadsim.envs.road_evaluation import rig_for
+from roadsim.runs.road_evaluation import rig_for
 from roadsim.hydraulics.parameters import TEST_SYSTEM_LINES
 
 LINE_MODES = (6, 20)

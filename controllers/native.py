@@ -18,22 +18,20 @@ from __future__ import annotations
 
 import numpy as np
 
-from roadsim.controllers.linear import PIDDeltaP
-from roadsim.controllers.nlc import NLCPosition, ValveAwareNLC
+from roadsim.controllers.kinds import KINDS
 from roadsim.hydraulics import schema
 from roadsim.hydraulics.uncertainty import friction_ratio
 
-KINDS = {ValveAwareNLC: "nlc_valve", NLCPosition: "nlc", PIDDeltaP: "pid_dp"}
 REFERENCE_SIZE = 5
 """userdata entries per actuator: t_ref [s], x_d, x_d', x_d'', x_d''' at t_ref."""
 
 
 def kind_of(controller) -> str:
-    for cls, kind in KINDS.items():  # ValveAwareNLC first: it is an NLCPosition
-        if type(controller) is cls:
-            return kind
+    for kind in KINDS.values():  # the exact type: a ValveAwareNLC is an NLCPosition too
+        if type(controller) is kind.law:
+            return kind.name
     raise ValueError(f"controller {type(controller).__name__} has no native loop; allowed: "
-                     + ", ".join(c.__name__ for c in KINDS))
+                     + ", ".join(kind.law.__name__ for kind in KINDS.values()))
 
 
 def loop_config(controller, plant, *, reference_address: int, load_site: str | None = None,

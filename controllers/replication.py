@@ -23,7 +23,7 @@ plant from the posts' drive x (samples, posts) to the responses y (samples, chan
    With an exact H on a linear plant the error in the band falls by (1 - beta) each
    iteration; with a plant P = c H by (1 - beta c). Every drive is conditioned before it
    is played (on the rig: faded in and out and checked against the rig's limits,
-   ``envs.drive``); a drive beyond a limit or a run the rig could not follow stops the
+   ``roads.drive``); a drive beyond a limit or a run the rig could not follow stops the
    iteration and says why. It stops when every channel meets ``Criteria`` or after
    ``iterations`` corrections (so at most iterations + 1 runs). With ``reidentify`` each
    run's drive and response are added to the identification's cross-spectra and the

@@ -5,7 +5,7 @@ agent's time grid (with the preview the observation shows).
 ``road_profile.load``), or ``"iso8608:<classes>"`` with classes a letter (``"iso8608:C"``)
 or a range (``"iso8608:B-D"``), one class drawn per episode, synthesized with a seed drawn
 from the episode's generator. ``speed_mph`` is a number or a (low, high) range drawn per
-episode. References are the road's prepared drive (``envs.drive.prepare``, as the road
+episode. References are the road's prepared drive (``roads.drive.prepare``, as the road
 experiment plays it: high-passed, faded in and out, checked against the rig's limits), the
 posts' displacements relative to the start (rear wheels one wheelbase behind) with three
 time derivatives. An episode's drive beyond the rig's limits (a rough ISO class at a high
@@ -19,34 +19,17 @@ from functools import lru_cache
 
 import numpy as np
 
-from roadsim.envs import drive, iso8608
-from roadsim.envs.road_profile import MPH, RoadProfile, load
-
-_SPACING = 0.05  # m, synthesized roads
-_TRACK_WIDTH = 2.1  # m, left/right coherence of synthesized roads
+from roadsim.roads import drive, spec
+from roadsim.roads.road_profile import MPH, RoadProfile
 
 
-def parse_road(road: str) -> tuple[str, ...] | str:
-    """Validates ``road``; returns the ISO classes, or the road itself."""
-    if not isinstance(road, str) or not road:
-        raise ValueError(f"road = {road!r}; allowed: 'default', a profile path, 'iso8608:<A-H or range>'")
-    if road.startswith("iso8608:"):
-        spec = road.split(":", 1)[1].upper()
-        letters = "ABCDEFGH"
-        if len(spec) == 1 and spec in letters:
-            return (spec,)
-        if len(spec) == 3 and spec[1] == "-" and spec[0] in letters and spec[2] in letters and spec[0] <= spec[2]:
-            return tuple(letters[letters.index(spec[0]):letters.index(spec[2]) + 1])
-        raise ValueError(f"road = {road!r}: ISO 8608 classes must be a letter A-H or a range like B-D")
-    return road
-
-
-def check_road(road: str) -> tuple[str, ...] | str:
-    """``parse_road``, and a road file read (once): ValueError now, not at reset."""
-    classes = parse_road(road)
-    if isinstance(classes, str):
-        file_profile(classes)
-    return classes
+def check_road(road: str) -> spec.RoadSpec:
+    """``road`` parsed (``spec.parse``), and a road file read (once): ValueError now, not
+    at reset."""
+    parsed = spec.parse(road)
+    if not parsed.synthesized:
+        spec.file_profile(parsed.text)
+    return parsed
 
 
 RESET_OPTIONS = ("road", "speed_mph", "road_seed")
@@ -87,26 +70,6 @@ def parse_speed(speed_mph) -> tuple[float, float]:
     return lo, hi
 
 
-def iso8608_profile(road_class: str, seed: int, length: float) -> RoadProfile:
-    """A synthesized ISO 8608 road of class ``road_class`` (A-H), ``length`` [m] long, from
-    ``seed``: both tracks at 5 cm spacing, coherent over a 2.1 m track width, 800
-    harmonics (the episodes' roads; ``iso8608.synthesize``)."""
-    x, left, right = iso8608.synthesize(length, _SPACING, iso8608.class_psd(road_class), seed=seed,
-                                        track_width=_TRACK_WIDTH, harmonics=800)
-    return RoadProfile(x, left, right, name=f"iso8608_{road_class}_{seed}")
-
-
-@lru_cache(maxsize=8)
-def file_profile(road: str) -> RoadProfile:
-    """The profile of a road file (or ``"default"``), read once; ValueError naming ``road``
-    if it is missing or unreadable."""
-    try:
-        return load(road)
-    except (OSError, ValueError) as e:
-        raise ValueError(f"road = {road!r}: {e}; allowed: 'default', a readable CSV or ERD profile, "
-                         "'iso8608:<A-H or range>'") from None
-
-
 @lru_cache(maxsize=1)
 def _limits() -> drive.RigLimits:
     """The thesis rig's limits, which every episode's drive is checked against."""
@@ -121,9 +84,9 @@ def prepared(profile: RoadProfile, speed: float, wheelbase: float):
 
 @lru_cache(maxsize=8)
 def file_drive(road: str, speed: float, wheelbase: float):
-    """``prepared`` of the road file ``road`` (``file_profile``), made once per road, speed
-    [m/s] and wheelbase (every reset of a fixed-speed episode on a file road reuses it)."""
-    return prepared(file_profile(road), speed, wheelbase)
+    """``prepared`` of the road file ``road`` (``spec.file_profile``), made once per road,
+    speed [m/s] and wheelbase (every reset of a fixed-speed episode on a file road reuses it)."""
+    return prepared(spec.file_profile(road), speed, wheelbase)
 
 
 @dataclass
@@ -142,21 +105,21 @@ class Episode:
              road_seed: int | None = None) -> "Episode":
         """The episode from ``rng``: the speed, an ISO road's class and synthesis seed (that
         seed drawn even where ``road_seed`` replaces it, so the stream stays the same)."""
-        classes = parse_road(road)
+        classes = spec.parse(road).iso_classes
         speed = float(rng.uniform(*speed_range)) if speed_range[0] != speed_range[1] else speed_range[0]
         speed *= MPH
-        if isinstance(classes, tuple):
+        if classes:
             road_class = classes[int(rng.integers(len(classes)))]
             seed = int(rng.integers(2**31))
             seed = seed if road_seed is None else int(road_seed)
             duration = max(drive.TAPER_S, 20.0 if episode_length is None else episode_length)
             # the episode, the preview, and the drive's fade-out after them
             length = wheelbase + speed * (duration + drive.TAPER_S + (preview + 2) * period) + 5.0
-            profile = iso8608_profile(road_class, seed, length)
+            profile = spec.iso8608_profile(road_class, seed, length)
             inputs, report = prepared(profile, speed, wheelbase)
         else:
-            profile = file_profile(classes)
-            inputs, report = file_drive(classes, speed, wheelbase)
+            profile = spec.file_profile(road)
+            inputs, report = file_drive(road, speed, wheelbase)
         name = profile.name if report["scale"] == 1.0 else f"{profile.name} (scaled {report['scale']:.4g} to the rig's limits)"
         available = inputs.duration - (preview + 1) * period
         duration = available if episode_length is None else min(episode_length, available)

@@ -26,7 +26,7 @@ from roadsim.controllers.native import REFERENCE_SIZE
 from roadsim.envs.config import RigEnvConfig
 from roadsim.envs.episode import Episode
 from roadsim.envs.physics import ACCELERATIONS, RigLayout, RigPhysics
-from roadsim.envs.road_profile import MPH, WHEELS
+from roadsim.roads.road_profile import MPH, WHEELS
 from roadsim.envs.task_step import REASONS, StepKernel
 
 POSITION_SCALE = 0.01  # m: x_p in the observation

@@ -16,7 +16,7 @@ has
 * optionally ``EXAMPLE``: the command line its help shows (default: the command with
   ``--json`` and ``--plot-dir``), for a command with required options;
 * optionally ``REPORTS_FAULTS = True``: its records hold runs' ``faults``
-  (``envs.road_evaluation.Faults``), and the command exits with status 3 after writing
+  (``runs.road_evaluation.Faults``), and the command exits with status 3 after writing
   its JSON when a run touched an end stop, unless ``--allow-faults``; with it optionally
   ``ended_early(result) -> list[str]``: the runs that ended early ("RUN: how"), which do
   the same.

@@ -7,7 +7,7 @@ synthesized ISO 8608 road of a class and seed, ``--target-seconds`` long, 60 s b
 default) at ``--speed-mph``, or a file of measured responses (``FILE``: RPC III .rsp,
 .drv, .tim or CSV holding the channels by name). ``--channels``: ``spindle_accel`` (the
 four wheel centres' vertical accelerations, the default), ``sprung_accel`` (body bounce,
-pitch, roll), ``tire_force``, ``post_displacement`` (``envs.replication``).
+pitch, roll), ``tire_force``, ``post_displacement`` (``runs.replication``).
 
 The rig under ``--controller``'s inner loops first plays a band-limited random drive
 (independent per post, ``--band-hz``, peak ``--excitation-level`` of the usable stroke,
@@ -16,7 +16,7 @@ every channel (``controllers.frf``) and inverted per frequency (``--regularizati
 with ``--threshold``, relative to the largest singular value). Then x_0 = H^-1 y_target
 (``--first-gain`` times it, if less than 1) and x_{k+1} = x_k + beta H^-1 (y_target -
 y_k) (``--gain``, or one gain per ``--gain-frequencies-hz``), each drive faded in and
-out and checked against the rig's stroke, velocity and acceleration (``envs.drive``),
+out and checked against the rig's stroke, velocity and acceleration (``roads.drive``),
 until every channel is within ``--rms-error-pct`` of the target's rms with a damage
 ratio in ``--damage-ratio``, or after ``--iterations`` corrections
 (``controllers.replication``; ``--all-iterations`` goes on to the last).
@@ -45,17 +45,16 @@ import numpy as np
 
 from roadsim import plotting
 from roadsim.assets.vehicles import TRANSIT_BUS
-from roadsim.controllers import frf, replication
-from roadsim.envs import replication as responses
-from roadsim.envs import road_evaluation, time_history
-from roadsim.envs.drive import TAPER_S, require_speed_mph
-from roadsim.envs.episode import iso8608_profile, parse_road
-from roadsim.envs.road_profile import MPH, WHEELS
+from roadsim.controllers import frf, kinds, replication
+from roadsim.runs import replication as responses
+from roadsim.roads import spec, time_history
+from roadsim.runs import road_evaluation
+from roadsim.roads.drive import TAPER_S, require_speed_mph
+from roadsim.roads.road_profile import MPH, WHEELS
 from roadsim.experiments.protocol import EXIT_RUN_FAILED, Result, columns, option
-from roadsim.experiments.road import SYNTHESIZED_SECONDS, profile_in_units, unit_option
+from roadsim.experiments.road import SYNTHESIZED_SECONDS, unit_option
 from roadsim.metrics import iso2631
 from roadsim.metrics.replication import Target
-from roadsim.setups import CONTROLLER_NAMES, CONTROLLERS
 
 REPORTS_FAULTS = True
 """Every run's ``faults`` are in the record; an end stop exits with status 3."""
@@ -69,7 +68,7 @@ horizontal, Wk vertical)."""
 class Settings:
     """Options of ``roadsim replicate``."""
 
-    controller: str = option(help="the posts' inner loops", choices=CONTROLLERS)
+    controller: str = option(help="the posts' inner loops", choices=kinds.NAMES)
     target: str = option("onroad:default", "onroad:default | onroad:PATH | onroad:iso8608:<A-H>:SEED | FILE "
                                            "(RPC III or CSV of measured responses)")
     speed_mph: float = option(35.0, "vehicle speed of an on-road target [mph]")
@@ -122,7 +121,7 @@ class Settings:
                              f"{responses.RATE_HZ / 2 / 2**(1 / 3):.0f} Hz")
         if self.target_seconds is not None and not self.target_seconds > 2 * TAPER_S:
             raise ValueError(f"target_seconds = {self.target_seconds:g}; allowed: > {2 * TAPER_S:g} s (the drive's "
-                             f"fade-in and fade-out, envs.drive.TAPER_S = {TAPER_S:g} s each)")
+                             f"fade-in and fade-out, roads.drive.TAPER_S = {TAPER_S:g} s each)")
         if not (self.frf_resolution_hz <= self.band_hz[0] and responses.RATE_HZ / self.frf_resolution_hz >= frf.MIN_NPERSEG):
             raise ValueError(f"frf_resolution_hz = {self.frf_resolution_hz:g}; allowed: <= the band's low edge "
                              f"{self.band_hz[0]:g} Hz and <= {responses.RATE_HZ / frf.MIN_NPERSEG:g} Hz "
@@ -141,21 +140,27 @@ class Settings:
                                          tuple(self.gain_frequencies_hz))
 
     def target_kind(self):
-        """("road", the profile or its name) or ("file", the path)."""
+        """("road", (the road's ``RoadSpec``, its synthesis seed)) or ("file", the path)."""
         if not self.target.startswith("onroad:"):
             if not pathlib.Path(self.target).is_file():
                 raise ValueError(f"target = {self.target!r}; allowed: onroad:default, onroad:PATH, "
                                  "onroad:iso8608:<A-H>:SEED or a time-history file that exists")
             return "file", self.target
         road = self.target.split(":", 1)[1]
-        if road.startswith("iso8608:"):
-            parts = road.split(":")
-            classes = parse_road(":".join(parts[:2]))
-            if len(parts) != 3 or len(classes) != 1 or not parts[2].isdigit():
+        seed = 0
+        if road.startswith(spec.ISO_PREFIX):
+            road, _, seed = road.rpartition(":")
+            if not (seed.isdigit() and road.startswith(spec.ISO_PREFIX) and len(spec.parse(road).iso_classes) == 1):
                 raise ValueError(f"target = {self.target!r}; allowed: onroad:iso8608:<one class A-H>:<seed >= 0>")
-            seconds = SYNTHESIZED_SECONDS if self.target_seconds is None else self.target_seconds
-            return "road", (classes[0], int(parts[2]), TRANSIT_BUS.wheelbase + self.speed_mph * MPH * seconds + 5.0)
-        return "road", profile_in_units(road, self.elevation_unit, self.distance_unit)
+        return "road", (spec.parse(road), int(seed))
+
+    def target_road(self) -> spec.Road:
+        """An on-road target's road (``target_kind``): a synthesized one long enough for
+        ``target_seconds`` at ``speed_mph`` under the bus."""
+        road, seed = self.target_kind()[1]
+        seconds = SYNTHESIZED_SECONDS if self.target_seconds is None else self.target_seconds
+        return spec.resolve(road, seed=seed, length_m=TRANSIT_BUS.wheelbase + self.speed_mph * MPH * seconds + 5.0,
+                            elevation_unit=self.elevation_unit, distance_unit=self.distance_unit)
 
 
 def _iso(sprung, rate_hz: float) -> dict:
@@ -168,7 +173,7 @@ def _iso(sprung, rate_hz: float) -> dict:
 
 
 def _target(settings: Settings, names):
-    """(target history, the sprung mass's acceleration or None, the profile or None)."""
+    """(target history, the sprung mass's acceleration or None, the road or None)."""
     kind, what = settings.target_kind()
     if kind == "file":
         history = responses.file_target(what, names)
@@ -176,15 +181,15 @@ def _target(settings: Settings, names):
             keep = min(history.points, int(settings.target_seconds * history.rate_hz))
             history = time_history.TimeHistory(history.data[:keep], history.rate_hz, history.names, history.units)
         return history, None, None
-    profile = iso8608_profile(*what) if isinstance(what, tuple) else what
-    history, resp = responses.road_target(profile, settings.speed_mph, names, settings.target_seconds)
-    return history, resp.sprung, profile
+    road = settings.target_road()
+    history, resp = responses.road_target(road.source, settings.speed_mph, names, settings.target_seconds)
+    return history, resp.sprung, road
 
 
 def run(settings: Settings, progress: bool = True) -> Result:
     """Identification, then the drive iteration (module docstring)."""
     names, units = responses.channel_names(settings.channels)
-    target, target_sprung, profile = _target(settings, names)
+    target, target_sprung, road = _target(settings, names)
     rate = responses.RATE_HZ
     design = settings.design()
     # the target as every iteration's metrics compare with it, made once (and a target
@@ -226,9 +231,9 @@ def run(settings: Settings, progress: bool = True) -> Result:
 
     timing = {"identification_s": identification_s, "iteration_s": iteration_s,
               "rig_run_s": plant.wall_s, "road_run_s": None}
-    if settings.time_road_run and profile is not None:
+    if settings.time_road_run and road is not None:
         begin = time.perf_counter()
-        road_evaluation.evaluate(settings.controller, settings.speed_mph, road=profile,
+        road_evaluation.evaluate(road_evaluation.road_setup(settings.controller, settings.speed_mph, road),
                                  t_end=settings.target_seconds)
         timing["road_run_s"] = time.perf_counter() - begin
     failed = result.stop not in ("converged", "iteration_limit")
@@ -275,7 +280,7 @@ def outputs(result: Result, settings: Settings, progress: bool = False) -> list[
 
 
 def table(result: Result) -> str:
-    label = CONTROLLER_NAMES.get(result["controller"], result["controller"])
+    label = kinds.label(result["controller"])
     rows = [{"iteration": h["iteration"], "worst rms error %": max(h["rms_error_pct"].values()),
              "damage ratio min": min(h["damage_ratio"].values()), "damage ratio max": max(h["damage_ratio"].values()),
              "peak ratio max": max(h["peak_ratio"].values()),
@@ -313,7 +318,7 @@ def plots(result: Result, plot_dir) -> None:
     plt = plotting.pyplot()
     plot_dir = pathlib.Path(plot_dir)
     tr = result.traces
-    label = CONTROLLER_NAMES.get(result["controller"], result["controller"])
+    label = kinds.label(result["controller"])
     names, rate = result["channels"], tr["rate_hz"]
     name = f"replicate_{result['controller']}"
     if tr["final"] is not None:

@@ -23,8 +23,8 @@ from roadsim.assets import four_poster
 from roadsim.assets.vehicles import CORNERS, vertical_acceleration_address
 from roadsim.controllers.references import SmoothSteps
 from roadsim.controllers.relative_gain import rga, rga_number, step_gains
-from roadsim.envs.road_evaluation import rig_for, run_on_rig
-from roadsim.envs.road_profile import WHEELS
+from roadsim.runs.road_evaluation import rig_for, run_on_rig
+from roadsim.roads.road_profile import WHEELS
 from roadsim.experiments.protocol import Result, option
 
 OUTPUTS = ("position", "spindle_accel")

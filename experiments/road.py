@@ -3,7 +3,7 @@
 The transit bus on the four-poster, each post tracking its wheel's road elevation under
 the thesis's decentralized loops (``--controller``: the NLC, the valve-aware NLC or
 PID+Delta p; native at 5 kHz), against the same bus driven on the road
-(``roadsim.envs.road_evaluation``): the Euclidean plate error per post beside Table 5-1,
+(``roadsim.runs.road_evaluation``): the Euclidean plate error per post beside Table 5-1,
 rms accelerations beside Table 5-2, the sprung-mass PSD error beside Table 5-3, the
 real-time factor. Plots in the style of Fig 5.11 (rear-left plate tracking) and Fig 5.12
 (sprung-mass PSDs), all four posts over the whole run and a 2 s zoom; ``--video`` renders
@@ -11,12 +11,12 @@ an MP4 from ``--camera`` (chase, side, free) beside the plates' tracking errors,
 displayed motion times ``--exaggerate`` (headless machines need MUJOCO_GL=egl).
 
 Beyond the thesis, for sweeps (``roadsim sweep``): ``--road iso8608:<class>`` synthesizes
-an ISO 8608 road of that class from ``--road-seed`` (``envs.episode.iso8608_profile``,
+an ISO 8608 road of that class from ``--road-seed`` (``roads.spec.iso8608_profile``,
 ``--road-seconds`` long, 60 s by default), ``--road-seconds`` keeps a profile's first
 seconds, and ``--plant-<parameter>`` changes a plant parameter against the controllers'
 nominal model (``hydraulics.uncertainty``; -0.4 is -40 %).
 
-The road is played as its prepared drive (``envs.drive``: high-passed at
+The road is played as its prepared drive (``roads.drive``: high-passed at
 ``--highpass-wavelength-m``, tapered, checked against the rig's stroke, velocity and
 acceleration limits; a drive beyond them is refused unless ``--scale-to-fit``). The run
 reports per post what the rig could not do (``faults``: time in an end stop, at the
@@ -36,15 +36,16 @@ from dataclasses import dataclass
 from roadsim import plotting
 from roadsim.assets.vehicles import TRANSIT_BUS
 from roadsim.envs.cameras import CAMERAS
-from roadsim.envs import time_history
-from roadsim.envs.drive import DEFAULT_HIGHPASS_WAVELENGTH_M, Drive, require_speed_mph
-from roadsim.envs.episode import iso8608_profile, parse_road
-from roadsim.envs.road_evaluation import ACCELS, RoadEvaluation, evaluate
-from roadsim.envs.road_profile import MPH, UNITS, WHEELS, RoadProfile, load
+from roadsim.controllers import kinds
+from roadsim.roads import spec
+from roadsim.roads.drive import DEFAULT_HIGHPASS_WAVELENGTH_M, require_speed_mph
+from roadsim.roads.road_profile import MPH, UNITS, WHEELS
+from roadsim.roads.spec import Road
+from roadsim.runs.road_evaluation import ACCELS, RoadEvaluation, RoadSetup, evaluate, road_setup
 from roadsim.experiments import road_video
 from roadsim.experiments.protocol import Result, option
 from roadsim.hydraulics.uncertainty import PARAMETERS
-from roadsim.setups import CONTROLLER_NAMES, CONTROLLERS, ROAD_SIMULATOR
+from roadsim.setups import ROAD_SIMULATOR
 
 REPORTS_FAULTS = True
 """Its records hold ``faults`` (the CLI's exit status 3 on end-stop contact)."""
@@ -74,7 +75,7 @@ SYNTHESIZED_SECONDS = 60.0
 
 def highpass_option():
     """The drive preparation's high-pass wavelength, an option of every road run."""
-    return option(DEFAULT_HIGHPASS_WAVELENGTH_M, "drive preparation: the longest road wavelength kept [m] (envs.drive)")
+    return option(DEFAULT_HIGHPASS_WAVELENGTH_M, "drive preparation: the longest road wavelength kept [m] (roads.drive)")
 
 
 def scale_option():
@@ -91,7 +92,7 @@ def unit_option(what: str):
 class Settings:
     """Options of ``roadsim experiment road``."""
 
-    controller: str = option(help="the posts' inner loops", choices=CONTROLLERS)
+    controller: str = option(help="the posts' inner loops", choices=kinds.NAMES)
     speed_mph: float = option(35.0, "vehicle speed [mph]")
     road: str = option("default", "'default' (the bundled 500 m IRI-170 road), a profile file, "
                                   "'iso8608:<A-H>' (a synthesized road of that class), or a drive file "
@@ -137,29 +138,21 @@ class Settings:
         unchanged parameters left out."""
         return {name: 1.0 + change for name in PARAMETERS if (change := getattr(self, f"plant_{name}")) != 0.0}
 
-    def road_profile(self) -> str | RoadProfile:
-        """The road: the profile name or file, or the synthesized ISO 8608 road (long enough
-        for ``road_seconds`` at ``speed_mph`` under the bus)."""
-        classes = parse_road(self.road)
-        if isinstance(classes, str):
-            return profile_in_units(classes, self.elevation_unit, self.distance_unit)
-        if len(classes) != 1:
-            raise ValueError(f"road = {self.road!r}; allowed: one ISO 8608 class, 'iso8608:A' ... 'iso8608:H'")
+    def played_road(self) -> Road:
+        """The road (``roads.spec``): a synthesized ISO 8608 road long enough for
+        ``road_seconds`` at ``speed_mph`` under the bus, from ``road_seed``; a drive file; a
+        profile file in its units."""
         seconds = SYNTHESIZED_SECONDS if self.road_seconds is None else self.road_seconds
-        return iso8608_profile(classes[0], self.road_seed, TRANSIT_BUS.wheelbase + self.speed_mph * MPH * seconds + 5.0)
+        return spec.resolve(spec.parse(self.road), seed=self.road_seed,
+                            length_m=TRANSIT_BUS.wheelbase + self.speed_mph * MPH * seconds + 5.0,
+                            elevation_unit=self.elevation_unit, distance_unit=self.distance_unit)
 
-
-def profile_in_units(road: str, elevation_unit: str, distance_unit: str) -> str | RoadProfile | Drive:
-    """A road as ``evaluate`` takes it: a drive file (``time_history.RPC_SUFFIXES``, e.g. from ``roadsim
-    drive prepare``) as its ``Drive``, checked against the rig's limits but not prepared
-    again; a profile name or file as the name itself where the file is in metres (so the
-    bundled road keeps the thesis's columns), else the file read in its units
-    (``road_profile.load``)."""
-    if pathlib.Path(road).suffix.lower() in time_history.RPC_SUFFIXES:
-        return Drive.from_history(time_history.read(road), name=pathlib.Path(road).stem)
-    if elevation_unit == distance_unit == "m":
-        return road
-    return load(road, elevation_unit=elevation_unit, distance_unit=distance_unit)
+    def setup(self) -> RoadSetup:
+        """The run, built: the rig under ``controller``'s loops with the plant's changes and
+        the spool frequency, and the road's drive."""
+        return road_setup(self.controller, self.speed_mph, self.played_road(), spool_frequency=self.spool_frequency,
+                          plant=self.plant(), highpass_wavelength_m=self.highpass_wavelength_m,
+                          scale_to_fit=self.scale_to_fit)
 
 
 def record(evaluation: RoadEvaluation) -> dict:
@@ -182,10 +175,8 @@ def run(settings: Settings, progress: bool = True) -> Result:
     """The road on the rig and on the road (with ``settings.video``, the states the video
     needs; ``outputs`` writes it)."""
     stride = road_video.frame_stride(ROAD_SIMULATOR.timestep) if settings.video else None
-    evaluation = evaluate(settings.controller, settings.speed_mph, road=settings.road_profile(),
-                          t_end=settings.road_seconds, progress=progress, spool_frequency=settings.spool_frequency,
-                          state_every=stride, plant=settings.plant(), video_seconds=settings.video_seconds,
-                          highpass_wavelength_m=settings.highpass_wavelength_m, scale_to_fit=settings.scale_to_fit)
+    evaluation = evaluate(settings.setup(), t_end=settings.road_seconds, progress=progress, state_every=stride,
+                          video_seconds=settings.video_seconds)
     return Result(record(evaluation), traces=evaluation)
 
 
@@ -252,7 +243,7 @@ def plot_run(evaluation: RoadEvaluation, plot_dir) -> None:
     plot_dir = pathlib.Path(plot_dir)
     t, x, ref = evaluation.t, evaluation.x, evaluation.reference
     controller, speed = evaluation["controller"], evaluation["speed_mph"]
-    label = CONTROLLER_NAMES.get(controller, controller)
+    label = kinds.label(controller)
     # a road other than the bundled one is named in the files, so runs on two roads can share a folder
     road_name = "" if evaluation["bundled_road"] else "_" + re.sub(r"[^\w.-]+", "_", pathlib.Path(str(evaluation["road"])).stem)
     name = f"road{road_name}_{controller}_{speed:g}mph"

@@ -13,9 +13,9 @@ from tqdm import tqdm
 
 from roadsim import plotting
 from roadsim.envs.cameras import camera, exaggerated
-from roadsim.envs.road_evaluation import RoadEvaluation
-from roadsim.envs.road_profile import WHEELS
-from roadsim.setups import CONTROLLER_NAMES
+from roadsim.runs.road_evaluation import RoadEvaluation
+from roadsim.roads.road_profile import WHEELS
+from roadsim.controllers import kinds
 
 FPS = 25
 """Frames per second."""
@@ -57,7 +57,7 @@ class Frames:
                     ylabel="plate error x_p - x_d [mm]")
         self.ax.grid(True, alpha=0.3)
         self.ax.legend(fontsize=7, loc="upper left", ncol=4)
-        name = CONTROLLER_NAMES.get(evaluation["controller"], evaluation["controller"])
+        name = kinds.label(evaluation["controller"])
         self.title = f"{name}, {evaluation['speed_mph']:g} mph" + (
             f", motion x{exaggerate:g}" if exaggerate != 1 else "")
         self.text = self.ax.set_title("", fontsize=8, animated=True)

@@ -12,11 +12,12 @@ import pathlib
 from dataclasses import dataclass
 
 from roadsim import plotting
-from roadsim.envs.road_evaluation import evaluate
-from roadsim.envs.road_profile import WHEELS
+from roadsim.controllers import kinds
+from roadsim.roads import spec
+from roadsim.roads.road_profile import WHEELS
+from roadsim.runs.road_evaluation import evaluate, road_setup
 from roadsim.experiments import road
 from roadsim.experiments.protocol import Result, option
-from roadsim.experiments.tables import CONTROLLERS
 
 REPORTS_FAULTS = True
 """Its records hold ``faults`` (the CLI's exit status 3 on end-stop contact)."""
@@ -33,9 +34,10 @@ class Settings:
 
 def run(settings: Settings = Settings(), progress: bool = True) -> Result:
     rows = []
+    played = spec.resolve(spec.parse(settings.road))
     for freq in settings.frequencies:
-        for kind in CONTROLLERS:
-            r = evaluate(kind, settings.speed_mph, road=settings.road, progress=progress, spool_frequency=freq)
+        for kind in kinds.NAMES:
+            r = evaluate(road_setup(kind, settings.speed_mph, played, spool_frequency=freq), progress=progress)
             rows.append({"controller": kind, "spool_frequency_hz": float(freq),
                          "euclidean_position_error_mm": r["euclidean_position_error_mm"],
                          "psd_euclidean_error": r["psd_euclidean_error"],

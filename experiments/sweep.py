@@ -321,12 +321,12 @@ def run(spec: Spec, out, *, address: str | None = None, serial: bool = False, pr
 
 
 def _human(value) -> str:
-    """A setting's value in a legend: a controller by its name (``setups.CONTROLLER_NAMES``)."""
-    from roadsim.setups import CONTROLLER_NAMES
+    """A setting's value in a legend: a controller by its name (``controllers.kinds.label``)."""
+    from roadsim.controllers import kinds
 
     if isinstance(value, float):
         return f"{value:g}"
-    return CONTROLLER_NAMES.get(value, str(value))
+    return kinds.label(str(value))
 
 
 def plots(results: Results) -> list[pathlib.Path]:

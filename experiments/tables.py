@@ -12,9 +12,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from roadsim.envs.drive import require_speed_mph
-from roadsim.envs.road_evaluation import ACCELS, evaluate
-from roadsim.envs.road_profile import WHEELS
+from roadsim.roads.drive import require_speed_mph
+from roadsim.controllers import kinds
+from roadsim.roads import spec
+from roadsim.roads.road_profile import WHEELS
+from roadsim.runs.road_evaluation import ACCELS, evaluate, road_setup
 from roadsim.experiments import road
 from roadsim.experiments.road import highpass_option, scale_option, unit_option
 from roadsim.experiments.protocol import Result, option
@@ -22,8 +24,9 @@ from roadsim.experiments.protocol import Result, option
 REPORTS_FAULTS = True
 """Its records hold ``faults`` (the CLI's exit status 3 on end-stop contact)."""
 
-CONTROLLERS = ("pid_dp", "nlc", "nlc_valve")
-"""The controllers run at every speed; PID+Delta p is the baseline of the reductions."""
+CONTROLLERS = kinds.NAMES
+"""The controllers run at every speed; the baseline (``kinds.BASELINE``, PID+Delta p) is the
+reference of the reductions."""
 
 
 @dataclass(frozen=True)
@@ -61,16 +64,16 @@ def reductions(base: dict, other: dict) -> dict:
 
 def run(settings: Settings = Settings(), progress: bool = True) -> Result:
     runs, evaluations = {}, []
-    profile = road.profile_in_units(settings.road, settings.elevation_unit, settings.distance_unit)
+    played = spec.resolve(spec.parse(settings.road), elevation_unit=settings.elevation_unit,
+                          distance_unit=settings.distance_unit)
     for speed in settings.speeds:
         for kind in CONTROLLERS:
-            evaluation = evaluate(kind, speed, road=profile, progress=progress,
-                                  highpass_wavelength_m=settings.highpass_wavelength_m,
-                                  scale_to_fit=settings.scale_to_fit)
+            evaluation = evaluate(road_setup(kind, speed, played, highpass_wavelength_m=settings.highpass_wavelength_m,
+                                             scale_to_fit=settings.scale_to_fit), progress=progress)
             evaluations.append(evaluation)
             runs[_key(kind, speed)] = road.record(evaluation)
-    claims = {_key(kind, speed): reductions(runs[_key("pid_dp", speed)], runs[_key(kind, speed)])
-              for speed in settings.speeds for kind in ("nlc", "nlc_valve")}
+    claims = {_key(kind, speed): reductions(runs[_key(kinds.BASELINE, speed)], runs[_key(kind, speed)])
+              for speed in settings.speeds for kind in CONTROLLERS if kind != kinds.BASELINE}
     return Result({"road": str(settings.road), "runs": runs, "claims": claims}, traces=evaluations)
 
 
@@ -93,7 +96,7 @@ def table(result: Result) -> str:
         lines.append(f"{r['speed_mph']:4g} {r['controller']:>10s}  " + "  ".join(row))
     speeds = dict.fromkeys(r["speed_mph"] for r in runs.values())
     for speed in speeds:
-        r = runs[_key("pid_dp", speed)]
+        r = runs[_key(kinds.BASELINE, speed)]
         row = [f"{k} " + _ours_thesis(r["rms_accel_on_road_g"][k], r["thesis_rms_accel_on_road_g"][k], ".4f")
                for k in ACCELS]
         lines.append(f"{speed:4g} {'road':>10s}  " + "  ".join(row))

@@ -104,7 +104,7 @@ class EvaluateSettings:
         is allowed, as ``evaluation.Evaluator`` does before it runs: a sweep's evaluate
         cases are checked when the spec is made, before any case runs (the fewest seconds,
         at the policy's agent rate, when its case runs: ``evaluation.check_length``)."""
-        from roadsim.envs.drive import require_speed_mph
+        from roadsim.roads.drive import require_speed_mph
         from roadsim.train import evaluation
 
         require_speed_mph(self.speed_mph)

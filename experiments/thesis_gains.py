@@ -33,8 +33,8 @@ from tqdm import tqdm
 
 from roadsim import plotting
 from roadsim.assets import four_poster
-from roadsim.envs.road_evaluation import Faults, rig_for, rollout_rig, run_on_rig
-from roadsim.envs.road_profile import MPH, WHEELS, WheelInputs, load
+from roadsim.runs.road_evaluation import Faults, rig_for, rollout_rig, run_on_rig
+from roadsim.roads.road_profile import MPH, WHEELS, WheelInputs, load
 from roadsim.experiments.open_loop_step import dominant_ripple
 from roadsim.experiments.protocol import Result, option
 from roadsim.hydraulics import units as u

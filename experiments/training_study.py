@@ -30,10 +30,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from roadsim import plotting
-from roadsim.envs.drive import require_speed_mph
-from roadsim.envs.road_profile import WHEELS
+from roadsim.controllers import kinds
+from roadsim.roads.drive import require_speed_mph
+from roadsim.roads.road_profile import WHEELS
 from roadsim.experiments.protocol import Result, option
-from roadsim.setups import CONTROLLER_NAMES
 from roadsim.train import evaluation, heldout
 
 LIBRARIES = {"sb3": "stable-baselines3", "sbx": "sbx (JAX)"}
@@ -207,7 +207,7 @@ def plots(result: Result, plot_dir) -> None:
             av.plot(np.array(v["wall_s"]) / 60, v["reward"], "o-", ms=3, color=line.get_color(), label=r["label"])
     if result["runs"]:
         first = result["runs"][0]
-        base = CONTROLLER_NAMES.get(first["base"], first["base"])
+        base = kinds.label(first["base"])
         av.axhline(first["validation"]["base_reward"], color="k", ls="--", lw=0.8, label=f"{base} alone")
     ax.axhline(result["target_pct"], color="k", ls="--", lw=0.8, label=f"the mark, {result['target_pct']:g} %")
     ax.plot([], [], "*", color="gray", ms=11, label="kept policy (best on the validation road)")

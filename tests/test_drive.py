@@ -1,10 +1,10 @@
-"""Drive preparation and the rig's limits (envs/drive.py)."""
+"""Drive preparation and the rig's limits (roads/drive.py)."""
 
 import numpy as np
 import pytest
 
-from roadsim.envs import drive
-from roadsim.envs.road_profile import RoadProfile
+from roadsim.roads import drive
+from roadsim.roads.road_profile import RoadProfile
 from roadsim.hydraulics.parameters import ROAD_SIMULATOR_ACTUATOR
 
 
@@ -82,7 +82,7 @@ def test_a_profile_too_short_for_the_wheelbase_and_the_fades_is_refused_with_bot
 
 
 def test_a_drive_written_at_the_file_rate_plays_back_as_prepared():
-    from roadsim.envs.road_profile import load
+    from roadsim.roads.road_profile import load
 
     prepared, _ = drive.prepare(load("default"), 15.6464, 6.2)
     again = drive.Drive.from_history(prepared.history())
@@ -121,7 +121,7 @@ def test_a_file_rate_below_ten_samples_per_cutoff_period_is_refused(capsys):
 ])
 def test_a_speed_outside_the_plausible_range_is_refused_before_any_work(capsys, argv):
     from roadsim import cli
-    from roadsim.envs.road_profile import MPH, load
+    from roadsim.roads.road_profile import MPH, load
 
     for speed in (0.01, 150.5):
         assert cli.main(argv + [str(speed)]) == 2
@@ -144,10 +144,11 @@ def test_the_highpass_passes_half_the_amplitude_at_its_cutoff_wavelength():
 def test_peaks_found_through_the_bound_are_those_of_every_point_bit_for_bit(road_class, mph):
     # a synthesized road, the second beyond the rig's limits (scaled to fit by its peaks)
     from roadsim.envs import episode
-    from roadsim.envs.road_profile import MPH
+    from roadsim.roads import spec
+    from roadsim.roads.road_profile import MPH
 
     speed = mph * MPH
-    prepared, report = episode.prepared(episode.iso8608_profile(road_class, 3, 8.0 + 2.5 * speed), speed, 6.0)
+    prepared, report = episode.prepared(spec.iso8608_profile(road_class, 3, 8.0 + 2.5 * speed), speed, 6.0)
     assert (report["scale"] < 1.0) == (road_class == "E")
     every_point = drive.Drive(prepared._signals, prepared.duration, prepared.name, prepared.scale)  # no bound
     assert every_point.bound(np.zeros(1)) is None
@@ -161,7 +162,7 @@ def test_peaks_found_through_the_bound_are_those_of_every_point_bit_for_bit(road
 def test_the_wheel_inputs_bound_holds_where_a_derivative_is_only_rounding():
     # a flat road at 1000 m elevation: every derivative coefficient is zero, but the direct
     # evaluation's derivatives are the rounding of differenced 1000 m coefficients
-    from roadsim.envs.road_profile import WheelInputs
+    from roadsim.roads.road_profile import WheelInputs
 
     x = np.arange(0.0, 200.0, 0.1)
     flat = WheelInputs(RoadProfile(x, np.full(x.size, 1000.0), np.full(x.size, 1000.0)), 20.0, 6.0)

@@ -169,9 +169,9 @@ def test_full_current_drives_the_piston_into_the_stroke_end():
 
 
 def test_zero_residual_reproduces_the_native_road_run():
-    from roadsim.envs.drive import prepare
-    from roadsim.envs.road_evaluation import rig_for, run_on_rig
-    from roadsim.envs.road_profile import load
+    from roadsim.roads.drive import prepare
+    from roadsim.runs.road_evaluation import rig_for, run_on_rig
+    from roadsim.roads.road_profile import load
     from roadsim.assets.vehicles import TRANSIT_BUS
 
     env = FourPostEnv(agent_rate_hz=5000.0, episode_length=0.2)

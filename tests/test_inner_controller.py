@@ -8,8 +8,8 @@ import pytest
 from roadsim.assets import four_poster
 from roadsim.assets.vehicles import CORNERS
 from roadsim.controllers import Measurement
-from roadsim.envs import road_evaluation as rev
-from roadsim.envs.road_profile import WheelInputs, load
+from roadsim.runs import road_evaluation as rev
+from roadsim.roads.road_profile import WheelInputs, load
 from roadsim.hydraulics import ROAD_SIMULATOR_ACTUATOR, ServoActuators
 from roadsim.setups import axle_controllers
 

@@ -13,7 +13,8 @@ from roadsim.envs.cameras import exaggerated
 FRAMES = """
 import numpy as np, roadsim
 from roadsim.envs.rig_env import FourPostEnv, SingleActuatorEnv
-from roadsim.envs.road_evaluation import evaluate
+from roadsim.roads import spec
+from roadsim.runs.road_evaluation import evaluate, road_setup
 from roadsim.experiments import road_video
 from roadsim.setups import ROAD_SIMULATOR
 views = {}
@@ -29,7 +30,8 @@ for cls in (FourPostEnv, SingleActuatorEnv):
     env.close()
 assert not np.array_equal(views["FourPostEnv", "chase"], views["FourPostEnv", "side"])
 assert not np.array_equal(views["FourPostEnv", "side"], views["FourPostEnv", "free"])
-run = evaluate("nlc_valve", 35.0, t_end=0.6, state_every=road_video.frame_stride(ROAD_SIMULATOR.timestep))
+run = evaluate(road_setup("nlc_valve", 35.0, spec.resolve(spec.parse("default"))), t_end=0.6,
+               state_every=road_video.frame_stride(ROAD_SIMULATOR.timestep))
 moved = {}
 for k in (1.0, 50.0):
     frames = road_video.Frames(run, exaggerate=k)

@@ -8,8 +8,9 @@ import numpy as np
 import pytest
 
 from roadsim import cli
-from roadsim.envs import replication as responses
-from roadsim.envs import time_history
+from roadsim.runs import replication as responses
+from roadsim.roads import time_history
+from roadsim.roads.road_profile import load
 
 SHORT = ["--target-seconds", "3", "--identification-s", "8", "--frf-resolution-hz", "1", "--band-hz", "1", "30",
          "--quiet"]
@@ -52,7 +53,7 @@ def test_a_file_target_replicates_as_the_road_it_holds(short_run, tmp_path):
     match the on-road run's to the CSV's 17 digits."""
     _, onroad, _ = short_run
     names, _ = responses.channel_names("spindle_accel")
-    history, _ = responses.road_target("default", 35.0, names, seconds=3.0)
+    history, _ = responses.road_target(load("default"), 35.0, names, seconds=3.0)
     time_history.write(tmp_path / "target.csv", history)
     out = tmp_path / "file.json"
     assert cli.main(["replicate", "--controller", "nlc_valve", "--target", str(tmp_path / "target.csv"),
@@ -65,7 +66,7 @@ def test_a_file_target_replicates_as_the_road_it_holds(short_run, tmp_path):
 
 def test_a_drive_beyond_the_rigs_limits_stops_with_exit_status_1(tmp_path, capsys):
     names, units = responses.channel_names("spindle_accel")
-    history, _ = responses.road_target("default", 35.0, names, seconds=3.0)
+    history, _ = responses.road_target(load("default"), 35.0, names, seconds=3.0)
     loud = time_history.TimeHistory(history.data * 100.0, history.rate_hz, history.names, history.units)
     time_history.write(tmp_path / "loud.csv", loud)
     out = tmp_path / "loud.json"

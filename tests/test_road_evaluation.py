@@ -3,12 +3,18 @@
 import numpy as np
 import pytest
 
-from roadsim.envs.road_evaluation import evaluate
+from roadsim.roads import spec
+from roadsim.runs.road_evaluation import evaluate, road_setup
+
+
+def run(kind, speed_mph, t_end, **setup):
+    """``kind``'s loops on the bundled road at ``speed_mph`` for ``t_end`` [s]."""
+    return evaluate(road_setup(kind, speed_mph, spec.resolve(spec.parse("default")), **setup), t_end=t_end)
 
 
 @pytest.fixture(scope="module")
 def valve_aware():
-    return evaluate("nlc_valve", 35, t_end=2.5)
+    return run("nlc_valve", 35, 2.5)
 
 
 def test_rig_under_valve_aware_nlc_reproduces_the_on_road_body_response(valve_aware):
@@ -26,21 +32,21 @@ def test_metrics_have_the_documented_keys(valve_aware):
 
 def test_unknown_controller_is_refused():
     with pytest.raises(ValueError, match="controller"):
-        evaluate("lqg", 35, t_end=0.1)
+        run("lqg", 35, 0.1)
 
 
 def test_thesis_nlc_needs_a_spool_well_above_its_poles():
     """Why the thesis's NLC (poles -1000/-900 rad/s, static-valve design) loses to PID+Delta p
     here: with the 66 Hz spool (415 rad/s, below the poles) its loop settles into a
     limit cycle; with a 1 kHz spool (6300 rad/s) the same law tracks to micrometres."""
-    slow = evaluate("nlc", 35, t_end=3.0)
-    fast = evaluate("nlc", 35, t_end=3.0, spool_frequency=1000.0)
+    slow = run("nlc", 35, 3.0)
+    fast = run("nlc", 35, 3.0, spool_frequency=1000.0)
     assert min(slow["euclidean_position_error_mm"].values()) > 0.3
     assert max(fast["euclidean_position_error_mm"].values()) < 0.01
 
 
 def test_pid_dp_tracks_the_road_near_the_thesis_table_5_1():
-    r = evaluate("pid_dp", 35, t_end=6.0)
+    r = run("pid_dp", 35, 6.0)
     e = r["euclidean_position_error_mm"]
     # thesis Table 5-1 (whole 500 m road): 0.166, 0.189 front, 0.645, 0.640 rear; the rear
     # posts' error is ~4x the front's with the softer rear gain (3.5 against 18 mA/cm)
@@ -55,8 +61,8 @@ def test_end_stop_contact_is_timed_on_the_post_that_touched_and_exits_3():
     import argparse
 
     from roadsim import cli
-    from roadsim.envs.drive import Drive
-    from roadsim.envs.road_evaluation import Faults, post_addresses, rig_for, rollout_rig
+    from roadsim.roads.drive import Drive
+    from roadsim.runs.road_evaluation import Faults, post_addresses, rig_for, rollout_rig
 
     rate = 1000.0
     t = np.arange(0.0, 1.0, 1.0 / rate)
@@ -81,7 +87,7 @@ def test_end_stop_contact_is_timed_on_the_post_that_touched_and_exits_3():
 def test_thesis_columns_only_for_the_bundled_road_at_35_and_55_mph():
     from roadsim.experiments.road import record
 
-    short = evaluate("pid_dp", 35.9, t_end=1.0)
+    short = run("pid_dp", 35.9, 1.0)
     assert record(short)["thesis_euclidean_position_error_mm"]["FL"] is None
-    exact = evaluate("pid_dp", 35.0, t_end=1.0)
+    exact = run("pid_dp", 35.0, 1.0)
     assert record(exact)["thesis_euclidean_position_error_mm"]["FL"] == 0.166  # Table 5-1

@@ -9,8 +9,8 @@ import pytest
 from scipy import signal
 
 from roadsim import cli
-from roadsim.envs import iri, iso8608
-from roadsim.envs.road_profile import ProfileFormatError, RoadProfile, WheelInputs, load
+from roadsim.roads import iri, iso8608
+from roadsim.roads.road_profile import ProfileFormatError, RoadProfile, WheelInputs, load
 
 SHARED_PROFILE = (pathlib.Path(__file__).resolve().parents[1].parent / "shared" / "data" / "profiles"
                   / "sroubek_sorel_profile_1.txt")
@@ -114,7 +114,7 @@ def test_bundled_road_meets_its_iri(tmp_path):
 
 
 def test_bundled_road_is_what_the_seeded_script_makes():
-    from roadsim.envs import default_road
+    from roadsim.roads import default_road
 
     made, stored = default_road.generate(), load("default")
     np.testing.assert_allclose(stored.left, made.left, atol=1e-6)  # stored with 1 um resolution
@@ -203,7 +203,7 @@ def test_units_are_suggested_for_implausible_profiles(tmp_path, capsys):
 
 def test_short_profile_refused_with_both_lengths():
     from roadsim.assets.vehicles import TRANSIT_BUS
-    from roadsim.envs.road_profile import require_length
+    from roadsim.roads.road_profile import require_length
 
     short = RoadProfile(np.arange(0.0, 5.0, 0.1), np.zeros(50), np.zeros(50), name="short")
     needed = TRANSIT_BUS.wheelbase + 0.5 * 15.6464
@@ -260,24 +260,25 @@ def test_the_road_experiment_reads_a_profile_file_in_its_units(tmp_path):
     np.savetxt(in_mm, np.column_stack([metres.x, 1e3 * metres.left]), fmt="%.6f")
     with pytest.raises(ValueError, match="elevation-unit mm"):
         load(in_mm)
-    profile = road.Settings(controller="nlc", road=str(in_mm), elevation_unit="mm").road_profile()
+    profile = road.Settings(controller="nlc", road=str(in_mm), elevation_unit="mm").played_road().source
     np.testing.assert_allclose(profile.left, metres.left, rtol=0, atol=1e-9)
-    assert road.Settings(controller="nlc").road_profile() == "default"  # the bundled road keeps its name
+    bundled = road.Settings(controller="nlc").played_road()
+    assert (bundled.name, bundled.bundled) == ("default", True)  # the bundled road keeps its name
 
 
 def test_the_road_experiment_plays_a_drive_file_as_written(tmp_path):
     """``--road X.drv`` plays the RPC III drive itself (not prepared again): at the file's
     samples the played displacement is the file's (the drive's spline interpolates them)."""
     from roadsim.assets.vehicles import TRANSIT_BUS
-    from roadsim.envs import drive, time_history
-    from roadsim.envs.road_profile import MPH
+    from roadsim.roads import drive, time_history
+    from roadsim.roads.road_profile import MPH
     from roadsim.experiments import road
 
     prepared, _ = drive.prepare(load("default"), 35 * MPH, TRANSIT_BUS.wheelbase)
     path = tmp_path / "bundled_35mph.drv"
     time_history.write(path, prepared.history())
     stored = time_history.read(path)
-    played = road.Settings(controller="nlc", road=str(path)).road_profile()
+    played = road.Settings(controller="nlc", road=str(path)).played_road().source
     assert isinstance(played, drive.Drive)
     t = np.arange(stored.points) / stored.rate_hz
     np.testing.assert_allclose(played(t)[0].T, stored.data, rtol=0, atol=1e-12)

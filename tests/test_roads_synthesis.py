@@ -4,7 +4,7 @@ one, and the same bits whatever the FFT's thread count."""
 import numpy as np
 import scipy.fft
 
-from roadsim.envs import iso8608
+from roadsim.roads import iso8608
 
 
 def _direct(x, n, amp, phase):

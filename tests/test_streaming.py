@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from roadsim.envs.streaming import MeanSquare, Welch
+from roadsim.runs.streaming import MeanSquare, Welch
 
 
 @pytest.mark.parametrize("n, nperseg, chunk", [(50_000, 16384, 2500), (9_999, 1024, 777), (6_000, 1_001, 100)])

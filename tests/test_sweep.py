@@ -7,7 +7,7 @@ import pytest
 
 from roadsim.cli import main
 from roadsim.experiments import road, robustness, spool_sweep, sweep
-from roadsim.experiments.tables import CONTROLLERS
+from roadsim.controllers.kinds import NAMES as CONTROLLERS
 
 ROAD = {"name": "t", "target": "road", "settings": {"road": "iso8608:B", "road_seconds": 1.0},
         "grid": {"controller": ["nlc", "pid_dp"], "road_seed": [3]},
@@ -57,7 +57,7 @@ def test_random_sample_is_seeded():
 @pytest.mark.parametrize("change, message", [
     ({"target": "nope"}, "target = 'nope'; allowed: open-loop-step"),
     ({"grid": {"spool_hz": [66.0]}}, "setting 'spool_hz' of target 'road'; allowed: controller"),
-    ({"grid": {"controller": ["lqr"]}}, "controller = 'lqr'; allowed: nlc, nlc_valve, pid_dp"),
+    ({"grid": {"controller": ["lqr"]}}, "controller = 'lqr'; allowed: pid_dp, nlc, nlc_valve"),
     ({"grid": {"controller": ["nlc"], "speed_mph": ["fast"]}}, "speed_mph = 'fast'; allowed: a finite number"),
     ({"grid": {"controller": []}}, "grid.controller = []; allowed: a non-empty list"),
     ({"grid": {"road_seed": [1]}}, "target 'road' needs setting 'controller'"),

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from roadsim import cli
-from roadsim.envs import time_history as th
+from roadsim.roads import time_history as th
 
 
 def _header(entries: list[tuple[str, str]]) -> bytes:

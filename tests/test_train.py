@@ -315,7 +315,7 @@ class ConstantPolicy:
 
 def test_a_held_out_run_that_ended_before_the_metrics_start_is_null_with_its_reason(monkeypatch, tmp_path, capsys):
     from roadsim import cli
-    from roadsim.envs.road_profile import WHEELS
+    from roadsim.roads.road_profile import WHEELS
     from roadsim.train import heldout
 
     # open loop (base "none": the action is the whole current): a constant full current
@@ -496,7 +496,7 @@ def test_a_run_too_short_for_its_metrics_is_refused_before_it_runs_and_null_afte
     from scipy import signal
 
     from roadsim import cli
-    from roadsim.envs.road_profile import WHEELS
+    from roadsim.roads.road_profile import WHEELS
     from roadsim.experiments import training_study
     from roadsim.train import heldout
 
@@ -540,7 +540,7 @@ def test_a_run_too_short_for_its_metrics_is_refused_before_it_runs_and_null_afte
 
 
 def test_a_run_that_diverged_has_null_metrics_with_the_reason_and_is_stored(monkeypatch, tmp_path):
-    from roadsim.envs.road_profile import WHEELS
+    from roadsim.roads.road_profile import WHEELS
     from roadsim.train import heldout
 
     # the env computes the last step's error before it terminates non_finite: that row is NaN
@@ -570,7 +570,7 @@ def test_a_run_that_diverged_has_null_metrics_with_the_reason_and_is_stored(monk
 
 
 def test_a_mismatch_that_changes_nothing_has_no_recovery_and_says_why(monkeypatch):
-    from roadsim.envs.road_profile import WHEELS
+    from roadsim.roads.road_profile import WHEELS
 
     # a plant "mismatch" of 0 % is the nominal plant: the base loop's error the same on both
     config = {"base": "pid_dp", "algo": "sac", "env": {"plant": {"bulk_modulus": 0.0}}}

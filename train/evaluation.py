@@ -26,8 +26,8 @@ import pathlib
 import numpy as np
 from scipy import signal
 
-from roadsim.envs.episode import parse_road
-from roadsim.envs.road_profile import MPH, WHEELS
+from roadsim.roads import spec
+from roadsim.roads.road_profile import MPH, WHEELS
 
 POLICY_DIR = pathlib.Path(__file__).resolve().parent / "policies"
 SKIP_S = 0.5
@@ -152,9 +152,9 @@ def require_seconds(seconds: float | None) -> None:
 
 def require_fixed_road(road: str) -> None:
     """Refuses ``road`` in one line unless it is one fixed road, 'default' or a profile
-    file (``envs.episode.parse_road``): the bus on it is the reference of the metrics; an
+    file (``roads.spec.parse``): the bus on it is the reference of the metrics; an
     ISO 8608 class draws a new road per episode."""
-    if isinstance(parse_road(road), tuple):
+    if spec.parse(road).synthesized:
         raise ValueError(f"road = {road!r}; allowed: 'default' or a profile file (a fixed road: the bus on it "
                          "is the reference; an ISO 8608 class draws a new road per episode)")
 
@@ -353,13 +353,13 @@ def plot(runs: dict, result: dict, plot_dir) -> None:
     run (left) and 2 s from mid-run (right): ``evaluate_<base>_<road>_<speed>mph_errors``
     (PNG and SVG); a run that ended early drawn up to its end."""
     from roadsim import plotting
-    from roadsim.setups import CONTROLLER_NAMES
+    from roadsim.controllers import kinds
 
     period = runs["base"]["period_s"]
     n = max(len(run["error_m"]) for run in runs.values())
     zoom = slice(n // 2, n // 2 + int(2.0 / period))
     t = np.arange(n) * period
-    base = CONTROLLER_NAMES.get(result["base_controller"], result["base_controller"])
+    base = kinds.label(result["base_controller"])
     labels = {"base": f"{base} alone", "residual": f"{base} + residual"}
     road = pathlib.Path(result["road"]).stem
     name = f"evaluate_{result['base_controller']}_{road}_{result['speed_mph']:g}mph_errors.png"

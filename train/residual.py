@@ -33,13 +33,14 @@ import time
 
 import numpy as np
 
+from roadsim.controllers import kinds
 from roadsim.files import write_whole
 from roadsim.hydraulics.uncertainty import THESIS_RANGES
 
 ALGOS = ("sac", "td3", "ppo")
 UTD_TOLERANCE = 1e-9  # relative: a utd within it of k / n_envs or 1 / (k n_envs) is that ratio (float rounding)
 BACKENDS = {"sb3": ALGOS, "sbx": ("sac",)}  # the library: its algorithms offered here
-BASES = ("pid_dp", "nlc", "nlc_valve")
+BASES = kinds.NAMES
 TRAIN_ENV = {"road": "iso8608:A-C", "speed_mph": (20.0, 60.0), "episode_length": 4.0}
 VALIDATION_ENV = {"road": "iso8608:B", "speed_mph": 35.0, "episode_length": 4.0}
 VALIDATION_SEED = 1  # one fixed class-B road: periodic evaluation and the kept policy
@@ -457,7 +458,6 @@ def plot_learning_curve(out) -> None:
     """The validation reward against environment steps (step 0: the base loop) beside
     the base loop alone: ``learning_curve.png`` and ``.svg``."""
     from roadsim import plotting
-    from roadsim.setups import CONTROLLER_NAMES
 
     plt = plotting.pyplot()
     out = pathlib.Path(out)
@@ -467,9 +467,9 @@ def plot_learning_curve(out) -> None:
     ax.plot(log["timesteps"], log["reward"], "o-", ms=3, label="base + residual")
     if "validation_base_reward" in config:
         ax.axhline(config["validation_base_reward"], color="k", ls="--", lw=0.8,
-                   label=f"{CONTROLLER_NAMES.get(config['base'], config['base'])} alone")
+                   label=f"{kinds.label(config['base'])} alone")
     ax.set(xlabel="environment steps", ylabel="episode reward, validation road (4 s)",
-           title=f"Residual policy on {CONTROLLER_NAMES.get(config.get('base'), config.get('base', ''))}: "
+           title=f"Residual policy on {kinds.label(config.get('base', ''))}: "
                  "learning curve")
     plotting.save(fig, out / "learning_curve.png", [ax])
 
@@ -479,7 +479,6 @@ def plot_seed_curves(curves: list[dict], base_reward: float, base: str, out) -> 
     min-max band (``curves``: each seed's {"timesteps", "reward"}, evaluated at the same
     steps), beside the base loop alone; ``learning_curve_seeds.png`` and ``.svg`` in ``out``."""
     from roadsim import plotting
-    from roadsim.setups import CONTROLLER_NAMES
 
     plt = plotting.pyplot()
     n = min(len(c["reward"]) for c in curves)
@@ -489,7 +488,7 @@ def plot_seed_curves(curves: list[dict], base_reward: float, base: str, out) -> 
     line, = ax.plot(steps, rewards.mean(axis=0), "o-", ms=3, label=f"base + residual, mean of {len(curves)} seeds")
     ax.fill_between(steps, rewards.min(axis=0), rewards.max(axis=0), color=line.get_color(), alpha=0.2,
                     label="range over seeds")
-    ax.axhline(base_reward, color="k", ls="--", lw=0.8, label=f"{CONTROLLER_NAMES.get(base, base)} alone")
+    ax.axhline(base_reward, color="k", ls="--", lw=0.8, label=f"{kinds.label(base)} alone")
     ax.set(xlabel="environment steps", ylabel="episode reward, validation road (4 s)",
            title="Residual policy: learning curve over seeds")
     path = pathlib.Path(out) / "learning_curve_seeds.png"

@@ -67,8 +67,8 @@ from collections.abc import Callable
 import numpy as np
 from scipy import interpolate, signal
 
-from roadsim.envs.road_profile import MPH, WHEELS, RoadProfile, WheelInputs, require_length
-from roadsim.envs.time_history import TimeHistory
+from roadsim.roads.road_profile import MPH, WHEELS, RoadProfile, WheelInputs, require_length
+from roadsim.roads.time_history import TimeHistory
 
 DEFAULT_HIGHPASS_WAVELENGTH_M = 100.0
 """[m] Longest wavelength ``prepare`` keeps: the 2nd-order Butterworth's cut-off (-3 dB
@@ -173,7 +173,7 @@ class Drive:
         return np.concatenate([self(t[k:k + 100_000])[0].T for k in range(0, t.size, 100_000)])
 
     def history(self, rate_hz: float = FILE_RATE_HZ) -> TimeHistory:
-        """The drive as a time history for a file (``envs.time_history.write``): one channel
+        """The drive as a time history for a file (``roads.time_history.write``): one channel
         per post (named ``WHEELS``, in m) sampled at ``rate_hz`` (``require_file_rate``)."""
         require_file_rate(rate_hz)
         return TimeHistory(self.samples(rate_hz), rate_hz, WHEELS, ("m",) * len(WHEELS))
@@ -192,7 +192,7 @@ def require_speed_mph(speed_mph: float, name: str = "speed_mph") -> None:
     """Refuses a vehicle speed [mph] outside ``SPEED_RANGE_MPH``, naming it ``name``."""
     low, high = SPEED_RANGE_MPH
     if not (np.isfinite(speed_mph) and low <= speed_mph <= high):
-        raise ValueError(f"{name} = {speed_mph:.6g} mph; allowed: {low:g} to {high:g} mph (envs.drive.SPEED_RANGE_MPH)")
+        raise ValueError(f"{name} = {speed_mph:.6g} mph; allowed: {low:g} to {high:g} mph (roads.drive.SPEED_RANGE_MPH)")
 
 
 def require_file_rate(rate_hz: float, name: str = "rate_hz", cutoff_hz: float = CUTOFF_HZ) -> None:

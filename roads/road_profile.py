@@ -22,7 +22,7 @@ import pathlib
 import numpy as np
 from scipy import interpolate, signal
 
-from roadsim.envs.iri import base_samples, iri, iri_segments
+from roadsim.roads.iri import base_samples, iri, iri_segments
 
 DATA_DIR = pathlib.Path(__file__).with_name("data")
 DEFAULT_ROAD = DATA_DIR / "default_road.csv"

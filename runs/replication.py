@@ -36,10 +36,10 @@ from scipy import signal
 from roadsim.assets import four_poster
 from roadsim.assets.vehicles import CORNERS, TRANSIT_BUS, run_on_road, vertical_acceleration_address
 from roadsim.controllers.replication import PlantError
-from roadsim.envs import drive as drives
-from roadsim.envs import time_history
-from roadsim.envs.road_evaluation import Faults, rig_for, run_on_rig
-from roadsim.envs.road_profile import MPH, WHEELS, RoadProfile, WheelInputs, load
+from roadsim.roads import drive as drives
+from roadsim.roads import time_history
+from roadsim.runs.road_evaluation import Faults, rig_for, run_on_rig
+from roadsim.roads.road_profile import MPH, WHEELS, RoadProfile, WheelInputs
 from roadsim.hydraulics import schema
 
 RATE_HZ = 1000.0
@@ -115,13 +115,14 @@ def _responses(model, sensordata, posts, names, prefix: str, physics_rate_hz: fl
     return Responses(_decimated(np.column_stack(columns), physics_rate_hz), _decimated(sprung, physics_rate_hz))
 
 
-def road_target(road, speed_mph: float, names, seconds: float | None = None) -> tuple[time_history.TimeHistory,
-                                                                                       Responses]:
-    """The bus driven on ``road`` (a ``RoadProfile``, or a name or file for
-    ``road_profile.load``) at ``speed_mph`` (``vehicles.run_on_road``, the rig's physics
-    step), for its first ``seconds`` (default: all of it): (the channels ``names`` as a
-    time history, the responses with the sprung mass's)."""
-    profile = road if isinstance(road, RoadProfile) else load(road)
+def road_target(profile: RoadProfile, speed_mph: float, names,
+                seconds: float | None = None) -> tuple[time_history.TimeHistory, Responses]:
+    """The bus driven on ``profile`` at ``speed_mph`` (``vehicles.run_on_road``, the rig's
+    physics step), for its first ``seconds`` (default: all of it): (the channels ``names``
+    as a time history, the responses with the sprung mass's)."""
+    if not isinstance(profile, RoadProfile):
+        raise ValueError(f"on-road target {getattr(profile, 'name', profile)!r}: a drive file; allowed: "
+                         "onroad:default, onroad:PATH of a road profile, onroad:iso8608:<A-H>:SEED")
     dt = four_poster.FourPosterRig().timestep
     inputs = WheelInputs(profile, speed_mph * MPH, TRANSIT_BUS.wheelbase)
     duration = inputs.duration if seconds is None else min(seconds, inputs.duration)

@@ -4,16 +4,16 @@ The measured road of the thesis (ref. [96]) is not public; this is its stand-in
 (NOTES.md): an ISO 8608 profile (w = 2) with left/right coherence for a 2.1 m track width,
 seeded, each track then scaled so that its IRI is 170 in/mi (2.683 m/km) -- IRI is linear
 in amplitude, and scaling keeps the coherence. Regenerate with
-``python -m roadsim.envs.default_road PATH``.
+``python -m roadsim.roads.default_road PATH``.
 """
 
 from __future__ import annotations
 
 import sys
 
-from roadsim.envs import iso8608
-from roadsim.envs.iri import IN_PER_MI, iri
-from roadsim.envs.road_profile import DEFAULT_ROAD, RoadProfile
+from roadsim.roads import iso8608
+from roadsim.roads.iri import IN_PER_MI, iri
+from roadsim.roads.road_profile import DEFAULT_ROAD, RoadProfile
 
 TARGET_IRI = 170 * IN_PER_MI  # m/km
 LENGTH, SPACING, TRACK_WIDTH, SEED = 500.0, 0.1, 2.1, 170

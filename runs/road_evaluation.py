@@ -12,12 +12,13 @@ and the front and rear axles on the rig and on the road, the sprung-mass acceler
 (Welch, of the acceleration in g, 0-50 Hz) and the Euclidean error between the two PSDs
 [g^2/Hz], the thesis's unit in Table 5-3; and what the rig could not do (``faults``).
 
-A road is played as its prepared drive (``envs.drive.prepare``: high-passed, tapered,
-checked against the rig's limits; a drive beyond them is refused unless scaled to fit).
+A run is built first (``road_setup``: the rig with its loops and plant, and the road's
+drive, prepared by ``roads.drive.prepare``: high-passed, tapered, checked against the rig's
+limits; a drive beyond them is refused unless scaled to fit), then run (``evaluate``).
 
 The run streams: the rig and the on-road vehicle are rolled out chunk by chunk
 (``mujoco.rollout``, ``CHUNK_S`` at a time) and the metrics kept as running sums
-(``envs.streaming``: mean squares, Welch's PSD segment by segment, fault times), so memory
+(``runs.streaming``: mean squares, Welch's PSD segment by segment, fault times), so memory
 does not grow with the road's length. Kept for plots and video: every ``stride``-th step
 of the whole run (at most ``TRACE_POINTS``), every step of the ``ZOOM_S`` from mid-run,
 and with ``state_every`` every step and every ``state_every``-th state of the first
@@ -27,7 +28,6 @@ and with ``state_every`` every step and every ``state_every``-th state of the fi
 from __future__ import annotations
 
 import dataclasses
-import pathlib
 import time
 
 import mujoco
@@ -35,9 +35,10 @@ import numpy as np
 
 from roadsim.assets import four_poster
 from roadsim.assets.vehicles import rollout_on_road, vertical_acceleration_address
-from roadsim.envs import drive as drives
-from roadsim.envs.road_profile import DEFAULT_ROAD, MPH, WHEELS, RoadProfile, load
-from roadsim.envs.streaming import MeanSquare, Welch
+from roadsim.roads import drive as drives
+from roadsim.roads.road_profile import MPH, WHEELS
+from roadsim.roads.spec import Road
+from roadsim.runs.streaming import MeanSquare, Welch
 from roadsim.hydraulics import schema
 from roadsim.hydraulics.accessor import FAULTS, ServoActuators
 from roadsim.hydraulics.mjcf import SENSOR_SUFFIX
@@ -241,33 +242,53 @@ def end_stop_posts(record) -> list[str]:
     return found
 
 
-def _is_bundled(road) -> bool:
-    return isinstance(road, str) and (road == "default" or pathlib.Path(road).resolve() == DEFAULT_ROAD.resolve())
+@dataclasses.dataclass(frozen=True)
+class RoadSetup:
+    """A road run, built: the rig with its loops and plant, the drive it plays, the drive's
+    check and how the results name the road.
+
+    Attributes:
+      controller: the inner loops' kind (``controllers.kinds.NAMES``).
+      rig: the four-poster with those loops (``rig_for``).
+      speed_mph: the vehicle's speed on the road [mph].
+      drive: the posts' drive, checked against ``rig``'s limits.
+      report: the check's (and a road's preparation's) report (``drive.check``, ``drive.prepare``).
+      road: the road's name in the results (``roads.spec.Road.name``).
+      bundled_road: the bundled road (the thesis's columns are shown beside it).
+    """
+
+    controller: str
+    rig: four_poster.FourPosterRig
+    speed_mph: float
+    drive: drives.Drive
+    report: dict
+    road: str
+    bundled_road: bool = False
 
 
-def road_drive(road, speed_mph: float, rig: four_poster.FourPosterRig,
+def road_setup(kind: str, speed_mph: float, road: Road, *, rig: four_poster.FourPosterRig | None = None,
+               spool_frequency: float | None = None, plant: dict[str, float] | None = None,
                highpass_wavelength_m: float = drives.DEFAULT_HIGHPASS_WAVELENGTH_M,
-               scale_to_fit: bool = False) -> tuple[drives.Drive, dict]:
-    """The drive of ``road`` (a ``Drive``, checked against ``rig``'s limits, ``drive.check``;
-    a ``RoadProfile``, or a profile name or file, ``road_profile.load``, prepared for ``rig``
-    by ``drive.prepare``) and the check's report."""
-    if isinstance(road, drives.Drive):
-        return drives.check(road, drives.RigLimits.of(rig), scale_to_fit)
-    profile = road if isinstance(road, RoadProfile) else load(road)
-    return drives.prepare(profile, speed_mph * MPH, rig.vehicle.wheelbase, highpass_wavelength_m,
-                          limits=drives.RigLimits.of(rig), scale_to_fit=scale_to_fit)
+               scale_to_fit: bool = False) -> RoadSetup:
+    """The road run of ``road`` at ``speed_mph`` on the rig under ``kind``'s loops
+    (``rig_for``, with the plant factors ``plant``): a drive as it is, checked against the
+    rig's limits (``drive.check``); a profile prepared for the rig with
+    ``highpass_wavelength_m`` (``drive.prepare``); either refused beyond the limits unless
+    ``scale_to_fit``."""
+    rig = rig_for(kind, spool_frequency, rig, plant)
+    limits = drives.RigLimits.of(rig)
+    if isinstance(road.source, drives.Drive):
+        drive, report = drives.check(road.source, limits, scale_to_fit)
+    else:
+        drive, report = drives.prepare(road.source, speed_mph * MPH, rig.vehicle.wheelbase, highpass_wavelength_m,
+                                       limits=limits, scale_to_fit=scale_to_fit)
+    return RoadSetup(kind, rig, speed_mph, drive, report, road.name, road.bundled)
 
 
-def evaluate(kind: str, speed_mph: float, road="default", t_end: float | None = None,
-             rig: four_poster.FourPosterRig | None = None, progress: bool = False,
-             spool_frequency: float | None = None, state_every: int | None = None,
-             plant: dict[str, float] | None = None, video_seconds: float | None = None,
-             highpass_wavelength_m: float = drives.DEFAULT_HIGHPASS_WAVELENGTH_M,
-             scale_to_fit: bool = False) -> RoadEvaluation:
-    """Runs ``road`` (``road_drive``: a ``Drive``, or a road prepared with
-    ``highpass_wavelength_m`` and ``scale_to_fit``) at ``speed_mph`` on the rig under
-    ``kind``'s loops (``rig_for``, with the plant factors ``plant``) and on the road; for
-    its first ``t_end`` [s] (default: all of it), streaming (module docstring).
+def evaluate(setup: RoadSetup, t_end: float | None = None, progress: bool = False,
+             state_every: int | None = None, video_seconds: float | None = None) -> RoadEvaluation:
+    """Runs ``setup`` on the rig and its vehicle on the road, for the first ``t_end`` [s]
+    (default: all of it), streaming (module docstring).
 
     Returns the metrics: ``controller``, ``speed_mph``, ``road``, ``bundled_road`` (the
     thesis's road stand-in), ``duration_s``, ``spool_frequency_hz``,
@@ -277,8 +298,7 @@ def evaluate(kind: str, speed_mph: float, road="default", t_end: float | None = 
     ``realtime_factor`` and the PSDs under ``psd`` (``f_hz``, ``rig``, ``road``); with
     ``state_every``, the states of the first ``video_seconds`` (default all) for a video.
     """
-    rig = rig_for(kind, spool_frequency, rig, plant)
-    drive, report = road_drive(road, speed_mph, rig, highpass_wavelength_m, scale_to_fit)
+    rig, drive, kind, speed_mph = setup.rig, setup.drive, setup.controller, setup.speed_mph
     duration = drive.duration if t_end is None else min(t_end, drive.duration)
     dt = rig.timestep
     n = int(duration / dt)
@@ -337,13 +357,13 @@ def evaluate(kind: str, speed_mph: float, road="default", t_end: float | None = 
     t_kept, x_kept, ref_kept = (np.concatenate(a) for a in zip(*kept))
     metrics = {
         "controller": kind, "speed_mph": speed_mph,
-        "road": road if isinstance(road, str) else drive.name, "bundled_road": _is_bundled(road),
+        "road": setup.road, "bundled_road": setup.bundled_road,
         "duration_s": n * dt, "spool_frequency_hz": rig.actuator.valve.frequency,
         "euclidean_position_error_mm": dict(zip(WHEELS, (1e3 * error.rms()).tolist())),
         "rms_accel_g": dict(zip(ACCELS, (rig_acc.rms() / g).tolist())),
         "rms_accel_on_road_g": dict(zip(ACCELS, (road_acc.rms() / g).tolist())),
         "psd_euclidean_error": _rms(psd_rig[band] - psd_road[band]),
-        "faults": faults.record(), "drive": report,
+        "faults": faults.record(), "drive": setup.report,
         "realtime_factor": n * dt / wall,
         "psd": {"f_hz": f[band].tolist(), "rig": psd_rig[band].tolist(), "road": psd_road[band].tolist()},
     }
