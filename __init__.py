@@ -18,7 +18,7 @@ import sys as _sys
 if _sys.platform.startswith("linux") and not (_os.environ.get("DISPLAY") or _os.environ.get("WAYLAND_DISPLAY")):
     _os.environ.setdefault("MUJOCO_GL", "egl")
 
-from roadsim.assets import load_model
+from roadsim.assets.catalog import load_model
 from roadsim.hydraulics.plugin import PluginLoadError, load_plugin
 
 __version__ = "0.1.0"

@@ -60,7 +60,7 @@ def _info(args) -> int:
     import scipy
 
     import roadsim
-    from roadsim.assets import bundled_models
+    from roadsim.assets.catalog import bundled_models
     from roadsim.train import evaluation
     from roadsim.hydraulics import plugin
 

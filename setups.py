@@ -94,7 +94,6 @@ TEST_SYSTEM = Setup(
 )
 """The Ch. 3-4 single-actuator test system (Tables B-1, B-2)."""
 
-SETUPS = {s.name: s for s in (ROAD_SIMULATOR, TEST_SYSTEM)}
 
 
 def axle_controllers(kind: str, setup: Setup = ROAD_SIMULATOR, *, rate_hz: float | None = None,

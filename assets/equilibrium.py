@@ -1,4 +1,7 @@
-"""Static equilibrium of a vehicle on fixed bases, solved from the force balance."""
+"""Static equilibrium of a vehicle on fixed bases, solved from the force balance.
+
+The vehicle's joints are named by the caller (``vehicles.VEHICLE_DOFS``), so this module
+imports nothing of the vehicle models that use it."""
 
 from __future__ import annotations
 
@@ -6,19 +9,18 @@ import mujoco
 import numpy as np
 from scipy import optimize
 
-from roadsim.assets.vehicles import VEHICLE_DOFS
+
+def joint_addresses(model: mujoco.MjModel, joints, prefix: str = "") -> np.ndarray:
+    """qpos (= dof, all scalar joints) addresses of the vehicle's ``joints``."""
+    return np.array([model.jnt_qposadr[model.joint(prefix + name).id] for name in joints])
 
 
-def vehicle_dof_addresses(model: mujoco.MjModel, prefix: str = "") -> np.ndarray:
-    """qpos (= dof, all scalar joints) addresses of the seven vehicle joints."""
-    return np.array([model.jnt_qposadr[model.joint(prefix + name).id] for name in VEHICLE_DOFS])
-
-
-def solve(model: mujoco.MjModel, data: mujoco.MjData, prefix: str = "", tol: float = 1e-10) -> np.ndarray:
-    """Vehicle joint positions where all seven accelerations vanish at zero velocity, with
-    every other joint held where ``data`` has it; leaves ``data`` there and returns them."""
-    adr = vehicle_dof_addresses(model, prefix)
-    dof = np.array([model.jnt_dofadr[model.joint(prefix + n).id] for n in VEHICLE_DOFS])
+def solve(model: mujoco.MjModel, data: mujoco.MjData, joints, prefix: str = "", tol: float = 1e-10) -> np.ndarray:
+    """Positions of the vehicle's ``joints`` where their accelerations vanish at zero
+    velocity, with every other joint held where ``data`` has it; leaves ``data`` there and
+    returns them."""
+    adr = joint_addresses(model, joints, prefix)
+    dof = np.array([model.jnt_dofadr[model.joint(prefix + n).id] for n in joints])
     data.qvel[:] = 0
 
     def residual(q):

@@ -24,6 +24,7 @@ from roadsim.assets import asset_path, equilibrium
 from roadsim.assets.vehicles import (
     CORNERS,
     TRANSIT_BUS,
+    VEHICLE_DOFS,
     VehicleParams,
     add_suspension,
     add_tires,
@@ -34,7 +35,7 @@ from roadsim.assets.vehicles import (
 from roadsim.controllers import native
 from roadsim.hydraulics import schema
 from roadsim.hydraulics.mjcf import attach_servo_actuator, set_joint_friction
-from roadsim.hydraulics.parameters import ROAD_SIMULATOR_ACTUATOR, ServoActuatorParams
+from roadsim.hydraulics.parameters import ServoActuatorParams
 from roadsim.setups import ROAD_SIMULATOR
 
 VEHICLE_PREFIX = "vehicle/"
@@ -98,14 +99,14 @@ class FourPosterRig:
         actuator with the load pressure that carries its plate and tire."""
         model = self._spec().compile()
         data = mujoco.MjData(model)
-        q = equilibrium.solve(model, data, prefix=VEHICLE_PREFIX)
+        q = equilibrium.solve(model, data, VEHICLE_DOFS, prefix=VEHICLE_PREFIX)
         tires = np.array([data.sensor(f"tire_{c}_suspension").data[_TIRE_FORCE] for c in CORNERS])
         area = self.actuator.area_bottom
         gravity = -model.opt.gravity[2]
         load_pressures = (self.plate_mass * gravity + tires) / area
         spec = self._spec(load_pressures)
         qpos = np.zeros(model.nq)
-        qpos[equilibrium.vehicle_dof_addresses(model, VEHICLE_PREFIX)] = q
+        qpos[equilibrium.joint_addresses(model, VEHICLE_DOFS, VEHICLE_PREFIX)] = q
         spec.add_key(name=KEYFRAME, qpos=qpos.tolist())
         return spec
 

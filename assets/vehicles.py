@@ -15,13 +15,12 @@ text; the tables here are physically argued (NOTES.md):
 
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass
 
 import mujoco
 import numpy as np
 
-from roadsim.assets import asset_path
+from roadsim.assets import asset_path, equilibrium
 from roadsim.assets.suspension import attach_suspension
 
 CORNERS = ("fl", "fr", "rr", "rl")
@@ -289,12 +288,10 @@ def rollout_on_road(p: VehicleParams, wheel_inputs, t_end: float, consume, times
     ``model.sensor``). Returns the model."""
     from mujoco import rollout
 
-    from roadsim.assets import equilibrium
-
     spec = on_road_spec(p, timestep)
     model = spec.compile()
     data = mujoco.MjData(model)
-    equilibrium.solve(model, data)
+    equilibrium.solve(model, data, VEHICLE_DOFS)
     n = int(round(t_end / timestep))
     chunk = n if chunk_s is None else max(1, int(round(chunk_s / timestep)))
     z0 = wheel_inputs(np.zeros(1), 1)[0][:, 0]

@@ -13,20 +13,17 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from roadsim.assets import four_poster
+from roadsim.assets import catalog, four_poster
 from roadsim.assets.single_actuator import SingleActuatorRig
 from roadsim.assets.vehicles import CORNERS, TRANSIT_BUS
 from roadsim.controllers import kinds
 from roadsim.envs.episode import check_road, parse_speed
 from roadsim.envs.physics import RigLayout
 from roadsim.hydraulics.uncertainty import PARAMETERS, draw, perturbed
-from roadsim.setups import ROAD_SIMULATOR, TEST_SYSTEM, LoopGains, Setup, axle_controllers
+from roadsim.setups import LoopGains, Setup, axle_controllers
 
-RIGS = ("four_post", "single_actuator")
+RIGS = tuple(catalog.SETUPS)
 CONTROLLERS = (*kinds.NAMES, kinds.NONE)
-
-SETUPS = {"four_post": ROAD_SIMULATOR, "single_actuator": TEST_SYSTEM}
-"""The thesis setup (actuator, moving mass, physics step, inner-loop gains) of each rig."""
 GAINS = tuple(f.name for f in dataclasses.fields(LoopGains))
 
 
@@ -96,7 +93,7 @@ class RigEnvConfig:
 
     @property
     def setup(self) -> Setup:
-        return SETUPS[self.rig]
+        return catalog.SETUPS[self.rig]
 
     @property
     def timestep(self) -> float:

@@ -57,7 +57,7 @@ def test_posts_stand_under_the_wheels(rig):
 def test_modes_match_the_independent_linearization_of_eq_5_1():
     model = on_road_spec(TRANSIT_BUS).compile()
     data = mujoco.MjData(model)
-    equilibrium.solve(model, data)
+    equilibrium.solve(model, data, VEHICLE_DOFS)
     compression = np.array([data.sensor(f"suspension_{c}_suspension").data[0] for c in CORNERS])
     m, c, k = bus_modes.equation_matrices(TRANSIT_BUS, compression)
     numpy_poles = bus_modes.damped_poles(m, c, k)

@@ -1,5 +1,8 @@
-"""The package layout: library packages (``train`` too) import no experiment, and every experiment module
-has the shape the command line runs (``roadsim.experiments.protocol``)."""
+"""The package layout: the import graph of ``roadsim.*`` (built with ``ast`` from the
+installed sources, lazy imports inside functions included) has no cycle, no layer imports
+a higher one, no literal list of the controller kinds stands outside their registry, and
+every experiment module has the shape the command line runs
+(``roadsim.experiments.protocol``)."""
 
 import ast
 import dataclasses
@@ -12,35 +15,165 @@ import pytest
 import roadsim
 from roadsim import experiments
 from roadsim.cli import build_parser
+from roadsim.controllers import kinds
 
 ROOT = pathlib.Path(roadsim.__file__).parent
-LIBRARY = ("hydraulics", "controllers", "assets", "envs", "metrics", "train")
+
+LAYERS = (
+    ("files", "plotting", "hydraulics", "metrics"),
+    ("controllers",),
+    ("assets", "setups"),
+    ("roads",),
+    ("runs",),
+    ("envs",),
+    ("train",),
+    ("experiments", "benchmarks"),
+    ("commands", "cli", "__init__"),
+)
+"""The layers, lowest first (the brief's hydraulics -> controllers -> assets -> roads ->
+runs -> envs -> train -> experiments -> cli, with the top-level modules placed where their
+imports put them); a module may import its own layer and those below."""
+
+LEVEL = {part: level for level, parts in enumerate(LAYERS) for part in parts}
 
 
-def _imported(path: pathlib.Path):
-    """Every module name an ``import`` or ``from ... import`` in the file names, at any depth
-    (lazy imports inside functions included)."""
+def modules(root: pathlib.Path = ROOT) -> dict[str, pathlib.Path]:
+    """Every module of the package under ``root`` by dotted name (a package by its
+    ``__init__``)."""
+    out = {}
+    for path in root.rglob("*.py"):
+        parts = path.relative_to(root).with_suffix("").parts
+        name = ".".join(("roadsim",) + (parts[:-1] if parts[-1] == "__init__" else parts))
+        out[name] = path
+    return out
+
+
+def imports(path: pathlib.Path, known) -> set[str]:
+    """The modules of ``known`` that the file imports, at any depth (``from roadsim.x
+    import y`` counts as ``roadsim.x.y`` where that is a module, else ``roadsim.x``)."""
+    found = set()
     for node in ast.walk(ast.parse(path.read_text(), str(path))):
         if isinstance(node, ast.Import):
-            yield from (alias.name for alias in node.names)
-        elif isinstance(node, ast.ImportFrom) and node.module:
-            yield node.module
-            yield from (f"{node.module}.{alias.name}" for alias in node.names)
+            names = [alias.name for alias in node.names]
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            names = [f"{node.module}.{alias.name}" if f"{node.module}.{alias.name}" in known else node.module
+                     for alias in node.names]
+        else:
+            continue
+        found.update(name for name in names if name in known)
+    return found
 
 
-@pytest.mark.parametrize("package", LIBRARY)
-def test_library_packages_import_no_experiment(package):
-    files = sorted((ROOT / package).rglob("*.py"))
-    assert files
-    offending = {str(f.relative_to(ROOT)): name for f in files for name in _imported(f)
-                 if name == "roadsim.experiments" or name.startswith("roadsim.experiments.")}
-    assert not offending
+def graph(root: pathlib.Path = ROOT) -> dict[str, set[str]]:
+    """module -> the package's modules it imports (itself and the ``roadsim`` package left
+    out: every module's import runs ``roadsim/__init__`` first, an edge of no layer)."""
+    known = modules(root)
+    return {name: imports(path, known) - {name, "roadsim"} for name, path in known.items()}
+
+
+def level(name: str) -> int:
+    parts = name.split(".")
+    return LEVEL["__init__" if len(parts) == 1 else parts[1]]
+
+
+def cycle(edges: dict[str, set[str]]) -> list[str] | None:
+    """One import cycle of ``edges`` (its modules, the first repeated last), or None
+    (depth-first search, three colours)."""
+    colour, stack = {}, []
+
+    def visit(node):
+        colour[node] = "grey"
+        stack.append(node)
+        for nxt in sorted(edges.get(node, ())):
+            if colour.get(nxt) == "grey":
+                return stack[stack.index(nxt):] + [nxt]
+            if nxt not in colour and (found := visit(nxt)):
+                return found
+        colour[node] = "black"
+        stack.pop()
+        return None
+
+    for node in sorted(edges):
+        if node not in colour and (found := visit(node)):
+            return found
+    return None
+
+
+def upward(edges: dict[str, set[str]]) -> list[tuple[str, str]]:
+    """The imports of a higher layer than the importer's."""
+    return sorted((a, b) for a, bs in edges.items() for b in bs if level(b) > level(a))
+
+
+def test_every_package_has_a_layer():
+    assert {name.split(".")[1] for name in graph() if "." in name} <= set(LEVEL)
+
+
+def test_the_import_graph_has_no_cycle():
+    assert cycle(graph()) is None
+
+
+def test_no_module_imports_a_higher_layer():
+    assert upward(graph()) == []
+
+
+def test_hydraulics_and_controllers_import_no_run_env_train_or_experiment():
+    """The issue's own statement of the rule, apart from the layer table."""
+    higher = ("roadsim.envs", "roadsim.runs", "roadsim.experiments", "roadsim.train")
+    edges = graph()
+    assert not {(a, b) for a, bs in edges.items() for b in bs
+                if a.startswith(("roadsim.hydraulics", "roadsim.controllers")) and b.startswith(higher)}
+
+
+def test_the_checks_find_an_injected_cycle_and_upward_import(tmp_path):
+    """A copy of the package with ``roads.spec`` importing ``runs.road_evaluation`` (an
+    upward import, and with the runs' import of roads a cycle): both checks fire."""
+    import shutil
+
+    copy = tmp_path / "roadsim"
+    shutil.copytree(ROOT, copy, ignore=shutil.ignore_patterns("*.so", "__pycache__"))
+    spec = copy / "roads" / "spec.py"
+    spec.write_text(spec.read_text() + "\n\ndef _injected():\n    from roadsim.runs import road_evaluation\n")
+    edges = graph(copy)
+    assert ("roadsim.roads.spec", "roadsim.runs.road_evaluation") in upward(edges)
+    assert cycle(edges) is not None
+
+
+def _literal_kind_lists(path: pathlib.Path) -> list[int]:
+    """Lines of the file where a literal tuple, list, set or dict (its keys or values)
+    holds every controller kind's name."""
+    every = set(kinds.NAMES)
+    lines = []
+    for node in ast.walk(ast.parse(path.read_text(), str(path))):
+        groups = {ast.Tuple: lambda n: [n.elts], ast.List: lambda n: [n.elts], ast.Set: lambda n: [n.elts],
+                  ast.Dict: lambda n: [n.keys, n.values]}.get(type(node), lambda n: [])(node)
+        for elements in groups:
+            words = {e.value for e in elements if isinstance(e, ast.Constant) and isinstance(e.value, str)}
+            if every <= words:
+                lines.append(node.lineno)
+    return lines
+
+
+def test_the_controller_kinds_are_listed_once():
+    """Outside the registry and the plugin's schema it is checked against (generated from
+    the C++ table, hydraulics/plugin/servo_actuator_schema.h)."""
+    registry = ROOT / "controllers" / "kinds.py"
+    sources = (registry, ROOT / "hydraulics" / "_schema.py")
+    found = {str(path.relative_to(ROOT)): lines for path in sorted(ROOT.rglob("*.py"))
+             if path not in sources and (lines := _literal_kind_lists(path))}
+    assert found == {}
+    assert _literal_kind_lists(registry) == []  # even there each kind is written once, as a Kind
+
+
+def test_the_kind_list_check_finds_an_injected_list(tmp_path):
+    path = tmp_path / "grid.py"
+    path.write_text("GRID = {'controller': " + repr(list(reversed(kinds.NAMES))) + "}\n")
+    assert _literal_kind_lists(path) == [1]
 
 
 def test_registry_covers_every_experiment_module():
-    modules = {m.name for m in pkgutil.iter_modules(experiments.__path__)}
+    names = {m.name for m in pkgutil.iter_modules(experiments.__path__)}
     registered = {module.__name__.rsplit(".", 1)[1] for module in experiments.REGISTRY.values()}
-    assert registered == modules - set(experiments.SUPPORT)
+    assert registered == names - set(experiments.SUPPORT)
     assert set(experiments.REGISTRY) == {name.replace("_", "-") for name in registered}
 
 

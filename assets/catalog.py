@@ -1,0 +1,61 @@
+"""The bundled vehicles, rig setups and models, by name: the one catalog of them.
+
+``VEHICLES`` (the vehicle parameter sets), ``SETUPS`` (each rig with its actuator, moving
+mass, physics step and inner-loop gains, ``roadsim.setups``), ``bundled_models()`` (the
+compiled models ``load_model`` and ``roadsim info`` name).
+"""
+
+from __future__ import annotations
+
+import os
+import pathlib
+
+import mujoco
+
+from roadsim.assets.four_poster import FourPosterRig
+from roadsim.assets.single_actuator import SingleActuatorRig
+from roadsim.assets.vehicles import PASSENGER_CAR, TRANSIT_BUS, VehicleOnRoad
+from roadsim.setups import ROAD_SIMULATOR, TEST_SYSTEM
+
+VEHICLES = {"bus": TRANSIT_BUS, "car": PASSENGER_CAR}
+"""The bundled vehicles: the thesis's transit bus (Table E-2) and a passenger car."""
+
+SETUPS = {"four_post": ROAD_SIMULATOR, "single_actuator": TEST_SYSTEM}
+"""The rigs by the name the envs take (``rig=``): the Ch. 5 four-poster and the Ch. 3-4
+single actuator."""
+
+
+def bundled_models() -> dict:
+    """Bundled model names and the rig descriptions they are built from."""
+    return {
+        # Ch. 5: the transit bus (Table E-2) on the four-post rig (Table E-1), at equilibrium
+        # through the keyframe "equilibrium"
+        "four_poster": FourPosterRig(),
+        "four_poster_car": FourPosterRig(vehicle=PASSENGER_CAR),
+        # the bus on the road: mocap tire bases follow a profile (Sec. 5.5)
+        "transit_bus_on_road": VehicleOnRoad(TRANSIT_BUS),
+        # Tables B-1/B-2, 11.12 kg, free piston (Ch. 3 open-loop runs)
+        "single_actuator": SingleActuatorRig(),
+        # Ch. 4: 12 kg piston against the 950 kN/m, 500 N s/m specimen (Sec. 4.2.1.2.2)
+        "single_actuator_specimen": SingleActuatorRig(
+            piston_mass=12.0, specimen_stiffness=950e3, specimen_damping=500.0),
+    }
+
+
+def load_model(name_or_path: str | os.PathLike) -> mujoco.MjModel:
+    """Compiles a bundled model by name, or an MJCF file that uses roadsim's plugins.
+
+    The plugin library is loaded first, so a file may use ``roadsim.servoactuator``.
+    """
+    from roadsim.hydraulics.plugin import load_plugin
+
+    load_plugin()
+    models = bundled_models()
+    if str(name_or_path) in models:
+        return models[str(name_or_path)].model()
+    path = pathlib.Path(name_or_path)
+    if path.suffix.lower() == ".xml" and path.is_file():
+        return mujoco.MjModel.from_xml_path(str(path))
+    raise ValueError(
+        f"unknown model {str(name_or_path)!r}: give a bundled name "
+        f"({', '.join(sorted(models))}) or the path of an existing MJCF .xml file")
