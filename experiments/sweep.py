@@ -10,7 +10,7 @@ A spec is a TOML file (bundled ones in ``sweeps/``, ``bundled()``)::
     [settings]                              # every case (the target's defaults for the rest)
     speed_mph = 35.0
     [grid]                                  # the product of these lists; [[grid]]: a union of products
-    controller = ["nlc", "nlc_valve", "pid_dp"]
+    controller = "all"                      # "all": every entry of the key's registry (``REGISTRIES``)
     spool_frequency = [66.0, 132.0]
     [random]                                # optional: `cases` draws from `seed`, each grid point with each draw
     cases = 8
@@ -53,6 +53,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from roadsim.controllers import kinds
 from roadsim.experiments.targets import TARGETS, Target
 from roadsim.files import write_whole
 
@@ -61,6 +62,10 @@ TIMING = ("realtime_factor", "wall_s")
 """Record keys that measure wall time: left out where sweeps are compared bit for bit."""
 INSTALL = "pip install 'roadsim[distributed]'"
 DISTRIBUTIONS = ("integers", "uniform", "log_uniform", "choice")
+
+REGISTRIES = {"controller": kinds.NAMES, "base": kinds.NAMES}
+"""Grid keys whose values a spec may give as "all": every entry of that registry (the
+controller kinds, ``controllers.kinds``), so that no spec lists them again."""
 
 
 def bundled() -> dict[str, pathlib.Path]:
@@ -115,9 +120,12 @@ class Spec:
             raise ValueError("grid: a table of lists, or [[grid]] tables")
         points = []
         for grid in grids:
+            grid = {name_: list(REGISTRIES[name_]) if values == "all" and name_ in REGISTRIES else values
+                    for name_, values in grid.items()}
             for name_, values in grid.items():
                 if not (isinstance(values, list) and values):
-                    raise ValueError(f"grid.{name_} = {values!r}; allowed: a non-empty list")
+                    allowed = f"; or 'all' ({', '.join(REGISTRIES[name_])})" if name_ in REGISTRIES else ""
+                    raise ValueError(f"grid.{name_} = {values!r}; allowed: a non-empty list{allowed}")
             points += [dict(zip(grid, combo)) for combo in itertools.product(*grid.values())]
         draws = _draws(_table(data, "random")) if "random" in data else [{}]
         cases, seen = [], set()
@@ -322,8 +330,6 @@ def run(spec: Spec, out, *, address: str | None = None, serial: bool = False, pr
 
 def _human(value) -> str:
     """A setting's value in a legend: a controller by its name (``controllers.kinds.label``)."""
-    from roadsim.controllers import kinds
-
     if isinstance(value, float):
         return f"{value:g}"
     return kinds.label(str(value))

@@ -164,6 +164,28 @@ def test_the_controller_kinds_are_listed_once():
     assert _literal_kind_lists(registry) == []  # even there each kind is written once, as a Kind
 
 
+def _lists(value):
+    """Every list inside a TOML document's value."""
+    if isinstance(value, dict):
+        for v in value.values():
+            yield from _lists(v)
+    elif isinstance(value, list):
+        yield value
+        for v in value:
+            yield from _lists(v)
+
+
+def test_no_bundled_sweep_spec_lists_the_controller_kinds():
+    """A spec's grid takes them as "all" (``experiments.sweep.REGISTRIES``)."""
+    import tomllib
+
+    specs = sorted((ROOT / "experiments" / "sweeps").glob("*.toml"))
+    assert specs
+    for path in specs:
+        document = tomllib.loads(path.read_text())
+        assert not [v for v in _lists(document) if set(kinds.NAMES) <= set(map(str, v))], path.name
+
+
 def test_the_kind_list_check_finds_an_injected_list(tmp_path):
     path = tmp_path / "grid.py"
     path.write_text("GRID = {'controller': " + repr(list(reversed(kinds.NAMES))) + "}\n")

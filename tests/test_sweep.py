@@ -43,6 +43,14 @@ def test_grid_union_product_and_defaults():
     assert spec.cases[0].hash == sweep.case_hash("road", first)
 
 
+def test_all_in_a_grid_is_every_controller_kind_the_plugin_knows():
+    from roadsim.hydraulics import schema
+
+    spec = sweep.Spec.from_dict({"name": "a", "target": "road", "grid": {"controller": "all"}})
+    plugin = set(schema.SERVOACTUATOR_ATTRIBUTES["controller"].words) - {"none"}
+    assert sorted(c.settings["controller"] for c in spec.cases) == sorted(plugin)
+
+
 def test_random_sample_is_seeded():
     data = {"name": "r", "target": "road", "settings": {"controller": "nlc"},
             "random": {"cases": 5, "seed": 7, "road_seed": {"integers": [0, 99]},
