@@ -2,7 +2,7 @@
 
 ``TRANSIT_BUS`` is the seven-DOF full bus of Sec. 5.2.1 with Table E-2's masses,
 inertias and geometry. Fig E.1's air-spring and shock-absorber curves are not in the
-text; the tables here are physically argued (NOTES.md):
+text; the tables here are physically argued (docs/rig.md, Rig and vehicles):
 
 * air spring per corner: polytropic gas, F(delta) = A_e (p_0 (V_0 / (V_0 - A_e delta))^n - p_atm)
   (compression delta), sized so that at the design height it carries the corner's share

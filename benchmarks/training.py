@@ -2,7 +2,7 @@
 
 No training here: the bundled run ``train/policies/pid_dp_10min`` (``roadsim train --base
 pid_dp --backend sbx --timesteps 2000000 --eval-every 20000 --minutes 10``, the
-configuration the training study chose; README, Training in ten minutes) keeps its
+configuration the training study chose; docs/results.md, Training in ten minutes) keeps its
 ``config.json``, the validations' steps and wall times (``eval/evaluations.npz``) and its
 checkpoints' held-out evaluations (``heldout/default_35mph_whole/``, by ``roadsim
 experiment training-study``), and these keys are read from them (``train.heldout.curve``

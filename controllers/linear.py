@@ -3,7 +3,7 @@
 * ``LSFI``: i = -K_1 x_p - K_2 v_p - K_3 p_L - K_i x_i, x_i = int (y_d - C x) (Eq D.14-D.18),
   gains by pole placement (``scipy.signal.place_poles``) on the augmented model.
 * ``PIDDeltaP``: i = K_p e + K_I int e + K_D e' - K_dp p_L with e = x_d - x_p (Eq D.19; the
-  p_L term opposes motion like artificial leakage, NOTES.md). With K_dp = 0 it is PID.
+  p_L term opposes motion like artificial leakage, docs/plugin.md, Controllers). With K_dp = 0 it is PID.
   ``PIDDeltaP.from_poles`` places the four poles of the App. D position model, where the
   law is LSFI on position with K_1 = K_p, K_2 = K_D, K_3 = K_dp, K_i = -K_I.
 

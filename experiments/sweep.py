@@ -37,7 +37,7 @@ one process or on Ray (the key names of ``TIMING`` are wall-clock time, not phys
 Ray (``pip install 'roadsim[distributed]'``) is imported only when a sweep runs on it:
 ``ray.init()`` on this machine's cores, or ``address`` for a cluster; each case is a task
 of one CPU running the installed ``roadsim`` (its compiled plugin included), so a cluster's
-workers need the same package: see the README.
+workers need the same package: see docs/sweeps.md.
 """
 
 from __future__ import annotations

@@ -94,7 +94,7 @@ class ServoActuatorParams:
         or "richardson" (backward Euler over h and twice h/2, extrapolated); both second
         order and L-stable (``hydraulics/plugin/pressure_step.h``). "auto": Richardson
         without lines (the thesis NLC's limit-cycle statistics, which ROS2 moves by up to
-        7.5 %), Rosenbrock with them (the lined step 1.2x faster; README, Numerics).
+        7.5 %), Rosenbrock with them (the lined step 1.2x faster; docs/plugin.md, Numerics).
       reset_spool: the spool at reset: "closed" (zero current) or "leakage_balance" (the
         opening that feeds the piston's leakage at initial_load_pressure, Eq 4.19-4.20; the
         current it takes is the plugin state ``rest_current``).
@@ -236,7 +236,7 @@ ROAD_SIMULATOR_ACTUATOR = ServoActuatorParams(
     volume_bottom=(877.5 + 100.0) * u.CM3,
     volume_top=(877.5 + 100.0) * u.CM3,
     bulk_modulus=850 * u.MPA,  # Table E-1, 850 MPa
-    leakage_internal=3.0 * u.LEAKAGE,  # Table E-1, 3.0 cm^3/(s MPa) (a rate, see NOTES.md)
+    leakage_internal=3.0 * u.LEAKAGE,  # Table E-1, 3.0 cm^3/(s MPa) (a rate, as Table B-2's: docs/plugin.md)
     supply_pressure=20.7 * u.MPA,  # Table E-1, 20.7 MPa
     return_pressure=0.1 * u.MPA,  # Table E-1, 0.1 MPa
     stroke=21.6 * u.CM,  # Table E-1, 21.6 cm
@@ -264,7 +264,7 @@ ROAD_SIMULATOR_ACTUATOR = ServoActuatorParams(
 OIL_DENSITY = 870.0
 """[kg/m^3], assumed mineral hydraulic oil."""
 OIL_VISCOSITY = 44e-6
-"""[m^2/s], 44 cSt (NOTES.md, Sec. 3.2.2)."""
+"""[m^2/s], 44 cSt (Sec. 3.2.2)."""
 
 
 def _hose(bulk_modulus: float, diameter: float) -> LineSection:
@@ -298,5 +298,5 @@ TEST_SYSTEM_LINES = HydraulicSupply(
     ),
 )
 """Supply and return of the Ch. 3 test system (Fig 3.1-3.2, interconnection Version II).
-Lengths from Sec. 3.1.2; diameters, accumulators and R_HSM assumed (NOTES.md); hose bulk
+Lengths from Sec. 3.1.2; diameters, accumulators and R_HSM assumed (docs/plugin.md, Data the thesis does not give); hose bulk
 moduli calibrated to the measured ripple frequencies."""

@@ -1,7 +1,7 @@
 """The bundled default road: 500 m, left and right tracks with IRI 170 in/mi each.
 
 The measured road of the thesis (ref. [96]) is not public; this is its stand-in
-(NOTES.md): an ISO 8608 profile (w = 2) with left/right coherence for a 2.1 m track width,
+(docs/roads.md): an ISO 8608 profile (w = 2) with left/right coherence for a 2.1 m track width,
 seeded, each track then scaled so that its IRI is 170 in/mi (2.683 m/km) -- IRI is linear
 in amplitude, and scaling keeps the coherence. Regenerate with
 ``python -m roadsim.roads.default_road PATH``.

@@ -32,7 +32,7 @@ drive spans, at 50 / 100 / 200 / 300 / 500 m: -15...+20 / -45...+29 / -104...+53
 leaves half the stroke free. At 35 and 70 mph its peak velocity is 0.69 and 1.03 m/s
 (limit 2.32), its peak acceleration 51 and 102 m/s^2 (rear limit 122). On the bundled road
 (synthesized from 0.01 cycles/m up) the drive spans -14.5...+11.1 mm at 100 m,
--17.3...+13.5 mm at 500 m; its Tables 5-1/5-2 numbers are in the README, before and after.
+-17.3...+13.5 mm at 500 m; its Tables 5-1/5-2 numbers are in docs/results.md, before and after.
 
 ``RigLimits.of(rig)`` are the four-poster's limits, each from the model's parameters:
 
