@@ -24,13 +24,13 @@ import ctypes
 import numpy as np
 
 from roadsim.controllers.native import REFERENCE_SIZE
+from roadsim.envs import _task_step_schema as schema
 from roadsim.envs.physics import RigLayout
-from roadsim.hydraulics import schema
 from roadsim.hydraulics.plugin import PluginLoadError, library_path
 
-SOURCES = schema.TASK_SOURCES
+SOURCES = schema.SOURCES
 """Where a column is read (envs/native/task_step_schema.h, through the generated schema)."""
-REASONS = (None,) + schema.TASK_REASONS
+REASONS = (None,) + schema.REASONS
 """The kernel's reason codes: 0 none, then the checking order."""
 _OPTIONAL = ("spring", "damper", "userdata")  # null: no specimen, no inner loop
 # the task's arrays the kernel reads or writes in place, besides its reference table:
@@ -48,7 +48,7 @@ class _Arguments(ctypes.Structure):
     """The kernel's argument struct, from its schema's field table."""
 
     _fields_ = [(name, _KINDS[kind] * count if count > 1 else _KINDS[kind])
-                for name, kind, count in schema.TASK_STEP_FIELDS]
+                for name, kind, count in schema.FIELDS]
 
 
 def _library():
@@ -167,7 +167,7 @@ class StepKernel:
         for (field, _, dtype), array in zip(_TASK_ARRAYS, tables):
             setattr(a, field, _address(array, dtype, whole=True))
         if self._bound is None:  # the first bind sets every pointer: a bug here if one is left null
-            unset = [name for name, kind, _ in schema.TASK_STEP_FIELDS
+            unset = [name for name, kind, _ in schema.FIELDS
                      if kind == "ptr" and not getattr(a, name) and name not in _OPTIONAL]
             if unset:
                 raise RuntimeError(f"the task step's arguments {unset} have no array")

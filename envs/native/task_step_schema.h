@@ -1,8 +1,8 @@
 // The native task step's interface, written once: the argument struct's fields, where a
 // column is read, and the termination reasons. They drive the struct and enums of
-// task_step.cc and, through hydraulics/plugin/schema_export.cc, roadsim/hydraulics/_schema.py
-// (TASK_STEP_FIELDS, TASK_SOURCES, TASK_REASONS), from which envs/task_step.py builds its
-// ctypes mirror. Arrays are row-major with one row per simulation.
+// task_step.cc and, through task_step_schema_export.cc, roadsim/envs/_task_step_schema.py
+// (FIELDS, SOURCES, REASONS), from which envs/task_step.py builds its ctypes mirror. Arrays
+// are row-major with one row per simulation.
 //
 // This header depends on nothing but the C++ library, so the exporter compiles without
 // MuJoCo.
@@ -78,7 +78,7 @@ struct Field<T, 1> {
 
 #define ROADSIM_TASK_STEP_MEMBER(name, ctype, kind, count, doc) typename Field<ctype, count>::type name;
 
-// The arguments of one call (envs/task_step.py _Arguments mirrors it from _schema.py).
+// The arguments of one call (envs/task_step.py _Arguments mirrors it from _task_step_schema.py).
 struct Arguments {
   ROADSIM_TASK_STEP_FIELDS(ROADSIM_TASK_STEP_MEMBER)
 };

@@ -1,30 +1,19 @@
 // Prints roadsim/hydraulics/_schema.py, the Python view of the plugins' tables
-// (servo_actuator_schema.h, suspension_schema.h) and of the native task step's interface
-// (envs/native/task_step_schema.h). CMake builds and runs it with the plugin.
+// (servo_actuator_schema.h, suspension_schema.h). CMake builds and runs it with the plugin.
 
-#include <cmath>
 #include <cstdio>
 #include <string>
 
+#include "python_literal.h"
 #include "schema.h"
 #include "servo_actuator_schema.h"
 #include "suspension_schema.h"
-#include "task_step_schema.h"
 
 namespace {
 
 using namespace roadsim::hydraulics::schema;
-
-// A Python string literal (the tables hold ASCII without quotes or backslashes).
-std::string Str(const char* text) { return std::string("\"") + text + "\""; }
-
-// A Python float that round-trips exactly.
-std::string Num(double v) {
-  if (std::isinf(v)) return v > 0 ? "INF" : "-INF";
-  char text[40];
-  std::snprintf(text, sizeof(text), "%.17g", v);
-  return text;
-}
+using roadsim::python::Num;
+using roadsim::python::Str;
 
 const char* KindName(Kind kind) {
   switch (kind) {
@@ -119,21 +108,5 @@ int main() {
   std::printf("SUSPENSION = %s\n", Str(kSuspensionPlugin).c_str());
   PrintAttributes("SUSPENSION_ATTRIBUTES", kSuspensionAttributes);
   PrintLayout("SUSPENSION_SENSOR", kSuspensionSensor, 0);
-  std::printf("# the native task step (envs/task_step.py): its argument struct's fields (name, kind, count),\n"
-              "# where a column is read, the termination reasons in checking order\n");
-  std::printf("TASK_STEP_FIELDS = (\n");
-#define ROADSIM_TASK_FIELD_ROW(name, ctype, kind, count, doc) \
-  std::printf("    (%s, %s, %d),\n", Str(#name).c_str(), Str(#kind).c_str(), static_cast<int>(count));
-  using namespace roadsim::envs::task_step;
-  ROADSIM_TASK_STEP_FIELDS(ROADSIM_TASK_FIELD_ROW)
-#undef ROADSIM_TASK_FIELD_ROW
-  std::printf(")\n");
-#define ROADSIM_TASK_WORD(name) std::printf("%s, ", Str(#name).c_str());
-  std::printf("TASK_SOURCES = (");
-  ROADSIM_TASK_SOURCES(ROADSIM_TASK_WORD)
-  std::printf(")\nTASK_REASONS = (");
-  ROADSIM_TASK_REASONS(ROADSIM_TASK_WORD)
-  std::printf(")\n");
-#undef ROADSIM_TASK_WORD
   return 0;
 }
