@@ -34,6 +34,8 @@ set(ROADSIM_COMPILE_OPTIONS -Wall -Wextra -Wno-unused-parameter -ffp-contract=of
 add_library(roadsim_hydraulics SHARED
   hydraulics/plugin/register.cc
   hydraulics/plugin/servo_actuator.cc
+  hydraulics/plugin/servo_actuator_config.cc
+  hydraulics/plugin/servo_actuator_substeps.cc
   hydraulics/plugin/pressure_step.cc
   hydraulics/plugin/line_step.cc
   hydraulics/plugin/inner_controller.cc

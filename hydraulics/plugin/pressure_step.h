@@ -63,11 +63,12 @@ struct StagePoint {
 // case) the largest p_b, p_t errors against the SciPy reference, of each one's range, are
 // 0.34, 0.49 % (Richardson 0.36, 0.47 %) without lines and 0.33, 0.45 % (0.35, 0.44 %) with
 // full lines; 1 + 1/sqrt(2) (Verwer's choice: R > 0, for positivity) gave p_b 0.93 % where
-// this gamma gave 0.39 % (both before the spool's mean was matched, servo_actuator.cc). Its
-// R dips to -0.207 (at z = -8.2): a sign change, damped five-fold per step (where that
-// rings, below the pressure floor and in an end-stop cushion, servo_actuator.cc uses the
-// Richardson scheme instead; at the default 0.2 ms step h lambda reaches R < 0, z < -2.414,
-// almost only there: 0.003 % more of the NLC road's substeps, README). The caller
+// this gamma gave 0.39 % (both before the spool's mean was matched,
+// servo_actuator_substeps.cc). Its R dips to -0.207 (at z = -8.2): a sign change, damped
+// five-fold per step (where that rings, below the pressure floor and in an end-stop cushion,
+// servo_actuator_substeps.cc uses the Richardson scheme instead; at the default 0.2 ms step
+// h lambda reaches R < 0, z < -2.414, almost only there: 0.003 % more of the NLC road's
+// substeps, README). The caller
 // passes the spool as the straight line with its path's mean over the step, so the
 // stages' trapezoid of the openings has Simpson's accuracy (the Richardson scheme's
 // midpoint rule has half the trapezoid's error). The method is second order
@@ -84,7 +85,7 @@ struct StagePoint {
 // first's. *z gets the end pressures and the second stage's flows q_s, q_r; q_start (if
 // given) the first's. Returns false (*z unchanged) if W is singular, a value is not
 // finite or a chamber pressure ends below pressure_floor (R's undershoot; the caller then
-// redoes the step by a scheme that keeps the floor's side, servo_actuator.cc).
+// redoes the step by a scheme that keeps the floor's side, servo_actuator_substeps.cc).
 struct RosenbrockPressureStep {
   const Chambers& chambers;
   const ValveOrifices& orifices;

@@ -8,10 +8,12 @@
 //
 // The config attributes, the plugin-state layout (actuator, line and inner-loop states)
 // and the sensor's values are the tables of servo_actuator_schema.h; the build exports them
-// to roadsim/hydraulics/_schema.py. The pieces mirror the NumPy twin in roadsim/hydraulics:
-// chamber.h (chamber.py), servovalve.h (servovalve.py, orifice_flow.py), friction.h
-// (friction.py), pressure_step.h (the implicit step of reference.py), line_modes.h and
-// line_step.h (line_modes.py, supply_lines.py), inner_controller.h (controllers/).
+// to roadsim/hydraulics/_schema.py; servo_actuator_config.h reads an instance's attributes,
+// servo_actuator_substeps.cc integrates its states over a step. The pieces mirror the NumPy
+// twin in roadsim/hydraulics: chamber.h (chamber.py), servovalve.h (servovalve.py,
+// orifice_flow.py), friction.h (friction.py), pressure_step.h (the implicit step of
+// reference.py), line_modes.h and line_step.h (line_modes.py, supply_lines.py),
+// inner_controller.h (controllers/).
 
 #ifndef ROADSIM_HYDRAULICS_PLUGIN_SERVO_ACTUATOR_H_
 #define ROADSIM_HYDRAULICS_PLUGIN_SERVO_ACTUATOR_H_
@@ -24,65 +26,14 @@
 
 #include <mujoco/mujoco.h>
 
-#include "chamber.h"
-#include "friction.h"
-#include "attribute_reader.h"
 #include "inner_controller.h"
-#include "line_modes.h"
 #include "line_step.h"
 #include "pressure_step.h"
+#include "servo_actuator_config.h"
 #include "servovalve.h"
-#include "servo_actuator_schema.h"
-#include "source.h"
 #include "state_view.h"
 
 namespace roadsim::hydraulics {
-
-enum class ValveModel { kSecondOrder, kStatic };
-enum class ResetSpool { kClosed, kLeakageBalance };
-enum class LineLayout { kNone, kCloseCoupled, kFull };
-enum class FrictionModel { kStiction, kSmooth };
-enum class PressureScheme { kRosenbrock, kRichardson };
-
-struct LineConfig {
-  LineLayout layout = LineLayout::kNone;
-  int modes = 6;             // modes per hose section
-  bool dissipative = true;   // frequency-dependent corrections of the modes
-  LineSide supply, return_;  // source_pressure: pump and tank pressure
-};
-
-struct Config {
-  Chambers chambers;
-  ValveOrifices orifices;
-  ConstantSource source;
-  Friction friction;
-  FrictionModel friction_model;
-  ValveModel valve_model;
-  double valve_gain;        // G_v [m/A]
-  double valve_omega;       // omega_n,v [rad/s]
-  double valve_damping;     // zeta_v [-]
-  double valve_travel;      // x_v,max [m], the spool's stops
-  double current_max;       // i_max [A]
-  double current_offset;    // i_voff [A]
-  double stroke;            // full stroke [m], centred on actuator length 0
-  double endstop_stiffness; // [N/m]
-  double endstop_damping;   // [N s/m]
-  double pressure_floor;    // lowest chamber pressure (cavitation) [Pa]
-  double initial_load_pressure;  // p_L at reset [Pa]
-  int substeps;             // pressure sub-steps per MuJoCo step
-  PressureScheme pressure_scheme;
-  ResetSpool reset_spool;   // spool position at reset
-  LineConfig lines;
-  LoopConfig loop;          // the inner position loop, if any
-  AttributeValues attributes;  // the attributes as read, by schema::ServoAttr
-
-  // Reads and validates the instance's attributes; on a bad value writes a message
-  // naming the attribute, its value and its allowed range to *error and returns nullopt.
-  static std::optional<Config> FromModel(const mjModel* m, int instance, std::string* error);
-};
-
-// Number of plugin states of an instance (depends on the line layout and modes).
-int StateSize(const mjModel* m, int instance);
 
 class ServoActuator {
  public:
@@ -124,7 +75,7 @@ class ServoActuator {
   // Valve-port pressures: the line states when lines are modelled, else the constants.
   void PortPressures(const mjtNum* s, double* ps, double* pr) const;
   // Integrates spool, chambers (and lines) over one MuJoCo step for the piston motion
-  // x(tau) = x0 + v0 tau + accel tau^2 / 2.
+  // x(tau) = x0 + v0 tau + accel tau^2 / 2 (servo_actuator_substeps.cc).
   void AdvanceStates(const mjModel* m, mjtNum* s, double x_ss, double x0, double v0,
                      double accel, int* flags) const;
   struct SpoolSteps {
