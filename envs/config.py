@@ -18,6 +18,7 @@ from roadsim.assets.single_actuator import SingleActuatorRig
 from roadsim.assets.vehicles import CORNERS, TRANSIT_BUS
 from roadsim.envs.episode import check_road, parse_speed
 from roadsim.envs.physics import RigLayout
+from roadsim.hydraulics.schema import SERVOACTUATOR_ATTRIBUTES, accepts_rate, allowed_rates
 from roadsim.hydraulics.uncertainty import PARAMETERS, draw, perturbed
 from roadsim.setups import ROAD_SIMULATOR, TEST_SYSTEM, LoopGains, Setup, axle_controllers
 
@@ -62,9 +63,9 @@ class RigEnvConfig:
         check("agent_rate_hz", np.isfinite(self.agent_rate_hz) and 0 < self.agent_rate_hz <= 1 / timestep
               and abs(round(1 / (timestep * self.agent_rate_hz)) * timestep * self.agent_rate_hz - 1) < 1e-9,
               f"a rate dividing the physics rate {1 / timestep:g} Hz")
-        if self.controller_rate_hz is not None:
-            check("controller_rate_hz", np.isfinite(self.controller_rate_hz) and 0 < self.controller_rate_hz <= 1 / timestep,
-                  f"(0, {1 / timestep:g}] Hz")
+        if self.controller_rate_hz is not None:  # the plugin's rule for its controller_rate
+            rate = SERVOACTUATOR_ATTRIBUTES["controller_rate"]
+            check("controller_rate_hz", accepts_rate(rate, self.controller_rate_hz, timestep), allowed_rates(rate, timestep))
         check_road(self.road)  # a missing or unreadable profile fails here, not at reset
         parse_speed(self.speed_mph)
         if self.episode_length is not None:

@@ -5,10 +5,13 @@ doc, and the offsets of the plugin states and sensor values by name.
 
 ``config(attributes, **values)`` is the one place Python writes plugin attributes: every key
 must be in the plugin's table and every number is written so that it round-trips exactly.
+``accepts_rate`` decides a sample rate (a row of kind ``"rate"``, e.g. ``controller_rate``) by
+the plugin's own rule, so a rate Python lets through is one the model build takes.
 """
 
 from __future__ import annotations
 
+import math
 import numbers
 
 from roadsim.hydraulics import _schema
@@ -20,6 +23,7 @@ from roadsim.hydraulics._schema import (  # noqa: F401 (re-exported)
     LOOP_STATE,
     SERVOACTUATOR,
     SERVOACTUATOR_SENSOR,
+    STEPS_PER_SAMPLE_TOLERANCE,
     SUSPENSION,
     SUSPENSION_SENSOR,
 )
@@ -48,3 +52,32 @@ def config(attributes: dict, values: dict) -> dict[str, str]:
     if unknown:
         raise ValueError(f"{unknown} are not attributes of the plugin; allowed: {', '.join(attributes)}")
     return {key: format_value(value) for key, value in values.items()}
+
+
+def whole_steps_per_sample(rate_hz: float, timestep: float) -> bool:
+    """Whether a loop sampling at ``rate_hz`` on the physics grid of ``timestep`` [s] takes a
+    whole number (>= 1) of steps per sample, to ``STEPS_PER_SAMPLE_TOLERANCE``: the plugin's
+    ``WholeStepsPerSample`` (hydraulics/plugin/schema.h), operation for operation, so the two
+    decide every pair of doubles alike."""
+    steps = 1.0 / (rate_hz * timestep)
+    return steps >= 1 - STEPS_PER_SAMPLE_TOLERANCE and abs(steps - round(steps)) <= STEPS_PER_SAMPLE_TOLERANCE * steps
+
+
+def accepts_rate(attribute, rate_hz, timestep: float) -> bool:
+    """Whether the plugin takes ``rate_hz`` [Hz] for ``attribute`` (a row of kind ``"rate"``)
+    on a model of physics step ``timestep`` [s], as its attribute reader decides: a finite
+    number inside the row's range with a whole number of steps per sample."""
+    rate = float(rate_hz)
+    if not math.isfinite(rate):
+        return False
+    above = rate > attribute.lo if attribute.lo_open else rate >= attribute.lo
+    below = rate < attribute.hi if attribute.hi_open else rate <= attribute.hi
+    return above and below and whole_steps_per_sample(rate, timestep)
+
+
+def allowed_rates(attribute, timestep: float) -> str:
+    """The rates ``attribute`` (a row of kind ``"rate"``) allows at physics step ``timestep``
+    [s], in the words of the plugin's messages."""
+    lo, hi = "(" if attribute.lo_open else "[", ")" if attribute.hi_open else "]"
+    return (f"in {lo}{attribute.lo:g}, {attribute.hi:g}{hi} [{attribute.unit}], dividing the physics rate "
+            f"1 / timestep = {1 / timestep:g} Hz")

@@ -35,8 +35,8 @@ class AttributeReader {
   bool Present(Id id) const { return !Text(id).empty(); }
   const char* Name(Id id) const { return Entry(id).name; }
 
-  // kNumber or kInteger; a missing attribute takes the entry's default, or `derived` where
-  // the entry's default is derived from other values.
+  // kNumber, kInteger or kRate; a missing attribute takes the entry's default, or `derived`
+  // where the entry's default is derived from other values.
   double Number(Id id, double derived = NAN) {
     const schema::Attribute& a = Entry(id);
     const std::string text = Text(id);
@@ -56,6 +56,11 @@ class AttributeReader {
         Fail(a, "= '" + text + "' is not a finite decimal number");
       } else if (!InRange(a.range, value)) {
         Fail(a, "= " + text + " is out of range");
+      } else if (a.range.kind == schema::Kind::kRate &&
+                 !schema::WholeStepsPerSample(value, m_->opt.timestep)) {
+        Check(false, std::string("attribute '") + a.name + "' = " + text + " " + a.unit +
+                         " must divide the physics rate " + PhysicsRate() +
+                         " (a whole number of steps per sample)");
       }
     }
     Record(id, {value});
@@ -177,8 +182,16 @@ class AttributeReader {
     return words;
   }
 
-  // "> 0 [Pa]", "an integer in [1, 64] [-]", "in (0, 1) [-]", "any finite value [m]"
-  static std::string Allowed(const schema::Attribute& a) {
+  // "1 / timestep = 10000 Hz"
+  std::string PhysicsRate() const {
+    char text[64];
+    std::snprintf(text, sizeof(text), "1 / timestep = %g Hz", 1.0 / m_->opt.timestep);
+    return text;
+  }
+
+  // "> 0 [Pa]", "an integer in [1, 64] [-]", "in (0, 1) [-]", "any finite value [m]",
+  // "in (0.1, 1e+06) [Hz], dividing the physics rate 1 / timestep = 10000 Hz"
+  std::string Allowed(const schema::Attribute& a) const {
     const schema::Range& r = a.range;
     char text[128];
     const char* integer = r.kind == schema::Kind::kInteger ? "an integer " : "";
@@ -190,7 +203,9 @@ class AttributeReader {
       std::snprintf(text, sizeof(text), "%sin %c%g, %g%c", integer, r.lo_open ? '(' : '[', r.lo,
                     r.hi, r.hi_open ? ')' : ']');
     }
-    return std::string(text) + " [" + a.unit + "]";
+    const std::string allowed = std::string(text) + " [" + a.unit + "]";
+    return r.kind == schema::Kind::kRate ? allowed + ", dividing the physics rate " + PhysicsRate()
+                                         : allowed;
   }
 
   void Fail(const schema::Attribute& a, const std::string& what) {

@@ -1,7 +1,6 @@
 #include "inner_controller.h"
 
 #include <cmath>
-#include <cstdio>
 #include <string>
 
 #include <mujoco/mujoco.h>
@@ -26,16 +25,7 @@ LoopConfig LoopConfig::FromModel(const mjModel* m, const NominalModel& plant,
   c.kind = kKinds[r->Keyword(A::controller)];
   if (c.kind == LoopKind::kNone) return c;
 
-  c.rate = r->Number(A::controller_rate, 1.0 / m->opt.timestep);
-  // the loop samples on the physics grid: a whole number of steps per sample, else the
-  // sample spacing alternates (3000 Hz at 10 kHz: 4, 3, 3 steps)
-  const double steps = 1.0 / (c.rate * m->opt.timestep);
-  char rates[160];
-  std::snprintf(rates, sizeof(rates),
-                "attribute 'controller_rate' = %g Hz must divide the physics rate 1 / timestep = "
-                "%g Hz (a whole number of steps per sample)",
-                c.rate, 1.0 / m->opt.timestep);
-  r->Check(steps >= 1 - 1e-9 && std::fabs(steps - std::round(steps)) <= 1e-9 * steps, rates);
+  c.rate = r->Number(A::controller_rate, 1.0 / m->opt.timestep);  // on the physics grid (kRate)
   const bool nlc = c.kind != LoopKind::kPIDDeltaP;
   const std::vector<double> gains = r->Numbers(A::controller_gains);
   r->Check(gains.size() == (nlc ? 3u : 4u),

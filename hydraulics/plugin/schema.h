@@ -10,6 +10,7 @@
 #ifndef ROADSIM_HYDRAULICS_PLUGIN_SCHEMA_H_
 #define ROADSIM_HYDRAULICS_PLUGIN_SCHEMA_H_
 
+#include <cmath>
 #include <limits>
 
 namespace roadsim::hydraulics::schema {
@@ -20,6 +21,7 @@ inline constexpr double kInf = std::numeric_limits<double>::infinity();
 enum class Kind {
   kNumber,   // one finite number in [lo, hi] (ends excluded where open)
   kInteger,  // one integer in [lo, hi]
+  kRate,     // a sample rate [Hz] in [lo, hi] that divides the physics rate 1 / timestep
   kKeyword,  // one of the blank-separated words of `words`
   kNumbers,  // blank-separated finite numbers; how many is checked by the reader's caller
   kSite,     // the name of a site of the model
@@ -37,9 +39,24 @@ constexpr Range AtLeast(double lo) { return {Kind::kNumber, lo, kInf, false, fal
 constexpr Range AnyNumber() { return {Kind::kNumber, -kInf, kInf, false, false, ""}; }
 constexpr Range Between(double lo, double hi) { return {Kind::kNumber, lo, hi, true, true, ""}; }
 constexpr Range Integers(double lo, double hi) { return {Kind::kInteger, lo, hi, false, false, ""}; }
+constexpr Range SampleRate(double lo, double hi) { return {Kind::kRate, lo, hi, true, true, ""}; }
 constexpr Range OneOf(const char* words) { return {Kind::kKeyword, 0, 0, false, false, words}; }
 constexpr Range Numbers() { return {Kind::kNumbers, -kInf, kInf, false, false, ""}; }
 constexpr Range SiteName() { return {Kind::kSite, 0, 0, false, false, ""}; }
+
+// Relative tolerance of a whole number of steps per sample: a rate written as a decimal is
+// rarely an exact divisor (10000 / 3 Hz at 10 kHz: 3 steps give or take an ulp).
+inline constexpr double kStepsPerSampleTolerance = 1e-9;
+
+// The rule of Kind::kRate: whether a loop sampling at `rate` [Hz] on the physics grid of
+// `timestep` [s] takes a whole number (>= 1) of steps per sample; else its sample spacing
+// alternates (3000 Hz at 10 kHz: 4, 3, 3 steps). roadsim.hydraulics.schema's
+// whole_steps_per_sample repeats it operation for operation.
+inline bool WholeStepsPerSample(double rate, double timestep) {
+  const double steps = 1.0 / (rate * timestep);
+  return steps >= 1 - kStepsPerSampleTolerance &&
+         std::fabs(steps - std::round(steps)) <= kStepsPerSampleTolerance * steps;
+}
 
 // What a missing attribute means.
 struct Default {

@@ -19,6 +19,7 @@ const char* KindName(Kind kind) {
   switch (kind) {
     case Kind::kNumber: return "number";
     case Kind::kInteger: return "integer";
+    case Kind::kRate: return "rate";
     case Kind::kKeyword: return "keyword";
     case Kind::kNumbers: return "numbers";
     case Kind::kSite: return "site";
@@ -89,6 +90,8 @@ int main() {
       "Attribute = namedtuple(\"Attribute\", \"name unit kind lo hi lo_open hi_open words default_type \"\n"
       "                       \"default derived_from doc\")\n"
       "Slot = namedtuple(\"Slot\", \"offset unit doc\")\n\n");
+  std::printf("# kind \"rate\": a whole number of physics steps per sample, to this relative tolerance\n");
+  std::printf("STEPS_PER_SAMPLE_TOLERANCE = %s\n\n", Num(kStepsPerSampleTolerance).c_str());
   std::printf("SERVOACTUATOR = %s\n", Str(kServoActuatorPlugin).c_str());
   PrintAttributes("SERVOACTUATOR_ATTRIBUTES", kServoActuatorAttributes);
   std::printf("# plugin state: offsets from the instance's plugin_stateadr\n");

@@ -118,7 +118,7 @@ inline constexpr char kServoActuatorPlugin[] = "roadsim.servoactuator";
   X(return_hsm_resistance, "Pa s/m^3", AtLeast(0), Value(0), "R_HSM (Eq 3.1)")                \
   X(controller, "-", OneOf("none nlc nlc_valve pid_dp"), FirstWord(),                          \
     "inner position loop (inner_controller.h); with one, ctrl is a residual current")          \
-  X(controller_rate, "Hz", Between(0.1, 1e6), From("1 / timestep"),                            \
+  X(controller_rate, "Hz", SampleRate(0.1, 1e6), From("1 / timestep"),                         \
     "sample rate of the loop; a whole number of physics steps per sample")                     \
   X(controller_gains, "1/s^3 1/s^2 1/s | A/m A/(m s) A s/m A/Pa", Numbers(), Required(),     \
     "nlc, nlc_valve: k1 k2 k3 (Eq 4.33); pid_dp: K_p K_I K_D K_dp (Eq D.19)")                  \
