@@ -170,9 +170,9 @@ void ReadLines(Reader* r, Config* c) {
 // The chamber-pressure step (pressure_step.h): its substeps per MuJoCo step and its scheme.
 void ReadPressureStep(Reader* r, Config* c) {
   c->substeps = static_cast<int>(r->Number(A::substeps));
-  // auto: Richardson keeps the results without lines (the thesis NLC's limit-cycle
-  // statistics move up to 7.5 % under ROS2); with lines, where Richardson's three Newton
-  // solves couple the line modes, ROS2 (README, Numerics)
+  // auto: without lines Richardson, which keeps the thesis results (ROS2 moves the NLC's
+  // limit-cycle statistics); with lines, where Richardson's three Newton solves couple the
+  // line modes, ROS2 (README, Numerics)
   const int scheme = r->Keyword(A::pressure_scheme);
   c->pressure_scheme = (scheme == 1 || (scheme == 0 && c->lines.layout != LineLayout::kNone))
                            ? PressureScheme::kRosenbrock

@@ -87,12 +87,11 @@ void ServoActuator::AdvanceStates(const mjModel* m, mjtNum* s, double x_ss, doub
           end{position(te), velocity(te), xv_end + shift};
       // ROS2's R(z) is negative for z < -2.4 (down to -0.21): it can undershoot where the
       // solution stays above the pressure floor, and it rings where a piston in an end-stop
-      // cushion compresses a chamber's dead volume (tests/test_road_evaluation.py's post
-      // spent 0.090 s in the cushion, against 0.080 s by the Richardson scheme, 0.079 s by
-      // it at 4 substeps, and cavitated 1.8 ms where it does not).
-      // Such substeps (a result below the floor, which the step refuses, or the piston
-      // beyond the stroke) are done by the Richardson scheme below, whose backward Euler
-      // steps keep the floor's side.
+      // cushion compresses a chamber's dead volume (the post of tests/test_road_evaluation.py's
+      // end-stop case then stays longer in the cushion and cavitates, which it does not
+      // under the Richardson scheme). Such substeps (a result below the floor, which the
+      // step refuses, or the piston beyond the stroke) are done by the Richardson scheme
+      // below, whose backward Euler steps keep the floor's side.
       const double half_stroke = config_.chambers.half_stroke;
       if (std::fabs(start.x) <= half_stroke && std::fabs(end.x) <= half_stroke) {
         ok = lines ? RosenbrockWithLines(rosenbrock, sides, plants, LineStates(s), h, start, end, &z)
