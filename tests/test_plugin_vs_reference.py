@@ -126,7 +126,7 @@ def test_the_auto_pressure_scheme_is_richardson_without_lines_and_rosenbrock_wit
 
 @pytest.mark.parametrize("layout", [None, "full"])
 def test_substeps_in_an_end_stop_cushion_are_the_richardson_schemes(layout):
-    # servo_actuator.cc: ROS2 rings where the piston compresses a chamber's dead volume in
+    # servo_actuator_substeps.cc: ROS2 rings where the piston compresses a chamber's dead volume in
     # an end-stop cushion (R(z) < 0), so a substep with the piston beyond +-stroke/2 is done
     # by the Richardson scheme. Started at rest 0.05 mm into the upper cushion (the load
     # pressure holding it there: A_b p_L = m_p g + K_stop depth) and driven into it for

@@ -68,7 +68,7 @@ struct StagePoint {
 // five-fold per step (where that rings, below the pressure floor and in an end-stop cushion,
 // servo_actuator_substeps.cc uses the Richardson scheme instead; at the default 0.2 ms step
 // h lambda reaches R < 0, z < -2.414, almost only there: 0.003 % more of the NLC road's
-// substeps, README). The caller
+// substeps, docs/plugin.md). The caller
 // passes the spool as the straight line with its path's mean over the step, so the
 // stages' trapezoid of the openings has Simpson's accuracy (the Richardson scheme's
 // midpoint rule has half the trapezoid's error). The method is second order

@@ -172,7 +172,7 @@ void ReadPressureStep(Reader* r, Config* c) {
   c->substeps = static_cast<int>(r->Number(A::substeps));
   // auto: without lines Richardson, which keeps the thesis results (ROS2 moves the NLC's
   // limit-cycle statistics); with lines, where Richardson's three Newton solves couple the
-  // line modes, ROS2 (README, Numerics)
+  // line modes, ROS2 (docs/plugin.md, Numerics)
   const int scheme = r->Keyword(A::pressure_scheme);
   c->pressure_scheme = (scheme == 1 || (scheme == 0 && c->lines.layout != LineLayout::kNone))
                            ? PressureScheme::kRosenbrock

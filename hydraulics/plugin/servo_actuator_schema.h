@@ -77,7 +77,7 @@ inline constexpr char kServoActuatorPlugin[] = "roadsim.servoactuator";
     "Rosenbrock ROS2 (2 orifice evaluations; the Richardson scheme where its result falls "    \
     "below pressure_floor or the piston is in an end-stop cushion), or backward Euler over h " \
     "and twice h/2 by Newton, Richardson-extrapolated (~11); auto: Richardson without lines "  \
-    "(the thesis results), Rosenbrock with them (README, Numerics)")                           \
+    "(the thesis results), Rosenbrock with them (docs/plugin.md, Numerics)")                    \
   X(reset_spool, "-", OneOf("closed leakage_balance"), FirstWord(),                            \
     "spool at reset: zero current, or the opening that feeds the piston's leakage at the "     \
     "initial load pressure (p_b + p_t = p_S + p_R, Eq 4.19-4.20)")                             \
