@@ -8,6 +8,7 @@ the rig's compiled model with its ``RigLayout``. Shared by the Gymnasium environ
 from __future__ import annotations
 
 import dataclasses
+import numbers
 from dataclasses import dataclass
 
 import mujoco
@@ -26,6 +27,15 @@ from roadsim.setups import LoopGains, Setup, axle_controllers
 RIGS = tuple(catalog.SETUPS)
 CONTROLLERS = (*kinds.NAMES, kinds.NONE)
 GAINS = tuple(f.name for f in dataclasses.fields(LoopGains))
+
+_REAL, _INTEGER, _OPTIONAL = numbers.Real, numbers.Integral, type(None)
+TYPES = {"rig": (str,), "controller": (str,), "road": (str,), "agent_rate_hz": (_REAL,),
+         "controller_rate_hz": (_REAL, _OPTIONAL), "episode_length": (_REAL, _OPTIONAL), "preview": (_INTEGER,),
+         "vehicle_accelerations": (bool,), "residual_fraction": (_REAL,), "effort_weight": (_REAL,),
+         "observation_noise": (_REAL,), "stroke_margin": (_REAL,), "controller_gains": (dict, _OPTIONAL),
+         "randomize": (dict, _OPTIONAL), "plant": (dict, _OPTIONAL)}
+"""The type each scalar argument must have (``speed_mph`` and ``tracking_scale_mm``, a
+number or numbers, are checked by their own rules); a bool is no number here."""
 
 
 @dataclass(frozen=True)
@@ -55,6 +65,12 @@ class RigEnvConfig:
             if not ok:
                 raise ValueError(f"{name} = {getattr(self, name)!r}; allowed: {allowed}")
 
+        for name, types in TYPES.items():
+            value = getattr(self, name)
+            if not isinstance(value, types) or (isinstance(value, bool) and bool not in types):
+                names = {str: "a string", _REAL: "a number", _INTEGER: "an integer", bool: "True or False",
+                         dict: "a dict", _OPTIONAL: "None"}
+                raise ValueError(f"{name} = {value!r}; allowed: {' or '.join(names[t] for t in types)}")
         check("rig", self.rig in RIGS, ", ".join(RIGS))
         check("controller", self.controller in CONTROLLERS, ", ".join(CONTROLLERS))
         timestep = self.timestep

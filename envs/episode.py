@@ -14,6 +14,7 @@ speed) is scaled down to fit, and its road's name (``info["road"]``) says by how
 
 from __future__ import annotations
 
+import numbers
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -61,8 +62,12 @@ def parse_options(options: dict | None) -> dict:
 
 
 def parse_speed(speed_mph) -> tuple[float, float]:
-    lo, hi = (speed_mph, speed_mph) if np.isscalar(speed_mph) else tuple(speed_mph)
-    lo, hi = float(lo), float(hi)
+    """``speed_mph`` as (low, high) [mph]: a number, or a (low, high) pair of numbers drawn
+    from per episode; ValueError naming it otherwise (a string too, even of a number)."""
+    pair = (speed_mph, speed_mph) if np.isscalar(speed_mph) else tuple(np.ravel(speed_mph))
+    if len(pair) != 2 or not all(isinstance(v, numbers.Real) and not isinstance(v, bool) for v in pair):
+        raise ValueError(f"speed_mph = {speed_mph!r}; allowed: a number [mph] or a (low, high) pair of numbers")
+    lo, hi = float(pair[0]), float(pair[1])
     drive.require_speed_mph(lo)
     drive.require_speed_mph(hi)
     if lo > hi:

@@ -11,7 +11,7 @@ import os
 
 import gymnasium as gym
 import mujoco
-from gymnasium.error import ResetNeeded
+from gymnasium.error import ClosedEnvironmentError, ResetNeeded
 import numpy as np
 
 from roadsim.envs.backends import SingleBackend
@@ -67,6 +67,7 @@ class RigEnv(gym.Env):
         self.observation_space = gym.spaces.Box(*self.task.observation_bounds(), dtype=np.float32)
         self.render_mode, self.width, self.height = render_mode, width, height
         self._ended = True  # no episode to step before the first reset
+        self._closed = False
         self._renderer = None
         self._render_error = None
         self._viewer = None
@@ -99,6 +100,7 @@ class RigEnv(gym.Env):
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         """A new episode (``options``: ``road``, ``speed_mph``, ``road_seed`` for this
         episode; another key raises ValueError)."""
+        self._require_open("reset")
         options = parse_options(options)
         super().reset(seed=seed)
         self.core.reset_rows([0], [self.np_random], options)
@@ -106,6 +108,7 @@ class RigEnv(gym.Env):
         return self.core.observe([0])[0], self.task.metrics(self.physics, 0)
 
     def step(self, action):
+        self._require_open("step")
         if self._ended:
             raise ResetNeeded("step() without an episode: the last one terminated or was truncated, or reset() "
                               "was not called; call reset() first")
@@ -150,7 +153,12 @@ class RigEnv(gym.Env):
             self._viewer.sync()
         return None
 
+    def _require_open(self, call: str) -> None:
+        if self._closed:
+            raise ClosedEnvironmentError(f"{call}() after close(); make a new env")
+
     def close(self):
+        self._closed = True
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None
@@ -254,7 +262,10 @@ class FourPostEnv(RigEnv):
     At the end of the road (less the preview) or after ``episode_length`` seconds.
 
     A ``step`` after termination or truncation (or before the first ``reset``) raises
-    ``gymnasium.error.ResetNeeded``.
+    ``gymnasium.error.ResetNeeded``; ``step`` or ``reset`` after ``close`` raises
+    ``gymnasium.error.ClosedEnvironmentError`` (the vector env's too). Every argument's type
+    is checked when the env is made (``envs.config.TYPES``): a string where a number belongs,
+    ``speed_mph="35"`` say, raises ``ValueError`` naming the argument.
 
     ``info`` (reset and step): ``time`` [s], ``euclidean_position_error_mm`` per post (Eq
     5.15 so far), ``valve_current_a`` [A], ``road``, ``speed_mph``; after a step also

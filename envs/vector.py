@@ -7,6 +7,7 @@ from functools import partial
 
 import gymnasium as gym
 import numpy as np
+from gymnasium.error import ClosedEnvironmentError
 from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 
@@ -93,6 +94,7 @@ class RigVectorEnv(VectorEnv):
 
     def reset(self, *, seed=None, options=None):
         """Resets every sub-environment (``options``: the single env's, for all of them)."""
+        self._require_open("reset")
         options = parse_options(options)
         seeds = [None] * self.num_envs if seed is None else (
             [seed + i for i in range(self.num_envs)] if isinstance(seed, int) else list(seed))
@@ -105,6 +107,7 @@ class RigVectorEnv(VectorEnv):
         return self.core.observe(rows), self._infos(np.zeros(self.num_envs, dtype=bool))
 
     def step(self, actions):
+        self._require_open("step")
         obs, terms, terminated, truncated = self.core.step(checked_actions(actions, self.action_space.shape))
         reward = total_reward(terms)
         rows = self._autoreset.nonzero()[0]
@@ -117,6 +120,10 @@ class RigVectorEnv(VectorEnv):
                 values[rows] = 0.0
         self._autoreset = terminated | truncated
         return obs, reward, terminated, truncated, self._infos(terminated, terms)
+
+    def _require_open(self, call: str) -> None:
+        if self.closed:
+            raise ClosedEnvironmentError(f"{call}() after close(); make a new env")
 
     def reset_done(self, done) -> np.ndarray:
         """Resets the sub-environments flagged in ``done`` now; returns their observations

@@ -373,3 +373,27 @@ def test_sb3_ppo_and_sac_train_on_both_envs_without_a_space_warning(env_id, rig)
             device="cpu").learn(24)
     messages = [str(w.message) for w in caught]
     assert not [m for m in messages if "space" in m.lower() or "box" in m.lower() or "float" in m.lower()], messages
+
+
+@pytest.mark.parametrize("make", [lambda: gym.make("roadsim/FourPost-v0", episode_length=0.05).unwrapped,
+                                  lambda: gym.make_vec("roadsim/FourPost-v0", num_envs=2, episode_length=0.05)])
+def test_step_and_reset_after_close_raise(make):
+    from gymnasium.error import ClosedEnvironmentError
+
+    env = make()
+    env.reset(seed=0)
+    actions = env.action_space.sample()
+    env.step(actions)
+    env.close()
+    with pytest.raises(ClosedEnvironmentError, match="after close"):
+        env.step(actions)
+    with pytest.raises(ClosedEnvironmentError, match="after close"):
+        env.reset(seed=0)
+
+
+@pytest.mark.parametrize("argument, value", [("speed_mph", "35"), ("speed_mph", ("30", 40)), ("agent_rate_hz", "500"),
+                                             ("preview", 2.0), ("vehicle_accelerations", 1), ("episode_length", True),
+                                             ("road", 3), ("controller", None)])
+def test_a_constructor_argument_of_the_wrong_type_is_refused_by_name(argument, value):
+    with pytest.raises(ValueError, match=f"^{argument} = "):
+        gym.make("roadsim/FourPost-v0", **{argument: value})
