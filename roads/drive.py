@@ -104,6 +104,9 @@ FILE_RATE_HZ = 1000.0
 """Samples per second of a drive written to a file (``Drive.history``): over 30 times the
 30 Hz low-pass of a road drive; ``Drive.from_samples`` of it gives back z to about 1e-6 of
 its peak (tests/test_drive.py)."""
+MAX_FILE_RATE_HZ = 1e6
+"""[Hz] the fastest drive file played or written: one sample per microsecond, 200 per 5 kHz
+physics step (a DELTA_T far below would be a corrupt header, not a drive)."""
 
 POINTS_PER_CUTOFF_PERIOD = 10
 """Least samples per period of the drive's low-pass cutoff in a file (``Drive.history``):
@@ -185,6 +188,7 @@ class Drive:
         if history.data.shape[1] != len(WHEELS) or any(u != "m" for u in history.units):
             raise ValueError(f"drive channels {list(zip(history.names, history.units))}; allowed: "
                              f"{len(WHEELS)} post displacements in m ({', '.join(WHEELS)})")
+        require_file_rate(history.rate_hz, f"drive {name!r}: sample rate (1 / DELTA_T)")
         return cls.from_samples(history.data, history.rate_hz, name)
 
 
@@ -197,11 +201,12 @@ def require_speed_mph(speed_mph: float, name: str = "speed_mph") -> None:
 
 def require_file_rate(rate_hz: float, name: str = "rate_hz", cutoff_hz: float = CUTOFF_HZ) -> None:
     """Refuses a file rate below ``POINTS_PER_CUTOFF_PERIOD`` samples per period of
-    ``cutoff_hz``, naming it ``name``."""
+    ``cutoff_hz`` or above ``MAX_FILE_RATE_HZ``, naming it ``name``."""
     low = POINTS_PER_CUTOFF_PERIOD * cutoff_hz
-    if not (np.isfinite(rate_hz) and rate_hz >= low):
-        raise ValueError(f"{name} = {rate_hz!r}; allowed: >= {low:g} Hz ({POINTS_PER_CUTOFF_PERIOD} samples per "
-                         f"period of the drive's {cutoff_hz:g} Hz low-pass)")
+    if not (np.isfinite(rate_hz) and low <= rate_hz <= MAX_FILE_RATE_HZ):
+        raise ValueError(f"{name} = {rate_hz!r}; allowed: {low:g} to {MAX_FILE_RATE_HZ:g} Hz "
+                         f"({POINTS_PER_CUTOFF_PERIOD} samples per period of the drive's {cutoff_hz:g} Hz low-pass, "
+                         "at most one per microsecond)")
 
 
 def tapered(drive: Drive, seconds: float = TAPER_S) -> Drive:

@@ -60,6 +60,9 @@ BLOCK, ENTRY, KEY = 512, 128, 32
 VALUE = ENTRY - KEY
 LITTLE_ENDIAN_FORMATS = ("BINARY", "BINARY_IEEE_LITTLE_END")
 INT_FULL_SCALE = 32767
+MAX_SCALE = 1e100 / INT_FULL_SCALE
+"""Largest int16 scale read [units per count]: full scale then stays below 1e100, so
+squares and sums of squares (rms, PSDs, damage) stay finite."""
 """int16 code of a channel's full scale (the largest magnitude in the history)."""
 PTS_PER_FRAME, PTS_PER_GROUP = 1024, 2048
 """Written frame and group sizes [points] (MTS defaults; PTS_PER_GROUP = 2 frames)."""
@@ -210,6 +213,10 @@ def _read_rpc(path: pathlib.Path) -> TimeHistory:
         # each bound below the file's size: a header cannot announce more values than the file holds
         values_in_file = (size - blocks * BLOCK) // dtype.itemsize
         channels = _int(params, "CHANNELS", path, 1, max(values_in_file, 1))
+        for key, expected in (("PART.CHAN_1", 1), ("PART.NCHAN_1", channels)):  # the one partition holds all
+            if key in params and _float(params, key, path) != expected:
+                raise TimeHistoryFormatError(f"{path}: {key} = {params[key]!r} contradicts CHANNELS = {channels}; "
+                                             f"allowed: {expected} (one partition of every channel)")
         per_frame = _int(params, "PTS_PER_FRAME", path, 1, max(values_in_file, 1))
         # a group is a whole number of frames (module docstring), so at least one
         per_group = _int(params, "PTS_PER_GROUP", path, per_frame, max(values_in_file, per_frame))
@@ -228,6 +235,13 @@ def _read_rpc(path: pathlib.Path) -> TimeHistory:
             raise TimeHistoryFormatError(f"{path}: truncated: {values_in_file} of the {announced} values the header "
                                          f"announces (CHANNELS = {channels}, FRAMES = {frames}, PTS_PER_FRAME = "
                                          f"{per_frame}, PTS_PER_GROUP = {per_group})")
+        beyond = size - blocks * BLOCK - announced * dtype.itemsize
+        f.seek(blocks * BLOCK + announced * dtype.itemsize)
+        if beyond >= BLOCK or f.read(beyond).strip(b"\0"):  # a writer may pad to a whole block with zeros
+            raise TimeHistoryFormatError(f"{path}: {beyond} bytes of data beyond the {announced} values the header "
+                                         f"announces (CHANNELS = {channels}, FRAMES = {frames}, PTS_PER_FRAME = "
+                                         f"{per_frame}, PTS_PER_GROUP = {per_group}); allowed: at most a block's "
+                                         "zero padding")
         f.seek(blocks * BLOCK)
         raw = np.fromfile(f, dtype=dtype, count=announced)
     data = raw.reshape(groups, channels, per_group).transpose(0, 2, 1).reshape(-1, channels)[:samples]
@@ -238,9 +252,10 @@ def _read_rpc(path: pathlib.Path) -> TimeHistory:
         units.append(params.get(f"UNITS.CHAN_{c}", ""))
         if dtype.kind == "i":
             scales[c - 1] = _float(params, f"SCALE.CHAN_{c}", path)
-            if not (math.isfinite(scales[c - 1]) and scales[c - 1] != 0):
+            if not (math.isfinite(scales[c - 1]) and 0 < abs(scales[c - 1]) <= MAX_SCALE):
                 raise TimeHistoryFormatError(f"{path}: SCALE.CHAN_{c} = {params[f'SCALE.CHAN_{c}']!r} must be a "
-                                             "finite number other than 0 (engineering units per int16 count)")
+                                             f"number other than 0 of magnitude at most {MAX_SCALE:g} (engineering "
+                                             "units per int16 count)")
     try:
         return TimeHistory(data * scales, 1.0 / dt, tuple(names), tuple(units))
     except ValueError as err:

@@ -105,12 +105,12 @@ def test_a_file_rate_below_ten_samples_per_cutoff_period_is_refused(capsys):
     assert err == pytest.approx(1 - np.cos(np.pi / 10), rel=1e-3)  # phase pi / 5: a peak mid-interval
     constant = drive.Drive.from_samples(np.full((3000, 4), 0.02), 1000.0)
     assert constant.history(300.0).points == 900
-    with pytest.raises(ValueError, match=r"rate_hz = 299\.9; allowed: >= 300 Hz \(10 samples per period"):
+    with pytest.raises(ValueError, match=r"rate_hz = 299\.9; allowed: 300 to 1e\+06 Hz \(10 samples per period"):
         constant.history(299.9)
     for rate in ("10", "0.001"):
         assert cli.main(["drive", "prepare", "default", "--speed-mph", "35", "--out", "x.drv", "--rate-hz", rate]) == 2
         err = capsys.readouterr().err
-        assert err.count("\n") == 1 and f"--rate-hz = {float(rate)!r}; allowed: >= 300 Hz" in err
+        assert err.count("\n") == 1 and f"--rate-hz = {float(rate)!r}; allowed: 300 to 1e+06 Hz" in err
 
 
 @pytest.mark.parametrize("argv", [

@@ -147,17 +147,19 @@ def test_time_history_validation():
         th.write("x.txt", th.TimeHistory(np.zeros((3, 1)), 10.0, ("a",), ("m",)))
 
 
-def _patched(tmp_path, key: str, value: str):
-    """A valid file by our writer with the value of header entry ``key`` replaced."""
+def _patched(tmp_path, key: str, value: str, *more: tuple[str, str]):
+    """A valid file by our writer with the value of header entry ``key`` (and of each
+    further (key, value) of ``more``) replaced."""
     t = np.arange(3000) / 500.0
     raw = bytearray(th.rpc_bytes(th.TimeHistory(np.column_stack([np.sin(t), np.cos(t)]), 500.0,
                                                 ("a", "b"), ("m", "m"))))
-    for k in range(0, int(struct.unpack_from("96s", raw, 128 + 32)[0].rstrip(b"\0")) * 512, 128):
-        if raw[k:k + 32].rstrip(b"\0").decode() == key:
-            raw[k + 32:k + 128] = value.encode().ljust(96, b"\0")
-            break
-    else:
-        raise AssertionError(key)
+    for key, value in ((key, value), *more):
+        for k in range(0, int(struct.unpack_from("96s", raw, 128 + 32)[0].rstrip(b"\0")) * 512, 128):
+            if raw[k:k + 32].rstrip(b"\0").decode() == key:
+                raw[k + 32:k + 128] = value.encode().ljust(96, b"\0")
+                break
+        else:
+            raise AssertionError(key)
     path = tmp_path / "patched.rsp"
     path.write_bytes(bytes(raw))
     return path
@@ -178,13 +180,45 @@ def test_odd_rpc_header_values_are_one_line_errors_naming_the_keyword(tmp_path, 
     assert capsys.readouterr().err.count("\n") == 1
 
 
+def test_a_header_contradicting_itself_or_its_data_is_refused_naming_the_fields(tmp_path):
+    # two channels written; a header saying one partition of 4 channels, or 1 channel whose
+    # announced groups leave the second channel's data beyond them
+    with pytest.raises(th.TimeHistoryFormatError, match=r"PART.NCHAN_1 = '4' contradicts CHANNELS = 2"):
+        th.read(_patched(tmp_path, "PART.NCHAN_1", "4"))
+    with pytest.raises(th.TimeHistoryFormatError, match=r"8192 bytes of data beyond the 4096 values .*CHANNELS = 1"):
+        th.read(_patched(tmp_path, "CHANNELS", "1", ("PART.NCHAN_1", "1")))
+    padded = tmp_path / "padded.rsp"  # zeros to a whole block, as some writers pad, are read
+    padded.write_bytes(_patched(tmp_path, "OPERATION", "x").read_bytes() + bytes(300))
+    assert th.read(padded).points == 3000
+    padded.write_bytes(_patched(tmp_path, "OPERATION", "x").read_bytes() + b"\1" + bytes(299))
+    with pytest.raises(th.TimeHistoryFormatError, match="300 bytes of data beyond"):
+        th.read(padded)
+    with pytest.raises(th.TimeHistoryFormatError, match=r"SCALE.CHAN_1 = '1e\+300' must be a number other than 0 "
+                                                        r"of magnitude at most"):
+        th.read(_patched(tmp_path, "SCALE.CHAN_1", "1e+300"))
+
+
+@pytest.mark.parametrize("delta_t", ["1e300", "1e-300", "0.1"])
+def test_a_drive_file_at_an_implausible_rate_is_refused_naming_delta_t(tmp_path, delta_t):
+    from roadsim.roads.drive import Drive
+
+    t = np.arange(3000) / 1000.0
+    history = th.TimeHistory(np.column_stack([0.001 * np.sin(t)] * 4), 1000.0, ("FL", "FR", "RR", "RL"), ("m",) * 4)
+    path = tmp_path / "drive.drv"
+    th.write(path, history)
+    raw = path.read_bytes().replace(f"{1e-3!r}".encode().ljust(96, b"\0"), delta_t.encode().ljust(96, b"\0"), 1)
+    path.write_bytes(raw)
+    with pytest.raises(ValueError, match=r"1 / DELTA_T\) = .*allowed: 300 to 1e\+06 Hz"):
+        Drive.from_history(th.read(path))
+
+
 def test_header_announcing_more_than_the_file_holds_is_refused_before_reading(tmp_path):
     # 2 channels x 3072 points (3 frames of 1024, 2 groups of 2048 -> 4096 points) int16 in the file;
     # 1e9 frames would be 4e12 values: refused by the file's size, not by a failed allocation
     with pytest.raises(th.TimeHistoryFormatError, match="FRAMES = '1000000000' must be an integer in 1..8192"):
         th.read(_patched(tmp_path, "FRAMES", "1000000000"))
     with pytest.raises(th.TimeHistoryFormatError, match="truncated: 8192 of the 12288 values"):
-        th.read(_patched(tmp_path, "CHANNELS", "3"))
+        th.read(_patched(tmp_path, "CHANNELS", "3", ("PART.NCHAN_1", "3")))
     head = tmp_path / "head.rsp"  # the first 1000 bytes: less than the header (8 blocks for 2 channels)
     head.write_bytes(_patched(tmp_path, "CHANNELS", "2").read_bytes()[:1000])
     with pytest.raises(th.TimeHistoryFormatError, match=r"NUM_HEADER_BLOCKS = '\d+' must be an integer in 1..1 "
