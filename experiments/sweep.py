@@ -123,6 +123,9 @@ class Spec:
             grid = {name_: list(REGISTRIES[name_]) if values == "all" and name_ in REGISTRIES else values
                     for name_, values in grid.items()}
             for name_, values in grid.items():
+                if name_ in fixed:
+                    raise ValueError(f"{name_!r} in both [settings] = {fixed[name_]!r} and [grid] = {values!r}; "
+                                     "allowed: one of them")
                 if not (isinstance(values, list) and values):
                     allowed = f"; or 'all' ({', '.join(REGISTRIES[name_])})" if name_ in REGISTRIES else ""
                     raise ValueError(f"grid.{name_} = {values!r}; allowed: a non-empty list{allowed}")
@@ -236,19 +239,34 @@ def run_case(target: str, settings: dict, folder) -> dict:
 
 
 class Results:
-    """A sweep's output folder: the finished cases' JSON and the table of them."""
+    """A sweep's output folder: the finished cases' JSON and the table of them.
 
-    def __init__(self, spec: Spec, out):
+    A folder holding another spec's results (its ``spec.toml`` differs) is refused unless
+    ``overwrite``; a case file that cannot be read back whole (truncated, not JSON, another
+    case's) is taken as not done, and named in ``damaged`` ("PATH: why"), so it runs again."""
+
+    def __init__(self, spec: Spec, out, overwrite: bool = False):
         self.spec, self.out = spec, pathlib.Path(out)
+        stored = self.out / "spec.toml"
+        if spec.text and stored.is_file() and stored.read_bytes() != spec.text.encode() and not overwrite:
+            raise ValueError(f"out = {str(self.out)!r} holds another spec's results ({stored} differs); allowed: "
+                             "a new folder, the same spec, or --overwrite")
         self.cases_dir = self.out / "cases"
         self.cases_dir.mkdir(parents=True, exist_ok=True)
         if spec.text:
-            write_whole(self.out / "spec.toml", spec.text.encode())
-        self.records = {}
+            write_whole(stored, spec.text.encode())
+        self.records, self.damaged = {}, []
         for case in spec.cases:
             path = self.cases_dir / f"{case.hash}.json"
             if path.is_file():
-                self.records[case.hash] = json.loads(path.read_text())
+                try:
+                    record = json.loads(path.read_text())
+                    if not (isinstance(record, dict) and record.get("hash") == case.hash and "metrics" in record):
+                        raise ValueError("not this case's record")
+                except (ValueError, UnicodeDecodeError) as e:
+                    self.damaged.append(f"{path}: {type(e).__name__}: {e}")
+                    continue
+                self.records[case.hash] = record
 
     @property
     def table_path(self) -> pathlib.Path:
@@ -294,14 +312,15 @@ def check_installed(serial: bool) -> None:
             raise ImportError(f"roadsim sweep needs {module}: {INSTALL}")
 
 
-def run(spec: Spec, out, *, address: str | None = None, serial: bool = False, progress: bool = True) -> Results:
+def run(spec: Spec, out, *, address: str | None = None, serial: bool = False, progress: bool = True,
+        overwrite: bool = False) -> Results:
     """Runs the spec's cases that ``out`` lacks, on Ray (``address``: a cluster's; None:
     local) or, ``serial``, one after the other in this process; each result is kept as it
     arrives. Returns the results."""
     from tqdm import tqdm
 
     check_installed(serial)
-    results = Results(spec, out)
+    results = Results(spec, out, overwrite)
     todo = results.pending()
     bar = tqdm(total=len(spec.cases), initial=len(spec.cases) - len(todo), desc=f"sweep {spec.name}", unit="case",
                disable=not progress)

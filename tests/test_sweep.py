@@ -69,6 +69,8 @@ def test_random_sample_is_seeded():
     ({"grid": {"controller": ["nlc"], "speed_mph": ["fast"]}}, "speed_mph = 'fast'; allowed: a finite number"),
     ({"grid": {"controller": []}}, "grid.controller = []; allowed: a non-empty list"),
     ({"grid": {"road_seed": [1]}}, "target 'road' needs setting 'controller'"),
+    ({"grid": {"controller": ["nlc"], "road": ["default"]}},
+     "'road' in both [settings] = 'iso8608:B' and [grid] = ['default']; allowed: one of them"),
 ])
 def test_bad_specs_name_the_entry(change, message):
     with pytest.raises(ValueError, match="^" + message.replace("[", r"\[").replace("]", r"\]")):
@@ -123,6 +125,31 @@ def test_serial_sweep_restarts_where_it_stopped(tmp_path, alone):
     import pyarrow.parquet as pq
 
     assert [_physics(r) for r in pq.read_table(again.table_path).to_pylist()] == [_physics(r) for r in table]
+
+
+def test_a_damaged_case_file_is_named_and_run_again(tmp_path, alone):
+    spec = sweep.Spec.from_dict(ROAD)
+    out = tmp_path / "sweep"
+    sweep.run(spec, out, serial=True, progress=False)
+    damaged = out / "cases" / f"{spec.cases[0].hash}.json"
+    damaged.write_text(damaged.read_text()[:100])  # as a full disk or a kill mid-write by another tool leaves it
+    results = sweep.Results(spec, out)
+    assert len(results.damaged) == 1 and results.damaged[0].startswith(f"{damaged}: JSONDecodeError")
+    assert [c.hash for c in results.pending()] == [spec.cases[0].hash]
+    again = sweep.run(spec, out, serial=True, progress=False)
+    assert _physics(again.records[spec.cases[0].hash]["metrics"]) == alone[spec.cases[0].hash]
+    assert json.loads(damaged.read_text())["hash"] == spec.cases[0].hash
+
+
+def test_another_spec_into_a_results_folder_is_refused_unless_overwrite(tmp_path):
+    first = sweep.Spec.from_dict(ROAD, text="first")
+    other = sweep.Spec.from_dict({**ROAD, "grid": {"controller": ["nlc"], "road_seed": [4]}}, text="other")
+    sweep.Results(first, tmp_path)
+    with pytest.raises(ValueError, match="holds another spec's results .*--overwrite"):
+        sweep.Results(other, tmp_path)
+    sweep.Results(first, tmp_path)  # the same spec again: a resume
+    assert sweep.Results(other, tmp_path, overwrite=True).spec is other
+    assert (tmp_path / "spec.toml").read_text() == "other"
 
 
 def test_ray_sweep_is_bit_identical_to_cases_alone(tmp_path, alone):
