@@ -303,6 +303,35 @@ class Results:
         write_whole(self.table_path, sink.getvalue().to_pybytes())
 
 
+LOOPBACK_SWITCH = "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"
+"""Ray's switch (``ray._private.ray_constants.ENABLE_RAY_CLUSTER``, meant for laptops) that
+makes a cluster started here take the loopback address as its node address; Ray's servers
+(GCS, raylet, workers, agents) then listen on 127.0.0.1 only (tests/test_sweep.py lists
+them). Ray has no authentication: a cluster on the machine's network address would run
+code for anyone who reaches its ports (Ray's security guide)."""
+
+
+def init_ray(address: str | None):
+    """``ray.init`` of the cluster at ``address``, or of one started on this machine that
+    listens on loopback only (``LOOPBACK_SWITCH``, set before Ray reads it and, where Ray was
+    imported before, on its constant); RuntimeError if that cluster took another address."""
+    import os
+
+    if address is None:
+        os.environ[LOOPBACK_SWITCH] = "0"  # for the processes the cluster starts
+    import ray
+    from ray._private import ray_constants
+
+    if address is None:
+        ray_constants.ENABLE_RAY_CLUSTER = False  # where ray was imported before the switch was set
+    ray.init(address=address, include_dashboard=False, log_to_driver=False, logging_level="ERROR")
+    node = ray.util.get_node_ip_address()
+    if address is None and node not in ("127.0.0.1", "::1"):
+        ray.shutdown()
+        raise RuntimeError(f"the local Ray cluster took the address {node}, not loopback; refused (give --address "
+                           "for a cluster of your own)")
+
+
 def check_installed(serial: bool) -> None:
     """ImportError with the install command if Ray (unless ``serial``) or pyarrow is missing."""
     import importlib.util
@@ -332,7 +361,7 @@ def run(spec: Spec, out, *, address: str | None = None, serial: bool = False, pr
         elif todo:
             import ray
 
-            ray.init(address=address, include_dashboard=False, log_to_driver=False, logging_level="ERROR")
+            init_ray(address)
             try:
                 task = ray.remote(num_cpus=1, max_retries=0)(run_case)
                 pending = [task.remote(spec.target.name, c.settings, str(results.cases_dir.resolve())) for c in todo]

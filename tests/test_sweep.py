@@ -159,3 +159,49 @@ def test_ray_sweep_is_bit_identical_to_cases_alone(tmp_path, alone):
     assert len(results.records) == len(spec.cases)
     for c in spec.cases:
         assert _physics(results.records[c.hash]["metrics"]) == alone[c.hash]
+
+
+def _listening(ray_dir: str) -> list[tuple[str, int, str]]:
+    """(address, port, process) of every TCP socket listening in a process of the Ray
+    package at ``ray_dir`` (its servers and workers; /proc, Linux); an IPv4-mapped IPv6
+    address as its IPv4 address."""
+    import ipaddress
+    import os
+    import pathlib
+
+    listening = {}
+    for table, family in (("/proc/net/tcp", 4), ("/proc/net/tcp6", 6)):
+        for line in pathlib.Path(table).read_text().splitlines()[1:]:
+            fields = line.split()
+            if fields[3] == "0A":  # TCP_LISTEN
+                hexaddr, port = fields[1].split(":")
+                raw = bytes.fromhex(hexaddr)
+                raw = b"".join(raw[k:k + 4][::-1] for k in range(0, len(raw), 4))  # host-order words
+                address = ipaddress.ip_address(raw)
+                listening[fields[9]] = (getattr(address, "ipv4_mapped", None) or address, int(port, 16))
+    found = []
+    for pid in filter(str.isdigit, os.listdir("/proc")):
+        try:
+            cmdline = pathlib.Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
+            if ray_dir not in cmdline and not cmdline.startswith("ray::"):
+                continue
+            for fd in os.listdir(f"/proc/{pid}/fd"):
+                target = os.readlink(f"/proc/{pid}/fd/{fd}")
+                if target.startswith("socket:[") and target[8:-1] in listening:
+                    found.append((*listening[target[8:-1]], cmdline.split()[0]))
+        except OSError:  # a process that ended meanwhile
+            continue
+    return found
+
+
+def test_a_local_cluster_listens_on_loopback_only():
+    ray = pytest.importorskip("ray")
+    import pathlib
+
+    sweep.init_ray(None)
+    try:
+        sockets = _listening(str(pathlib.Path(ray.__file__).parent))
+    finally:
+        ray.shutdown()
+    assert len(sockets) >= 3  # the GCS, the raylet and a worker at least
+    assert [s for s in sockets if not s[0].is_loopback] == []
