@@ -220,17 +220,34 @@ class Faults:
                 for p, w in enumerate(WHEELS)}
 
 
+RUN_FAILURE_BITS = ("integration_failure", "diverged")
+"""Fault bits (``schema.FAULTS``) after which a run's numbers are not the rig's: the implicit
+pressure update failed and held the state, or MuJoCo reset a diverged state."""
+
+
 def end_stop_posts(record) -> list[str]:
     """Where a record (nested dicts and lists) holds ``faults``: the runs' posts that
     touched an end stop, as "PATH: POST (s)" strings."""
+    return _posts(record, lambda f: f.get("end_stop_s") and f"{f['end_stop_s']:.4g} s")
+
+
+def failed_posts(record) -> list[str]:
+    """Where a record holds ``faults``: the runs' posts with a ``RUN_FAILURE_BITS`` bit, as
+    "PATH: POST BITS" strings."""
+    return _posts(record, lambda f: ", ".join(b for b in f.get("fault_bits", ()) if b in RUN_FAILURE_BITS))
+
+
+def _posts(record, describe) -> list[str]:
+    """"PATH: POST DESCRIPTION" of every post in the record's ``faults`` for which
+    ``describe(its faults)`` is not empty."""
     found = []
 
     def walk(value, path):
         if isinstance(value, dict):
             faults = value.get("faults")
             if isinstance(faults, dict):
-                found.extend(f"{path or 'run'}: {w} {f['end_stop_s']:.4g} s" for w, f in faults.items()
-                             if isinstance(f, dict) and f.get("end_stop_s"))
+                found.extend(f"{path or 'run'}: {w} {text}" for w, f in faults.items()
+                             if isinstance(f, dict) and (text := describe(f)))
             for key, v in value.items():
                 if key != "faults":
                     walk(v, f"{path}.{key}" if path else str(key))

@@ -91,3 +91,14 @@ def test_thesis_columns_only_for_the_bundled_road_at_35_and_55_mph():
     assert record(short)["thesis_euclidean_position_error_mm"]["FL"] is None
     exact = run("pid_dp", 35.0, 1.0)
     assert record(exact)["thesis_euclidean_position_error_mm"]["FL"] == 0.166  # Table 5-1
+
+
+def test_failed_posts_are_those_with_an_integration_or_divergence_bit():
+    from roadsim.runs.road_evaluation import end_stop_posts, failed_posts
+
+    quiet = {"end_stop_s": 0.0, "cavitation_s": 0.0, "current_saturated_s": 0.0, "fault_bits": []}
+    record = {"runs": [{"faults": {"FL": {**quiet, "fault_bits": ["cavitation", "integration_failure"]},
+                                   "FR": {**quiet, "end_stop_s": 0.25, "fault_bits": ["end_stop"]},
+                                   "RR": {**quiet, "fault_bits": ["diverged"]}, "RL": quiet}}]}
+    assert failed_posts(record) == ["runs[0]: FL integration_failure", "runs[0]: RR diverged"]
+    assert end_stop_posts(record) == ["runs[0]: FR 0.25 s"]
