@@ -71,4 +71,4 @@ install(TARGETS roadsim_hydraulics LIBRARY DESTINATION roadsim/hydraulics)
 install(FILES "${CMAKE_BINARY_DIR}/_build_info_gen.py" DESTINATION roadsim/hydraulics
         RENAME _build_info.py)
 install(FILES "${CMAKE_BINARY_DIR}/_schema.py" DESTINATION roadsim/hydraulics)
-install(FILES __init__.py cli.py files.py plotting.py setups.py DESTINATION roadsim)
+install(FILES __init__.py cli.py files.py plotting.py settings.py setups.py DESTINATION roadsim)

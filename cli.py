@@ -230,7 +230,7 @@ def _shown(value) -> str:
 def add_settings(parser: argparse.ArgumentParser, settings_type) -> None:
     """One option ``--<field>`` per field of the dataclass ``settings_type``: its type from
     the annotation, its help and argparse keywords from the field's metadata
-    (``roadsim.experiments.protocol.option``), its default shown in the help; a field
+    (``roadsim.settings.option``), its default shown in the help; a field
     without default is a required option."""
     hints = typing.get_type_hints(settings_type)
     for f in dataclasses.fields(settings_type):
@@ -257,7 +257,7 @@ def _experiment(module):
     """The handler of ``roadsim experiment`` for ``module``: its output paths checked, run,
     write its JSON, print its table, then its plots and other outputs (a video); exit
     status 3 if a run touched an end stop (``_fault_status``)."""
-    from roadsim.experiments.protocol import output_paths
+    from roadsim.settings import output_paths
 
     def handler(args) -> int:
         settings = settings_from(args, module.Settings)

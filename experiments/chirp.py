@@ -21,7 +21,8 @@ from roadsim import plotting
 from roadsim.controllers.closed_loop import run as run_closed_loop
 from roadsim.controllers.nlc import NLCPosition
 from roadsim.controllers.references import Chirp
-from roadsim.experiments.protocol import Result, option
+from roadsim.experiments.protocol import Result
+from roadsim.settings import option
 from roadsim.experiments.test_system import PLANTS, plant
 from roadsim.hydraulics.parameters import TEST_ACTUATOR
 from roadsim.setups import TEST_SYSTEM

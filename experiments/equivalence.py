@@ -22,7 +22,8 @@ from roadsim.controllers.closed_loop import rig_measurement
 from roadsim.controllers.closed_loop import run as run_closed_loop
 from roadsim.controllers.nlc import Cascade, NLCPosition
 from roadsim.controllers.references import SmoothSteps
-from roadsim.experiments.protocol import Result, option
+from roadsim.experiments.protocol import Result
+from roadsim.settings import option
 from roadsim.experiments.test_system import plant
 from roadsim.hydraulics.chamber import piston_force
 from roadsim.hydraulics.parameters import TEST_ACTUATOR

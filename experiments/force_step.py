@@ -28,7 +28,8 @@ from roadsim.controllers.linear import LSFI, PIDForce, place_gains
 from roadsim.controllers.nlc import NLCForce
 from roadsim.controllers.references import SmoothSteps
 from roadsim.controllers.sliding_mode import SlidingModeForce
-from roadsim.experiments.protocol import Result, columns, option
+from roadsim.experiments.protocol import Result, columns
+from roadsim.settings import option
 from roadsim.experiments.test_system import ideal_plant, scaled_plant
 from roadsim.hydraulics.parameters import TEST_ACTUATOR
 from roadsim.setups import TEST_SYSTEM

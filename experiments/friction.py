@@ -21,7 +21,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from roadsim.assets.single_actuator import SingleActuatorRig
-from roadsim.experiments.protocol import Result, columns, option
+from roadsim.experiments.protocol import Result, columns
+from roadsim.settings import option
 from roadsim.hydraulics import TEST_ACTUATOR
 from roadsim.hydraulics.chamber import piston_force
 from roadsim.hydraulics.friction import friction_force

@@ -23,7 +23,8 @@ from roadsim.controllers.closed_loop import rig_measurement
 from roadsim.controllers.identification import identify, true_values
 from roadsim.controllers.measurement import FilteredMeasurement
 from roadsim.controllers.references import Chirp
-from roadsim.experiments.protocol import Result, option
+from roadsim.experiments.protocol import Result
+from roadsim.settings import option
 from roadsim.hydraulics.accessor import ServoActuators
 from roadsim.hydraulics.parameters import TEST_ACTUATOR
 from roadsim.setups import TEST_SYSTEM, axle_controllers

@@ -31,7 +31,8 @@ from tqdm import tqdm
 
 from roadsim import plotting
 from roadsim.assets.single_actuator import SingleActuatorRig, canonical, frictionless, with_lines
-from roadsim.experiments.protocol import Result, option
+from roadsim.experiments.protocol import Result
+from roadsim.settings import option
 from roadsim.hydraulics.open_loop import natural_frequency_hz, predicted_velocity
 
 LAYOUTS = ("none", "close_coupled", "full")

@@ -25,7 +25,8 @@ from roadsim.controllers.closed_loop import run as run_closed_loop
 from roadsim.controllers.linear import LSFI, PIDDeltaP
 from roadsim.controllers.nlc import NLCPosition
 from roadsim.controllers.references import SmoothSteps
-from roadsim.experiments.protocol import Result, columns, option
+from roadsim.experiments.protocol import Result, columns
+from roadsim.settings import option
 from roadsim.hydraulics import units as u
 from roadsim.hydraulics.parameters import TEST_ACTUATOR, TEST_SYSTEM_LINES
 from roadsim.setups import TEST_SYSTEM

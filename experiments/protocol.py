@@ -4,8 +4,9 @@ An experiment module ``roadsim.experiments.<name>`` (command ``<name>`` with "_"
 has
 
 * a docstring: its first line is the command's help, the whole of it its description;
-* ``Settings``: a frozen dataclass whose fields, made with ``option``, are the command's
-  options (``--<field>`` with "_" as "-"; a field without default is a required option);
+* ``Settings``: a frozen dataclass whose fields, made with ``roadsim.settings.option``,
+  are the command's options (``--<field>`` with "_" as "-"; a field without default is a
+  required option);
 * ``run(settings, progress=True) -> Result``: runs the experiment, a progress bar on
   stderr unless ``progress`` is False;
 * ``table(result) -> str``: what the console prints;
@@ -24,23 +25,8 @@ has
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import math
-
-
-def option(default=dataclasses.MISSING, help: str = "", output: bool = False, **argparse):
-    """A ``Settings`` field: its default (none: a required option), help text, whether it
-    is an output file's path (checked before the run), and further argparse keywords
-    (``choices``, ``metavar``)."""
-    return dataclasses.field(default=default, metadata={"help": help, "output": output, **argparse})
-
-
-def output_paths(settings) -> dict[str, str]:
-    """The output files ``settings`` names: ``{field: path}`` of its ``output`` fields set."""
-    return {f.name: getattr(settings, f.name) for f in dataclasses.fields(settings)
-            if f.metadata.get("output") and getattr(settings, f.name)}
-
 
 EXIT_RUN_FAILED = 1
 """Exit status of a run that failed or did not do what it was asked (the rig diverged, an

@@ -51,7 +51,8 @@ from roadsim.roads import spec, time_history
 from roadsim.runs import road_evaluation
 from roadsim.roads.drive import TAPER_S, require_speed_mph
 from roadsim.roads.road_profile import MPH, WHEELS
-from roadsim.experiments.protocol import EXIT_RUN_FAILED, Result, columns, option
+from roadsim.experiments.protocol import EXIT_RUN_FAILED, Result, columns
+from roadsim.settings import option
 from roadsim.experiments.road import SYNTHESIZED_SECONDS, unit_option
 from roadsim.metrics import iso2631
 from roadsim.metrics.replication import Target

@@ -25,7 +25,8 @@ from roadsim.controllers.references import SmoothSteps
 from roadsim.controllers.relative_gain import rga, rga_number, step_gains
 from roadsim.runs.road_evaluation import rig_for, run_on_rig
 from roadsim.roads.road_profile import WHEELS
-from roadsim.experiments.protocol import Result, option
+from roadsim.experiments.protocol import Result
+from roadsim.settings import option
 
 OUTPUTS = ("position", "spindle_accel")
 STEP_M, SHARPNESS_S, STEP_TIME_S = 0.08, 0.05, 0.4

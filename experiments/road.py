@@ -43,7 +43,8 @@ from roadsim.roads.road_profile import MPH, UNITS, WHEELS
 from roadsim.roads.spec import Road
 from roadsim.runs.road_evaluation import ACCELS, RoadEvaluation, RoadSetup, evaluate, road_setup
 from roadsim.experiments import road_video
-from roadsim.experiments.protocol import Result, option
+from roadsim.experiments.protocol import Result
+from roadsim.settings import option
 from roadsim.hydraulics.uncertainty import PARAMETERS
 from roadsim.setups import ROAD_SIMULATOR
 

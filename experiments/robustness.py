@@ -21,7 +21,8 @@ from roadsim import plotting
 from roadsim.controllers.closed_loop import run as run_closed_loop
 from roadsim.controllers.nlc import NLCPosition
 from roadsim.controllers.references import Sine
-from roadsim.experiments.protocol import Result, columns, option
+from roadsim.experiments.protocol import Result, columns
+from roadsim.settings import option
 from roadsim.experiments.test_system import scaled_plant
 from roadsim.hydraulics.parameters import TEST_ACTUATOR
 from roadsim.setups import TEST_SYSTEM

@@ -17,7 +17,8 @@ from roadsim.roads import spec
 from roadsim.roads.road_profile import WHEELS
 from roadsim.runs.road_evaluation import evaluate, road_setup
 from roadsim.experiments import road
-from roadsim.experiments.protocol import Result, option
+from roadsim.experiments.protocol import Result
+from roadsim.settings import option
 
 REPORTS_FAULTS = True
 """Its records hold ``faults`` (the CLI's exit status 3 on end-stop contact)."""

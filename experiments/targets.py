@@ -5,8 +5,8 @@ Targets: every ``roadsim experiment`` (``REGISTRY``; its ``Settings``), ``evalua
 (``EvaluateSettings``, ``roadsim.train.evaluation.evaluate``) and ``train``
 (``TrainSettings``, ``roadsim.train.residual.train``; each case trains into its own
 folder). ``replicate`` is not here yet: a new target is one more ``Target`` in
-``TARGETS``, a frozen settings dataclass with ``protocol.option`` fields and a function
-(settings, case folder) -> JSON-ready record.
+``TARGETS``, a frozen settings dataclass with ``roadsim.settings.option`` fields and a
+function (settings, case folder) -> JSON-ready record.
 """
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ from dataclasses import dataclass
 from typing import Callable
 
 from roadsim.experiments import REGISTRY
-from roadsim.experiments.protocol import option
+from roadsim.settings import option
 from roadsim.train.residual import ALGOS, BACKENDS, BASES
 
 
@@ -30,7 +30,8 @@ class Target:
 
     Attributes:
       name: the spec's ``target``.
-      settings_type: frozen dataclass of the case's settings (``protocol.option`` fields).
+      settings_type: frozen dataclass of the case's settings (``roadsim.settings.option``
+        fields).
       run: (settings, case folder) -> the case's record (JSON-ready, no NaN).
       ended_early: record -> the runs of it that ended early ("RUN: how"; exit status 3
         of the sweep, as of the target's own command), or None where a record has none.

@@ -36,7 +36,8 @@ from roadsim.assets import four_poster
 from roadsim.runs.road_evaluation import Faults, rig_for, rollout_rig, run_on_rig
 from roadsim.roads.road_profile import MPH, WHEELS, WheelInputs, load
 from roadsim.experiments.open_loop_step import dominant_ripple
-from roadsim.experiments.protocol import Result, option
+from roadsim.experiments.protocol import Result
+from roadsim.settings import option
 from roadsim.hydraulics import units as u
 from roadsim.hydraulics.parameters import FrictionParams
 from roadsim.setups import ROAD_SIMULATOR

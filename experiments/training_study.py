@@ -33,7 +33,8 @@ from roadsim import plotting
 from roadsim.controllers import kinds
 from roadsim.roads.drive import require_speed_mph
 from roadsim.roads.road_profile import WHEELS
-from roadsim.experiments.protocol import Result, option
+from roadsim.experiments.protocol import Result
+from roadsim.settings import option
 from roadsim.train import evaluation, heldout
 
 LIBRARIES = {"sb3": "stable-baselines3", "sbx": "sbx (JAX)"}

@@ -14,7 +14,8 @@ from dataclasses import dataclass
 from tqdm import tqdm
 
 from roadsim.experiments import chirp, position_step
-from roadsim.experiments.protocol import Result, columns, option
+from roadsim.experiments.protocol import Result, columns
+from roadsim.settings import option
 from roadsim.hydraulics.parameters import TEST_ACTUATOR
 from roadsim.setups import TEST_SYSTEM, axle_controllers
 
