@@ -18,8 +18,8 @@ import typing
 import numpy as np
 
 from roadsim.experiments import REGISTRY, sweep
-from roadsim.experiments.targets import EvaluateSettings, TrainSettings
 from roadsim.experiments.protocol import EXIT_BAD_INPUT, EXIT_END_STOP, EXIT_RUN_FAILED
+from roadsim.train.settings import EvaluateSettings, TrainSettings
 
 
 DESCRIPTION = """An electrohydraulic four-post road simulator in MuJoCo: the thesis's experiments,

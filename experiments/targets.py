@@ -4,7 +4,7 @@
 Targets: every ``roadsim experiment`` (``REGISTRY``; its ``Settings``), ``evaluate``
 (``EvaluateSettings``, ``roadsim.train.evaluation.evaluate``) and ``train``
 (``TrainSettings``, ``roadsim.train.residual.train``; each case trains into its own
-folder). ``replicate`` is not here yet: a new target is one more ``Target`` in
+folder), their settings from ``roadsim.train.settings``. ``replicate`` is not here yet: a new target is one more ``Target`` in
 ``TARGETS``, a frozen settings dataclass with ``roadsim.settings.option`` fields and a
 function (settings, case folder) -> JSON-ready record.
 """
@@ -20,8 +20,7 @@ from dataclasses import dataclass
 from typing import Callable
 
 from roadsim.experiments import REGISTRY
-from roadsim.settings import option
-from roadsim.train.residual import ALGOS, BACKENDS, BASES
+from roadsim.train.settings import EvaluateSettings, TrainSettings
 
 
 @dataclass(frozen=True)
@@ -90,29 +89,6 @@ def _experiment(module) -> Target:
                   getattr(module, "ended_early", None))
 
 
-@dataclass(frozen=True)
-class EvaluateSettings:
-    """The options of ``roadsim evaluate``."""
-
-    policy: str = option(help="a training DIR or bundled:<name> (pid_dp, nlc_mismatch)")
-    base: str | None = option(None, "the base loop (default: the policy's)", choices=BASES)
-    speed_mph: float = option(35.0, "vehicle speed [mph]")
-    road: str = option("default", "'default' (the bundled 500 m IRI-170 road) or a profile file")
-    seconds: float | None = option(None, "only the road's first seconds (default: all)")
-
-    def __post_init__(self):
-        """Refuses a bad speed, road or seconds in one line naming it, its value and what
-        is allowed, as ``evaluation.Evaluator`` does before it runs: a sweep's evaluate
-        cases are checked when the spec is made, before any case runs (the fewest seconds,
-        at the policy's agent rate, when its case runs: ``evaluation.check_length``)."""
-        from roadsim.roads.drive import require_speed_mph
-        from roadsim.train import evaluation
-
-        require_speed_mph(self.speed_mph)
-        evaluation.require_fixed_road(self.road)
-        evaluation.require_seconds(self.seconds)
-
-
 def _ended_early(record: dict) -> list:
     from roadsim.train import evaluation
 
@@ -124,43 +100,6 @@ def _evaluate(settings: EvaluateSettings, folder) -> dict:
 
     return evaluation.evaluate(settings.policy, settings.base, settings.speed_mph, settings.road,
                                seconds=settings.seconds)
-
-
-@dataclass(frozen=True)
-class TrainSettings:
-    """The options of ``roadsim train`` (the command's own, besides ``--out``, ``--seeds``
-    and how they run, are these fields; ``--out`` is a sweep case's folder)."""
-
-    base: str = option(help="the base loop the residual is added to: PID+Delta p, NLC or valve-aware NLC",
-                       choices=BASES)
-    timesteps: int = option(help="environment steps to train for, all simulations counted")
-    algo: str = option("sac", "stable-baselines3 algorithm", choices=ALGOS)
-    n_envs: int = option(8, "batched simulations")
-    seed: int = option(0, "seed of the training roads, randomization and learner")
-    eval_every: int | None = option(None, "environment steps between evaluations on the validation road (default: "
-                                          "a tenth of --timesteps)")
-    randomize: bool = option(False, "randomize beta_e, C_v, C_L, friction (Ch. 4 ranges)")
-    mismatch: bool = option(False, "plant beta_e -50 %, C_v +15 % against the controller")
-    agent_rate_hz: float = option(500.0, "agent steps per second [Hz]")
-    residual_fraction: float = option(0.1, "residual range as a fraction of i_max")
-    minutes: float | None = option(None, "stop after this much wall time [min] (default: no limit)")
-    tracking_scale_mm: float | None = option(None, "reward error scale [mm] (default: each post's base-loop error "
-                                                   "on training roads)")
-    utd: float | None = option(None, "update-to-data ratio: gradient steps per collected transition, all "
-                                     "simulations counted (sac, td3; k/n-envs or 1/(k n-envs); default 2 per vector "
-                                     "step, 0.25 at 8 simulations)", metavar="RATIO")
-    backend: str = option("sb3", "stable-baselines3 (PyTorch) or sbx, its JAX build (extra 'sbx'; sac only)",
-                          choices=tuple(BACKENDS))
-
-    def __post_init__(self):
-        """Refuses a bad setting (``residual.checked``: the learner's, the seed, the minutes
-        and the env's, built from the same keywords the run gets) in one line naming it,
-        its value and what is allowed, as ``residual.train`` does before it builds,
-        removes or makes anything: a sweep's train cases (``roadsim train --seeds`` among
-        them) are checked when the spec is made, before any case runs."""
-        from roadsim.train import residual
-
-        residual.checked(**dataclasses.asdict(self))
 
 
 def _train(settings: TrainSettings, folder: pathlib.Path) -> dict:

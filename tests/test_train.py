@@ -466,7 +466,7 @@ def test_the_held_out_store_writes_each_evaluation_whole_or_not_at_all(monkeypat
 def test_train_settings_refuse_what_roadsim_train_refuses_in_one_line(tmp_path, capsys):
     from roadsim import cli
     from roadsim.experiments import sweep
-    from roadsim.experiments.targets import TrainSettings
+    from roadsim.train.settings import TrainSettings
 
     # 0.3 gradient steps per transition at 8 simulations is 2.4 per vector step: 2/8 or 3/8 the nearest
     bad = {"utd": (0.3, "utd = 0.3; allowed: k / n_envs or 1 / (k n_envs), k an integer >= 1 (n_envs = 8; "
@@ -586,7 +586,7 @@ def test_a_mismatch_that_changes_nothing_has_no_recovery_and_says_why(monkeypatc
 
 def test_bad_train_settings_are_refused_before_the_run_folder_is_touched(tmp_path, capsys):
     from roadsim import cli
-    from roadsim.experiments.targets import TrainSettings
+    from roadsim.train.settings import TrainSettings
 
     bad = {"agent_rate_hz": (0.0, "agent_rate_hz = 0.0; allowed: a rate dividing the physics rate"),
            "residual_fraction": (-1.0, "residual_fraction = -1.0; allowed: (0, 1]"),
@@ -645,7 +645,7 @@ def test_a_stopped_save_leaves_the_old_checkpoint_and_log(monkeypatch, tmp_path)
 
 def test_evaluates_options_are_its_settings_fields():
     from roadsim import cli
-    from roadsim.experiments.targets import EvaluateSettings
+    from roadsim.train.settings import EvaluateSettings
 
     args = cli.build_parser().parse_args(["evaluate", "--policy", "bundled:pid_dp"])
     assert cli.settings_from(args, EvaluateSettings) == EvaluateSettings(policy="bundled:pid_dp")

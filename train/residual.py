@@ -342,7 +342,7 @@ def checked(base: str, algo: str, timesteps: int, *, n_envs: int, seed: int, ran
             eval_every: int | None, agent_rate_hz: float, residual_fraction: float, minutes: float | None,
             tracking_scale_mm: float | None, utd: float | None, backend: str) -> tuple:
     """Every setting of a run (``train``'s keywords) checked before anything is built,
-    removed or made (``train``, and ``TrainSettings`` before a sweep of train cases
+    removed or made (``train``, and ``settings.TrainSettings`` before a sweep of train cases
     starts): the learner (``learner``), the seed (an integer >= 0: the learner's and the
     roads' generators), the wall-time limit (``minutes`` > 0 or None) and the env settings
     of the run as its training env gets them (``env_kwargs`` into ``RigEnvConfig``, with
