@@ -21,6 +21,10 @@ has
   its JSON when a run touched an end stop, unless ``--allow-faults``; with it optionally
   ``ended_early(result) -> list[str]``: the runs that ended early ("RUN: how"), which do
   the same.
+
+Its command (``roadsim.commands.experiment``) is made from these, with the options every
+experiment takes (``--json``, ``--quiet``; ``--plot-dir``, ``--allow-faults`` where they
+apply).
 """
 
 from __future__ import annotations

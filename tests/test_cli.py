@@ -6,6 +6,8 @@ import numpy as np
 import pytest
 
 from roadsim import cli
+from roadsim.commands import protocol
+from roadsim.commands import sweep as sweep_command
 
 
 def test_info_lists_plugin_and_models(capsys):
@@ -109,7 +111,7 @@ def test_train_seeds_refuses_a_bad_utd_in_one_line_before_the_sweep(tmp_path, mo
     def sweep(*args, **kwargs):
         raise AssertionError("the sweep started before the learner settings were checked")
 
-    monkeypatch.setattr(cli, "_run_sweep", sweep)
+    monkeypatch.setattr(sweep_command, "run_cases", sweep)
     argv = ["train", "--base", "pid_dp", "--timesteps", "100", "--out", str(tmp_path), "--seeds", "0", "1", "--serial"]
     assert cli.main(argv + ["--utd", "0.3"]) == 2
     err = capsys.readouterr().err.strip()
@@ -141,7 +143,8 @@ def test_output_paths_are_refused_in_one_line_before_any_simulation(tmp_path, mo
 
 def test_json_holds_null_with_the_reason_where_a_number_is_not_finite(tmp_path):
     path = tmp_path / "r.json"
-    cli._write({"x": float("nan"), "runs": [{"y": float("inf")}], "psd": [1.0, float("-inf")], "ok": 2.0}, path)
+    protocol.write_json({"x": float("nan"), "runs": [{"y": float("inf")}], "psd": [1.0, float("-inf")], "ok": 2.0},
+                        path)
 
     def refuse(constant):
         raise AssertionError(f"{constant} in the JSON")

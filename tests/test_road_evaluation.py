@@ -58,9 +58,7 @@ def test_end_stop_contact_is_timed_on_the_post_that_touched_and_exits_3():
     """A drive beyond the stroke on RR alone (given to the rig unchecked): the piston rides
     into the cushion at +108 mm; Faults times it from the states, as the recorded positions
     count it, within the time the reference was beyond the stroke."""
-    import argparse
-
-    from roadsim import cli
+    from roadsim.commands import protocol
     from roadsim.roads.drive import Drive
     from roadsim.runs.road_evaluation import Faults, post_addresses, rig_for, rollout_rig
 
@@ -79,9 +77,9 @@ def test_end_stop_contact_is_timed_on_the_post_that_touched_and_exits_3():
     reference_beyond = 2 * 0.08 * np.sqrt(2 * np.log(0.13 / 0.108))  # |z| > 108 mm for 0.097 s
     assert 0.5 * reference_beyond < record["RR"]["end_stop_s"] < reference_beyond
     assert record["RR"]["fault_bits"] == ["end_stop"] and record["FL"]["end_stop_s"] == 0.0
-    args = argparse.Namespace(command="experiment", allow_faults=False)
-    assert cli._fault_status(args, {"faults": record}) == cli.EXIT_END_STOP
-    assert cli._fault_status(argparse.Namespace(command="experiment", allow_faults=True), {"faults": record}) == 0
+    with pytest.raises(protocol.NotFollowed, match=r"^end-stop contact \(.*RR.*\): the rig could not follow"):
+        protocol.require_followed({"faults": record})  # the command: exit status 3 after its JSON
+    protocol.require_followed({"faults": record}, allow_faults=True)  # --allow-faults: exit status 0
 
 
 def test_thesis_columns_only_for_the_bundled_road_at_35_and_55_mph():

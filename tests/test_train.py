@@ -465,6 +465,7 @@ def test_the_held_out_store_writes_each_evaluation_whole_or_not_at_all(monkeypat
 
 def test_train_settings_refuse_what_roadsim_train_refuses_in_one_line(tmp_path, capsys):
     from roadsim import cli
+    from roadsim.commands.protocol import settings_from
     from roadsim.experiments import sweep
     from roadsim.train.settings import TrainSettings
 
@@ -486,7 +487,7 @@ def test_train_settings_refuse_what_roadsim_train_refuses_in_one_line(tmp_path, 
                               "settings": {"base": "pid_dp", "timesteps": 100, "utd": 0.3}})
     # the command's options are the settings' fields, with their defaults
     args = cli.build_parser().parse_args(["train", "--base", "nlc", "--timesteps", "100", "--out", str(tmp_path)])
-    assert cli._train_settings(args) == TrainSettings(base="nlc", timesteps=100)
+    assert settings_from(args, TrainSettings) == TrainSettings(base="nlc", timesteps=100)
     assert cli.main(["train", "--base", "nlc", "--timesteps", "100", "--out", str(tmp_path), "--n-envs", "0"]) == 2
     err = capsys.readouterr().err.strip()
     assert err == "roadsim train: n_envs = 0; allowed: an integer > 0" and not any(tmp_path.iterdir())
@@ -645,12 +646,13 @@ def test_a_stopped_save_leaves_the_old_checkpoint_and_log(monkeypatch, tmp_path)
 
 def test_evaluates_options_are_its_settings_fields():
     from roadsim import cli
+    from roadsim.commands.protocol import settings_from
     from roadsim.train.settings import EvaluateSettings
 
     args = cli.build_parser().parse_args(["evaluate", "--policy", "bundled:pid_dp"])
-    assert cli.settings_from(args, EvaluateSettings) == EvaluateSettings(policy="bundled:pid_dp")
+    assert settings_from(args, EvaluateSettings) == EvaluateSettings(policy="bundled:pid_dp")
     args = cli.build_parser().parse_args(["evaluate", "--policy", "p", "--base", "nlc_valve", "--seconds", "2"])
-    assert cli.settings_from(args, EvaluateSettings) == EvaluateSettings(policy="p", base="nlc_valve", seconds=2.0)
+    assert settings_from(args, EvaluateSettings) == EvaluateSettings(policy="p", base="nlc_valve", seconds=2.0)
 
 
 @pytest.mark.parametrize("bad, message", [

@@ -1,0 +1,32 @@
+"""The commands of ``roadsim``: ``REGISTRY`` maps each command's path ("drive prepare") to
+its ``Command`` or ``Group`` (``protocol``), in the order ``roadsim -h`` lists them; the
+parser is built from it (``roadsim.cli.build_parser``), so a command is declared in one
+place: its module.
+
+One module per command or group: ``info``, ``experiment`` (every experiment of
+``roadsim.experiments.REGISTRY`` as ``experiment NAME``, and ``replicate``), ``sweep``,
+``road``, ``drive``, ``train``, ``evaluate``, ``bench``; ``protocol`` what a command is
+and the pieces they share.
+
+Layers: hydraulics -> controllers -> assets -> roads -> runs -> envs -> train ->
+experiments -> commands -> cli; nothing below the commands imports them.
+"""
+
+from roadsim.commands import bench, drive, evaluate, experiment, info, road, sweep, train
+
+REGISTRY = {
+    "info": info.COMMAND,
+    "experiment": experiment.GROUP,
+    **{f"experiment {name}": command for name, command in experiment.COMMANDS.items()},
+    "replicate": experiment.REPLICATE,
+    "sweep": sweep.COMMAND,
+    "road": road.GROUP,
+    "road info": road.INFO,
+    "drive": drive.GROUP,
+    "drive info": drive.INFO,
+    "drive prepare": drive.PREPARE,
+    "train": train.COMMAND,
+    "evaluate": evaluate.COMMAND,
+    "bench": bench.COMMAND,
+}
+"""Command path -> its ``Command`` or ``Group``; a group before its subcommands."""

@@ -1,0 +1,39 @@
+"""``roadsim bench``: the speed benchmarks (``roadsim.benchmarks``) in one table."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from roadsim.commands.protocol import Command, json_option, write_json
+from roadsim.settings import option
+
+
+@dataclass(frozen=True, kw_only=True)
+class Settings:
+    """The options of ``roadsim bench``."""
+
+    json: str | None = json_option()
+    steps: int = option(4000, "mj_step calls per timing of the single-actuator rigs")
+    rounds: int = option(25, "interleaved rounds of those rigs, the median ratio kept")
+
+    def __post_init__(self):
+        """Refuses fewer than one step or round in one line naming the option."""
+        for name in ("steps", "rounds"):
+            if getattr(self, name) < 1:
+                raise ValueError(f"--{name} = {getattr(self, name)}; allowed: an integer >= 1")
+
+
+def run(settings: Settings) -> int:
+    """Runs the benchmarks; prints (and writes as JSON) their numbers."""
+    from roadsim.benchmarks import env_step, plugin_step, rig_step, training
+
+    result = {**plugin_step.run(steps=settings.steps, rounds=settings.rounds), **rig_step.run(), **env_step.run(),
+              **training.run()}
+    for key, value in result.items():
+        print(f"{key:28s} {value:.4g}" if isinstance(value, float) else f"{key:28s} {value}")
+    write_json(result, settings.json)
+    return 0
+
+
+COMMAND = Command("plugin overhead, speed against the SciPy reference, road-run and env speed, the residual's "
+                  "training time (from its run's log)", Settings, run, ("roadsim bench --json out/bench.json",))

@@ -1,0 +1,94 @@
+"""``roadsim drive info`` and ``roadsim drive prepare``: the rig's drive and response time
+histories (``roadsim.roads.time_history``, ``roadsim.roads.drive``).
+
+``drive prepare``'s checks of its options (the file's suffix, the speed, the file rate)
+are its settings' own, so they refuse a bad one before any output is tried or work done.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from roadsim.commands.protocol import Command, Group, json_option, write_json
+from roadsim.commands.road import ProfileFile
+from roadsim.experiments.road import scale_option
+from roadsim.roads.drive import DEFAULT_HIGHPASS_WAVELENGTH_M, FILE_RATE_HZ
+from roadsim.settings import option
+
+GROUP = Group("rig drive and response time histories (RPC III .rsp/.drv/.tim, CSV)", ("roadsim drive info run.rsp",))
+
+
+@dataclass(frozen=True, kw_only=True)
+class InfoSettings:
+    """The options of ``roadsim drive info``."""
+
+    file: str = option(help="an RPC III (.rsp, .drv, .tim) or CSV (time_s,name [unit],...) file", positional=True,
+                       metavar="FILE")
+    json: str | None = json_option("the summary")
+
+
+def info(settings: InfoSettings) -> int:
+    """Prints (and writes as JSON) the file's channels, rate, points and duration."""
+    from roadsim.roads import time_history
+
+    summary = time_history.read(settings.file).summary()
+    print(f"{settings.file}: {summary['points']} points at {summary['rate_hz']:g} Hz, {summary['duration_s']:g} s")
+    print(f"{'channel':24s} {'unit':8s} {'min':>12s} {'max':>12s} {'rms':>12s}")
+    for c in summary["channels"]:
+        print(f"{c['name']:24s} {c['unit']:8s} {c['min']:12.6g} {c['max']:12.6g} {c['rms']:12.6g}")
+    write_json(summary, settings.json)
+    return 0
+
+
+INFO = Command("channels (name, unit, min, max, rms), rate, points and duration of a time-history file", InfoSettings,
+               info, ("roadsim drive info drive.drv --json out/drive.json",))
+
+
+@dataclass(frozen=True, kw_only=True)
+class PrepareSettings:
+    """The options of ``roadsim drive prepare``."""
+
+    speed_mph: float = option(help="vehicle speed [mph]")
+    out: str = option(help="the drive file (.drv, .rsp, .tim: RPC III; .csv), one channel per post in m",
+                      output=True, metavar="DRIVE")
+    highpass_wavelength_m: float = option(DEFAULT_HIGHPASS_WAVELENGTH_M, "the longest road wavelength kept [m]")
+    rate_hz: float = option(FILE_RATE_HZ, "samples per second in the file")
+    scale_to_fit: bool = scale_option()
+    json: str | None = json_option("the limit check")
+    road: ProfileFile
+
+    def __post_init__(self):
+        """Refuses a drive file of an unknown suffix, an implausible speed or too low a
+        file rate, in one line naming the option."""
+        from roadsim.roads import drive, time_history
+
+        time_history.require_suffix(self.out, "--out")
+        drive.require_speed_mph(self.speed_mph, "--speed-mph")
+        drive.require_file_rate(self.rate_hz, "--rate-hz")
+
+
+def prepare(settings: PrepareSettings) -> int:
+    """Writes the profile's prepared drive (``roads.drive.prepare``) as a time history; its
+    limit check on the console and in the JSON."""
+    from roadsim.assets.four_poster import FourPosterRig
+    from roadsim.experiments.road import drive_line
+    from roadsim.roads import drive, time_history
+    from roadsim.roads.road_profile import MPH
+
+    rig = FourPosterRig()
+    prepared, report = drive.prepare(settings.road.load(), settings.speed_mph * MPH, rig.vehicle.wheelbase,
+                                     settings.highpass_wavelength_m, limits=drive.RigLimits.of(rig),
+                                     scale_to_fit=settings.scale_to_fit)
+    history = prepared.history(settings.rate_hz)
+    time_history.write(settings.out, history)
+    print(drive_line(report))
+    print(f"wrote {settings.out} ({history.points} points at {history.rate_hz:g} Hz, {history.duration_s:.3f} s)")
+    write_json({"profile": settings.road.profile, "speed_mph": settings.speed_mph, "out": settings.out,
+                "rate_hz": history.rate_hz, "points": history.points, "duration_s": history.duration_s, **report},
+               settings.json)
+    return 0
+
+
+PREPARE = Command("a road profile's drive for the rig: offset, grade and long wavelengths removed, faded in and out, "
+                  "checked against the rig's stroke, velocity and acceleration (roads.drive)", PrepareSettings, prepare,
+                  ("roadsim drive prepare road.csv --speed-mph 35 --out road_35mph.drv --json out/drive.json",))

@@ -1,0 +1,94 @@
+"""``roadsim sweep``: an experiment, evaluate or train over a grid or random sample of its
+settings (``roadsim.experiments.sweep``), and ``run_cases``, the one way a command runs a
+sweep's cases (``roadsim train --seeds`` too).
+
+``--out`` is the sweep's results folder, which a rerun finishes: it is not an
+``output`` path tried before the run (trying it would make it before the spec is read).
+"""
+
+from __future__ import annotations
+
+import pathlib
+import sys
+from dataclasses import dataclass
+
+from roadsim.commands.protocol import (
+    Command,
+    allow_faults_option,
+    json_option,
+    quiet_option,
+    require_followed,
+    write_json,
+)
+from roadsim.experiments import sweep
+from roadsim.settings import option
+
+EXIT_INTERRUPTED = 130
+"""Exit status of a sweep stopped by Ctrl-C (128 + SIGINT, as a shell's): its finished
+cases are kept, and the same command finishes the rest."""
+
+
+@dataclass(frozen=True, kw_only=True)
+class Settings:
+    """The options of ``roadsim sweep``."""
+
+    spec: str | None = option(None, "a TOML spec or a bundled spec's name (--list)", positional=True, metavar="SPEC")
+    list: bool = option(False, "the bundled specs")
+    address: str | None = option(None, "a Ray cluster's address (default: ray.init() on this machine)",
+                                 metavar="ADDR")
+    serial: bool = option(False, "the cases one after another in this process, without Ray")
+    out: str | None = option(None, "results folder; a rerun finishes what is missing (default "
+                                   "results/sweeps/<name>)", metavar="DIR")
+    json: str | None = json_option("every case's settings, hash, metrics and wall time")
+    quiet: bool = quiet_option()
+    allow_faults: bool = allow_faults_option()
+
+
+def run_cases(spec: sweep.Spec, out, *, address: str | None, serial: bool, progress: bool, json_path=None):
+    """Runs ``spec``'s missing cases into ``out`` (on Ray at ``address``, or ``serial``ly in
+    this process), writes the summary JSON to ``json_path`` and the plots; the results."""
+    results = sweep.run(spec, out, address=address, serial=serial, progress=progress)
+    print(f"{len(results.records)} of {len(spec.cases)} cases in {results.table_path}")
+    for path in sweep.plots(results):
+        print(f"wrote {path} (and .svg)")
+    if json_path:
+        write_json({"spec": spec.name, "target": spec.target.name, "table": str(results.table_path),
+                    "cases": [{k: v for k, v in r.items() if k != "record"} for r in
+                              (results.records[c.hash] for c in spec.cases if c.hash in results.records)]}, json_path)
+    return results
+
+
+def run(settings: Settings) -> int:
+    """``--list``, or runs the spec: ``EXIT_INTERRUPTED`` on Ctrl-C, else
+    ``require_followed``'s refusal where a case's run touched an end stop or ended early
+    (unless ``--allow-faults``)."""
+    if settings.list:
+        for name, path in sweep.bundled().items():
+            spec = sweep.Spec.load(str(path))
+            print(f"{name:18s} {spec.target.name:12s} {len(spec.cases):3d} cases  {spec.description.splitlines()[0]}")
+        return 0
+    if settings.spec is None:
+        raise ValueError("SPEC: a TOML file or a bundled spec (roadsim sweep --list)")
+    spec = sweep.Spec.load(settings.spec)
+    sweep.check_installed(settings.serial)
+    if settings.out and pathlib.Path(settings.out).exists() and not pathlib.Path(settings.out).is_dir():
+        raise ValueError(f"--out = {settings.out!r}: not a folder")
+    out = settings.out or pathlib.Path("results", "sweeps", spec.name)
+    try:
+        results = run_cases(spec, out, address=settings.address, serial=settings.serial, progress=not settings.quiet,
+                            json_path=settings.json)
+    except KeyboardInterrupt:
+        print(f"roadsim sweep: interrupted; the finished cases are in {out}, the same command finishes the rest",
+              file=sys.stderr)
+        return EXIT_INTERRUPTED
+    records = {r["hash"]: r["record"] for r in results.records.values()}
+    ended = [f"case {h}: {line}" for h, record in records.items()
+             for line in (spec.target.ended_early(record) if spec.target.ended_early else ())]
+    require_followed(records, ended, settings.allow_faults)
+    return 0
+
+
+COMMAND = Command("an experiment, evaluate or train over a grid or random sample of its settings, each case a Ray "
+                  "task (extra 'distributed')", Settings, run,
+                  ("roadsim sweep --list", "roadsim sweep spool-sweep --serial --out results/sweeps/spool"),
+                  sweep.__doc__)
