@@ -10,7 +10,7 @@ SOURCES := pyproject.toml CMakeLists.txt __init__.py cli.py files.py plotting.py
 	$(wildcard hydraulics/*.py hydraulics/plugin/*.h hydraulics/plugin/*.cc envs/native/* assets/* benchmarks/*.py controllers/*.py envs/*.py roads/*.py runs/*.py metrics/*.py experiments/*.py experiments/sweeps/* roads/data/* train/*.py train/policies/* commands/*.py)
 OUT ?= out
 
-.PHONY: run test bench clean
+.PHONY: run test bench docs clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -31,6 +31,11 @@ test: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/roadsim bench --json $(OUT)/bench.json
+
+# docs/commands.md, the command reference, rendered from the parser (tests/test_docs.py checks it)
+docs: $(STAMP)
+	$(BIN)/python -c "import pathlib; from roadsim.cli import commands_markdown; \
+	pathlib.Path('docs/commands.md').write_text(commands_markdown())"
 
 clean:
 	rm -rf $(VENV) build $(OUT) $(RESULTS)

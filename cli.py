@@ -2,7 +2,8 @@
 
 Every command is declared in its module of ``roadsim.commands`` (``REGISTRY``): its
 options are the fields of its settings dataclass, so this module only builds the parser
-from the registry and runs the command chosen.
+from the registry, runs the command chosen and renders the command reference
+(``commands_markdown``, docs/commands.md).
 
 Conventions: ``--version``; every option has a help text with its default; every
 subcommand a description and an example; bad input is one line on stderr and exit status
@@ -15,7 +16,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from roadsim.commands import REGISTRY
+from roadsim.commands import REGISTRY, reference
 from roadsim.commands.protocol import RUN_FAILURES, Command, Common, NotFollowed, Parser, add_settings, epilog
 from roadsim.experiments.protocol import EXIT_BAD_INPUT, EXIT_END_STOP, EXIT_RUN_FAILED
 
@@ -50,6 +51,12 @@ def build_parser() -> argparse.ArgumentParser:
             add_settings(parsers[path], entry.settings)
             parsers[path].set_defaults(func=entry)
     return parser
+
+
+def commands_markdown() -> str:
+    """docs/commands.md: the reference of every command, rendered from ``build_parser``
+    (``roadsim.commands.reference``; ``make docs`` writes it)."""
+    return reference.markdown(build_parser())
 
 
 def _fail(args, error: Exception) -> int:

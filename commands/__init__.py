@@ -6,7 +6,7 @@ place: its module.
 One module per command or group: ``info``, ``experiment`` (every experiment of
 ``roadsim.experiments.REGISTRY`` as ``experiment NAME``, and ``replicate``), ``sweep``,
 ``road``, ``drive``, ``train``, ``evaluate``, ``bench``; ``protocol`` what a command is
-and the pieces they share.
+and the pieces they share; ``reference`` the command reference (docs/commands.md).
 
 Layers: hydraulics -> controllers -> assets -> roads -> runs -> envs -> train ->
 experiments -> commands -> cli; nothing below the commands imports them.

@@ -3,8 +3,9 @@
 A command is a ``Command``: its help (its line in its parent's list), description and
 examples (its ``-h``), its settings and ``run(settings) -> int`` (the exit status). Its
 settings are a frozen dataclass whose fields, made with ``roadsim.settings.option``, are
-its options, declared once: the parser is generated from them (``add_settings``) and
-the parsed options are made into them again (``settings_from``). A field whose type is a settings dataclass
+its options, declared once: the parser is generated from them (``add_settings``), the
+parsed options are made into them again (``settings_from``), and the command reference
+is rendered from that parser (``reference``). A field whose type is a settings dataclass
 stands for that dataclass's fields, so a command's settings hold the settings of what
 it runs (``TrainSettings``, an experiment's ``Settings``: what a sweep or a library call
 takes alone) beside the command's own options (``--json``, ``--quiet``). The commands'
