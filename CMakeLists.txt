@@ -98,4 +98,4 @@ install(FILES "${CMAKE_BINARY_DIR}/_build_info_gen.py" DESTINATION roadsim/hydra
         RENAME _build_info.py)
 install(FILES "${CMAKE_BINARY_DIR}/_schema.py" DESTINATION roadsim/hydraulics)
 install(FILES "${CMAKE_BINARY_DIR}/_task_step_schema.py" DESTINATION roadsim/envs)
-install(FILES __init__.py cli.py files.py plotting.py setups.py DESTINATION roadsim)
+install(FILES __init__.py cli.py files.py plotting.py settings.py setups.py DESTINATION roadsim)
