@@ -39,15 +39,21 @@ class Settings:
     serial: bool = option(False, "the cases one after another in this process, without Ray")
     out: str | None = option(None, "results folder; a rerun finishes what is missing (default "
                                    "results/sweeps/<name>)", metavar="DIR")
+    overwrite: bool = option(False, "run this spec into an --out folder that holds another spec's results (its "
+                                    "spec.toml and table replaced; the other cases' files stay)")
     json: str | None = json_option("every case's settings, hash, metrics and wall time")
     quiet: bool = quiet_option()
     allow_faults: bool = allow_faults_option()
 
 
-def run_cases(spec: sweep.Spec, out, *, address: str | None, serial: bool, progress: bool, json_path=None):
+def run_cases(spec: sweep.Spec, out, *, address: str | None, serial: bool, progress: bool, json_path=None,
+              overwrite: bool = False):
     """Runs ``spec``'s missing cases into ``out`` (on Ray at ``address``, or ``serial``ly in
-    this process), writes the summary JSON to ``json_path`` and the plots; the results."""
-    results = sweep.run(spec, out, address=address, serial=serial, progress=progress)
+    this process; ``overwrite``: into a folder of another spec's results), writes the
+    summary JSON to ``json_path`` and the plots; the results."""
+    results = sweep.run(spec, out, address=address, serial=serial, progress=progress, overwrite=overwrite)
+    for line in results.damaged:
+        print(f"a damaged case file, run again: {line}", file=sys.stderr)
     print(f"{len(results.records)} of {len(spec.cases)} cases in {results.table_path}")
     for path in sweep.plots(results):
         print(f"wrote {path} (and .svg)")
@@ -76,7 +82,7 @@ def run(settings: Settings) -> int:
     out = settings.out or pathlib.Path("results", "sweeps", spec.name)
     try:
         results = run_cases(spec, out, address=settings.address, serial=settings.serial, progress=not settings.quiet,
-                            json_path=settings.json)
+                            json_path=settings.json, overwrite=settings.overwrite)
     except KeyboardInterrupt:
         print(f"roadsim sweep: interrupted; the finished cases are in {out}, the same command finishes the rest",
               file=sys.stderr)
