@@ -7,7 +7,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.roadsim-installed
 SOURCES := pyproject.toml CMakeLists.txt __init__.py cli.py files.py plotting.py setups.py \
-	$(wildcard hydraulics/*.py hydraulics/plugin/*.h hydraulics/plugin/*.cc envs/native/* assets/* benchmarks/*.py controllers/*.py envs/*.py roads/*.py runs/*.py metrics/*.py experiments/*.py experiments/sweeps/* roads/data/* train/*.py train/policies/*)
+	$(wildcard hydraulics/*.py hydraulics/plugin/*.h hydraulics/plugin/*.cc envs/native/* assets/* assets/vehicles/* benchmarks/*.py controllers/*.py envs/*.py roads/*.py runs/*.py metrics/*.py experiments/*.py experiments/sweeps/* roads/data/* train/*.py train/policies/*)
 OUT ?= out
 
 .PHONY: run test bench clean

@@ -8,7 +8,8 @@ import mujoco
 import numpy as np
 from scipy import linalg
 
-from roadsim.assets.vehicles import VehicleParams, table_slope
+from roadsim.assets.vehicle_model import table_slope
+from roadsim.assets.vehicles import VehicleParams
 
 
 def equation_matrices(p: VehicleParams, compression: np.ndarray):

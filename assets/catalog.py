@@ -1,6 +1,7 @@
 """The bundled vehicles, rig setups and models, by name: the one catalog of them.
 
-``VEHICLES`` (the vehicle parameter sets), ``SETUPS`` (each rig with its actuator, moving
+``VEHICLES`` (the vehicle files of ``assets/vehicles/``, by name; ``vehicle`` resolves a
+name or a file), ``SETUPS`` (each rig with its actuator, moving
 mass, physics step and inner-loop gains, ``roadsim.setups``), ``bundled_models()`` (the
 compiled models ``load_model`` and ``roadsim info`` name).
 """
@@ -12,13 +13,27 @@ import pathlib
 
 import mujoco
 
+from roadsim.assets import ASSETS_DIR, vehicle_file
 from roadsim.assets.four_poster import FourPosterRig
 from roadsim.assets.single_actuator import SingleActuatorRig
 from roadsim.assets.vehicles import PASSENGER_CAR, TRANSIT_BUS, VehicleOnRoad
 from roadsim.setups import ROAD_SIMULATOR, TEST_SYSTEM
 
-VEHICLES = {"bus": TRANSIT_BUS, "car": PASSENGER_CAR}
-"""The bundled vehicles: the thesis's transit bus (Table E-2) and a passenger car."""
+VEHICLES = {path.stem: vehicle_file.load(path) for path in sorted((ASSETS_DIR / "vehicles").glob("*.toml"))}
+"""The bundled vehicles by name (docs/vehicles.md): ``bus``, the thesis's transit bus
+(Table E-2, the default); ``car``, a passenger car; ``truck3``, a three-axle truck."""
+DEFAULT_VEHICLE = "bus"
+
+
+def vehicle(name_or_path: str | os.PathLike) -> vehicle_file.Vehicle:
+    """A bundled vehicle by name, or a vehicle file (.toml) by path."""
+    if str(name_or_path) in VEHICLES:
+        return VEHICLES[str(name_or_path)]
+    path = pathlib.Path(name_or_path)
+    if path.suffix.lower() == ".toml" and path.is_file():
+        return vehicle_file.load(path)
+    raise ValueError(f"unknown vehicle {str(name_or_path)!r}: give a bundled name ({', '.join(VEHICLES)}) "
+                     "or the path of an existing vehicle file (.toml, docs/vehicles.md)")
 
 SETUPS = {"four_post": ROAD_SIMULATOR, "single_actuator": TEST_SYSTEM}
 """The rigs by the name the envs take (``rig=``): the Ch. 5 four-poster and the Ch. 3-4

@@ -21,6 +21,7 @@ import mujoco
 import numpy as np
 
 from roadsim.assets import asset_path, equilibrium
+from roadsim.assets.vehicle_model import table_slope
 from roadsim.assets.vehicles import (
     CORNERS,
     TRANSIT_BUS,
@@ -28,7 +29,6 @@ from roadsim.assets.vehicles import (
     VehicleParams,
     add_suspension,
     add_tires,
-    table_slope,
     vehicle_spec,
     wheel_positions,
 )

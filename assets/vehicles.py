@@ -1,8 +1,13 @@
 """Vehicles for the four-poster: parameters, suspension tables and the MJCF builder.
 
-``TRANSIT_BUS`` is the seven-DOF full bus of Sec. 5.2.1 with Table E-2's masses,
-inertias and geometry. Fig E.1's air-spring and shock-absorber curves are not in the
-text; the tables here are physically argued (docs/rig.md, Rig and vehicles):
+``VehicleParams`` are the parameters of the seven-DOF two-beam-axle vehicle of Sec. 5.2.1
+(Eq 5.1-5.6). Vehicles are read from files (``roadsim.assets.vehicle_file``,
+docs/vehicles.md); ``params`` turns a two-axle one into its ``VehicleParams``.
+``TRANSIT_BUS`` (Table E-2) and ``PASSENGER_CAR`` are the bundled ``bus`` and ``car``.
+
+Without explicit tables a corner's spring and damper are sized here, physically argued
+(docs/rig.md, Rig and vehicles), as Fig E.1's curves are not in the text; the bus's file
+holds the tables this sizing gives for Table E-2's numbers:
 
 * air spring per corner: polytropic gas, F(delta) = A_e (p_0 (V_0 / (V_0 - A_e delta))^n - p_atm)
   (compression delta), sized so that at the design height it carries the corner's share
@@ -20,8 +25,9 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from roadsim.assets import asset_path, equilibrium
+from roadsim.assets import asset_path, equilibrium, vehicle_model
 from roadsim.assets.suspension import attach_suspension
+from roadsim.assets.vehicle_file import Axle, Vehicle, load
 
 CORNERS = ("fl", "fr", "rr", "rl")
 """Corner order 1-4 of Eq 5.1-5.5: front-left, front-right, rear-right, rear-left."""
@@ -65,6 +71,11 @@ class VehicleParams:
     # None: the air springs described in the module docstring
     damper_rate: tuple[float, float, float, float] | None = None  # linear [N s/m]; None: the
     # asymmetric blow-off dampers
+    spring_tables: tuple | None = None  # per corner (compression [m], force [N]) points, in
+    # place of spring_rate and the air springs; preloaded to carry the corner's load at design height
+    damper_tables: tuple | None = None  # per corner (compression rate [m/s], force [N]) points
+    corner_loads: tuple[float, float, float, float] | None = None  # design sprung weight per
+    # corner [N]; None: the lever rule split by the attachments (static_corner_loads)
 
     @property
     def wheelbase(self) -> float:
@@ -74,8 +85,10 @@ class VehicleParams:
         return self.l_f if k < 2 else -self.l_r
 
     def static_corner_loads(self) -> np.ndarray:
-        """Design sprung weight per corner [N]: axle share by l_f, l_r, split laterally by
-        the moment balance of the attachments (d)."""
+        """Design sprung weight per corner [N]: ``corner_loads``, or the axle share by l_f,
+        l_r, split laterally by the moment balance of the attachments (d)."""
+        if self.corner_loads is not None:
+            return np.array(self.corner_loads)
         g = 9.81
         front = self.sprung_mass * g * self.l_r / self.wheelbase
         rear = self.sprung_mass * g * self.l_f / self.wheelbase
@@ -84,9 +97,14 @@ class VehicleParams:
                          rear * d[3] / (d[2] + d[3]), rear * d[2] / (d[2] + d[3])])
 
     def air_spring(self, k: int, deltas=np.linspace(-0.15, 0.12, 28)) -> np.ndarray:
-        """(compression [m], force [N]) table of corner k's spring: the air spring, or the
-        linear ``spring_rate`` preloaded with the corner's design load."""
+        """(compression [m], force [N]) table of corner k's spring: its ``spring_tables``
+        entry or the linear ``spring_rate``, preloaded with the corner's design load, or the
+        air spring."""
         w = self.static_corner_loads()[k]
+        if self.spring_tables is not None:
+            table = np.array(self.spring_tables[k], dtype=float)
+            table[:, 1] += w - np.interp(0.0, table[:, 0], table[:, 1])  # the design height carries w
+            return table
         if self.spring_rate is not None:
             return np.column_stack([deltas, w + self.spring_rate[k] * deltas])
         area = w / (self.air_pressure - P_ATM)
@@ -98,6 +116,8 @@ class VehicleParams:
 
     def damper(self, k: int) -> np.ndarray:
         """(compression rate [m/s], force [N]) table of corner k's shock absorber."""
+        if self.damper_tables is not None:
+            return np.array(self.damper_tables[k], dtype=float)
         if self.damper_rate is not None:
             c = self.damper_rate[k]
             return np.array([[-2.0, -2.0 * c], [2.0, 2.0 * c]])
@@ -112,47 +132,66 @@ class VehicleParams:
         return np.column_stack([v, f])
 
 
-TRANSIT_BUS = VehicleParams(
-    name="transit_bus",
-    sprung_mass=15003.0, pitch_inertia=599400.0, roll_inertia=1498.0,
-    front_unsprung_mass=758.0, rear_unsprung_mass=1571.0,
-    front_axle_roll_inertia=1033.0, rear_axle_roll_inertia=1070.0,
-    l_f=4.525, l_r=1.675,
-    d=(1.0, 1.186, 1.0, 0.942), b=(1.093, 1.093, 0.971, 0.971),
-    tire_stiffness=(1155382.0, 1155382.0, 2310764.0, 2310764.0),
-    tire_damping=(75.0, 75.0, 150.0, 150.0),
-    aux_pitch_stiffness=1000.0, aux_pitch_damping=5000.0,
-    aux_roll_stiffness=(500.0, 500.0), aux_roll_damping=(0.0, 0.0),
-)
-"""The transit bus of Table E-2 (all numbers from the table; tables of Fig E.1 argued above)."""
+def params(v: Vehicle) -> VehicleParams:
+    """The ``VehicleParams`` of a two-axle vehicle: its axles are Eq 5.1's beam axles, or
+    independent wheels as one with M_u = m_a and I_u = m_a b^2 (two wheels of m_a / 2 at
+    +-b: bounce and roll then decouple into the two wheels exactly). Corners fl, fr, rr, rl
+    are the wheels FL, FR, RR, RL."""
+    if len(v.axles) != 2:
+        raise ValueError(f"{v.source}: {v.name} has {len(v.axles)} axles: its MuJoCo model is not built yet "
+                         "(two-axle vehicles only, docs/vehicles.md)")
+    front, rear = v.axles
+    if front.suspension_height != rear.suspension_height:
+        raise ValueError(f"{v.source}: axles[1].suspension_height_m = {rear.suspension_height!r}: the MuJoCo "
+                         f"model takes one for both axles, the front's is {front.suspension_height!r}")
+    corners = (front.left, front.right, rear.right, rear.left)
+    springs = vehicle_model.static_spring_loads(v)
+    linear_springs = all(w.spring_table is None for w in corners)
+    linear_dampers = all(w.damper_table is None for w in corners)
+    return VehicleParams(
+        name=v.name, sprung_mass=v.mass, pitch_inertia=v.pitch_inertia, roll_inertia=v.roll_inertia,
+        front_unsprung_mass=front.mass, rear_unsprung_mass=rear.mass,
+        front_axle_roll_inertia=_axle_roll_inertia(v, front), rear_axle_roll_inertia=_axle_roll_inertia(v, rear),
+        l_f=front.x, l_r=-rear.x,
+        d=tuple(w.spring_y for w in corners), b=tuple(w.wheel_y for w in corners),
+        tire_stiffness=tuple(w.tire_stiffness for w in corners), tire_damping=tuple(w.tire_damping for w in corners),
+        aux_pitch_stiffness=v.aux_pitch_stiffness, aux_pitch_damping=v.aux_pitch_damping,
+        aux_roll_stiffness=(front.aux_roll_stiffness, rear.aux_roll_stiffness),
+        aux_roll_damping=(front.aux_roll_damping, rear.aux_roll_damping),
+        wheel_radius=v.wheel_radius, suspension_height=front.suspension_height, cg_height=v.cg_height,
+        spring_rate=tuple(w.spring_stiffness for w in corners) if linear_springs else None,
+        spring_tables=None if linear_springs else tuple(_spring_table(w) for w in corners),
+        damper_rate=tuple(w.damper_damping for w in corners) if linear_dampers else None,
+        damper_tables=None if linear_dampers else tuple(_damper_table(w) for w in corners),
+        corner_loads=tuple(springs[w.name] for w in corners),
+    )
 
 
-_CHRONO_SEDAN_MR2 = (0.62 - 0.445) ** 2 / (0.77 - 0.445) ** 2 * (0.5**2 / (0.1**2 + 0.5**2))
-"""Motion ratio squared of the Chrono Sedan's front double wishbone (spring on the lower arm
-at 0.62 m of a 0.445 -> 0.77 m arm, strut inclined 0.1 : 0.5), which turns its spring and
-shock coefficients into wheel rates."""
+def _axle_roll_inertia(v: Vehicle, a: Axle) -> float:
+    if a.suspension == "beam":
+        return a.roll_inertia
+    if a.left.wheel_y != a.right.wheel_y:
+        raise ValueError(f"{v.source}: axles ({a.name}) wheel_y_m: the MuJoCo model's equivalent of independent "
+                         f"wheels needs them symmetric, not {a.left.wheel_y!r} / {a.right.wheel_y!r}")
+    return a.mass * a.left.wheel_y**2  # 2 (m_a / 2) b^2
 
-PASSENGER_CAR = VehicleParams(
-    name="passenger_car",
-    # Project Chrono's "Sedan" model (BSD-3-Clause, src/chrono_models/vehicle/sedan/):
-    # chassis 1250 kg, inertia (222.8, 944.1) kg m^2 roll/pitch, axles at +-1.388 m from the
-    # centre of mass, spindles at y = 0.798 m, strut tops at y = 0.52 m, spring 500 kN/m and
-    # shock 20 kN s/m through the motion ratio above; unsprung per wheel 15 kg (wheel 11,
-    # spindle 1.1, upright 1.4, half the arms 1.3). Its independent wheels are this model's
-    # axles with M_u = 2 m and I_u = 2 m b^2 (bounce and roll then decouple into the two
-    # wheels exactly). Tire rate 200 kN/m and damping 100 N s/m are assumed (not in the source).
-    sprung_mass=1250.0, pitch_inertia=944.1, roll_inertia=222.8,
-    front_unsprung_mass=30.0, rear_unsprung_mass=30.0,
-    front_axle_roll_inertia=2 * 15.0 * 0.798**2, rear_axle_roll_inertia=2 * 15.0 * 0.798**2,
-    l_f=1.388, l_r=1.388,
-    d=(0.52, 0.52, 0.52, 0.52), b=(0.798, 0.798, 0.798, 0.798),
-    tire_stiffness=(200e3,) * 4, tire_damping=(100.0,) * 4,
-    aux_pitch_stiffness=0.0, aux_pitch_damping=0.0,
-    aux_roll_stiffness=(0.0, 0.0), aux_roll_damping=(0.0, 0.0),
-    wheel_radius=0.3365, suspension_height=0.3,
-    spring_rate=(500e3 * _CHRONO_SEDAN_MR2,) * 4, damper_rate=(20e3 * _CHRONO_SEDAN_MR2,) * 4,
-)
-"""A passenger car on the same rig (issue: a second vehicle from a cited public source)."""
+
+def _spring_table(w) -> tuple:
+    """The wheel's spring as a table (a linear one over +-1 m, preloaded where used)."""
+    k = w.spring_stiffness
+    return w.spring_table if w.spring_table is not None else ((-1.0, -k), (1.0, k))
+
+
+def _damper_table(w) -> tuple:
+    c = w.damper_damping
+    return w.damper_table if w.damper_table is not None else ((-2.0, -2.0 * c), (2.0, 2.0 * c))
+
+
+TRANSIT_BUS = params(load(asset_path("vehicles/bus.toml")))
+"""The transit bus of Table E-2 (``assets/vehicles/bus.toml``)."""
+
+PASSENGER_CAR = params(load(asset_path("vehicles/car.toml")))
+"""A passenger car from Project Chrono's Sedan (``assets/vehicles/car.toml``)."""
 
 
 def design_heights(p: VehicleParams) -> dict:
@@ -264,17 +303,6 @@ class VehicleOnRoad:
 
     def model(self) -> mujoco.MjModel:
         return on_road_spec(self.vehicle, self.timestep).compile()
-
-
-def table_slope(table: np.ndarray, x: float) -> float:
-    """Slope of the piecewise-linear table at x, as the plugin interpolates it; at a
-    breakpoint, the mean of the two adjacent segments (what a central difference sees)."""
-    xs, ys = table[:, 0], table[:, 1]
-    slopes = np.diff(ys) / np.diff(xs)
-    k = np.searchsorted(xs, x)
-    if 0 < k < len(xs) and np.isclose(xs[k], x, atol=1e-12):
-        return 0.5 * (slopes[k - 1] + slopes[k])
-    return float(slopes[np.clip(k - 1, 0, len(slopes) - 1)])
 
 
 def rollout_on_road(p: VehicleParams, wheel_inputs, t_end: float, consume, timestep: float = 2e-4,
