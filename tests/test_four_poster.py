@@ -5,7 +5,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from roadsim.assets import bus_modes, equilibrium
+from roadsim.assets import catalog, equilibrium, vehicle_model
 from roadsim.assets.four_poster import FourPosterRig, reset
 from roadsim.assets.vehicles import (
     CORNERS,
@@ -58,21 +58,16 @@ def test_modes_match_the_independent_linearization_of_eq_5_1():
     model = on_road_spec(TRANSIT_BUS).compile()
     data = mujoco.MjData(model)
     equilibrium.solve(model, data, VEHICLE_DOFS)
-    compression = np.array([data.sensor(f"suspension_{c}_suspension").data[0] for c in CORNERS])
-    m, c, k = bus_modes.equation_matrices(TRANSIT_BUS, compression)
-    numpy_poles = bus_modes.damped_poles(m, c, k)
-    mujoco_poles = bus_modes.mujoco_poles(model, data)
-    assert len(numpy_poles) == len(mujoco_poles) == 7
-    np.testing.assert_allclose(np.abs(mujoco_poles), np.abs(numpy_poles), rtol=0.01)
-    zeta = lambda s: -s.real / np.abs(s)  # noqa: E731
-    np.testing.assert_allclose(zeta(mujoco_poles), zeta(numpy_poles), rtol=0.02)
+    modes = vehicle_model.modes(catalog.VEHICLES["bus"])
+    mujoco_poles = vehicle_model.mujoco_poles(model, data)
+    assert len(modes) == len(mujoco_poles) == 7
+    np.testing.assert_allclose(np.abs(mujoco_poles) / (2 * np.pi), [m.frequency_hz for m in modes], rtol=0.01)
+    zeta = -mujoco_poles.real / np.abs(mujoco_poles)
+    np.testing.assert_allclose(zeta, [m.damping_ratio for m in modes], rtol=0.02)
     # plausibility: body bounce about 1-1.5 Hz, wheel hop about 8-12 Hz
-    f, vec = bus_modes.modal_frequencies(m, c, k)
-    dominant = [int(np.argmax(np.abs(vec[:, i]) * np.sqrt(np.diag(m)))) for i in range(7)]
-    bounce = f[dominant.index(0)]
-    hops = [f[i] for i, d in enumerate(dominant) if d in (3, 5)]
-    assert 1.0 <= bounce <= 1.5
-    assert hops and all(8.0 <= h <= 12.0 for h in hops)
+    f = {m.name: m.frequency_hz for m in modes}
+    assert 1.0 <= f["bounce"] <= 1.5
+    assert all(8.0 <= f[h] <= 12.0 for h in ("front_hop", "rear_hop"))
 
 
 def test_rig_holds_the_bus_at_rest_for_ten_seconds(rig):
