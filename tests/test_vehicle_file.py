@@ -65,7 +65,7 @@ def test_a_bundled_file_gives_the_model_bit_for_bit(name, reference):
 
 
 def test_the_catalog_lists_the_bundled_files_and_resolves_files(tmp_path):
-    assert {"bus", "car"} <= set(catalog.VEHICLES) and catalog.DEFAULT_VEHICLE == "bus"
+    assert {"bus", "car", "truck3"} <= set(catalog.VEHICLES) and catalog.DEFAULT_VEHICLE == "bus"
     assert catalog.vehicle("bus") is catalog.VEHICLES["bus"]
     path = tmp_path / "van.toml"
     path.write_text(VAN)

@@ -1,5 +1,6 @@
 """The N-axle linear model (VEHICLE_MODEL.md): its modes against Eq 5.1-5.6 written out
-here and against MuJoCo linearized by finite differences."""
+here, against MuJoCo linearized by finite differences, and the three-axle static loads
+against the series-rate solution solved here."""
 
 import json
 import pathlib
@@ -108,6 +109,42 @@ def test_the_bus_static_compressions_are_mujocos_equilibrium():
     for corner in ("fl", "fr", "rr", "rl"):
         measured = data.sensor(f"suspension_{corner}_suspension").data[0]
         assert linear[corner.upper()] == pytest.approx(measured, abs=1e-6) and abs(measured) > 1e-4
+
+
+def test_three_axle_static_loads_are_the_series_rate_solution():
+    truck = catalog.VEHICLES["truck3"]
+    p = tomllib.loads(pathlib.Path(truck.source).read_text())
+    x = np.array([a["x_m"] for a in p["axles"]])
+    k_s = np.array([a["spring_stiffness_n_per_m"] for a in p["axles"]])
+    k_t = np.array([a["tire_stiffness_n_per_m"] for a in p["axles"]])
+    k = 2 * k_s * k_t / (k_s + k_t)  # two wheels per axle, each spring in series with its tire
+    weight = p["body"]["mass_kg"] * G
+    # heave z and pitch theta of the rigid body: sum F = W, sum x F = 0, F = k (z + x theta)
+    z, theta = np.linalg.solve([[k.sum(), (k * x).sum()], [(k * x).sum(), (k * x * x).sum()]], [weight, 0.0])
+    expected = k * (z + x * theta)
+    loads = vehicle_model.static_axle_loads(truck)
+    np.testing.assert_allclose([loads[a] for a in ("front", "middle", "rear")], expected, rtol=1e-9)
+    assert sum(loads.values()) == pytest.approx(weight, rel=1e-12)
+    wheels = vehicle_model.static_wheel_loads(truck)
+    unsprung = sum(a["mass_kg"] for a in p["axles"]) * G
+    assert list(wheels) == ["FL", "FR", "ML", "MR", "RL", "RR"]
+    assert sum(wheels.values()) == pytest.approx(weight + unsprung, rel=1e-12)
+
+
+def test_given_static_loads_replace_the_series_rate_solution():
+    truck = catalog.VEHICLES["truck3"]
+    text = pathlib.Path(truck.source).read_text()
+    weight = truck.mass * G
+    # the front carries half; the others from sum F = W and sum x F = 0 about the CG
+    x = {a.name: a.x for a in truck.axles}
+    middle, rear = np.linalg.solve([[1.0, 1.0], [x["middle"], x["rear"]]], [0.5 * weight, -x["front"] * 0.5 * weight])
+    given = {"front": 0.5 * weight, "middle": float(middle), "rear": float(rear)}
+    for name, load in given.items():
+        text = text.replace(f'name = "{name}"\n', f'name = "{name}"\nstatic_load_n = {load!r}\n', 1)
+    v = vehicle_file.parse(text)
+    assert vehicle_model.static_axle_loads(v) == given  # within 0.5 % of the weight: accepted as given
+    springs = vehicle_model.static_spring_loads(v)
+    assert springs["ML"] + springs["MR"] == pytest.approx(given["middle"], rel=1e-12)
 
 
 def test_info_is_json_ready_and_holds_loads_heights_and_modes():
