@@ -199,3 +199,29 @@ def test_a_plugin_built_for_another_mujoco_is_bad_input_not_a_failed_run(monkeyp
     assert cli.main(["info"]) == cli.EXIT_BAD_INPUT == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "built for MuJoCo 3.9.9" in err and "run failed" not in err, err
+
+
+def test_vehicle_list_and_info_of_a_bundled_and_a_file_vehicle(tmp_path, capsys):
+    """``vehicle info``'s wheel loads carry the vehicle's whole weight (sprung and unsprung,
+    g = 9.81 m/s^2 as the vehicle model's), for a bundled vehicle and for its file copied."""
+    import shutil
+
+    from roadsim.assets import catalog
+
+    main = cli.main
+    assert main(["vehicle", "list", "--json", str(tmp_path / "list.json")]) == 0
+    assert set(json.loads((tmp_path / "list.json").read_text())) == {"bus", "car", "truck3"}
+    copy = tmp_path / "my_truck.toml"
+    shutil.copy(catalog.VEHICLES["truck3"].source, copy)
+    for name in ("truck3", str(copy)):
+        out = tmp_path / "info.json"
+        assert main(["vehicle", "info", name, "--json", str(out)]) == 0
+        info = json.loads(out.read_text())
+        body = info["parameters"]["body"]["mass_kg"]
+        axles = sum(a["mass_kg"] for a in info["parameters"]["axles"])
+        assert sum(info["static_wheel_load_n"].values()) == pytest.approx((body + axles) * 9.81, rel=1e-9)
+        assert list(info["static_wheel_load_n"]) == ["FL", "FR", "ML", "MR", "RL", "RR"]
+        assert len(info["modes"]) == 3 + 2 * 3  # bounce, pitch, roll and each beam axle's hop and tramp
+    capsys.readouterr()
+    assert main(["vehicle", "info", str(tmp_path / "missing.toml")]) == 2
+    assert capsys.readouterr().err.count("\n") == 1
