@@ -22,8 +22,8 @@ namespace roadsim::hydraulics {
 // functions of the position and velocity stages, the plugin state and ctrl, so at the
 // acceleration stage they are the doubles the velocity stage gave unless mjcb_control changed
 // ctrl in between (the valve current without inner loop reads it; the project sets no
-// control callback). At the velocity stage MuJoCo ran mj_subtreeVel first for them (the
-// four-poster's step: 2.7 % of its instructions); at the acceleration stage it runs
+// control callback). At the velocity stage MuJoCo ran mj_subtreeVel first for them (a
+// measurable share of the four-poster's step, docs/plugin.md); at the acceleration stage it runs
 // mj_rnePostConstraint, which the bus's accelerometers need anyway (a model without
 // acceleration sensors, e.g. the single-actuator rig, pays about as much for it as for
 // mj_subtreeVel). subtree_linvel and subtree_angmom are then left unset, as without plugins.

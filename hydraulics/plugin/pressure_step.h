@@ -58,17 +58,11 @@ struct StagePoint {
 // pressure drop are damped in one step. (L-stability is that of the exact Jacobian; with
 // lines, W eliminates the ports through their held-flow slope while the second stage uses
 // the ramp's, so for the port-coupled modes it holds only approximately; second order
-// holds for any W.) gamma = 1 - 1/sqrt(2) (the smaller error constant)
-// is used, measured: on the test actuator's 50 mA step (0.1 ms, tests/test_lines.py's
-// case) the largest p_b, p_t errors against the SciPy reference, of each one's range, are
-// 0.34, 0.49 % (Richardson 0.36, 0.47 %) without lines and 0.33, 0.45 % (0.35, 0.44 %) with
-// full lines; 1 + 1/sqrt(2) (Verwer's choice: R > 0, for positivity) gave p_b 0.93 % where
-// this gamma gave 0.39 % (both before the spool's mean was matched,
-// servo_actuator_substeps.cc). Its R dips to -0.207 (at z = -8.2): a sign change, damped
-// five-fold per step (where that rings, below the pressure floor and in an end-stop cushion,
-// servo_actuator_substeps.cc uses the Richardson scheme instead; at the default 0.2 ms step
-// h lambda reaches R < 0, z < -2.414, almost only there: 0.003 % more of the NLC road's
-// substeps, docs/plugin.md). The caller
+// holds for any W.) gamma = 1 - 1/sqrt(2) is used: the smaller error constant of the two
+// roots, and the more accurate against the SciPy reference (docs/plugin.md, Numerics, has
+// the measured errors of both). Its R dips to -0.207 (at z = -8.2): a sign change, damped
+// five-fold per step; where that rings (below the pressure floor and in an end-stop
+// cushion) servo_actuator_substeps.cc uses the Richardson scheme instead. The caller
 // passes the spool as the straight line with its path's mean over the step, so the
 // stages' trapezoid of the openings has Simpson's accuracy (the Richardson scheme's
 // midpoint rule has half the trapezoid's error). The method is second order
@@ -102,10 +96,9 @@ struct RosenbrockPressureStep {
 // affine ones). Returns false (*z unchanged) if Newton fails.
 //
 // kNewtonTolerance = 1e-6 (~20 Pa at 20.7 MPa): Newton converges quadratically on the
-// smoothed orifice law, so the last update leaves the iterate ~(1e-6)^2 p_S from the root.
-// Against a 1e-12 stop (measured, 1 s runs): the single actuator's open-loop signals move by
-// < 1e-12 of their range without lines and < 2e-8 with them, the four-post under PID + Delta p
-// by < 1e-11; the step costs 0.8x (roadsim bench, fourpost_step_vs_bare_mechanics_ratio).
+// smoothed orifice law, so the last update leaves the iterate ~(1e-6)^2 p_S from the root;
+// a tighter stop changes the signals by less than their round-off and costs time
+// (docs/plugin.md, Numerics).
 inline constexpr double kNewtonTolerance = 1e-6;
 struct ImplicitPressureStep {
   const Chambers& chambers;
