@@ -1,11 +1,22 @@
-"""The four-post road simulator with a vehicle on it (Ch. 5).
+"""The multi-post road simulator with a vehicle on it (Ch. 5): one post per wheel.
 
-``four_poster.xml`` (the rig) and the vehicle's MJCF are separate files composed here with
+``PostRig`` stands a vehicle model (``vehicles.VehicleParams`` or ``axle_vehicle.AxleVehicle``,
+``vehicles.from_file``) on one post per wheel, named by the wheel (posts ``post_fl`` ...,
+``post_rr``; four for two axles, six for three), in the order of the vehicle's ``wheels``
+(the bus's FL FR RR RL); ``FourPosterRig``, the thesis's rig, is its case of a two-axle
+vehicle. Every post has the setup's actuator and load plate (``ROAD_SIMULATOR``: Table E-1);
+its inner loop's nominal model is the actuator with the plate's moving mass m_p, the load
+of its wheel (the tire force at the static equilibrium, which sets the loop's initial load
+pressure) and its tire's rate (the loop's load-force rate). ``axle_loops`` gives the loops
+by axle: the front posts the front loop, every other axle's the rear loop (the thesis's
+gains are for two axles, Sec. 5.5).
+
+``post_rig.xml`` (the hall), the posts and the vehicle's MJCF are composed here with
 ``mujoco.MjSpec.attach`` (chosen over dm_control.mjcf for speed: MuJoCo's docs put PyMJCF
 about two orders of magnitude slower. That mjcf drops plugin instances does not hold for
 dm_control 1.0.52: ``from_xml_string``, ``to_xml_string`` and ``attach`` keep every
 ``<instance>`` with its config, and its Physics steps the single-actuator rig bit for bit
-as the native model). The posts are moved under the vehicle's
+as the native model). The posts are placed under the vehicle's
 wheels, each gets a ``roadsim.servoactuator`` (Table E-1 parameters, 66 Hz spool), the
 tires join wheels and load plates, and the rig is solved for static equilibrium with the
 pistons at mid-stroke: the vehicle's joint positions are stored as the keyframe
@@ -22,16 +33,9 @@ import numpy as np
 
 from roadsim.assets import asset_path, equilibrium
 from roadsim.assets.vehicle_model import table_slope
-from roadsim.assets.vehicles import (
-    CORNERS,
-    TRANSIT_BUS,
-    VEHICLE_DOFS,
-    VehicleParams,
-    add_suspension,
-    add_tires,
-    vehicle_spec,
-    wheel_positions,
-)
+from roadsim.assets.axle_vehicle import AxleVehicle
+from roadsim.assets.vehicle_file import AXLE_WHEELS
+from roadsim.assets.vehicles import TRANSIT_BUS, VehicleParams, add_suspension, add_tires
 from roadsim.controllers import native
 from roadsim.hydraulics import schema
 from roadsim.hydraulics.mjcf import attach_servo_actuator, set_joint_friction
@@ -41,15 +45,27 @@ from roadsim.setups import ROAD_SIMULATOR
 VEHICLE_PREFIX = "vehicle/"
 _TIRE_FORCE = schema.SUSPENSION_SENSOR["force"].offset
 KEYFRAME = "equilibrium"
+PLATE_INERTIA = 2.0
+"""Each post's rotational inertia [kg m^2] (it only slides: no effect)."""
 
 
 @dataclass(frozen=True)
-class FourPosterRig:
-    vehicle: VehicleParams = TRANSIT_BUS
+class PostRig:
+    vehicle: VehicleParams | AxleVehicle = TRANSIT_BUS
     actuator: ServoActuatorParams = field(default_factory=lambda: ROAD_SIMULATOR.actuator)
-    plate_mass: float = ROAD_SIMULATOR.moving_mass
+    plate_mass: float = ROAD_SIMULATOR.moving_mass  # m_p, piston and load plate [kg]
     timestep: float = ROAD_SIMULATOR.timestep
-    controllers: tuple = ()  # one controller per post (FL, FR, RR, RL) run natively, or none
+    controllers: tuple = ()  # one controller per post, in ``wheels`` order (``axle_loops``), run natively, or none
+
+    @property
+    def wheels(self) -> tuple[str, ...]:
+        """The posts' wheels, in the order of the posts (actuators, joints, reference blocks)."""
+        return tuple(self.vehicle.wheels)
+
+    def axle_loops(self, front, rear) -> tuple:
+        """The posts' controllers in ``wheels`` order: ``front`` under the front wheels,
+        ``rear`` under every other axle's (the thesis tunes a front and a rear loop)."""
+        return tuple(front if w in AXLE_WHEELS["front"] else rear for w in self.wheels)
 
     def reference_address(self, k: int) -> int:
         """userdata address of post k's reference block (t_ref, then x_d and 3 derivatives)."""
@@ -58,36 +74,36 @@ class FourPosterRig:
     def _spec(self, load_pressures=None, plain: bool = False) -> mujoco.MjSpec:
         """The rig; without ``load_pressures`` (one per post [Pa]) its mechanics alone, with
         ``plain`` its mechanics on MuJoCo's own actuators and springs (``plain_model``)."""
-        spec = mujoco.MjSpec.from_file(str(asset_path("four_poster.xml")))
+        spec = mujoco.MjSpec.from_file(str(asset_path("post_rig.xml")))
         spec.option.timestep = self.timestep
-        vehicle = vehicle_spec(self.vehicle)
+        positions = self.vehicle.wheel_positions()
+        for w in self.wheels:
+            _add_post(spec, w.lower(), positions[w], self.plate_mass)
         frame = spec.worldbody.add_frame(pos=[0.0, 0.0, 0.0])
-        spec.attach(vehicle, prefix=VEHICLE_PREFIX, frame=frame)
-        if self.controllers and len(self.controllers) != len(CORNERS):
-            raise ValueError(f"controllers: give one per post ({len(CORNERS)}), or none")
-        spec.nuserdata = native.REFERENCE_SIZE * len(CORNERS) if self.controllers else 0
-        for k, (c, (x, y)) in enumerate(wheel_positions(self.vehicle).items()):
-            post = spec.body(f"post_{c}")
-            post.pos = [x, y, 0.0]
-            post.mass = self.plate_mass
+        spec.attach(self.vehicle.spec(), prefix=VEHICLE_PREFIX, frame=frame)
+        if self.controllers and len(self.controllers) != len(self.wheels):
+            raise ValueError(f"controllers: give one per post ({len(self.wheels)}: {' '.join(self.wheels)}), or none")
+        spec.nuserdata = native.REFERENCE_SIZE * len(self.wheels) if self.controllers else 0
+        for k, w in enumerate(self.wheels):
+            c = w.lower()
             if plain:
                 _add_plain_post(spec, c, self.actuator)
                 continue
             if load_pressures is None:
                 continue  # the mechanics alone
             params = self.actuator.replace(reset_spool="leakage_balance",
-                                           initial_load_pressure=float(load_pressures[k]))
+                                           initial_load_pressure=float(load_pressures[w]))
             loop = None
             if self.controllers:
                 loop = native.loop_config(self.controllers[k], params, reference_address=self.reference_address(k),
                                           load_site=f"{VEHICLE_PREFIX}wheel_{c}",
-                                          load_stiffness=self.vehicle.tire_stiffness[k])
+                                          load_stiffness=self.vehicle.tire(w)[0])
             attach_servo_actuator(spec, f"post_{c}", params, f"actuator_{c}", loop)
         if plain:
             _add_plain_springs(spec, self.vehicle)
             return spec
         add_suspension(spec, self.vehicle, prefix=VEHICLE_PREFIX)
-        add_tires(spec, self.vehicle, {c: f"plate_{c}" for c in CORNERS}, prefix=VEHICLE_PREFIX)
+        add_tires(spec, self.vehicle, {w: f"plate_{w.lower()}" for w in self.wheels}, prefix=VEHICLE_PREFIX)
         return spec
 
     def spec(self) -> mujoco.MjSpec:
@@ -99,14 +115,14 @@ class FourPosterRig:
         actuator with the load pressure that carries its plate and tire."""
         model = self._spec().compile()
         data = mujoco.MjData(model)
-        q = equilibrium.solve(model, data, VEHICLE_DOFS, prefix=VEHICLE_PREFIX)
-        tires = np.array([data.sensor(f"tire_{c}_suspension").data[_TIRE_FORCE] for c in CORNERS])
+        q = equilibrium.solve(model, data, self.vehicle.dofs, prefix=VEHICLE_PREFIX)
         area = self.actuator.area_bottom
         gravity = -model.opt.gravity[2]
-        load_pressures = (self.plate_mass * gravity + tires) / area
+        load_pressures = {w: (self.plate_mass * gravity + data.sensor(f"tire_{w.lower()}_suspension").data[_TIRE_FORCE])
+                          / area for w in self.wheels}
         spec = self._spec(load_pressures)
         qpos = np.zeros(model.nq)
-        qpos[equilibrium.joint_addresses(model, VEHICLE_DOFS, VEHICLE_PREFIX)] = q
+        qpos[equilibrium.joint_addresses(model, self.vehicle.dofs, VEHICLE_PREFIX)] = q
         spec.add_key(name=KEYFRAME, qpos=qpos.tolist())
         return spec
 
@@ -124,6 +140,25 @@ class FourPosterRig:
         return spec.compile()
 
 
+FourPosterRig = PostRig
+"""The thesis's four-post rig (Ch. 5): a ``PostRig`` under a two-axle vehicle, the bus by default."""
+
+
+def _add_post(spec: mujoco.MjSpec, c: str, position: tuple[float, float], mass: float) -> None:
+    """Post ``post_<c>`` under the wheel centre (x, y): a piston sliding vertically
+    (joint ``post_<c>``, x_p = 0 at mid-stroke) of ``mass`` [kg] with its load plate,
+    whose top is the site ``plate_<c>``."""
+    x, y = position
+    post = spec.worldbody.add_body(name=f"post_{c}", pos=[x, y, 0.0], mass=mass, explicitinertial=True,
+                                   ipos=[0, 0, 0], inertia=[PLATE_INERTIA] * 3)
+    post.add_joint(name=f"post_{c}", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[0, 0, 1])
+    post.add_geom(type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=[0.12, 0.3, 0.0], pos=[0, 0, -0.35],
+                  rgba=[0.75, 0.75, 0.8, 1])
+    post.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.55, 0.4, 0.05], pos=[0, 0, -0.05],
+                  rgba=[0.2, 0.35, 0.75, 1])
+    post.add_site(name=f"plate_{c}")
+
+
 def _add_plain_post(spec: mujoco.MjSpec, corner: str, params: ServoActuatorParams) -> None:
     """Post ``corner`` on a position actuator, its joint with the servo-actuator's friction."""
     set_joint_friction(spec, f"post_{corner}", params)
@@ -133,13 +168,16 @@ def _add_plain_post(spec: mujoco.MjSpec, corner: str, params: ServoActuatorParam
                       biastype=mujoco.mjtBias.mjBIAS_AFFINE, biasprm=[0.0, -kp, -kv] + [0.0] * 7)
 
 
-def _add_plain_springs(spec: mujoco.MjSpec, p: VehicleParams) -> None:
-    """The suspension (body to axle) and tires (wheel to plate) as linear tendon springs."""
-    for k, c in enumerate(CORNERS):
+def _add_plain_springs(spec: mujoco.MjSpec, p) -> None:
+    """The suspension (body to axle) and tires (wheel to plate) of the vehicle model ``p``
+    as linear tendon springs."""
+    for w in p.wheels:
+        c = w.lower()
+        _, spring, damper = p.suspension(w)
         for name, a, b, stiffness, damping in (
                 (f"suspension_{c}", f"{VEHICLE_PREFIX}body_{c}", f"{VEHICLE_PREFIX}axle_{c}",
-                 table_slope(p.air_spring(k), 0.0), table_slope(p.damper(k), 0.0)),
-                (f"tire_{c}", f"{VEHICLE_PREFIX}wheel_{c}", f"plate_{c}", p.tire_stiffness[k], p.tire_damping[k])):
+                 table_slope(spring, 0.0), table_slope(damper, 0.0)),
+                (f"tire_{c}", f"{VEHICLE_PREFIX}wheel_{c}", f"plate_{c}", *p.tire(w))):
             tendon = spec.add_tendon(name=name, stiffness=[stiffness, 0.0, 0.0], damping=[damping, 0.0, 0.0])
             tendon.wrap_site(a)
             tendon.wrap_site(b)

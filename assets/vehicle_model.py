@@ -45,6 +45,27 @@ def damper_rate(w: Wheel) -> float:
     return w.damper_damping if w.damper_table is None else table_slope(np.array(w.damper_table), 0.0)
 
 
+def spring_table(w: Wheel) -> tuple:
+    """The wheel's spring as (compression [m], force [N]) points, not yet preloaded: its
+    file table, or a linear spring over +-1 m."""
+    k = w.spring_stiffness
+    return w.spring_table if w.spring_table is not None else ((-1.0, -k), (1.0, k))
+
+
+def damper_table(w: Wheel) -> tuple:
+    """The wheel's damper as (compression rate [m/s], force [N]) points: its file table, or
+    a linear damper over +-2 m/s."""
+    c = w.damper_damping
+    return w.damper_table if w.damper_table is not None else ((-2.0, -2.0 * c), (2.0, 2.0 * c))
+
+
+def preloaded(table, load: float) -> np.ndarray:
+    """A spring table's points shifted so that the design height (compression 0) carries ``load`` [N]."""
+    table = np.array(table, dtype=float)
+    table[:, 1] += load - np.interp(0.0, table[:, 0], table[:, 1])
+    return table
+
+
 def series_rate(w: Wheel) -> float:
     """The wheel's rate to ground [N/m]: suspension in series with the tire, k_s k_t / (k_s + k_t)."""
     k_s = spring_rate(w)

@@ -4,6 +4,17 @@
 (Eq 5.1-5.6). Vehicles are read from files (``roadsim.assets.vehicle_file``,
 docs/vehicles.md); ``params`` turns a two-axle one into its ``VehicleParams``.
 ``TRANSIT_BUS`` (Table E-2) and ``PASSENGER_CAR`` are the bundled ``bus`` and ``car``.
+``from_file`` gives any file vehicle's MuJoCo model: two axles through ``params``, more
+through ``axle_vehicle.AxleVehicle``.
+
+Vehicle models: what the rigs (``four_poster.PostRig``) and the on-road model
+(``on_road_spec``, ``rollout_on_road``) take, ``VehicleParams`` and ``AxleVehicle`` alike:
+``name``, ``wheel_radius``, ``wheels`` (wheel names in the model's order), ``dofs`` (the
+vehicle's joints), ``spec()`` (bodies, joints, sites, sensors, the wheel bases at z = 0),
+``wheel_positions()`` and ``lags()`` by wheel name, ``suspension(wheel)`` (reference,
+spring, damper of ``attach_suspension``) and ``tire(wheel)`` (K_t, C_t). MuJoCo names
+carry the wheel's name in lower case: sites ``body_fl``, ``axle_fl``, ``wheel_fl``,
+elements ``suspension_fl``, ``tire_fl``.
 
 Without explicit tables a corner's spring and damper are sized here, physically argued
 (docs/rig.md, Rig and vehicles), as Fig E.1's curves are not in the text; the bus's file
@@ -26,11 +37,17 @@ import mujoco
 import numpy as np
 
 from roadsim.assets import asset_path, equilibrium, vehicle_model
+from roadsim.assets.axle_vehicle import AxleVehicle
 from roadsim.assets.suspension import attach_suspension
 from roadsim.assets.vehicle_file import Axle, Vehicle, load
 
-CORNERS = ("fl", "fr", "rr", "rl")
-"""Corner order 1-4 of Eq 5.1-5.5: front-left, front-right, rear-right, rear-left."""
+WHEELS = ("FL", "FR", "RR", "RL")
+"""The wheels of corners 1-4 of Eq 5.1-5.5: front-left, front-right, rear-right, rear-left
+(``VehicleParams.wheels``, the order of the four-poster's posts)."""
+CORNERS = tuple(w.lower() for w in WHEELS)
+"""Their MuJoCo names: fl, fr, rr, rl."""
+VEHICLE_DOFS = ("bounce", "pitch", "roll", "front_bounce", "front_roll", "rear_bounce", "rear_roll")
+"""The seven joints of ``transit_bus.xml`` (``VehicleParams.dofs``)."""
 P_ATM = 0.101325e6
 
 
@@ -77,9 +94,36 @@ class VehicleParams:
     corner_loads: tuple[float, float, float, float] | None = None  # design sprung weight per
     # corner [N]; None: the lever rule split by the attachments (static_corner_loads)
 
+    wheels = WHEELS
+    dofs = VEHICLE_DOFS
+
     @property
     def wheelbase(self) -> float:
         return self.l_f + self.l_r
+
+    def spec(self) -> mujoco.MjSpec:
+        return vehicle_spec(self)
+
+    def wheel_positions(self) -> dict[str, tuple[float, float]]:
+        """(x, y) of each wheel in the vehicle frame [m], by wheel name."""
+        return {w: (self.corner_x(k), _SIGN[k] * self.b[k]) for k, w in enumerate(WHEELS)}
+
+    def lags(self) -> dict[str, float]:
+        """Each wheel's distance behind the front axle [m]: 0 in front, the wheelbase behind."""
+        return {w: 0.0 if k < 2 else self.wheelbase for k, w in enumerate(WHEELS)}
+
+    def suspension(self, wheel: str) -> tuple[float, np.ndarray, np.ndarray]:
+        """Wheel ``wheel``'s air spring and damper (Eq 5.3): reference z_axle - z_body at
+        zero compression (the design height) [m], spring and damper tables."""
+        k = WHEELS.index(wheel)
+        h = design_heights(self)
+        z_axle = h["front_axle"] if k < 2 else h["rear_axle"]
+        return z_axle - (h["cg"] - self.cg_height), self.air_spring(k), self.damper(k)
+
+    def tire(self, wheel: str) -> tuple[float, float]:
+        """(K_t [N/m], C_t [N s/m]) of wheel ``wheel``'s tire (Eq 5.2)."""
+        k = WHEELS.index(wheel)
+        return self.tire_stiffness[k], self.tire_damping[k]
 
     def corner_x(self, k: int) -> float:
         return self.l_f if k < 2 else -self.l_r
@@ -102,9 +146,7 @@ class VehicleParams:
         air spring."""
         w = self.static_corner_loads()[k]
         if self.spring_tables is not None:
-            table = np.array(self.spring_tables[k], dtype=float)
-            table[:, 1] += w - np.interp(0.0, table[:, 0], table[:, 1])  # the design height carries w
-            return table
+            return vehicle_model.preloaded(self.spring_tables[k], w)
         if self.spring_rate is not None:
             return np.column_stack([deltas, w + self.spring_rate[k] * deltas])
         area = w / (self.air_pressure - P_ATM)
@@ -138,8 +180,8 @@ def params(v: Vehicle) -> VehicleParams:
     +-b: bounce and roll then decouple into the two wheels exactly). Corners fl, fr, rr, rl
     are the wheels FL, FR, RR, RL."""
     if len(v.axles) != 2:
-        raise ValueError(f"{v.source}: {v.name} has {len(v.axles)} axles: its MuJoCo model is not built yet "
-                         "(two-axle vehicles only, docs/vehicles.md)")
+        raise ValueError(f"{v.source}: {v.name} has {len(v.axles)} axles: VehicleParams are two-axle only "
+                         "(``from_file`` builds any vehicle, docs/vehicles.md)")
     front, rear = v.axles
     if front.suspension_height != rear.suspension_height:
         raise ValueError(f"{v.source}: axles[1].suspension_height_m = {rear.suspension_height!r}: the MuJoCo "
@@ -160,11 +202,18 @@ def params(v: Vehicle) -> VehicleParams:
         aux_roll_damping=(front.aux_roll_damping, rear.aux_roll_damping),
         wheel_radius=v.wheel_radius, suspension_height=front.suspension_height, cg_height=v.cg_height,
         spring_rate=tuple(w.spring_stiffness for w in corners) if linear_springs else None,
-        spring_tables=None if linear_springs else tuple(_spring_table(w) for w in corners),
+        spring_tables=None if linear_springs else tuple(map(vehicle_model.spring_table, corners)),
         damper_rate=tuple(w.damper_damping for w in corners) if linear_dampers else None,
-        damper_tables=None if linear_dampers else tuple(_damper_table(w) for w in corners),
+        damper_tables=None if linear_dampers else tuple(map(vehicle_model.damper_table, corners)),
         corner_loads=tuple(springs[w.name] for w in corners),
     )
+
+
+def from_file(v: Vehicle):
+    """The MuJoCo vehicle model of a file vehicle: with two axles its ``VehicleParams``
+    (the thesis's builder: the bus and car bit for bit as before vehicle files), with three
+    an ``AxleVehicle``."""
+    return params(v) if len(v.axles) == 2 else AxleVehicle(v)
 
 
 def _axle_roll_inertia(v: Vehicle, a: Axle) -> float:
@@ -174,17 +223,6 @@ def _axle_roll_inertia(v: Vehicle, a: Axle) -> float:
         raise ValueError(f"{v.source}: axles ({a.name}) wheel_y_m: the MuJoCo model's equivalent of independent "
                          f"wheels needs them symmetric, not {a.left.wheel_y!r} / {a.right.wheel_y!r}")
     return a.mass * a.left.wheel_y**2  # 2 (m_a / 2) b^2
-
-
-def _spring_table(w) -> tuple:
-    """The wheel's spring as a table (a linear one over +-1 m, preloaded where used)."""
-    k = w.spring_stiffness
-    return w.spring_table if w.spring_table is not None else ((-1.0, -k), (1.0, k))
-
-
-def _damper_table(w) -> tuple:
-    c = w.damper_damping
-    return w.damper_table if w.damper_table is not None else ((-2.0, -2.0 * c), (2.0, 2.0 * c))
 
 
 TRANSIT_BUS = params(load(asset_path("vehicles/bus.toml")))
@@ -242,23 +280,25 @@ def vehicle_spec(p: VehicleParams) -> mujoco.MjSpec:
 _SIGN = (1, -1, -1, 1)  # left corners at +y
 
 
-def add_suspension(spec: mujoco.MjSpec, p: VehicleParams, prefix: str = "") -> None:
-    """The four air-spring/damper elements (Eq 5.3), zero compression at design height."""
-    h = design_heights(p)
-    z_body = h["cg"] - p.cg_height
-    for k, c in enumerate(CORNERS):
-        z_axle = h["front_axle"] if k < 2 else h["rear_axle"]
+def add_suspension(spec: mujoco.MjSpec, p, prefix: str = "") -> None:
+    """The vehicle model ``p``'s spring/damper elements (Eq 5.3), one per wheel, zero
+    compression at design height."""
+    for w in p.wheels:
+        c = w.lower()
+        reference, spring, damper = p.suspension(w)
         attach_suspension(spec, f"suspension_{c}", f"{prefix}body_{c}", f"{prefix}axle_{c}",
-                          reference=z_axle - z_body, spring=p.air_spring(k), damper=p.damper(k))
+                          reference=reference, spring=spring, damper=damper)
 
 
-def add_tires(spec: mujoco.MjSpec, p: VehicleParams, base_sites: dict, prefix: str = "") -> None:
-    """Linear tires (Eq 5.2, compressive positive) from each wheel site to the base site
-    ``base_sites[corner]`` (a load plate or a road-following base) at wheel-radius rest."""
-    for k, c in enumerate(CORNERS):
-        kt, ct = p.tire_stiffness[k], p.tire_damping[k]
-        attach_suspension(spec, f"tire_{c}", f"{prefix}wheel_{c}", base_sites[c], reference=-p.wheel_radius,
-                          spring=[(-1.0, -kt), (1.0, kt)], damper=[(-10.0, -10 * ct), (10.0, 10 * ct)])
+def add_tires(spec: mujoco.MjSpec, p, base_sites: dict, prefix: str = "") -> None:
+    """Linear tires (Eq 5.2, compressive positive) from each wheel site of the vehicle
+    model ``p`` to the base site ``base_sites[wheel]`` (a load plate or a road-following
+    base) at wheel-radius rest."""
+    for w in p.wheels:
+        kt, ct = p.tire(w)
+        attach_suspension(spec, f"tire_{w.lower()}", f"{prefix}wheel_{w.lower()}", base_sites[w],
+                          reference=-p.wheel_radius, spring=[(-1.0, -kt), (1.0, kt)],
+                          damper=[(-10.0, -10 * ct), (10.0, 10 * ct)])
 
 
 def vertical_acceleration_address(model: mujoco.MjModel, sensor: str) -> int:
@@ -268,49 +308,43 @@ def vertical_acceleration_address(model: mujoco.MjModel, sensor: str) -> int:
     return int(model.sensor(sensor).adr[0]) + 2
 
 
-def wheel_positions(p: VehicleParams) -> dict:
-    """(x, y) of each wheel in the vehicle frame [m]."""
-    return {c: (p.corner_x(k), _SIGN[k] * p.b[k]) for k, c in enumerate(CORNERS)}
-
-
-def on_road_spec(p: VehicleParams, timestep: float = 2e-4) -> mujoco.MjSpec:
-    """The vehicle on the road (Sec. 5.5): its tire bases are mocap bodies that follow the
-    road profile kinematically (set ``data.mocap_pos``), no actuators. Mocap bodies carry no
-    velocity, so the tire damping sees the wheel's velocity only (C_t z_u', not
+def on_road_spec(p, timestep: float = 2e-4) -> mujoco.MjSpec:
+    """The vehicle model ``p`` on the road (Sec. 5.5): its tire bases ``base_<wheel>`` are
+    mocap bodies that follow the road profile kinematically (set ``data.mocap_pos``), no
+    actuators. Mocap bodies carry no velocity, so the tire damping sees the wheel's velocity only (C_t z_u', not
     C_t (x_p' - z_u') of Eq 5.2): with C_t = 75-150 N s/m that is tens of newtons against
     tire loads of tens of kilonewtons."""
-    spec = vehicle_spec(p)
+    spec = p.spec()
     spec.option.timestep = timestep
     add_suspension(spec, p)
     bases = {}
-    for c, (x, y) in wheel_positions(p).items():
-        base = spec.worldbody.add_body(name=f"base_{c}", pos=[x, y, 0.0], mocap=True)
-        base.add_site(name=f"ground_{c}", pos=[0.0, 0.0, 0.0])
-        bases[c] = f"ground_{c}"
+    for w, (x, y) in p.wheel_positions().items():
+        base = spec.worldbody.add_body(name=f"base_{w.lower()}", pos=[x, y, 0.0], mocap=True)
+        base.add_site(name=f"ground_{w.lower()}", pos=[0.0, 0.0, 0.0])
+        bases[w] = f"ground_{w.lower()}"
     add_tires(spec, p, bases)
     return spec
-
-
-VEHICLE_DOFS = ("bounce", "pitch", "roll", "front_bounce", "front_roll", "rear_bounce", "rear_roll")
 
 
 @dataclass(frozen=True)
 class VehicleOnRoad:
     """A bundled-model handle for ``on_road_spec``."""
 
-    vehicle: VehicleParams
+    vehicle: VehicleParams | AxleVehicle
     timestep: float = 2e-4
 
     def model(self) -> mujoco.MjModel:
         return on_road_spec(self.vehicle, self.timestep).compile()
 
 
-def rollout_on_road(p: VehicleParams, wheel_inputs, t_end: float, consume, timestep: float = 2e-4,
-                    chunk_s: float | None = None) -> mujoco.MjModel:
-    """Drives the on-road vehicle (``on_road_spec``) with the wheel-base elevations of
-    ``wheel_inputs(t, 1)`` (a ``roadsim.roads.drive.Drive`` or ``road_profile.WheelInputs``:
-    first row z, by wheel FL, FR, RR, RL = corners fl, fr, rr, rl, relative to t = 0, each
-    held over its step) for t_end [s] from static equilibrium, natively (``mujoco.rollout``
+def rollout_on_road(p, wheel_inputs, t_end: float, consume, timestep: float = 2e-4,
+                    chunk_s: float | None = None, wheels: tuple[str, ...] | None = None) -> mujoco.MjModel:
+    """Drives the vehicle model ``p`` on the road (``on_road_spec``) with the wheel-base
+    elevations of ``wheel_inputs(t, 1)`` (a ``roadsim.roads.drive.Drive`` or
+    ``road_profile.WheelInputs``: first row z, one row per wheel of ``wheels``, default the
+    vehicle's ``wheels``, the bus's FL, FR, RR, RL; each wheel's input already delayed by
+    its ``lags()``; relative to t = 0, each held over its step) for t_end [s] from static
+    equilibrium, natively (``mujoco.rollout``
     with mocap positions as controls), ``chunk_s`` [s] at a time (None: at once):
     ``consume(model, sensordata)`` gets each chunk's sensors after each step (see
     ``model.sensor``). Returns the model."""
@@ -319,11 +353,11 @@ def rollout_on_road(p: VehicleParams, wheel_inputs, t_end: float, consume, times
     spec = on_road_spec(p, timestep)
     model = spec.compile()
     data = mujoco.MjData(model)
-    equilibrium.solve(model, data, VEHICLE_DOFS)
+    equilibrium.solve(model, data, p.dofs)
     n = int(round(t_end / timestep))
     chunk = n if chunk_s is None else max(1, int(round(chunk_s / timestep)))
     z0 = wheel_inputs(np.zeros(1), 1)[0][:, 0]
-    mocap_ids = [model.body(f"base_{c}").mocapid[0] for c in CORNERS]
+    mocap_ids = [model.body(f"base_{w.lower()}").mocapid[0] for w in (p.wheels if wheels is None else wheels)]
     rest = data.mocap_pos.copy()
     spec_ctrl = mujoco.mjtState.mjSTATE_MOCAP_POS
     physics = mujoco.mjtState.mjSTATE_FULLPHYSICS
@@ -331,7 +365,7 @@ def rollout_on_road(p: VehicleParams, wheel_inputs, t_end: float, consume, times
     mujoco.mj_getState(model, data, state, physics)
     for k in range(0, n, chunk):
         steps = np.arange(k, min(n, k + chunk))
-        z = wheel_inputs(steps * timestep, 1)[0]  # held over each step, (4 wheels, steps)
+        z = wheel_inputs(steps * timestep, 1)[0]  # held over each step, (wheels, steps)
         mocap = np.tile(rest, (steps.size, 1, 1))
         for w, m in enumerate(mocap_ids):
             mocap[:, m, 2] = z[w] - z0[w]  # relative to t = 0
@@ -342,10 +376,11 @@ def rollout_on_road(p: VehicleParams, wheel_inputs, t_end: float, consume, times
     return model
 
 
-def run_on_road(p: VehicleParams, wheel_inputs, t_end: float, timestep: float = 2e-4):
+def run_on_road(p, wheel_inputs, t_end: float, timestep: float = 2e-4, wheels: tuple[str, ...] | None = None):
     """``rollout_on_road`` at once. Returns (t, sensordata, model): sensordata[k] are the
     sensors after step k, at t[k] = (k + 1) timestep."""
     chunks = []
-    model = rollout_on_road(p, wheel_inputs, t_end, lambda _, sensors: chunks.append(sensors), timestep)
+    model = rollout_on_road(p, wheel_inputs, t_end, lambda _, sensors: chunks.append(sensors), timestep,
+                            wheels=wheels)
     sensordata = np.concatenate(chunks)
     return np.arange(1, len(sensordata) + 1) * timestep, sensordata, model

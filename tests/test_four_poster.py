@@ -13,7 +13,6 @@ from roadsim.assets.vehicles import (
     TRANSIT_BUS,
     VEHICLE_DOFS,
     on_road_spec,
-    wheel_positions,
 )
 from roadsim.controllers import Measurement, PIDDeltaP
 from roadsim.hydraulics import ROAD_SIMULATOR_ACTUATOR, ServoActuators
@@ -48,9 +47,9 @@ def test_static_axle_loads(rig):
 
 def test_posts_stand_under_the_wheels(rig):
     model, data, _ = rig
-    for c, (x, y) in wheel_positions(TRANSIT_BUS).items():
-        plate = data.site(f"plate_{c}").xpos
-        wheel = data.site(f"vehicle/wheel_{c}").xpos
+    for w, (x, y) in TRANSIT_BUS.wheel_positions().items():
+        plate = data.site(f"plate_{w.lower()}").xpos
+        wheel = data.site(f"vehicle/wheel_{w.lower()}").xpos
         assert plate[:2] == pytest.approx([x, y]) and wheel[:2] == pytest.approx([x, y], abs=1e-3)
 
 
@@ -99,8 +98,8 @@ def test_a_passenger_car_goes_on_the_same_rig():
     data = mujoco.MjData(model)
     reset(model, data)
     p = PASSENGER_CAR
-    for c, (x, y) in wheel_positions(p).items():
-        assert data.site(f"plate_{c}").xpos[:2] == pytest.approx([x, y])
+    for w, (x, y) in p.wheel_positions().items():
+        assert data.site(f"plate_{w.lower()}").xpos[:2] == pytest.approx([x, y])
     total = sum(data.sensor(f"tire_{c}_suspension").data[2] for c in CORNERS) / G
     assert total == pytest.approx(p.sprung_mass + p.front_unsprung_mass + p.rear_unsprung_mass, rel=1e-6)
     for _ in range(2000):  # 0.4 s with the valves at their rest opening: nothing moves
