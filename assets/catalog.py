@@ -14,9 +14,9 @@ import pathlib
 import mujoco
 
 from roadsim.assets import ASSETS_DIR, vehicle_file
-from roadsim.assets.four_poster import FourPosterRig
+from roadsim.assets.four_poster import FourPosterRig, PostRig
 from roadsim.assets.single_actuator import SingleActuatorRig
-from roadsim.assets.vehicles import PASSENGER_CAR, TRANSIT_BUS, VehicleOnRoad
+from roadsim.assets.vehicles import PASSENGER_CAR, TRANSIT_BUS, VehicleOnRoad, from_file
 from roadsim.setups import ROAD_SIMULATOR, TEST_SYSTEM
 
 VEHICLES = {path.stem: vehicle_file.load(path) for path in sorted((ASSETS_DIR / "vehicles").glob("*.toml"))}
@@ -47,6 +47,8 @@ def bundled_models() -> dict:
         # through the keyframe "equilibrium"
         "four_poster": FourPosterRig(),
         "four_poster_car": FourPosterRig(vehicle=PASSENGER_CAR),
+        # the three-axle truck on six posts, one under each wheel
+        "six_poster_truck3": PostRig(vehicle=from_file(VEHICLES["truck3"])),
         # the bus on the road: mocap tire bases follow a profile (Sec. 5.5)
         "transit_bus_on_road": VehicleOnRoad(TRANSIT_BUS),
         # Tables B-1/B-2, 11.12 kg, free piston (Ch. 3 open-loop runs)
