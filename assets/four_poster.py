@@ -32,9 +32,9 @@ import mujoco
 import numpy as np
 
 from roadsim.assets import asset_path, equilibrium
-from roadsim.assets.vehicle_model import table_slope
 from roadsim.assets.axle_vehicle import AxleVehicle
 from roadsim.assets.vehicle_file import AXLE_WHEELS
+from roadsim.assets.vehicle_model import table_slope
 from roadsim.assets.vehicles import TRANSIT_BUS, VehicleParams, add_suspension, add_tires
 from roadsim.controllers import native
 from roadsim.hydraulics import schema
@@ -46,7 +46,8 @@ VEHICLE_PREFIX = "vehicle/"
 _TIRE_FORCE = schema.SUSPENSION_SENSOR["force"].offset
 KEYFRAME = "equilibrium"
 PLATE_INERTIA = 2.0
-"""Each post's rotational inertia [kg m^2] (it only slides: no effect)."""
+"""Each post's rotational inertia [kg m^2]: assumed, the four-poster's since Ch. 5's model was
+built (a post only slides: it moves nothing)."""
 
 
 @dataclass(frozen=True)
@@ -72,7 +73,7 @@ class PostRig:
         return native.REFERENCE_SIZE * k
 
     def _spec(self, load_pressures=None, plain: bool = False) -> mujoco.MjSpec:
-        """The rig; without ``load_pressures`` (one per post [Pa]) its mechanics alone, with
+        """The rig; without ``load_pressures`` (by wheel [Pa]) its mechanics alone, with
         ``plain`` its mechanics on MuJoCo's own actuators and springs (``plain_model``)."""
         spec = mujoco.MjSpec.from_file(str(asset_path("post_rig.xml")))
         spec.option.timestep = self.timestep
