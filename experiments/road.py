@@ -22,7 +22,9 @@ acceleration limits; a drive beyond them is refused unless ``--scale-to-fit``). 
 reports per post what the rig could not do (``faults``: time in an end stop, at the
 pressure floor, with the current saturated, and the plugin's fault bits); the command
 exits with status 3 after writing its JSON when a post touched an end stop, unless
-``--allow-faults``. The thesis's columns are shown for the bundled road at 35 and 55 mph
+``--allow-faults``. ``--vehicle`` puts another two-axle vehicle (a bundled one or a file,
+docs/vehicles.md) on the rig and on the road. The thesis's columns are shown for the bus
+on the bundled road at 35 and 55 mph
 only.
 """
 
@@ -34,6 +36,8 @@ import pathlib
 from dataclasses import dataclass
 
 from roadsim import plotting
+from roadsim.assets import catalog, vehicles
+from roadsim.assets.four_poster import PostRig
 from roadsim.assets.vehicles import TRANSIT_BUS
 from roadsim.envs.cameras import CAMERAS
 from roadsim.controllers import kinds
@@ -95,6 +99,9 @@ class Settings:
 
     controller: str = option(help="the posts' inner loops", choices=kinds.NAMES)
     speed_mph: float = option(35.0, "vehicle speed [mph]")
+    vehicle: str = option(catalog.DEFAULT_VEHICLE, "the vehicle on the rig and on the road: a bundled one (roadsim "
+                                                   "vehicle list) or a vehicle file (.toml, docs/vehicles.md); two "
+                                                   "axles, on four posts")
     road: str = option("default", "'default' (the bundled 500 m IRI-170 road), a profile file, "
                                   "'iso8608:<A-H>' (a synthesized road of that class), or a drive file "
                                   "(.drv, .rsp, .tim: RPC III, e.g. from roadsim drive prepare; played as it is)")
@@ -133,27 +140,37 @@ class Settings:
             change = getattr(self, f"plant_{name}")
             if not (math.isfinite(change) and change > -1):
                 raise ValueError(f"plant_{name} = {change!r}; allowed: a finite relative change > -1")
+        self.model_vehicle()  # an unknown or unreadable vehicle is refused before any work
 
     def plant(self) -> dict[str, float]:
         """The plant's factors against the nominal model (``uncertainty.perturbed``), the
         unchanged parameters left out."""
         return {name: 1.0 + change for name in PARAMETERS if (change := getattr(self, f"plant_{name}")) != 0.0}
 
+    def model_vehicle(self):
+        """The vehicle's model (``vehicles.from_file``); ValueError naming ``vehicle`` for one
+        that is unknown, unreadable or not on four posts."""
+        vehicle = catalog.vehicle(self.vehicle)
+        if len(vehicle.axles) != 2:
+            raise ValueError(f"vehicle = {self.vehicle!r}: {len(vehicle.axles)} axles; allowed: a two-axle vehicle "
+                             "(a road run plays four posts; the six-post rig has no road run yet)")
+        return vehicles.from_file(vehicle)
+
     def played_road(self) -> Road:
         """The road (``roads.spec``): a synthesized ISO 8608 road long enough for
-        ``road_seconds`` at ``speed_mph`` under the bus, from ``road_seed``; a drive file; a
-        profile file in its units."""
+        ``road_seconds`` at ``speed_mph`` under the vehicle, from ``road_seed``; a drive file;
+        a profile file in its units."""
         seconds = SYNTHESIZED_SECONDS if self.road_seconds is None else self.road_seconds
         return spec.resolve(spec.parse(self.road), seed=self.road_seed,
-                            length_m=TRANSIT_BUS.wheelbase + self.speed_mph * MPH * seconds + 5.0,
+                            length_m=self.model_vehicle().wheelbase + self.speed_mph * MPH * seconds + 5.0,
                             elevation_unit=self.elevation_unit, distance_unit=self.distance_unit)
 
     def setup(self) -> RoadSetup:
-        """The run, built: the rig under ``controller``'s loops with the plant's changes and
-        the spool frequency, and the road's drive."""
-        return road_setup(self.controller, self.speed_mph, self.played_road(), spool_frequency=self.spool_frequency,
-                          plant=self.plant(), highpass_wavelength_m=self.highpass_wavelength_m,
-                          scale_to_fit=self.scale_to_fit)
+        """The run, built: the vehicle on the rig under ``controller``'s loops with the
+        plant's changes and the spool frequency, and the road's drive."""
+        return road_setup(self.controller, self.speed_mph, self.played_road(), rig=PostRig(vehicle=self.model_vehicle()),
+                          spool_frequency=self.spool_frequency, plant=self.plant(),
+                          highpass_wavelength_m=self.highpass_wavelength_m, scale_to_fit=self.scale_to_fit)
 
 
 def record(evaluation: RoadEvaluation) -> dict:
@@ -161,7 +178,7 @@ def record(evaluation: RoadEvaluation) -> dict:
     None where the thesis has none, and for any road but the bundled one at any speed but
     exactly 35 or 55 mph), the PSDs last."""
     kind, speed = evaluation["controller"], evaluation["speed_mph"]
-    if not (evaluation["bundled_road"] and speed in THESIS_SPEEDS_MPH):
+    if not (evaluation["bundled_road"] and speed in THESIS_SPEEDS_MPH and evaluation["vehicle"] == TRANSIT_BUS.name):
         speed = None
     out = {k: v for k, v in evaluation.items() if k != "psd"}
     out["thesis_euclidean_position_error_mm"] = dict(zip(WHEELS, THESIS_TABLE_5_1.get((speed, kind), (None,) * 4)))
@@ -218,7 +235,8 @@ def drive_line(report: dict) -> str:
 
 def table(result: Result) -> str:
     thesis = result["thesis_euclidean_position_error_mm"]
-    lines = [f"{result['controller']} at {result['speed_mph']:g} mph on {result['road']}, spool "
+    vehicle = "" if result["vehicle"] == TRANSIT_BUS.name else f" with the {result['vehicle']}"
+    lines = [f"{result['controller']}{vehicle} at {result['speed_mph']:g} mph on {result['road']}, spool "
              f"{result['spool_frequency_hz']:g} Hz, over {result['duration_s']:.1f} s (real-time factor "
              f"{result['realtime_factor']:.1f})", drive_line(result["drive"]),
              f"{'post':>5s} {'Euclidean error [mm]':>21s} {'thesis [mm]':>12s}"]

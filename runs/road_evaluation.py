@@ -373,7 +373,7 @@ def evaluate(setup: RoadSetup, t_end: float | None = None, progress: bool = Fals
     band = f <= 50.0
     t_kept, x_kept, ref_kept = (np.concatenate(a) for a in zip(*kept))
     metrics = {
-        "controller": kind, "speed_mph": speed_mph,
+        "controller": kind, "speed_mph": speed_mph, "vehicle": rig.vehicle.name,
         "road": setup.road, "bundled_road": setup.bundled_road,
         "duration_s": n * dt, "spool_frequency_hz": rig.actuator.valve.frequency,
         "euclidean_position_error_mm": dict(zip(WHEELS, (1e3 * error.rms()).tolist())),

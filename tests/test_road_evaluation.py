@@ -100,3 +100,53 @@ def test_failed_posts_are_those_with_an_integration_or_divergence_bit():
                                    "RR": {**quiet, "fault_bits": ["diverged"]}, "RL": quiet}}]}
     assert failed_posts(record) == ["runs[0]: FL integration_failure", "runs[0]: RR diverged"]
     assert end_stop_posts(record) == ["runs[0]: FR 0.25 s"]
+
+
+VAN = """name = "van"
+wheel_radius_m = 0.35
+[body]
+mass_kg = 2500.0
+pitch_inertia_kg_m2 = 4000.0
+roll_inertia_kg_m2 = 900.0
+[[axles]]
+name = "front"
+x_m = 1.6
+suspension = "independent"
+mass_kg = 120.0
+wheel_y_m = 0.80
+spring_y_m = 0.60
+tire_stiffness_n_per_m = 250e3
+tire_damping_n_s_per_m = 100.0
+spring_stiffness_n_per_m = 60e3
+damper_damping_n_s_per_m = 4e3
+[[axles]]
+name = "rear"
+x_m = -1.9
+suspension = "beam"
+mass_kg = 200.0
+roll_inertia_kg_m2 = 90.0
+wheel_y_m = 0.82
+spring_y_m = 0.60
+tire_stiffness_n_per_m = 280e3
+tire_damping_n_s_per_m = 100.0
+spring_stiffness_n_per_m = 80e3
+damper_damping_n_s_per_m = 5e3
+"""
+"""The issue's van, its rear a beam axle: a vehicle file of the test's own."""
+
+
+def test_a_vehicle_file_on_the_rig_reproduces_its_ride_on_the_road(tmp_path):
+    """The van of a file on the four posts under the valve-aware NLC: its body's rms
+    acceleration on the rig within 2 % of the same van on the road, the plates within
+    0.05 mm, and no thesis column (the thesis's numbers are the bus's)."""
+    from roadsim.experiments import road
+
+    path = tmp_path / "van.toml"
+    path.write_text(VAN)
+    result = road.run(road.Settings(controller="nlc_valve", vehicle=str(path), road_seconds=2.5), progress=False)
+    assert result["vehicle"] == "van"
+    assert result["rms_accel_g"]["sprung"] == pytest.approx(result["rms_accel_on_road_g"]["sprung"], rel=0.02)
+    assert max(result["euclidean_position_error_mm"].values()) < 0.05
+    assert set(result["thesis_euclidean_position_error_mm"].values()) == {None}
+    with pytest.raises(ValueError, match="vehicle = 'truck3': 3 axles"):
+        road.Settings(controller="nlc", vehicle="truck3")
