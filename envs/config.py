@@ -8,15 +8,16 @@ the rig's compiled model with its ``RigLayout``. Shared by the Gymnasium environ
 from __future__ import annotations
 
 import dataclasses
+import functools
 import numbers
 from dataclasses import dataclass
 
 import mujoco
 import numpy as np
 
-from roadsim.assets import catalog, four_poster
+from roadsim.assets import catalog, four_poster, vehicles
 from roadsim.assets.single_actuator import SingleActuatorRig
-from roadsim.assets.vehicles import CORNERS, TRANSIT_BUS
+from roadsim.assets.vehicles import CORNERS
 from roadsim.controllers import kinds
 from roadsim.envs.episode import check_road, parse_speed
 from roadsim.envs.physics import RigLayout
@@ -29,7 +30,7 @@ CONTROLLERS = (*kinds.NAMES, kinds.NONE)
 GAINS = tuple(f.name for f in dataclasses.fields(LoopGains))
 
 _REAL, _INTEGER, _OPTIONAL = numbers.Real, numbers.Integral, type(None)
-TYPES = {"rig": (str,), "controller": (str,), "road": (str,), "agent_rate_hz": (_REAL,),
+TYPES = {"rig": (str,), "vehicle": (str,), "controller": (str,), "road": (str,), "agent_rate_hz": (_REAL,),
          "controller_rate_hz": (_REAL, _OPTIONAL), "episode_length": (_REAL, _OPTIONAL), "preview": (_INTEGER,),
          "vehicle_accelerations": (bool,), "residual_fraction": (_REAL,), "effort_weight": (_REAL,),
          "observation_noise": (_REAL,), "stroke_margin": (_REAL,), "controller_gains": (dict, _OPTIONAL),
@@ -43,6 +44,7 @@ class RigEnvConfig:
     """The environments' constructor arguments, validated (the Arguments of ``FourPostEnv``)."""
 
     rig: str = "four_post"
+    vehicle: str = catalog.DEFAULT_VEHICLE
     controller: str = "nlc"
     controller_gains: dict | None = None
     controller_rate_hz: float | None = None
@@ -72,6 +74,8 @@ class RigEnvConfig:
                          dict: "a dict", _OPTIONAL: "None"}
                 raise ValueError(f"{name} = {value!r}; allowed: {' or '.join(names[t] for t in types)}")
         check("rig", self.rig in RIGS, ", ".join(RIGS))
+        if self.rig == "four_post":
+            self.vehicle_model  # an unknown, unreadable or three-axle vehicle fails here, not at reset
         check("controller", self.controller in CONTROLLERS, ", ".join(CONTROLLERS))
         timestep = self.timestep
         check("agent_rate_hz", np.isfinite(self.agent_rate_hz) and 0 < self.agent_rate_hz <= 1 / timestep
@@ -124,6 +128,16 @@ class RigEnvConfig:
     def nominal(self):
         return self.setup.actuator
 
+    @functools.cached_property
+    def vehicle_model(self):
+        """The four-post rig's vehicle model (``vehicles.from_file`` of ``vehicle``: a bundled
+        name or a file), made once; ValueError naming ``vehicle`` unless it has two axles."""
+        vehicle = catalog.vehicle(self.vehicle)
+        if len(vehicle.axles) != 2:
+            raise ValueError(f"vehicle = {self.vehicle!r}: {len(vehicle.axles)} axles; allowed: a two-axle vehicle "
+                             "(the envs drive four posts; the six-post rig has no env yet)")
+        return vehicles.from_file(vehicle)
+
     @property
     def n_posts(self) -> int:
         return 1 if self.rig == "single_actuator" else len(CORNERS)
@@ -165,7 +179,7 @@ class RigEnvConfig:
             rig = SingleActuatorRig(params=params, piston_mass=self.setup.moving_mass, timestep=self.timestep,
                                     controller=controllers[0] if controllers else None).balanced()
         else:
-            rig = four_poster.FourPosterRig(actuator=params, controllers=controllers)
+            rig = four_poster.FourPosterRig(vehicle=self.vehicle_model, actuator=params, controllers=controllers)
         return rig.model()
 
     def plant_model(self, factors: dict[str, float], base_model: mujoco.MjModel) -> mujoco.MjModel:
@@ -185,7 +199,7 @@ class RigEnvConfig:
 
     @property
     def wheelbase(self) -> float:
-        return TRANSIT_BUS.wheelbase
+        return self.vehicle_model.wheelbase
 
     @property
     def wheels(self) -> tuple[int, ...]:

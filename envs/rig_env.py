@@ -278,6 +278,7 @@ class FourPostEnv(RigEnv):
 
     | Parameter | Type | Default | Description |
     |-----------|------|---------|-------------|
+    | ``vehicle`` | str | ``"bus"`` | a bundled vehicle (``roadsim vehicle list``) or a vehicle file (.toml, docs/vehicles.md) with two axles; the drives are checked against the thesis rig's limits under the bus |
     | ``controller`` | str | ``"nlc"`` | inner loop: ``nlc`` (Eq 4.37), ``nlc_valve`` (valve-aware NLC), ``pid_dp`` (Eq D.19), or ``none`` (the action is the whole current) |
     | ``controller_gains`` | dict | the thesis's | ``nlc_poles`` (front, rear) [1/s], ``pid`` ((K_p [A/m], K_dp [A/Pa]) front, rear), ``spool_bandwidth`` [rad/s] (``nlc_valve``); ``roadsim.setups.LoopGains`` |
     | ``controller_rate_hz`` | float | physics rate | inner-loop sample rate [Hz] (the front PID+Delta p gain is unstable at 1 kHz) |

@@ -397,3 +397,20 @@ def test_step_and_reset_after_close_raise(make):
 def test_a_constructor_argument_of_the_wrong_type_is_refused_by_name(argument, value):
     with pytest.raises(ValueError, match=f"^{argument} = "):
         gym.make("roadsim/FourPost-v0", **{argument: value})
+
+
+def test_the_car_env_passes_both_env_checkers_and_tracks_with_its_own_load(tmp_path):
+    """``vehicle="car"``: the passenger car on the posts passes Gymnasium's and SB3's
+    checks, and its posts carry the car's static wheel loads (its tires' forces at rest:
+    the load the posts feel, about 1/12 of the bus's)."""
+    from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+    from roadsim.assets import catalog, vehicle_model
+
+    env = gym.make("roadsim/FourPost-v0", vehicle="car", episode_length=0.05)
+    check_env(env.unwrapped, skip_render_check=True)
+    sb3_check_env(gym.make("roadsim/FourPost-v0", vehicle="car", episode_length=0.05).unwrapped)
+    env.reset(seed=0)
+    loads = env.unwrapped.physics.load_forces()[0]
+    expected = vehicle_model.static_wheel_loads(catalog.VEHICLES["car"])
+    np.testing.assert_allclose(loads, [expected[w] for w in ("FL", "FR", "RR", "RL")], rtol=2e-3)
