@@ -52,11 +52,25 @@ built (a post only slides: it moves nothing)."""
 
 @dataclass(frozen=True)
 class PostRig:
+    """A multi-post rig: one servo-actuated post per wheel of ``vehicle``, under the wheel's
+    centre and named by it (FL FR, ML MR, RL RR: four posts for two axles, six for three),
+    the vehicle standing on the posts' plates on its tires (Eq 5.2).
+
+    Attributes:
+      vehicle: the vehicle model (``VehicleParams`` of a two-axle vehicle, or an
+        ``AxleVehicle``; ``vehicles.from_file``).
+      actuator: every post's servo-actuator (Table E-1 by default).
+      plate_mass: m_p, piston and load plate [kg].
+      timestep: MuJoCo's physics step [s].
+      controllers: one inner loop per post in ``wheels`` order (``axle_loops``), run
+        natively by the plugin, or none (the valve current is the control).
+    """
+
     vehicle: VehicleParams | AxleVehicle = TRANSIT_BUS
     actuator: ServoActuatorParams = field(default_factory=lambda: ROAD_SIMULATOR.actuator)
     plate_mass: float = ROAD_SIMULATOR.moving_mass  # m_p, piston and load plate [kg]
     timestep: float = ROAD_SIMULATOR.timestep
-    controllers: tuple = ()  # one controller per post, in ``wheels`` order (``axle_loops``), run natively, or none
+    controllers: tuple = ()
 
     @property
     def wheels(self) -> tuple[str, ...]:
