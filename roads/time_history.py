@@ -8,7 +8,9 @@ per channel: a rig drive (post displacements) or a measured response. ``read(pat
 public readers of the format, e.g. openfedem's FiRPC3File and the rpc3-file package):
 
 * The header is ``NUM_HEADER_BLOCKS`` records of 512 bytes, each four 128-byte entries of a
-  32-byte keyword and a 96-byte value, ASCII, NUL padded. The first three entries are
+  32-byte keyword and a 96-byte value, NUL padded; read as Latin-1 (nCode writes units such
+  as ``m/s²``), keywords and the values of the enumerated keywords (FORMAT, FILE_TYPE,
+  DATA_TYPE) case-insensitively. The first three entries are
   ``FORMAT``, ``NUM_HEADER_BLOCKS`` and ``NUM_PARAMS`` (the number of entries in use); the
   rest in any order. Numbers are written as text.
 * ``FILE_TYPE`` = TIME_HISTORY; ``DATA_TYPE`` = SHORT_INTEGER (int16, value = int16 *
@@ -19,16 +21,25 @@ public readers of the format, e.g. openfedem's FiRPC3File and the rpc3-file pack
   ``MAP.CHAN_n``.
 * The data follow the header in groups: each group holds ``PTS_PER_GROUP`` points of
   channel 1, then of channel 2, ...; the file holds ``FRAMES * PTS_PER_FRAME`` points per
-  channel, the last group padded to its full size. ``SAMPLES`` (written by rpc3-file and by
-  us; readers that do not know it ignore it) gives the number of points that are data; our
-  writer pads the last frame and group by holding the last value, so that a reader that
-  plays the padding drives the rig to no new position.
+  channel, the last group padded on disk to its full size (nCode's files count only the
+  signal's frames in FRAMES and still pad the group: read too). ``SAMPLES`` (written by
+  rpc3-file and by us; readers that do not know it ignore it) gives the number of points
+  that are data.
+
+Our writer writes whole groups and says so: FRAMES is a multiple of the frames per group
+(``PTS_PER_GROUP / PTS_PER_FRAME``), because a reader that takes FRAMES at its word
+(rpc-reader) otherwise reads a partial last group and returns a corrupted last frame. The
+padding holds the last sample (a drive's rest value, zero after a fade), so that a reader
+that plays it drives the rig to no new position, and SAMPLES is the signal's length.
 
 Read: FORMAT BINARY or BINARY_IEEE_LITTLE_END (little-endian IEEE), one partition and no
 half frames; anything else is refused in one line, as is a header whose integers are not
 whole numbers in range (``PTS_PER_GROUP`` a multiple of ``PTS_PER_FRAME`` >= 1), that
-announces more values than the file holds (checked before any data are read) or whose
-``SCALE.CHAN_n`` is 0 or not finite. Write: FORMAT BINARY_IEEE_LITTLE_END,
+announces more values than the file holds (checked before any data are read), that no data
+follow, that is followed by more than a block of zeros or by data beyond what it announces,
+or whose ``SCALE.CHAN_n`` is 0 or not finite. A file is returned as written: its channel
+names, units and values (``roads.channels`` matches them to posts or responses and converts
+the units). Write: FORMAT BINARY_IEEE_LITTLE_END,
 ``PTS_PER_FRAME`` 1024, ``PTS_PER_GROUP`` 2048 (the defaults of MTS's programs as openfedem
 writes them), and no DATE entry, so that the same history gives the same bytes.
 
@@ -60,10 +71,12 @@ BLOCK, ENTRY, KEY = 512, 128, 32
 VALUE = ENTRY - KEY
 LITTLE_ENDIAN_FORMATS = ("BINARY", "BINARY_IEEE_LITTLE_END")
 INT_FULL_SCALE = 32767
+"""int16 code of a channel's full scale (the largest magnitude in the history)."""
 MAX_SCALE = 1e100 / INT_FULL_SCALE
 """Largest int16 scale read [units per count]: full scale then stays below 1e100, so
 squares and sums of squares (rms, PSDs, damage) stay finite."""
-"""int16 code of a channel's full scale (the largest magnitude in the history)."""
+FORMATS = {"int16": "SHORT_INTEGER", "float32": "FLOATING_POINT"}
+"""``--drive-format``: the RPC III DATA_TYPE of each name a command takes."""
 PTS_PER_FRAME, PTS_PER_GROUP = 1024, 2048
 """Written frame and group sizes [points] (MTS defaults; PTS_PER_GROUP = 2 frames)."""
 _CSV_COLUMN = re.compile(r"^(?P<name>.*?)\s*\[(?P<unit>[^\[\]]*)\]$")
@@ -143,6 +156,18 @@ def write(path, history: TimeHistory, *, data_type: str = "SHORT_INTEGER") -> No
         path.write_bytes(rpc_bytes(history, data_type, "DRIVE" if suffix == ".drv" else "RESPONSE"))
 
 
+def stored(history: TimeHistory, suffix: str, data_type: str = "SHORT_INTEGER") -> TimeHistory:
+    """``history`` as ``read`` returns it from a file ending in ``suffix`` that ``write``
+    wrote with ``data_type``: int16 quantization or float32 rounding (RPC III), the rate
+    as the CSV's times give it back. Written and read, so that it is that file's reading."""
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as folder:
+        path = pathlib.Path(folder) / f"stored{suffix}"
+        write(path, history, data_type=data_type)
+        return read(path)
+
+
 def require_suffix(path, name: str = "path") -> str:
     """The lower-case suffix of ``path`` if ``read``/``write`` take it, else a ValueError
     naming ``name`` (a parameter or option)."""
@@ -158,8 +183,8 @@ def require_suffix(path, name: str = "path") -> str:
 def rpc_bytes(history: TimeHistory, data_type: str = "SHORT_INTEGER", time_type: str = "RESPONSE") -> bytes:
     """The RPC III file of ``history`` (module docstring), TIME_TYPE ``time_type``."""
     n, channels = history.data.shape
-    frames = -(-n // PTS_PER_FRAME)
-    groups = -(-frames * PTS_PER_FRAME // PTS_PER_GROUP)
+    groups = -(-n // PTS_PER_GROUP)
+    frames = groups * (PTS_PER_GROUP // PTS_PER_FRAME)  # whole groups (module docstring)
     padded = np.pad(history.data, ((0, groups * PTS_PER_GROUP - n), (0, 0)), mode="edge")
     if data_type == "SHORT_INTEGER":
         peak = np.abs(history.data).max(axis=0)
@@ -189,29 +214,38 @@ def rpc_bytes(history: TimeHistory, data_type: str = "SHORT_INTEGER", time_type:
 
 
 def _entry(key: str, value: str) -> bytes:
+    out = b""
     for what, text, size in (("keyword", key, KEY), ("value", value, VALUE)):
-        if len(text) >= size or not text.isascii():
-            raise ValueError(f"RPC III {what} {text!r}: must be ASCII of at most {size - 1} characters")
-    return key.encode().ljust(KEY, b"\0") + value.encode().ljust(VALUE, b"\0")
+        try:
+            raw = text.encode("latin-1")
+        except UnicodeEncodeError:
+            raw = b"\0" * size
+        if len(raw) >= size or b"\0" in raw:
+            raise ValueError(f"RPC III {what} {text!r}: must be Latin-1 of at most {size - 1} characters")
+        out += raw.ljust(size, b"\0")
+    return out
 
 
 def _read_rpc(path: pathlib.Path) -> TimeHistory:
     size = path.stat().st_size
     with path.open("rb") as f:
         first = f.read(3 * ENTRY)
-        params = _entries(first, path)
+        params = _entries(first)
         if list(params)[:3] != ["FORMAT", "NUM_HEADER_BLOCKS", "NUM_PARAMS"]:
             raise TimeHistoryFormatError(f"{path}: not an RPC III file (the first entries are not FORMAT, "
                                          "NUM_HEADER_BLOCKS, NUM_PARAMS)")
         blocks = _int(params, "NUM_HEADER_BLOCKS", path, 1, max(size // BLOCK, 1),
                       f" (the file's {size} bytes hold {size // BLOCK} blocks of {BLOCK})")
         count = _int(params, "NUM_PARAMS", path, 3, blocks * BLOCK // ENTRY)
-        params = _entries(first + f.read(count * ENTRY - len(first)), path)
+        params = _entries(first + f.read(count * ENTRY - len(first)))
         _require(params, path, FORMAT=LITTLE_ENDIAN_FORMATS, FILE_TYPE=("TIME_HISTORY",), DATA_TYPE=DATA_TYPES,
                  HALF_FRAMES=("0",), PARTITIONS=("1",))
         dtype = np.dtype("<i2" if params.get("DATA_TYPE", "SHORT_INTEGER") == "SHORT_INTEGER" else "<f4")
         # each bound below the file's size: a header cannot announce more values than the file holds
         values_in_file = (size - blocks * BLOCK) // dtype.itemsize
+        if values_in_file == 0:
+            raise TimeHistoryFormatError(f"{path}: no data after the header ({blocks} blocks of {BLOCK} bytes, "
+                                         f"the file's {size} bytes)")
         channels = _int(params, "CHANNELS", path, 1, max(values_in_file, 1))
         for key, expected in (("PART.CHAN_1", 1), ("PART.NCHAN_1", channels)):  # the one partition holds all
             if key in params and _float(params, key, path) != expected:
@@ -237,11 +271,14 @@ def _read_rpc(path: pathlib.Path) -> TimeHistory:
                                          f"{per_frame}, PTS_PER_GROUP = {per_group})")
         beyond = size - blocks * BLOCK - announced * dtype.itemsize
         f.seek(blocks * BLOCK + announced * dtype.itemsize)
-        if beyond >= BLOCK or f.read(beyond).strip(b"\0"):  # a writer may pad to a whole block with zeros
-            raise TimeHistoryFormatError(f"{path}: {beyond} bytes of data beyond the {announced} values the header "
-                                         f"announces (CHANNELS = {channels}, FRAMES = {frames}, PTS_PER_FRAME = "
-                                         f"{per_frame}, PTS_PER_GROUP = {per_group}); allowed: at most a block's "
-                                         "zero padding")
+        zeros = not f.read(beyond).strip(b"\0")
+        if beyond >= BLOCK or not zeros:  # a writer may pad to a whole block with zeros
+            layout = (f"the {announced} values the header announces (CHANNELS = {channels}, FRAMES = {frames}, "
+                      f"PTS_PER_FRAME = {per_frame}, PTS_PER_GROUP = {per_group})")
+            raise TimeHistoryFormatError(
+                f"{path}: {beyond} bytes of zero padding after {layout}; allowed: at most a block's ({BLOCK - 1} "
+                "bytes)" if zeros else f"{path}: {beyond} bytes of data beyond {layout}; allowed: at most a "
+                "block's zero padding")
         f.seek(blocks * BLOCK)
         raw = np.fromfile(f, dtype=dtype, count=announced)
     data = raw.reshape(groups, channels, per_group).transpose(0, 2, 1).reshape(-1, channels)[:samples]
@@ -262,24 +299,25 @@ def _read_rpc(path: pathlib.Path) -> TimeHistory:
         raise TimeHistoryFormatError(f"{path}: {err}") from None
 
 
-def _entries(raw: bytes, path) -> dict[str, str]:
-    """Keyword -> value of the 128-byte header entries in ``raw`` (empty keywords skipped)."""
+_ENUMERATED = ("FORMAT", "FILE_TYPE", "DATA_TYPE", "TIME_TYPE")
+"""Keywords whose values are names of the format, read case-insensitively (upper case)."""
+
+
+def _entries(raw: bytes) -> dict[str, str]:
+    """Keyword (upper case) -> value of the 128-byte header entries in ``raw``, Latin-1
+    (empty keywords skipped; ``_ENUMERATED`` values upper case)."""
     out = {}
     for k in range(0, len(raw) - ENTRY + 1, ENTRY):
-        try:
-            key = raw[k:k + KEY].split(b"\0")[0].decode("ascii").strip().upper()
-            value = raw[k + KEY:k + ENTRY].split(b"\0")[0].decode("ascii").strip()
-        except UnicodeDecodeError:
-            raise TimeHistoryFormatError(f"{path}: header entry {k // ENTRY + 1} is not ASCII "
-                                         "(not an RPC III file)") from None
+        key = raw[k:k + KEY].split(b"\0")[0].decode("latin-1").strip().upper()
+        value = raw[k + KEY:k + ENTRY].split(b"\0")[0].decode("latin-1").strip()
         if key:
-            out[key] = value
+            out[key] = value.upper() if key in _ENUMERATED else value
     return out
 
 
 def _require(params, path, **allowed) -> None:
     for key, values in allowed.items():
-        if key in params and params[key].upper() not in values:
+        if key in params and params[key] not in values:
             raise TimeHistoryFormatError(f"{path}: {key} = {params[key]}; allowed: {', '.join(values)}")
 
 
@@ -314,15 +352,19 @@ def _write_csv(path: pathlib.Path, history: TimeHistory) -> None:
 
 
 def _read_csv(path: pathlib.Path) -> TimeHistory:
-    with path.open(encoding="ascii", errors="replace") as f:
-        header = f.readline().strip().split(",")
+    with path.open("rb") as f:
+        line = f.readline()
+    try:  # UTF-8, else Latin-1 (numpy's savetxt writes Latin-1: m/s² either way)
+        header = line.decode("utf-8").strip().split(",")
+    except UnicodeDecodeError:
+        header = line.decode("latin-1").strip().split(",")
     if header[0].strip() != "time_s" or len(header) < 2:
         raise TimeHistoryFormatError(f"{path}:1: header {','.join(header)!r} must be time_s,name [unit],...")
     columns = [_CSV_COLUMN.match(h.strip()) for h in header[1:]]
     names = tuple(m["name"] if m else h.strip() for m, h in zip(columns, header[1:]))
     units = tuple(m["unit"] if m else "" for m in columns)
     try:
-        table = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+        table = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2, encoding="latin-1")
     except ValueError as err:
         for lineno, fields in _csv_rows(path):
             if len(fields) != len(header):

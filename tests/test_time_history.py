@@ -82,7 +82,11 @@ def test_written_rpc_file_parsed_by_the_format_channel_for_channel(tmp_path):
         assert len(raw) % 512 == 0 and head["FORMAT"] == "BINARY_IEEE_LITTLE_END"
         assert float(head["DELTA_T"]) == 1e-3 and head["TIME_TYPE"] == "DRIVE"
         n = int(head["SAMPLES"])
-        assert n == 3001 and int(head["FRAMES"]) == 3  # 3 frames of 1024 points
+        # whole groups, and FRAMES says so: 2 groups of 2 frames of 1024 points, nothing more on disk
+        frames, per_group = int(head["FRAMES"]), int(head["PTS_PER_GROUP"])
+        assert n == 3001 and frames == 4 and frames * 1024 % per_group == 0
+        size = 2 if data_type == "SHORT_INTEGER" else 4
+        assert len(raw) == int(head["NUM_HEADER_BLOCKS"]) * 512 + frames * 1024 * 3 * size
         for c in (1, 2, 3):
             assert (head[f"DESC.CHAN_{c}"], head[f"UNITS.CHAN_{c}"]) == (history.names[c - 1], history.units[c - 1])
             x = data[:, c - 1]
@@ -196,6 +200,33 @@ def test_a_header_contradicting_itself_or_its_data_is_refused_naming_the_fields(
     with pytest.raises(th.TimeHistoryFormatError, match=r"SCALE.CHAN_1 = '1e\+300' must be a number other than 0 "
                                                         r"of magnitude at most"):
         th.read(_patched(tmp_path, "SCALE.CHAN_1", "1e+300"))
+
+
+def test_lower_case_keys_and_names_and_latin1_units_are_read_as_written(tmp_path):
+    """Keywords and the format's names in any case; a unit in Latin-1 (nCode's m/s²) kept as
+    written, as are the channel names (matching and conversion are roads.channels')."""
+    raw = bytearray(_patched(tmp_path, "DATA_TYPE", "short_integer", ("UNITS.CHAN_1", "m/s²")).read_bytes())
+    for k in range(0, 8 * 512, 128):  # every keyword lower case; the value written in Latin-1
+        raw[k:k + 32] = raw[k:k + 32].lower()
+        raw[k + 32:k + 128] = raw[k + 32:k + 128].replace("m/s²".encode(), "m/s²".encode("latin-1") + b"\0")
+    path = tmp_path / "lower.rsp"
+    path.write_bytes(bytes(raw))
+    history = th.read(path)
+    assert history.names == ("a", "b") and history.units == ("m/s²", "m") and history.points == 3000
+    np.testing.assert_allclose(history.data[:, 1], np.cos(np.arange(3000) / 500.0), atol=1 / 65534)
+
+
+def test_a_header_without_data_and_zero_padding_get_their_own_messages(tmp_path):
+    whole = _patched(tmp_path, "OPERATION", "x").read_bytes()
+    blocks = int(struct.unpack_from("96s", whole, 128 + 32)[0].rstrip(b"\0"))
+    path = tmp_path / "header_only.rsp"
+    path.write_bytes(whole[:blocks * 512])
+    with pytest.raises(th.TimeHistoryFormatError, match=rf"no data after the header \({blocks} blocks of 512 bytes"):
+        th.read(path)
+    path.write_bytes(whole + bytes(4096))
+    with pytest.raises(th.TimeHistoryFormatError, match=r"4096 bytes of zero padding after the 8192 values .*"
+                                                        r"allowed: at most a block's \(511 bytes\)"):
+        th.read(path)
 
 
 @pytest.mark.parametrize("delta_t", ["1e300", "1e-300", "0.1"])
