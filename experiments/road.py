@@ -216,9 +216,18 @@ def drive_line(report: dict) -> str:
             f"(limit {min(limits['acceleration_mps2'].values()):.3g})")
 
 
+def played(result) -> str:
+    """What a run played, as its table and plots name it: the road at its speed, or a drive
+    file under its own name and duration (its speed is no property of it)."""
+    file = result["drive"].get("file")
+    if file:
+        return f"playing the drive file {file['name']} ({file['duration_s']:.1f} s)"
+    return f"at {result['speed_mph']:g} mph on {result['road']}"
+
+
 def table(result: Result) -> str:
     thesis = result["thesis_euclidean_position_error_mm"]
-    lines = [f"{result['controller']} at {result['speed_mph']:g} mph on {result['road']}, spool "
+    lines = [f"{result['controller']} {played(result)}, spool "
              f"{result['spool_frequency_hz']:g} Hz, over {result['duration_s']:.1f} s (real-time factor "
              f"{result['realtime_factor']:.1f})", drive_line(result["drive"]),
              f"{'post':>5s} {'Euclidean error [mm]':>21s} {'thesis [mm]':>12s}"]
@@ -247,19 +256,21 @@ def plot_run(evaluation: RoadEvaluation, plot_dir) -> None:
     label = kinds.label(controller)
     # a road other than the bundled one is named in the files, so runs on two roads can share a folder
     road_name = "" if evaluation["bundled_road"] else "_" + re.sub(r"[^\w.-]+", "_", pathlib.Path(str(evaluation["road"])).stem)
-    name = f"road{road_name}_{controller}_{speed:g}mph"
+    file = evaluation["drive"].get("file")
+    name = f"road{road_name}_{controller}" + ("" if file else f"_{speed:g}mph")
+    what = f"drive {file['name']}" if file else f"{speed:g} mph"
     plotting.posts_whole_and_zoom(
         plot_dir / f"{name}_tracking.png", t, evaluation.zoom,
         [(1e3 * x, dict(lw=1.2, color="C0", label=f"plate, {label}")),
          (1e3 * ref, dict(color="k", linestyle="--", lw=0.8, zorder=3, label="road"))],
-        WHEELS, "{post} position [mm]", (f"Load plates, {label}, {speed:g} mph: whole run",
+        WHEELS, "{post} position [mm]", (f"Load plates, {label}, {what}: whole run",
                                          "2 s from mid-run (cf. Fig 5.11)"))
     psd = evaluation["psd"]
     fig, ax = plt.subplots(figsize=(7, 4))
     ax.semilogy(psd["f_hz"], psd["rig"], lw=1.2, color="C0", label=f"on the rig, {label}")
     ax.semilogy(psd["f_hz"], psd["road"], "k--", lw=0.8, zorder=3, label="on the road")
     ax.set(xlabel="frequency [Hz]", ylabel="PSD [g^2/Hz]",
-           title=f"Sprung-mass vertical acceleration, {label}, {speed:g} mph (cf. Fig 5.12)")
+           title=f"Sprung-mass vertical acceleration, {label}, {what} (cf. Fig 5.12)")
     plotting.save(fig, plot_dir / f"{name}_psd.png", [ax])
 
 

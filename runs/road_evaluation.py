@@ -291,11 +291,12 @@ def road_setup(kind: str, speed_mph: float, road: Road, *, rig: four_poster.Four
     (``rig_for``, with the plant factors ``plant``): a drive as it is, checked against the
     rig's limits (``drive.check``); a profile prepared for the rig with
     ``highpass_wavelength_m`` (``drive.prepare``); either refused beyond the limits unless
-    ``scale_to_fit``."""
+    ``scale_to_fit``. A drive's report adds ``file``: its ``name`` and ``duration_s``."""
     rig = rig_for(kind, spool_frequency, rig, plant)
     limits = drives.RigLimits.of(rig)
-    if isinstance(road.source, drives.Drive):
+    if isinstance(road.source, drives.Drive):  # a drive file: reported under its own name and duration
         drive, report = drives.check(road.source, limits, scale_to_fit)
+        report = {"file": {"name": road.name, "duration_s": road.source.duration}, **report}
     else:
         drive, report = drives.prepare(road.source, speed_mph * MPH, rig.vehicle.wheelbase, highpass_wavelength_m,
                                        limits=limits, scale_to_fit=scale_to_fit)
