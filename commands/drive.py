@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 from roadsim.commands.protocol import Command, Group, json_option, write_json
 from roadsim.commands.road import ProfileFile
-from roadsim.experiments.road import scale_option
+from roadsim.experiments.road import drive_format_option, scale_option
 from roadsim.roads.drive import DEFAULT_HIGHPASS_WAVELENGTH_M, FILE_RATE_HZ
 from roadsim.settings import option
 
@@ -54,6 +54,7 @@ class PrepareSettings:
     highpass_wavelength_m: float = option(DEFAULT_HIGHPASS_WAVELENGTH_M, "the longest road wavelength kept [m]")
     rate_hz: float = option(FILE_RATE_HZ, "samples per second in the file")
     scale_to_fit: bool = scale_option()
+    drive_format: str = drive_format_option()
     json: str | None = json_option("the limit check")
     road: ProfileFile
 
@@ -69,22 +70,29 @@ class PrepareSettings:
 
 def prepare(settings: PrepareSettings) -> int:
     """Writes the profile's prepared drive (``roads.drive.prepare``) as a time history; its
-    limit check on the console and in the JSON."""
+    limit check, of the drive as played from that file (``roads.drive.as_played``), on the
+    console and in the JSON."""
     from roadsim.assets.four_poster import FourPosterRig
     from roadsim.experiments.road import drive_line
     from roadsim.roads import drive, time_history
     from roadsim.roads.road_profile import MPH
 
     rig = FourPosterRig()
+    suffix = time_history.require_suffix(settings.out)
+
+    def played(d):
+        return drive.as_played(d.history(settings.rate_hz), suffix, settings.drive_format, d.name)
+
     prepared, report = drive.prepare(settings.road.load(), settings.speed_mph * MPH, rig.vehicle.wheelbase,
                                      settings.highpass_wavelength_m, limits=drive.RigLimits.of(rig),
-                                     scale_to_fit=settings.scale_to_fit)
+                                     scale_to_fit=settings.scale_to_fit, played=played)
     history = prepared.history(settings.rate_hz)
-    time_history.write(settings.out, history)
+    time_history.write(settings.out, history, data_type=time_history.FORMATS[settings.drive_format])
     print(drive_line(report))
     print(f"wrote {settings.out} ({history.points} points at {history.rate_hz:g} Hz, {history.duration_s:.3f} s)")
     write_json({"profile": settings.road.profile, "speed_mph": settings.speed_mph, "out": settings.out,
-                "rate_hz": history.rate_hz, "points": history.points, "duration_s": history.duration_s, **report},
+                "rate_hz": history.rate_hz, "points": history.points, "duration_s": history.duration_s,
+                "drive_format": settings.drive_format, **report},
                settings.json)
     return 0
 

@@ -47,13 +47,14 @@ from roadsim import plotting
 from roadsim.assets.vehicles import TRANSIT_BUS
 from roadsim.controllers import frf, kinds, replication
 from roadsim.runs import replication as responses
-from roadsim.roads import spec, time_history
+from roadsim.roads import channels, spec, time_history
+from roadsim.roads import drive as drives
 from roadsim.runs import road_evaluation
 from roadsim.roads.drive import TAPER_S, require_speed_mph
 from roadsim.roads.road_profile import MPH, WHEELS
 from roadsim.experiments.protocol import EXIT_RUN_FAILED, Result, columns
 from roadsim.settings import option
-from roadsim.experiments.road import SYNTHESIZED_SECONDS, unit_option
+from roadsim.experiments.road import SYNTHESIZED_SECONDS, drive_format_option, unit_option
 from roadsim.metrics import iso2631
 from roadsim.metrics.replication import Target
 
@@ -95,8 +96,12 @@ class Settings:
     damage_ratio: tuple[float, ...] = option((0.8, 1.25), "... and its damage ratio within low high")
     damage_exponent: float = option(5.0, "Basquin exponent m of the pseudo-damage")
     seed: int = option(0, "seed of the random identification drive")
+    target_channels: tuple[str, ...] = option(
+        (), "a target file's channels for the response channels, where its names differ: RESPONSE=FILECHANNEL or "
+            "RESPONSE=-FILECHANNEL (sign flipped) ...", metavar="RESPONSE=FILECHANNEL")
     drive_out: str | None = option(None, "write the last drive here (.rsp/.drv/.tim: RPC III, .csv)", output=True,
                                    metavar="FILE")
+    drive_format: str = drive_format_option()
     time_road_run: bool = option(False, "also time one plain road run (on-road targets)")
     elevation_unit: str = unit_option("elevations (onroad:PATH)")
     distance_unit: str = unit_option("distances (onroad:PATH)")
@@ -131,7 +136,7 @@ class Settings:
             raise ValueError(f"identification_s = {self.identification_s:g}; allowed: at least 4 FRF segments, "
                              f"{4 / self.frf_resolution_hz:g} s at {self.frf_resolution_hz:g} Hz resolution")
         self.design()  # gain, frequencies, threshold
-        responses.channel_names(self.channels)
+        channels.parse_map(self.target_channels, responses.channel_names(self.channels)[0], "target_channels")
         self.target_kind()
         if self.drive_out is not None:
             time_history.require_suffix(self.drive_out, "drive_out")
@@ -177,7 +182,7 @@ def _target(settings: Settings, names):
     """(target history, the sprung mass's acceleration or None, the road or None)."""
     kind, what = settings.target_kind()
     if kind == "file":
-        history = responses.file_target(what, names)
+        history = responses.file_target(what, names, settings.target_channels)
         if settings.target_seconds is not None:
             keep = min(history.points, int(settings.target_seconds * history.rate_hz))
             history = time_history.TimeHistory(history.data[:keep], history.rate_hz, history.names, history.units)
@@ -266,17 +271,24 @@ def run(settings: Settings, progress: bool = True) -> Result:
         "drive_peak_m": None if result.drive is None else dict(zip(WHEELS, np.max(np.abs(result.drive), 0).tolist())),
     }
     traces = {"target": target.data, "first": result.first_response, "final": result.response, "rate_hz": rate,
-              "f": model.f, "coherence": model.coherence, "drive": result.drive}
+              "f": model.f, "coherence": model.coherence, "drive": result.drive, "limits": plant.limits}
     return Result(record, traces=traces, exit_status=EXIT_RUN_FAILED if failed and not end_stopped else 0)
 
 
 def outputs(result: Result, settings: Settings, progress: bool = False) -> list[str]:
-    """``--drive-out``: the last drive played, posts FL, FR, RR, RL [m] at 1 kHz."""
+    """``--drive-out``: the last drive played, posts FL, FR, RR, RL [m] at 1 kHz, in
+    ``--drive-format``; refused (``DriveLimitError``) unless it is within the rig's limits
+    as played from that file (``roads.drive.as_played``)."""
     drive = result.traces["drive"]
     if not settings.drive_out or drive is None:
         return []
-    time_history.write(settings.drive_out, time_history.TimeHistory(
-        drive, responses.RATE_HZ, tuple(f"post_{w}" for w in WHEELS), ("m",) * len(WHEELS)))
+    history = time_history.TimeHistory(drive, responses.RATE_HZ, tuple(f"post_{w}" for w in WHEELS),
+                                       ("m",) * len(WHEELS))
+    played = drives.as_played(history, time_history.require_suffix(settings.drive_out), settings.drive_format,
+                              "the last drive")
+    path = settings.drive_out.replace("{", "{{").replace("}", "}}")  # the hint is a format string
+    drives.check(played, result.traces["limits"], hint=f"{path} not written; --drive-format float32 rounds it less")
+    time_history.write(settings.drive_out, history, data_type=time_history.FORMATS[settings.drive_format])
     return [settings.drive_out]
 
 

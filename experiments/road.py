@@ -37,7 +37,7 @@ from roadsim import plotting
 from roadsim.assets.vehicles import TRANSIT_BUS
 from roadsim.envs.cameras import CAMERAS
 from roadsim.controllers import kinds
-from roadsim.roads import spec
+from roadsim.roads import channels, spec
 from roadsim.roads.drive import DEFAULT_HIGHPASS_WAVELENGTH_M, require_speed_mph
 from roadsim.roads.road_profile import MPH, UNITS, WHEELS
 from roadsim.roads.spec import Road
@@ -84,6 +84,23 @@ def scale_option():
     return option(False, "scale a drive beyond the rig's limits down to fit (reported) instead of refusing it")
 
 
+def drive_format_option():
+    """The sample format of a written RPC III drive (``time_history.FORMATS``), an option of
+    every command that writes one."""
+    from roadsim.roads.time_history import FORMATS
+
+    return option("int16", "sample format of an RPC III drive file written (int16: each channel's peak to "
+                           "+-32767; float32); its limit check is of the drive as played from it",
+                  choices=tuple(FORMATS))
+
+
+def channel_map_option():
+    """Drive channels for posts a drive file names otherwise (``roads.channels``), an option
+    of every command that plays one."""
+    return option((), "a drive file's channels for the posts, where its names do not say: POST=FILECHANNEL or "
+                      "POST=-FILECHANNEL (sign flipped) ...", metavar="POST=FILECHANNEL")
+
+
 def unit_option(what: str):
     """The unit of a profile file's ``what`` (``road_profile.UNITS``)."""
     return option("m", f"unit of a profile file's {what}", choices=tuple(UNITS))
@@ -112,6 +129,7 @@ class Settings:
     scale_to_fit: bool = scale_option()
     elevation_unit: str = unit_option("elevations")
     distance_unit: str = unit_option("distances")
+    channel_map: tuple[str, ...] = channel_map_option()
     road_seed: int = option(0, "seed of a synthesized ISO 8608 road")
     road_seconds: float | None = option(
         None, f"only the road's first seconds [s] (default: all of a profile, {SYNTHESIZED_SECONDS:g} s of a synthesized road)")
@@ -129,6 +147,7 @@ class Settings:
             if value is not None and not (math.isfinite(value) and value > 0):
                 raise ValueError(f"{name} = {value!r}; allowed: a finite number > 0")
         require_speed_mph(self.speed_mph)
+        channels.parse_map(self.channel_map, WHEELS, "channel_map")
         for name in PARAMETERS:
             change = getattr(self, f"plant_{name}")
             if not (math.isfinite(change) and change > -1):
@@ -146,7 +165,8 @@ class Settings:
         seconds = SYNTHESIZED_SECONDS if self.road_seconds is None else self.road_seconds
         return spec.resolve(spec.parse(self.road), seed=self.road_seed,
                             length_m=TRANSIT_BUS.wheelbase + self.speed_mph * MPH * seconds + 5.0,
-                            elevation_unit=self.elevation_unit, distance_unit=self.distance_unit)
+                            elevation_unit=self.elevation_unit, distance_unit=self.distance_unit,
+                            channel_map=self.channel_map)
 
     def setup(self) -> RoadSetup:
         """The run, built: the rig under ``controller``'s loops with the plant's changes and

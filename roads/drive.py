@@ -67,6 +67,7 @@ from collections.abc import Callable
 import numpy as np
 from scipy import interpolate, signal
 
+from roadsim.roads import channels, time_history
 from roadsim.roads.road_profile import MPH, WHEELS, RoadProfile, WheelInputs, require_length
 from roadsim.roads.time_history import TimeHistory
 
@@ -182,14 +183,25 @@ class Drive:
         return TimeHistory(self.samples(rate_hz), rate_hz, WHEELS, ("m",) * len(WHEELS))
 
     @classmethod
-    def from_history(cls, history: TimeHistory, name: str = "drive") -> "Drive":
-        """The drive of a time history of the four posts' displacements (channels in
-        ``WHEELS`` order, unit m; e.g. ``time_history.read`` of a .drv file)."""
-        if history.data.shape[1] != len(WHEELS) or any(u != "m" for u in history.units):
-            raise ValueError(f"drive channels {list(zip(history.names, history.units))}; allowed: "
-                             f"{len(WHEELS)} post displacements in m ({', '.join(WHEELS)})")
+    def from_history(cls, history: TimeHistory, name: str = "drive", channel_map=()) -> "Drive":
+        """The drive of a time history of the posts' displacements (e.g. ``time_history.read``
+        of a .drv file): its channels matched to the posts by name, or by ``channel_map``
+        ("POST=[-]FILECHANNEL", ``--channel-map``), in any order, converted to m
+        (``roads.channels.select``)."""
+        data = channels.select(history, WHEELS, ("m",) * len(WHEELS), f"drive {name!r}", channel_map, posts=True)
         require_file_rate(history.rate_hz, f"drive {name!r}: sample rate (1 / DELTA_T)")
-        return cls.from_samples(history.data, history.rate_hz, name)
+        return cls.from_samples(data, history.rate_hz, name)
+
+
+def as_played(history: TimeHistory, suffix: str, drive_format: str = "int16", name: str = "drive") -> Drive:
+    """The drive a player plays from ``history`` written to a file ending in ``suffix`` (RPC
+    III in ``drive_format``, a key of ``time_history.FORMATS``; or CSV): stored, read back
+    and re-fitted by ``Drive.from_history``. int16 rounding adds noise that the quintic
+    re-fit turns into acceleration: +2.2 % on the peak of the shared profile's drive at
+    35 mph (high-pass 100 m; float32: -0.004 %)."""
+    stored = time_history.stored(history, suffix, time_history.FORMATS[drive_format])
+    what = suffix if suffix == ".csv" else f"{drive_format} {suffix}"
+    return Drive.from_history(stored, f"{name} as played from {what} at {history.rate_hz:g} Hz")
 
 
 def require_speed_mph(speed_mph: float, name: str = "speed_mph") -> None:
@@ -338,44 +350,63 @@ def peaks(drive: Drive, rate_hz: float = CHECK_RATE_HZ) -> dict:
             for j, (_, q, _) in enumerate(_QUANTITIES)}
 
 
-def check(drive: Drive, limits: RigLimits, scale_to_fit: bool = False) -> tuple[Drive, dict]:
-    """(the drive to play, a JSON-ready report: ``limits``, ``peaks`` per quantity and post
-    as ``{"value", "t_s"}``, ``scale``). A drive beyond a limit raises ``DriveLimitError``
-    naming the limit, the post, the time and both values, unless ``scale_to_fit``: then the
-    drive is scaled by the largest factor <= 1 that fits every limit (the report's
-    ``scale``)."""
-    found = peaks(drive)
+def _worst(found: dict, limits: RigLimits) -> tuple:
+    """(ratio, limit, quantity, unit, post index, allowed) of the peak nearest its limit."""
     allowed = {"stroke": [limits.stroke_m] * 4, "velocity": [limits.velocity_mps] * 4,
                "acceleration": list(limits.acceleration_mps2)}
-    worst = None  # (ratio, limit, quantity, unit, post)
+    worst = None
     for limit, quantity, unit in _QUANTITIES:
         for p, w in enumerate(WHEELS):
             ratio = found[quantity][w][0] / allowed[limit][p]
             if worst is None or ratio > worst[0]:
-                worst = (ratio, limit, quantity, unit, p)
-    ratio, limit, quantity, unit, p = worst
+                worst = (ratio, limit, quantity, unit, p, allowed[limit][p])
+    return worst
+
+
+def check(drive: Drive, limits: RigLimits, scale_to_fit: bool = False,
+          played: Callable[[Drive], Drive] | None = None,
+          hint: str = "--scale-to-fit would scale it by {scale:.3g}") -> tuple[Drive, dict]:
+    """(the drive to play, a JSON-ready report: ``limits``, ``peaks`` per quantity and post
+    as ``{"value", "t_s"}``, ``scale``). A drive beyond a limit raises ``DriveLimitError``
+    naming the limit, the post, the time and both values, unless ``scale_to_fit``: then the
+    drive is scaled by the largest factor <= 1 that fits every limit (the report's
+    ``scale``). ``played`` (e.g. ``as_played`` of the drive's file): the peaks are those of
+    ``played(drive)``, the drive as the rig will play it; its rounding does not scale with
+    the drive bit for bit, so a scaled drive is checked again as played (and scaled again
+    until it fits), and a drive that passes never fails its own replay. ``hint``: the
+    refusal's advice, formatted with the ``scale`` that would fit."""
+    found = peaks(drive if played is None else played(drive))
+    ratio, limit, quantity, unit, p, allowed = _worst(found, limits)
     scale = 1.0
     if ratio > 1.0:
         w = WHEELS[p]
         value, t = found[quantity][w]
         if not scale_to_fit:
+            name = drive.name if played is None else played(drive).name
             raise DriveLimitError(
-                f"drive {drive.name!r} exceeds the rig's {limit} limit at post {w}, t = {t:.3f} s: |{quantity}| "
-                f"{value:.4g} {unit} against {allowed[limit][p]:.4g} {unit} (--scale-to-fit would scale it by "
-                f"{1.0 / ratio:.3g})")
+                f"drive {name!r} exceeds the rig's {limit} limit at post {w}, t = {t:.3f} s: |{quantity}| "
+                f"{value:.4g} {unit} against {allowed:.4g} {unit} ({hint.format(scale=1.0 / ratio)})")
         scale = 1.0 / ratio
+        while played is not None and ratio > 1.0:
+            found = peaks(played(drive.scaled(scale)))
+            ratio = _worst(found, limits)[0]
+            scale /= max(ratio, 1.0)
         drive = drive.scaled(scale)
+    factor = scale if played is None else 1.0  # a played drive's peaks are already those of the scaled one
     report = {"limits": limits.as_dict(), "scale": scale,
-              "peaks": {q: {w: {"value": v * scale, "t_s": t} for w, (v, t) in posts.items()}
+              "peaks": {q: {w: {"value": v * factor, "t_s": t} for w, (v, t) in posts.items()}
                         for q, posts in found.items()}}
     return drive, report
 
 
 def prepare(profile: RoadProfile, speed_mps: float, wheelbase: float,
             highpass_wavelength_m: float = DEFAULT_HIGHPASS_WAVELENGTH_M, cutoff_hz: float = CUTOFF_HZ,
-            limits: RigLimits | None = None, scale_to_fit: bool = False) -> tuple[Drive, dict]:
+            limits: RigLimits | None = None, scale_to_fit: bool = False,
+            played: Callable[[Drive], Drive] | None = None) -> tuple[Drive, dict]:
     """The prepared drive of ``profile`` at ``speed_mps`` [m/s] and its check report
-    (module docstring): ``highpass`` at ``highpass_wavelength_m``, ``from_road``, ``tapered``, ``check`` against ``limits`` (default ``RigLimits.of()``). The
+    (module docstring): ``highpass`` at ``highpass_wavelength_m``, ``from_road``,
+    ``tapered``, ``check`` against ``limits`` (default ``RigLimits.of()``; ``played``: as a
+    file plays it). The
     report adds ``highpass_wavelength_m``. A profile too short for the wheelbase and the
     fade-in and fade-out (which also cover the road metrics' settling skip) is refused
     with both lengths, as is a speed outside ``SPEED_RANGE_MPH``."""
@@ -384,5 +415,5 @@ def prepare(profile: RoadProfile, speed_mps: float, wheelbase: float,
                    f"the wheelbase {wheelbase:g} m and the drive's fade-in and fade-out ({2 * TAPER_S:g} s at "
                    f"{speed_mps:.4g} m/s)")
     drive, report = check(tapered(from_road(highpass(profile, highpass_wavelength_m), speed_mps, wheelbase, cutoff_hz)),
-                          RigLimits.of() if limits is None else limits, scale_to_fit)
+                          RigLimits.of() if limits is None else limits, scale_to_fit, played)
     return drive, {"highpass_wavelength_m": highpass_wavelength_m, **report}

@@ -119,16 +119,17 @@ class Road:
 
 
 def resolve(spec: RoadSpec, *, seed: int = 0, length_m: float | None = None, elevation_unit: str = "m",
-            distance_unit: str = "m") -> Road:
+            distance_unit: str = "m", channel_map=()) -> Road:
     """The ``Road`` of ``spec``: a synthesized road (one class) from ``seed``, ``length_m``
-    long; a drive file read; a profile file read in its units."""
+    long; a drive file read, its channels matched to the posts by name or ``channel_map``
+    (``Drive.from_history``); a profile file read in its units."""
     if spec.synthesized:
         if len(spec.iso_classes) != 1:
             raise ValueError(f"road = {spec.text!r}; allowed: one ISO 8608 class, 'iso8608:A' ... 'iso8608:H'")
         profile = iso8608_profile(spec.iso_classes[0], seed, length_m)
         return Road(profile, profile.name)
     if spec.drive_file:
-        drive = Drive.from_history(time_history.read(spec.text), name=pathlib.Path(spec.text).stem)
+        drive = Drive.from_history(time_history.read(spec.text), pathlib.Path(spec.text).stem, channel_map)
         return Road(drive, drive.name)
     in_metres = elevation_unit == distance_unit == "m"
     return Road(load(spec.text, elevation_unit=elevation_unit, distance_unit=distance_unit), spec.text,

@@ -28,7 +28,6 @@ replication band.
 from __future__ import annotations
 
 import dataclasses
-import math
 
 import numpy as np
 from scipy import signal
@@ -37,7 +36,7 @@ from roadsim.assets import four_poster
 from roadsim.assets.vehicles import CORNERS, TRANSIT_BUS, run_on_road, vertical_acceleration_address
 from roadsim.controllers.replication import PlantError
 from roadsim.roads import drive as drives
-from roadsim.roads import time_history
+from roadsim.roads import channels, time_history
 from roadsim.runs.road_evaluation import Faults, rig_for, run_on_rig
 from roadsim.roads.road_profile import MPH, WHEELS, RoadProfile, WheelInputs
 from roadsim.hydraulics import schema
@@ -135,35 +134,14 @@ def road_target(profile: RoadProfile, speed_mph: float, names,
     return history, responses
 
 
-STANDARD_GRAVITY = 9.80665
-"""g_n [m/s^2], exact by definition (3rd CGPM 1901; ISO 80000-3)."""
-TO_SI = {
-    "m/s^2": {"g": STANDARD_GRAVITY, "mm/s^2": 1e-3},
-    "rad/s^2": {"deg/s^2": math.pi / 180.0},
-    "N": {"kN": 1e3},
-    "m": {"mm": 1e-3},
-}
-"""Per channel unit (``CHANNELS``), the factor of each other unit a file may state."""
-
-
-def file_target(path, names) -> time_history.TimeHistory:
+def file_target(path, names, mapping=()) -> time_history.TimeHistory:
     """The channels ``names`` of a time-history file (RPC III or CSV, ``time_history.read``)
     at ``RATE_HZ`` (resampled by a polyphase FIR if the file has another rate), in each
-    channel's unit (``CHANNELS``): a file's unit in ``TO_SI`` is converted, a channel that
-    states no unit is taken in the channel's, any other unit is refused."""
+    channel's unit (``CHANNELS``): matched by name or by ``mapping`` ("RESPONSE=[-]CHANNEL",
+    ``--target-channels``) and converted from the file's units (``roads.channels.select``)."""
     history = time_history.read(path)
-    missing = [n for n in names if n not in history.names]
-    if missing:
-        raise ValueError(f"target {path}: no channel {', '.join(missing)}; it has {', '.join(history.names)}")
-    factors = []
-    for n in names:
-        stated, unit = history.units[history.names.index(n)], UNITS[n]
-        allowed = {unit: 1.0, "": 1.0, **TO_SI[unit]}
-        if stated not in allowed:
-            raise ValueError(f"target {path}: channel {n} is in {stated!r}; allowed: "
-                             f"{', '.join(repr(u) for u in allowed if u)} (converted to {unit}) or none stated")
-        factors.append(allowed[stated])
-    data = history.data[:, [history.names.index(n) for n in names]] * np.array(factors)
+    data = channels.select(history, tuple(names), tuple(UNITS[n] for n in names), f"target {path}", mapping,
+                           "--target-channels")
     if history.rate_hz != RATE_HZ:
         from fractions import Fraction
 

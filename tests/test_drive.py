@@ -168,3 +168,50 @@ def test_the_wheel_inputs_bound_holds_where_a_derivative_is_only_rounding():
     flat = WheelInputs(RoadProfile(x, np.full(x.size, 1000.0), np.full(x.size, 1000.0)), 20.0, 6.0)
     t = np.linspace(0.0, 9.0, 5001)
     assert np.all(np.abs(flat(t, 3)) <= flat.bound(t, 3))
+
+
+SHARED_PROFILE = (__import__("pathlib").Path(__file__).resolve().parents[1].parent / "shared" / "data" / "profiles"
+                  / "sroubek_sorel_profile_1.txt")
+
+
+def _acceleration_ratio(report, limits) -> float:
+    return max(report["peaks"]["acceleration"][w]["value"] / a for w, a in zip(drive.WHEELS, limits.acceleration_mps2))
+
+
+@pytest.mark.skipif(not SHARED_PROFILE.is_file(), reason="the shared measured profile is not here")
+@pytest.mark.parametrize("drive_format", ["int16", "float32"])
+def test_a_drive_prepared_near_the_limit_replays_without_refusal(tmp_path, drive_format):
+    """The shared profile at 35 mph (high-pass 50 m, so that the drive scaled up keeps to the
+    stroke), its peak acceleration as played from the file at 99.5 % of the limit: the file
+    replays (``experiment road --road``) with the peaks its check found, bit for bit. Scaled to
+    99.5 % before the file's rounding instead, int16 is beyond the limit as played, refused, and
+    scaled to fit on request."""
+    from roadsim.assets.vehicles import TRANSIT_BUS
+    from roadsim.experiments import road
+    from roadsim.roads import time_history
+    from roadsim.roads.road_profile import MPH, load
+
+    limits = drive.RigLimits.of()
+
+    def played(d):
+        return drive.as_played(d.history(), ".drv", drive_format, d.name)
+
+    prepared, report = drive.prepare(load(str(SHARED_PROFILE)), 35 * MPH, TRANSIT_BUS.wheelbase, 50.0,
+                                     limits=limits, played=played)
+    near, report = drive.check(prepared.scaled(0.995 / _acceleration_ratio(report, limits)), limits, played=played)
+    assert _acceleration_ratio(report, limits) == pytest.approx(0.995, rel=1e-3)  # float32 rounds anew
+    path = tmp_path / f"near_{drive_format}.drv"
+    time_history.write(path, near.history(), data_type=time_history.FORMATS[drive_format])
+    replay = road.Settings(controller="nlc", road=str(path)).setup().report
+    assert replay["peaks"] == report["peaks"] and replay["scale"] == 1.0
+
+    _, continuous = drive.check(prepared, limits)
+    beyond = prepared.scaled(0.995 / _acceleration_ratio(continuous, limits))
+    if drive_format == "int16":  # the rounding's noise, re-fitted, raises the peak beyond the limit
+        with pytest.raises(drive.DriveLimitError, match=r"as played from int16 \.drv at 1000 Hz' exceeds the rig's "
+                                                        r"acceleration limit"):
+            drive.check(beyond, limits, played=played)
+    fitted, report = drive.check(beyond, limits, scale_to_fit=True, played=played)
+    assert _acceleration_ratio(report, limits) <= 1.0 and report["scale"] <= 1.0
+    time_history.write(path, fitted.history(), data_type=time_history.FORMATS[drive_format])
+    assert road.Settings(controller="nlc", road=str(path)).setup().report["peaks"] == report["peaks"]

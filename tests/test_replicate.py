@@ -96,7 +96,7 @@ def test_a_file_targets_units_are_converted_to_the_channels_or_refused(tmp_path,
     assert target.units == ("m/s^2",) * 4
     np.testing.assert_array_equal(target.data, in_g * 9.80665)  # standard gravity, exact by definition
     time_history.write(tmp_path / "psi.csv", time_history.TimeHistory(in_g, 1000.0, names, ("g", "psi", "g", "g")))
-    with pytest.raises(ValueError, match=r"channel spindle_accel_FR is in 'psi'; allowed: 'm/s\^2', 'g'"):
+    with pytest.raises(ValueError, match=r"channel spindle_accel_FR is in 'psi'; allowed: m/s\^2, g"):
         responses.file_target(tmp_path / "psi.csv", names)
     assert cli.main(["replicate", "--controller", "nlc_valve", "--target", str(tmp_path / "psi.csv")]) == 2
     err = capsys.readouterr().err

@@ -284,6 +284,40 @@ def test_the_road_experiment_plays_a_drive_file_as_written(tmp_path):
     np.testing.assert_allclose(played(t)[0].T, stored.data, rtol=0, atol=1e-12)
 
 
+def test_a_drive_files_channels_play_by_name_in_any_order_under_its_own_name(tmp_path, capsys):
+    """The same drive in the order LF RF LR RR and FL FR RL RR gives the same per-post errors
+    (by position the rear posts would swap); the run is named by the file and its duration,
+    not by a speed; a file with an unknown channel is refused in one line."""
+    from roadsim.assets.vehicles import TRANSIT_BUS
+    from roadsim.roads import drive, time_history
+    from roadsim.roads.road_profile import MPH
+
+    prepared, _ = drive.prepare(load("default"), 35 * MPH, TRANSIT_BUS.wheelbase)
+    history = prepared.history()
+    columns = [history.data[:, drive.WHEELS.index(w)] for w in ("FL", "FR", "RL", "RR")]
+    errors = []
+    for names in (("LF", "RF", "LR", "RR"), ("FL", "FR", "RL", "RR")):
+        path = tmp_path / f"{names[0]}_order.drv"
+        time_history.write(path, time_history.TimeHistory(np.column_stack(columns), history.rate_hz, names,
+                                                          ("m",) * 4))
+        out = tmp_path / f"{names[0]}.json"
+        assert cli.main(["experiment", "road", "--controller", "nlc", "--road", str(path), "--road-seconds", "2",
+                         "--quiet", "--json", str(out)]) == 0
+        record = json.loads(out.read_text())
+        errors.append(record["euclidean_position_error_mm"])
+        assert record["drive"]["file"] == {"name": path.stem, "duration_s": history.duration_s}
+        table = capsys.readouterr().out
+        assert f"nlc playing the drive file {path.stem} ({history.duration_s:.1f} s)" in table and "mph" not in table
+    assert errors[0] == errors[1]
+    assert errors[0]["RR"] != errors[0]["RL"]  # the posts differ, so a swap would show
+    path = tmp_path / "unknown.drv"
+    time_history.write(path, time_history.TimeHistory(np.column_stack(columns), history.rate_hz,
+                                                      ("LF", "RF", "LR", "Z4"), ("m",) * 4))
+    assert cli.main(["experiment", "road", "--controller", "nlc", "--road", str(path), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "channels LF, RF, LR, Z4 for FL FR RR RL: no channel for RR; unknown Z4" in err
+
+
 def test_iri_needs_one_slope_across_the_base():
     # dx = 0.1 m: base k = 3 intervals; k + 1 samples give one slope u_0 = (y[3] - y[0]) / 0.3 m
     z = np.array([0.0, 0.0, 0.0, 0.003])
