@@ -72,6 +72,9 @@ VALUE = ENTRY - KEY
 LITTLE_ENDIAN_FORMATS = ("BINARY", "BINARY_IEEE_LITTLE_END")
 INT_FULL_SCALE = 32767
 """int16 code of a channel's full scale (the largest magnitude in the history)."""
+HEADER_INT_FULL_SCALE = 32768
+"""The header's INT_FULL_SCALE: the format's standard, so that a reader that scales values
+by INT_FULL_SCALE / 32768 (rpc-reader) reads them as code * SCALE, as the others do."""
 MAX_SCALE = 1e100 / INT_FULL_SCALE
 """Largest int16 scale read [units per count]: full scale then stays below 1e100, so
 squares and sums of squares (rms, PSDs, damage) stay finite."""
@@ -198,7 +201,7 @@ def rpc_bytes(history: TimeHistory, data_type: str = "SHORT_INTEGER", time_type:
                ("DELTA_T", repr(1.0 / history.rate_hz)), ("CHANNELS", channels),
                ("PTS_PER_FRAME", PTS_PER_FRAME), ("PTS_PER_GROUP", PTS_PER_GROUP), ("FRAMES", frames),
                ("SAMPLES", n), ("HALF_FRAMES", 0), ("REPEATS", 1), ("BYPASS_FILTER", 0),
-               ("INT_FULL_SCALE", INT_FULL_SCALE), ("PARTITIONS", 1), ("PART.CHAN_1", 1),
+               ("INT_FULL_SCALE", HEADER_INT_FULL_SCALE), ("PARTITIONS", 1), ("PART.CHAN_1", 1),
                ("PART.NCHAN_1", channels), ("OPERATION", "roadsim")]
     for c, (name, unit) in enumerate(zip(history.names, history.units), start=1):
         entries += [(f"DESC.CHAN_{c}", name), (f"UNITS.CHAN_{c}", unit), (f"MAP.CHAN_{c}", c),
