@@ -96,8 +96,8 @@ class Settings:
     damage_ratio: tuple[float, ...] = option((0.8, 1.25), "... and its damage ratio within low high")
     damage_exponent: float = option(5.0, "Basquin exponent m of the pseudo-damage")
     seed: int = option(0, "seed of the random identification drive")
-    target_channels: tuple[str, ...] = option(
-        (), "a target file's channels for the response channels, where its names differ: RESPONSE=FILECHANNEL or "
+    target_channels: tuple[str, ...] | None = option(
+        None, "a target file's channels for the response channels, where its names differ: RESPONSE=FILECHANNEL or "
             "RESPONSE=-FILECHANNEL (sign flipped) ...", metavar="RESPONSE=FILECHANNEL")
     drive_out: str | None = option(None, "write the last drive here (.rsp/.drv/.tim: RPC III, .csv)", output=True,
                                    metavar="FILE")
@@ -136,7 +136,7 @@ class Settings:
             raise ValueError(f"identification_s = {self.identification_s:g}; allowed: at least 4 FRF segments, "
                              f"{4 / self.frf_resolution_hz:g} s at {self.frf_resolution_hz:g} Hz resolution")
         self.design()  # gain, frequencies, threshold
-        channels.parse_map(self.target_channels, responses.channel_names(self.channels)[0], "target_channels")
+        channels.parse_map(self.target_channels or (), responses.channel_names(self.channels)[0], "target_channels")
         self.target_kind()
         if self.drive_out is not None:
             time_history.require_suffix(self.drive_out, "drive_out")
@@ -182,7 +182,7 @@ def _target(settings: Settings, names):
     """(target history, the sprung mass's acceleration or None, the road or None)."""
     kind, what = settings.target_kind()
     if kind == "file":
-        history = responses.file_target(what, names, settings.target_channels)
+        history = responses.file_target(what, names, settings.target_channels or ())
         if settings.target_seconds is not None:
             keep = min(history.points, int(settings.target_seconds * history.rate_hz))
             history = time_history.TimeHistory(history.data[:keep], history.rate_hz, history.names, history.units)

@@ -97,7 +97,7 @@ def drive_format_option():
 def channel_map_option():
     """Drive channels for posts a drive file names otherwise (``roads.channels``), an option
     of every command that plays one."""
-    return option((), "a drive file's channels for the posts, where its names do not say: POST=FILECHANNEL or "
+    return option(None, "a drive file's channels for the posts, where its names do not say: POST=FILECHANNEL or "
                       "POST=-FILECHANNEL (sign flipped) ...", metavar="POST=FILECHANNEL")
 
 
@@ -129,7 +129,7 @@ class Settings:
     scale_to_fit: bool = scale_option()
     elevation_unit: str = unit_option("elevations")
     distance_unit: str = unit_option("distances")
-    channel_map: tuple[str, ...] = channel_map_option()
+    channel_map: tuple[str, ...] | None = channel_map_option()
     road_seed: int = option(0, "seed of a synthesized ISO 8608 road")
     road_seconds: float | None = option(
         None, f"only the road's first seconds [s] (default: all of a profile, {SYNTHESIZED_SECONDS:g} s of a synthesized road)")
@@ -147,7 +147,7 @@ class Settings:
             if value is not None and not (math.isfinite(value) and value > 0):
                 raise ValueError(f"{name} = {value!r}; allowed: a finite number > 0")
         require_speed_mph(self.speed_mph)
-        channels.parse_map(self.channel_map, WHEELS, "channel_map")
+        channels.parse_map(self.channel_map or (), WHEELS, "channel_map")
         for name in PARAMETERS:
             change = getattr(self, f"plant_{name}")
             if not (math.isfinite(change) and change > -1):
@@ -166,7 +166,7 @@ class Settings:
         return spec.resolve(spec.parse(self.road), seed=self.road_seed,
                             length_m=TRANSIT_BUS.wheelbase + self.speed_mph * MPH * seconds + 5.0,
                             elevation_unit=self.elevation_unit, distance_unit=self.distance_unit,
-                            channel_map=self.channel_map)
+                            channel_map=self.channel_map or ())
 
     def setup(self) -> RoadSetup:
         """The run, built: the rig under ``controller``'s loops with the plant's changes and

@@ -316,6 +316,10 @@ def test_a_drive_files_channels_play_by_name_in_any_order_under_its_own_name(tmp
     assert cli.main(["experiment", "road", "--controller", "nlc", "--road", str(path), "--quiet"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "channels LF, RF, LR, Z4 for FL FR RR RL: no channel for RR; unknown Z4" in err
+    out = tmp_path / "mapped.json"  # a map names it
+    assert cli.main(["experiment", "road", "--controller", "nlc", "--road", str(path), "--channel-map", "RR=Z4",
+                     "--road-seconds", "2", "--quiet", "--json", str(out)]) == 0
+    assert json.loads(out.read_text())["euclidean_position_error_mm"] == errors[0]
 
 
 def test_iri_needs_one_slope_across_the_base():
