@@ -41,7 +41,7 @@ from roadsim.assets.four_poster import PostRig
 from roadsim.assets.vehicles import TRANSIT_BUS
 from roadsim.envs.cameras import CAMERAS
 from roadsim.controllers import kinds
-from roadsim.roads import spec
+from roadsim.roads import channels, spec
 from roadsim.roads.drive import DEFAULT_HIGHPASS_WAVELENGTH_M, require_speed_mph
 from roadsim.roads.road_profile import MPH, UNITS, WHEELS
 from roadsim.roads.spec import Road
@@ -88,6 +88,23 @@ def scale_option():
     return option(False, "scale a drive beyond the rig's limits down to fit (reported) instead of refusing it")
 
 
+def drive_format_option():
+    """The sample format of a written RPC III drive (``time_history.FORMATS``), an option of
+    every command that writes one."""
+    from roadsim.roads.time_history import FORMATS
+
+    return option("int16", "sample format of an RPC III drive file written (int16: each channel's peak to "
+                           "+-32767; float32); its limit check is of the drive as played from it",
+                  choices=tuple(FORMATS))
+
+
+def channel_map_option():
+    """Drive channels for posts a drive file names otherwise (``roads.channels``), an option
+    of every command that plays one."""
+    return option(None, "a drive file's channels for the posts, where its names do not say: POST=FILECHANNEL or "
+                      "POST=-FILECHANNEL (sign flipped) ...", metavar="POST=FILECHANNEL")
+
+
 def unit_option(what: str):
     """The unit of a profile file's ``what`` (``road_profile.UNITS``)."""
     return option("m", f"unit of a profile file's {what}", choices=tuple(UNITS))
@@ -119,6 +136,7 @@ class Settings:
     scale_to_fit: bool = scale_option()
     elevation_unit: str = unit_option("elevations")
     distance_unit: str = unit_option("distances")
+    channel_map: tuple[str, ...] | None = channel_map_option()
     road_seed: int = option(0, "seed of a synthesized ISO 8608 road")
     road_seconds: float | None = option(
         None, f"only the road's first seconds [s] (default: all of a profile, {SYNTHESIZED_SECONDS:g} s of a synthesized road)")
@@ -136,6 +154,7 @@ class Settings:
             if value is not None and not (math.isfinite(value) and value > 0):
                 raise ValueError(f"{name} = {value!r}; allowed: a finite number > 0")
         require_speed_mph(self.speed_mph)
+        channels.parse_map(self.channel_map or (), WHEELS, "channel_map")
         for name in PARAMETERS:
             change = getattr(self, f"plant_{name}")
             if not (math.isfinite(change) and change > -1):
@@ -163,7 +182,8 @@ class Settings:
         seconds = SYNTHESIZED_SECONDS if self.road_seconds is None else self.road_seconds
         return spec.resolve(spec.parse(self.road), seed=self.road_seed,
                             length_m=self.model_vehicle().wheelbase + self.speed_mph * MPH * seconds + 5.0,
-                            elevation_unit=self.elevation_unit, distance_unit=self.distance_unit)
+                            elevation_unit=self.elevation_unit, distance_unit=self.distance_unit,
+                            channel_map=self.channel_map or ())
 
     def setup(self) -> RoadSetup:
         """The run, built: the vehicle on the rig under ``controller``'s loops with the
@@ -233,10 +253,19 @@ def drive_line(report: dict) -> str:
             f"(limit {min(limits['acceleration_mps2'].values()):.3g})")
 
 
+def played(result) -> str:
+    """What a run played, as its table and plots name it: the road at its speed, or a drive
+    file under its own name and duration (its speed is no property of it)."""
+    file = result["drive"].get("file")
+    if file:
+        return f"playing the drive file {file['name']} ({file['duration_s']:.1f} s)"
+    return f"at {result['speed_mph']:g} mph on {result['road']}"
+
+
 def table(result: Result) -> str:
     thesis = result["thesis_euclidean_position_error_mm"]
     vehicle = "" if result["vehicle"] == TRANSIT_BUS.name else f" with the {result['vehicle']}"
-    lines = [f"{result['controller']}{vehicle} at {result['speed_mph']:g} mph on {result['road']}, spool "
+    lines = [f"{result['controller']}{vehicle} {played(result)}, spool "
              f"{result['spool_frequency_hz']:g} Hz, over {result['duration_s']:.1f} s (real-time factor "
              f"{result['realtime_factor']:.1f})", drive_line(result["drive"]),
              f"{'post':>5s} {'Euclidean error [mm]':>21s} {'thesis [mm]':>12s}"]
@@ -265,19 +294,21 @@ def plot_run(evaluation: RoadEvaluation, plot_dir) -> None:
     label = kinds.label(controller)
     # a road other than the bundled one is named in the files, so runs on two roads can share a folder
     road_name = "" if evaluation["bundled_road"] else "_" + re.sub(r"[^\w.-]+", "_", pathlib.Path(str(evaluation["road"])).stem)
-    name = f"road{road_name}_{controller}_{speed:g}mph"
+    file = evaluation["drive"].get("file")
+    name = f"road{road_name}_{controller}" + ("" if file else f"_{speed:g}mph")
+    what = f"drive {file['name']}" if file else f"{speed:g} mph"
     plotting.posts_whole_and_zoom(
         plot_dir / f"{name}_tracking.png", t, evaluation.zoom,
         [(1e3 * x, dict(lw=1.2, color="C0", label=f"plate, {label}")),
          (1e3 * ref, dict(color="k", linestyle="--", lw=0.8, zorder=3, label="road"))],
-        WHEELS, "{post} position [mm]", (f"Load plates, {label}, {speed:g} mph: whole run",
+        WHEELS, "{post} position [mm]", (f"Load plates, {label}, {what}: whole run",
                                          "2 s from mid-run (cf. Fig 5.11)"))
     psd = evaluation["psd"]
     fig, ax = plt.subplots(figsize=(7, 4))
     ax.semilogy(psd["f_hz"], psd["rig"], lw=1.2, color="C0", label=f"on the rig, {label}")
     ax.semilogy(psd["f_hz"], psd["road"], "k--", lw=0.8, zorder=3, label="on the road")
     ax.set(xlabel="frequency [Hz]", ylabel="PSD [g^2/Hz]",
-           title=f"Sprung-mass vertical acceleration, {label}, {speed:g} mph (cf. Fig 5.12)")
+           title=f"Sprung-mass vertical acceleration, {label}, {what} (cf. Fig 5.12)")
     plotting.save(fig, plot_dir / f"{name}_psd.png", [ax])
 
 
