@@ -35,6 +35,17 @@ def vehicle(name_or_path: str | os.PathLike) -> vehicle_file.Vehicle:
     raise ValueError(f"unknown vehicle {str(name_or_path)!r}: give a bundled name ({', '.join(VEHICLES)}) "
                      "or the path of an existing vehicle file (.toml, docs/vehicles.md)")
 
+def four_post_vehicle(name_or_path: str | os.PathLike, option: str = "vehicle"):
+    """The MuJoCo model (``vehicles.from_file``) of a two-axle vehicle, bundled or a file:
+    what the four-post road runs, replications and envs carry; ValueError naming ``option``
+    for one with more axles (the six-post rig has no road run or env yet)."""
+    v = vehicle(name_or_path)
+    if len(v.axles) != 2:
+        raise ValueError(f"{option} = {str(name_or_path)!r}: {len(v.axles)} axles; allowed: a two-axle vehicle (four "
+                         "posts; the six-post rig has no road run or env yet)")
+    return from_file(v)
+
+
 SETUPS = {"four_post": ROAD_SIMULATOR, "single_actuator": TEST_SYSTEM}
 """The rigs by the name the envs take (``rig=``): the Ch. 5 four-poster and the Ch. 3-4
 single actuator."""

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from roadsim.assets import catalog, four_poster, vehicles
+from roadsim.assets import catalog, four_poster
 from roadsim.assets.single_actuator import SingleActuatorRig
 from roadsim.assets.vehicles import CORNERS
 from roadsim.controllers import kinds
@@ -130,13 +130,9 @@ class RigEnvConfig:
 
     @functools.cached_property
     def vehicle_model(self):
-        """The four-post rig's vehicle model (``vehicles.from_file`` of ``vehicle``: a bundled
-        name or a file), made once; ValueError naming ``vehicle`` unless it has two axles."""
-        vehicle = catalog.vehicle(self.vehicle)
-        if len(vehicle.axles) != 2:
-            raise ValueError(f"vehicle = {self.vehicle!r}: {len(vehicle.axles)} axles; allowed: a two-axle vehicle "
-                             "(the envs drive four posts; the six-post rig has no env yet)")
-        return vehicles.from_file(vehicle)
+        """The four-post rig's vehicle model (``catalog.four_post_vehicle`` of ``vehicle``: a
+        bundled name or a two-axle file), made once."""
+        return catalog.four_post_vehicle(self.vehicle)
 
     @property
     def n_posts(self) -> int:

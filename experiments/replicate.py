@@ -44,7 +44,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from roadsim import plotting
-from roadsim.assets.vehicles import TRANSIT_BUS
+from roadsim.assets import catalog
+from roadsim.assets.four_poster import PostRig
 from roadsim.controllers import frf, kinds, replication
 from roadsim.runs import replication as responses
 from roadsim.roads import channels, spec, time_history
@@ -54,7 +55,7 @@ from roadsim.roads.drive import TAPER_S, require_speed_mph
 from roadsim.roads.road_profile import MPH, WHEELS
 from roadsim.experiments.protocol import EXIT_RUN_FAILED, Result, columns
 from roadsim.settings import option
-from roadsim.experiments.road import SYNTHESIZED_SECONDS, drive_format_option, unit_option
+from roadsim.experiments.road import SYNTHESIZED_SECONDS, drive_format_option, unit_option, vehicle_option
 from roadsim.metrics import iso2631
 from roadsim.metrics.replication import Target
 
@@ -74,6 +75,9 @@ class Settings:
     target: str = option("onroad:default", "onroad:default | onroad:PATH | onroad:iso8608:<A-H>:SEED | FILE "
                                            "(RPC III or CSV of measured responses)")
     speed_mph: float = option(35.0, "vehicle speed of an on-road target [mph]")
+    vehicle: str = vehicle_option()
+    target_vehicle: str | None = vehicle_option(None, "the vehicle that makes an on-road target (default: --vehicle; "
+                                                      "another one is a model error the iteration must overcome)")
     target_seconds: float | None = option(
         None, f"only the target's first seconds [s] (default: all of a road or file, {SYNTHESIZED_SECONDS:g} s of "
               "a synthesized road)")
@@ -138,6 +142,7 @@ class Settings:
         self.design()  # gain, frequencies, threshold
         channels.parse_map(self.target_channels or (), responses.channel_names(self.channels)[0], "target_channels")
         self.target_kind()
+        self.rig(), self.target_model()  # an unknown or three-axle vehicle is refused before any work
         if self.drive_out is not None:
             time_history.require_suffix(self.drive_out, "drive_out")
 
@@ -162,11 +167,22 @@ class Settings:
 
     def target_road(self) -> spec.Road:
         """An on-road target's road (``target_kind``): a synthesized one long enough for
-        ``target_seconds`` at ``speed_mph`` under the bus."""
+        ``target_seconds`` at ``speed_mph`` under the target's vehicle."""
         road, seed = self.target_kind()[1]
         seconds = SYNTHESIZED_SECONDS if self.target_seconds is None else self.target_seconds
-        return spec.resolve(road, seed=seed, length_m=TRANSIT_BUS.wheelbase + self.speed_mph * MPH * seconds + 5.0,
-                            elevation_unit=self.elevation_unit, distance_unit=self.distance_unit)
+        length = self.target_model().wheelbase + self.speed_mph * MPH * seconds + 5.0
+        return spec.resolve(road, seed=seed, length_m=length, elevation_unit=self.elevation_unit,
+                            distance_unit=self.distance_unit)
+
+    def rig(self) -> PostRig:
+        """The four posts under ``vehicle`` (``catalog.four_post_vehicle``)."""
+        return PostRig(vehicle=catalog.four_post_vehicle(self.vehicle))
+
+    def target_model(self):
+        """The vehicle of an on-road target: ``target_vehicle``, or ``vehicle``."""
+        if self.target_vehicle is None:
+            return catalog.four_post_vehicle(self.vehicle)
+        return catalog.four_post_vehicle(self.target_vehicle, "target_vehicle")
 
 
 def _iso(sprung, rate_hz: float) -> dict:
@@ -188,7 +204,8 @@ def _target(settings: Settings, names):
             history = time_history.TimeHistory(history.data[:keep], history.rate_hz, history.names, history.units)
         return history, None, None
     road = settings.target_road()
-    history, resp = responses.road_target(road.source, settings.speed_mph, names, settings.target_seconds)
+    history, resp = responses.road_target(road.source, settings.speed_mph, names, settings.target_seconds,
+                                          settings.target_model())
     return history, resp.sprung, road
 
 
@@ -201,7 +218,7 @@ def run(settings: Settings, progress: bool = True) -> Result:
     # the target as every iteration's metrics compare with it, made once (and a target
     # without content in the band refused before any rig run)
     compared = Target(target.data, names, rate, design.band_hz, TAPER_S, settings.damage_exponent)
-    plant = responses.RigPlant(settings.controller, names)
+    plant = responses.RigPlant(settings.controller, names, rig=settings.rig())
     nperseg = 2 * int(round(rate / settings.frf_resolution_hz / 2))
 
     start = time.perf_counter()
@@ -239,7 +256,7 @@ def run(settings: Settings, progress: bool = True) -> Result:
               "rig_run_s": plant.wall_s, "road_run_s": None}
     if settings.time_road_run and road is not None:
         begin = time.perf_counter()
-        road_evaluation.evaluate(road_evaluation.road_setup(settings.controller, settings.speed_mph, road),
+        road_evaluation.evaluate(road_evaluation.road_setup(settings.controller, settings.speed_mph, road, rig=settings.rig()),
                                  t_end=settings.target_seconds)
         timing["road_run_s"] = time.perf_counter() - begin
     failed = result.stop not in ("converged", "iteration_limit")
@@ -252,6 +269,8 @@ def run(settings: Settings, progress: bool = True) -> Result:
         iso["rig_reason"] = "no drive was played"
     record = {
         "controller": settings.controller, "target": settings.target, "speed_mph": settings.speed_mph,
+        "vehicle": plant.rig.vehicle.name,
+        "target_vehicle": None if target_sprung is None else settings.target_model().name,
         "channels": list(names), "units": list(units), "duration_s": target.duration_s,
         "iterations": result.history,
         "converged_iteration": result.converged_iteration,

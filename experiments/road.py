@@ -36,7 +36,7 @@ import pathlib
 from dataclasses import dataclass
 
 from roadsim import plotting
-from roadsim.assets import catalog, vehicles
+from roadsim.assets import catalog
 from roadsim.assets.four_poster import PostRig
 from roadsim.assets.vehicles import TRANSIT_BUS
 from roadsim.envs.cameras import CAMERAS
@@ -105,6 +105,13 @@ def channel_map_option():
                       "POST=-FILECHANNEL (sign flipped) ...", metavar="POST=FILECHANNEL")
 
 
+def vehicle_option(default: str | None = catalog.DEFAULT_VEHICLE,
+                   what: str = "the vehicle on the rig and on the road"):
+    """The vehicle of a road run, an option: a bundled name or a two-axle vehicle file."""
+    return option(default, f"{what}: a bundled one (roadsim vehicle list) or a vehicle file (.toml, docs/vehicles.md); "
+                           "two axles, on four posts", metavar="NAME|FILE")
+
+
 def unit_option(what: str):
     """The unit of a profile file's ``what`` (``road_profile.UNITS``)."""
     return option("m", f"unit of a profile file's {what}", choices=tuple(UNITS))
@@ -116,9 +123,7 @@ class Settings:
 
     controller: str = option(help="the posts' inner loops", choices=kinds.NAMES)
     speed_mph: float = option(35.0, "vehicle speed [mph]")
-    vehicle: str = option(catalog.DEFAULT_VEHICLE, "the vehicle on the rig and on the road: a bundled one (roadsim "
-                                                   "vehicle list) or a vehicle file (.toml, docs/vehicles.md); two "
-                                                   "axles, on four posts")
+    vehicle: str = vehicle_option()
     road: str = option("default", "'default' (the bundled 500 m IRI-170 road), a profile file, "
                                   "'iso8608:<A-H>' (a synthesized road of that class), or a drive file "
                                   "(.drv, .rsp, .tim: RPC III, e.g. from roadsim drive prepare; played as it is)")
@@ -167,13 +172,8 @@ class Settings:
         return {name: 1.0 + change for name in PARAMETERS if (change := getattr(self, f"plant_{name}")) != 0.0}
 
     def model_vehicle(self):
-        """The vehicle's model (``vehicles.from_file``); ValueError naming ``vehicle`` for one
-        that is unknown, unreadable or not on four posts."""
-        vehicle = catalog.vehicle(self.vehicle)
-        if len(vehicle.axles) != 2:
-            raise ValueError(f"vehicle = {self.vehicle!r}: {len(vehicle.axles)} axles; allowed: a two-axle vehicle "
-                             "(a road run plays four posts; the six-post rig has no road run yet)")
-        return vehicles.from_file(vehicle)
+        """The vehicle's model (``catalog.four_post_vehicle``)."""
+        return catalog.four_post_vehicle(self.vehicle)
 
     def played_road(self) -> Road:
         """The road (``roads.spec``): a synthesized ISO 8608 road long enough for

@@ -114,20 +114,21 @@ def _responses(model, sensordata, posts, names, prefix: str, physics_rate_hz: fl
     return Responses(_decimated(np.column_stack(columns), physics_rate_hz), _decimated(sprung, physics_rate_hz))
 
 
-def road_target(profile: RoadProfile, speed_mph: float, names,
-                seconds: float | None = None) -> tuple[time_history.TimeHistory, Responses]:
-    """The bus driven on ``profile`` at ``speed_mph`` (``vehicles.run_on_road``, the rig's
-    physics step), for its first ``seconds`` (default: all of it): (the channels ``names``
-    as a time history, the responses with the sprung mass's)."""
+def road_target(profile: RoadProfile, speed_mph: float, names, seconds: float | None = None,
+                vehicle=TRANSIT_BUS) -> tuple[time_history.TimeHistory, Responses]:
+    """``vehicle`` (a two-axle model, the bus by default) driven on ``profile`` at
+    ``speed_mph`` (``vehicles.run_on_road``, the rig's physics step), for its first
+    ``seconds`` (default: all of it): (the channels ``names`` as a time history, the
+    responses with the sprung mass's)."""
     if not isinstance(profile, RoadProfile):
         raise ValueError(f"on-road target {getattr(profile, 'name', profile)!r}: a drive file; allowed: "
                          "onroad:default, onroad:PATH of a road profile, onroad:iso8608:<A-H>:SEED")
     dt = four_poster.FourPosterRig().timestep
-    inputs = WheelInputs(profile, speed_mph * MPH, TRANSIT_BUS.wheelbase)
+    inputs = WheelInputs(profile, speed_mph * MPH, vehicle.wheelbase)
     duration = inputs.duration if seconds is None else min(seconds, inputs.duration)
     q = int(round(1.0 / (dt * RATE_HZ)))
     n = int(duration * RATE_HZ) * q
-    t, sensordata, model = run_on_road(TRANSIT_BUS, inputs, n * dt, dt)
+    t, sensordata, model = run_on_road(vehicle, inputs, n * dt, dt)
     posts = (inputs(t - dt, 1)[0] - inputs(np.zeros(1), 1)[0][:, :1]).T  # the bases, held over each step
     responses = _responses(model, sensordata, posts, names, "", 1.0 / dt)
     history = time_history.TimeHistory(responses.channels, RATE_HZ, tuple(names), tuple(UNITS[n] for n in names))
@@ -158,7 +159,8 @@ run (``road_evaluation.Faults``); the replication stops on an end stop
 
 
 class RigPlant:
-    """The four-poster under ``kind``'s inner loops (``road_evaluation.rig_for``) as the
+    """The four-poster (``rig``, default the bus's) under ``kind``'s inner loops
+    (``road_evaluation.rig_for``) as the
     replication's plant: ``plant(drive)`` plays ``drive`` (samples, 4 posts) [m] at
     ``RATE_HZ`` (``drive.Drive.from_samples``) with ``road_evaluation.run_on_rig`` and
     returns the channels ``names`` (samples, channels); ``last`` holds the last run's
@@ -168,8 +170,8 @@ class RigPlant:
     (``drive.tapered``) and checked against the rig's limits (``drive.check``;
     ``DriveLimitError`` beyond one; ``report`` holds the check's report)."""
 
-    def __init__(self, kind: str, names, progress: bool = False):
-        self.rig = rig_for(kind)
+    def __init__(self, kind: str, names, progress: bool = False, rig: four_poster.PostRig | None = None):
+        self.rig = rig_for(kind, rig=rig)
         self.model = self.rig.model()
         self.limits = drives.RigLimits.of(self.rig)
         self.names, self.kind, self.progress = tuple(names), kind, progress

@@ -3,6 +3,7 @@ error falling over the iterations, the drive file, a file target equal to the on
 one, and a drive beyond the rig's limits stopping the iteration with exit status 1."""
 
 import json
+import pathlib
 
 import numpy as np
 import pytest
@@ -133,3 +134,33 @@ def test_a_target_channel_without_content_in_the_band_is_refused_before_any_rig_
     assert cli.main(["replicate", "--controller", "nlc_valve", "--target", str(tmp_path / "flat.csv"), *SHORT]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "target channel 'spindle_accel_FR' has no content in 1-30 Hz" in err, err
+
+
+def test_a_target_made_by_another_vehicle_is_replicated_through_the_model_error(tmp_path):
+    """The target made by the bus with 20 % more sprung mass (a vehicle file of the test's):
+    the heavier body moves the spindles' response (by about 1 % rms on this road: the
+    spindles follow the tires and axles more than the body), and the drive iteration on
+    the nominal bus still brings its error down."""
+    import re
+
+    from roadsim.assets import catalog
+    from roadsim.roads.road_profile import load as load_profile
+
+    text = pathlib.Path(catalog.VEHICLES["bus"].source).read_text()
+    mass = float(re.search(r"^mass_kg = ([0-9.e+]+)", text, re.M).group(1))
+    heavy = tmp_path / "bus_plus20.toml"
+    heavy.write_text(re.sub(r"^mass_kg = [0-9.e+]+", f"mass_kg = {1.2 * mass!r}", text, count=1, flags=re.M)
+                     .replace('name = "bus"', 'name = "bus_plus20"', 1))
+    names, _ = responses.channel_names("spindle_accel")
+    nominal, _ = responses.road_target(load_profile("default"), 35.0, names, seconds=3.0)
+    other, _ = responses.road_target(load_profile("default"), 35.0, names, seconds=3.0,
+                                     vehicle=catalog.four_post_vehicle(str(heavy)))
+    moved = np.sqrt(np.mean((other.data - nominal.data) ** 2, axis=0) / np.mean(nominal.data ** 2, axis=0))
+    assert np.all(moved > 0.003), moved
+    out = tmp_path / "heavy.json"
+    assert cli.main(["replicate", "--controller", "nlc_valve", "--target-vehicle", str(heavy), "--iterations", "2",
+                     *SHORT, "--json", str(out)]) == 0
+    result = json.loads(out.read_text())
+    assert (result["vehicle"], result["target_vehicle"]) == ("bus", "bus_plus20")
+    worst = [max(h["rms_error_pct"].values()) for h in result["iterations"]]
+    assert worst[2] < worst[1] < worst[0]
