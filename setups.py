@@ -20,6 +20,7 @@ from dataclasses import dataclass
 from roadsim.controllers import NLCPosition, PIDDeltaP, ValveAwareNLC, kinds
 from roadsim.hydraulics import units as u
 from roadsim.hydraulics.parameters import ROAD_SIMULATOR_ACTUATOR, TEST_ACTUATOR, ServoActuatorParams
+from roadsim.settings import Range
 
 @dataclass(frozen=True)
 class LoopGains:
@@ -78,6 +79,12 @@ ROAD_SIMULATOR = Setup(
     ),
 )
 """The Ch. 5 four-post road simulator (Table E-1, Sec. 5.1, 5.5)."""
+
+SPOOL_FREQUENCY_RANGE_HZ = Range(1.0, 5000.0)
+"""[Hz] Spool natural frequencies a run may give its valves (assumed): servo-valves of
+the class reach from about 10 Hz (large two-stage valves) to a few hundred (the 66 Hz
+actuator's, Table E-1; the spool sweep's 1 kHz); 5 kHz is the road simulator's physics
+rate, beyond which the spool's motion is not resolved."""
 
 TEST_SYSTEM = Setup(
     name="test_system",

@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from roadsim.commands.protocol import Command, json_option, write_json
-from roadsim.settings import option
+from roadsim.settings import Range, option
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -13,14 +13,8 @@ class Settings:
     """The options of ``roadsim bench``."""
 
     json: str | None = json_option()
-    steps: int = option(4000, "mj_step calls per timing of the single-actuator rigs")
-    rounds: int = option(25, "interleaved rounds of those rigs, the median ratio kept")
-
-    def __post_init__(self):
-        """Refuses fewer than one step or round in one line naming the option."""
-        for name in ("steps", "rounds"):
-            if getattr(self, name) < 1:
-                raise ValueError(f"--{name} = {getattr(self, name)}; allowed: an integer >= 1")
+    steps: int = option(4000, "mj_step calls per timing of the single-actuator rigs", allowed=Range(1))
+    rounds: int = option(25, "interleaved rounds of those rigs, the median ratio kept", allowed=Range(1))
 
 
 def run(settings: Settings) -> int:

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 from roadsim.commands.protocol import Command, Group, json_option, write_json
 from roadsim.commands.road import ProfileFile
 from roadsim.experiments.road import scale_option
-from roadsim.roads.drive import DEFAULT_HIGHPASS_WAVELENGTH_M, FILE_RATE_HZ
+from roadsim.roads import drive
 from roadsim.settings import option
 
 GROUP = Group("rig drive and response time histories (RPC III .rsp/.drv/.tim, CSV)", ("roadsim drive info run.rsp",))
@@ -48,23 +48,22 @@ INFO = Command("channels (name, unit, min, max, rms), rate, points and duration 
 class PrepareSettings:
     """The options of ``roadsim drive prepare``."""
 
-    speed_mph: float = option(help="vehicle speed [mph]")
+    speed_mph: float = option(help="vehicle speed [mph]", allowed=drive.SPEED_RANGE_MPH)
     out: str = option(help="the drive file (.drv, .rsp, .tim: RPC III; .csv), one channel per post in m",
                       output=True, metavar="DRIVE")
-    highpass_wavelength_m: float = option(DEFAULT_HIGHPASS_WAVELENGTH_M, "the longest road wavelength kept [m]")
-    rate_hz: float = option(FILE_RATE_HZ, "samples per second in the file")
+    highpass_wavelength_m: float = option(drive.DEFAULT_HIGHPASS_WAVELENGTH_M, "the longest road wavelength kept [m]",
+                                          allowed=drive.HIGHPASS_WAVELENGTH_RANGE_M)
+    rate_hz: float = option(drive.FILE_RATE_HZ, "samples per second in the file [Hz]", allowed=drive.file_rate_range())
     scale_to_fit: bool = scale_option()
     json: str | None = json_option("the limit check")
     road: ProfileFile
 
     def __post_init__(self):
-        """Refuses a drive file of an unknown suffix, an implausible speed or too low a
-        file rate, in one line naming the option."""
-        from roadsim.roads import drive, time_history
+        """Refuses a drive file of an unknown suffix in one line naming the option (the
+        numbers' ranges are their fields', checked by ``settings_from``)."""
+        from roadsim.roads import time_history
 
         time_history.require_suffix(self.out, "--out")
-        drive.require_speed_mph(self.speed_mph, "--speed-mph")
-        drive.require_file_rate(self.rate_hz, "--rate-hz")
 
 
 def prepare(settings: PrepareSettings) -> int:

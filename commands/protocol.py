@@ -36,7 +36,7 @@ from typing import Callable
 import numpy as np
 
 from roadsim.experiments.protocol import EXIT_BAD_INPUT, EXIT_END_STOP, json_ready
-from roadsim.settings import argparse_keywords, option, options, output_paths
+from roadsim.settings import argparse_keywords, check_range, option, options, output_paths
 
 
 @dataclass(frozen=True)
@@ -176,8 +176,11 @@ def settings_from(args: argparse.Namespace, settings_type):
     """The ``settings_type`` instance of the parsed options ``args`` (lists as tuples, a
     nested settings dataclass made of its own options); an option the parser left None
     takes its field's default (an excluded option not given). Raises ValueError naming
-    both where an option and the one it excludes were both given."""
-    for f, _ in options(settings_type):
+    the option (``--speed-mph``) where a value lies outside its field's range
+    (``roadsim.settings.check_range``), before any settings are made, and naming both
+    where an option and the one it excludes were both given."""
+    for f, annotation in options(settings_type):
+        check_range(f, annotation, getattr(args, f.name), _flag(f.name))
         excluded = f.metadata.get("excludes")
         if excluded and getattr(args, f.name) and getattr(args, excluded) is not None:
             raise ValueError(f"{_flag(excluded)} = {_shown(getattr(args, excluded))} with {_flag(f.name)} "

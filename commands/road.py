@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 from roadsim.commands.protocol import Command, Group, json_option, write_json
 from roadsim.roads.road_profile import UNITS
-from roadsim.settings import option
+from roadsim.settings import Range, option
 
 GROUP = Group("road profiles", ("roadsim road info default",))
 
@@ -44,7 +44,7 @@ class InfoSettings:
     json: str | None = json_option()
     road: ProfileFile
     segment_m: float | None = option(None, "also the IRI of each L-metre segment, the quarter car carried on through "
-                                           "them", metavar="L")
+                                           "them [m]", metavar="L", allowed=Range(0.0, 1e6, low_open=True))
 
 
 def info(settings: InfoSettings) -> int:

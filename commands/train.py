@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 from roadsim.commands import sweep as sweep_command
 from roadsim.commands.protocol import Command, quiet_option
-from roadsim.settings import option
+from roadsim.settings import SEED, option
 from roadsim.train.settings import TrainSettings
 
 
@@ -28,7 +28,7 @@ class Settings:
     out: str = option(help="write the policy, config, logs and plots here", metavar="DIR")
     seeds: tuple[int, ...] | None = option(None, "train each seed as a Ray task (extra 'distributed'; cases in "
                                                  "DIR/cases/) and plot the mean learning curve with its range",
-                                           metavar="SEED", excludes="seed")
+                                           metavar="SEED", excludes="seed", allowed=SEED)
     address: str | None = option(None, "with --seeds: a Ray cluster's address (default: this machine)", metavar="ADDR")
     serial: bool = option(False, "with --seeds: one seed after another, without Ray")
     quiet: bool = quiet_option()

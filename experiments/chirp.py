@@ -22,7 +22,7 @@ from roadsim.controllers.closed_loop import run as run_closed_loop
 from roadsim.controllers.nlc import NLCPosition
 from roadsim.controllers.references import Chirp
 from roadsim.experiments.protocol import Result
-from roadsim.settings import option
+from roadsim.settings import SECONDS, check_ranges, option
 from roadsim.experiments.test_system import PLANTS, plant
 from roadsim.hydraulics.parameters import TEST_ACTUATOR
 from roadsim.setups import TEST_SYSTEM
@@ -44,7 +44,10 @@ SATURATION_AFTER_S = 0.2
 class Settings:
     """Options of ``roadsim experiment chirp``."""
 
-    t_end: float = option(CHIRP.duration, "length of each run [s]")
+    t_end: float = option(CHIRP.duration, "length of each run [s]", allowed=SECONDS)
+
+    def __post_init__(self):
+        check_ranges(self)
 
 
 def chirp_run(kind: str, controller, t_end: float = CHIRP.duration, progress: bool = False) -> tuple[dict, object]:

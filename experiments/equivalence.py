@@ -23,8 +23,8 @@ from roadsim.controllers.closed_loop import run as run_closed_loop
 from roadsim.controllers.nlc import Cascade, NLCPosition
 from roadsim.controllers.references import SmoothSteps
 from roadsim.experiments.protocol import Result
-from roadsim.settings import option
-from roadsim.experiments.test_system import plant
+from roadsim.settings import SECONDS, check_ranges, option
+from roadsim.experiments.test_system import CONTROL_RATE_RANGE_HZ, plant
 from roadsim.hydraulics.chamber import piston_force
 from roadsim.hydraulics.parameters import TEST_ACTUATOR
 
@@ -42,8 +42,11 @@ STEPS = SmoothSteps(levels=(0.0, 0.03, -0.03), times=(0.1, 0.5), sharpness=0.05)
 class Settings:
     """Options of ``roadsim experiment equivalence``."""
 
-    t_end: float = option(1.0, "length of the run [s]")
-    rate_hz: float = option(1000.0, "control rate of both controllers [Hz]")
+    t_end: float = option(1.0, "length of the run [s]", allowed=SECONDS)
+    rate_hz: float = option(1000.0, "control rate of both controllers [Hz]", allowed=CONTROL_RATE_RANGE_HZ)
+
+    def __post_init__(self):
+        check_ranges(self)
 
 
 class _Both:

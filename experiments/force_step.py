@@ -29,8 +29,8 @@ from roadsim.controllers.nlc import NLCForce
 from roadsim.controllers.references import SmoothSteps
 from roadsim.controllers.sliding_mode import SlidingModeForce
 from roadsim.experiments.protocol import Result, columns
-from roadsim.settings import option
-from roadsim.experiments.test_system import ideal_plant, scaled_plant
+from roadsim.settings import check_ranges, option
+from roadsim.experiments.test_system import CONTROL_RATE_RANGE_HZ, ideal_plant, scaled_plant
 from roadsim.hydraulics.parameters import TEST_ACTUATOR
 from roadsim.setups import TEST_SYSTEM
 
@@ -48,7 +48,10 @@ RUN_S = 0.6
 class Settings:
     """Options of ``roadsim experiment force-step``."""
 
-    rate_hz: float = option(TEST_SYSTEM.control_rate_hz, "control rate [Hz]")
+    rate_hz: float = option(TEST_SYSTEM.control_rate_hz, "control rate [Hz]", allowed=CONTROL_RATE_RANGE_HZ)
+
+    def __post_init__(self):
+        check_ranges(self)
 
 
 def force_run(rig, controller, t_end: float = RUN_S):

@@ -22,7 +22,7 @@ import numpy as np
 
 from roadsim.assets.single_actuator import SingleActuatorRig
 from roadsim.experiments.protocol import Result, columns
-from roadsim.settings import option
+from roadsim.settings import Range, check_ranges, option
 from roadsim.hydraulics import TEST_ACTUATOR
 from roadsim.hydraulics.chamber import piston_force
 from roadsim.hydraulics.friction import friction_force
@@ -39,9 +39,13 @@ only picks the currents of the curve, whose velocities are measured."""
 
 @dataclass(frozen=True)
 class Settings:
-    timestep: float = option(1e-4, help="MuJoCo timestep [s]")
-    ramp_rate: float = option(2e-5, help="current ramp for the breakaway [A/s]")
-    points: int = option(9, help="velocities of the friction curve per direction, 1 to 100 mm/s")
+    timestep: float = option(1e-4, help="MuJoCo timestep [s]", allowed=Range(1e-6, 1e-3))
+    ramp_rate: float = option(2e-5, help="current ramp for the breakaway [A/s]", allowed=Range(1e-6, 1e-2))
+    points: int = option(9, help="velocities of the friction curve per direction, 1 to 100 mm/s",
+                         allowed=Range(1, 100))
+
+    def __post_init__(self):
+        check_ranges(self)
 
 
 def _rig(timestep: float) -> SingleActuatorRig:

@@ -36,7 +36,6 @@ Cavitation and saturation are reported, not stopped on.
 
 from __future__ import annotations
 
-import math
 import pathlib
 import time
 from dataclasses import dataclass
@@ -49,13 +48,23 @@ from roadsim.controllers import frf, kinds, replication
 from roadsim.runs import replication as responses
 from roadsim.roads import spec, time_history
 from roadsim.runs import road_evaluation
-from roadsim.roads.drive import TAPER_S, require_speed_mph
+from roadsim.roads.drive import SPEED_RANGE_MPH, TAPER_S
 from roadsim.roads.road_profile import MPH, WHEELS
 from roadsim.experiments.protocol import EXIT_RUN_FAILED, Result, columns
-from roadsim.settings import option
+from roadsim.settings import SECONDS, SEED, Range, check_ranges, option
 from roadsim.experiments.road import SYNTHESIZED_SECONDS, unit_option
 from roadsim.metrics import iso2631
 from roadsim.metrics.replication import Target
+
+NYQUIST_HZ = responses.RATE_HZ / 2
+"""[Hz] The highest frequency of the responses' rate."""
+
+BAND_RANGE_HZ = Range(0.0, NYQUIST_HZ / 2**(1 / 3), low_open=True, high_open=True)
+"""[Hz] The replication band's edges: above 0 and a third of an octave below the
+responses' Nyquist frequency (the band's third-octave metrics stay below it)."""
+
+SHARE = Range(0.0, 1.0, low_open=True)
+"""A share of a whole (a gain, the first drive's share, the excitation level): > 0, <= 1."""
 
 REPORTS_FAULTS = True
 """Every run's ``faults`` are in the record; an end stop exits with status 3."""
@@ -72,29 +81,37 @@ class Settings:
     controller: str = option(help="the posts' inner loops", choices=kinds.NAMES)
     target: str = option("onroad:default", "onroad:default | onroad:PATH | onroad:iso8608:<A-H>:SEED | FILE "
                                            "(RPC III or CSV of measured responses)")
-    speed_mph: float = option(35.0, "vehicle speed of an on-road target [mph]")
+    speed_mph: float = option(35.0, "vehicle speed of an on-road target [mph]", allowed=SPEED_RANGE_MPH)
     target_seconds: float | None = option(
         None, f"only the target's first seconds [s] (default: all of a road or file, {SYNTHESIZED_SECONDS:g} s of "
-              "a synthesized road)")
+              "a synthesized road)", allowed=SECONDS)
     channels: tuple[str, ...] = option(("spindle_accel",), "channel groups to replicate",
                                        choices=tuple(responses.CHANNELS))
-    iterations: int = option(10, "drive corrections at most (runs: one more)")
-    gain: tuple[float, ...] = option((replication.DEFAULT_GAIN,), "beta, or one per --gain-frequencies-hz")
-    gain_frequencies_hz: tuple[float, ...] = option((), "frequencies of a frequency-dependent gain [Hz]")
+    iterations: int = option(10, "drive corrections at most (runs: one more)", allowed=Range(0, 1000))
+    gain: tuple[float, ...] = option((replication.DEFAULT_GAIN,), "beta, or one per --gain-frequencies-hz",
+                                     allowed=SHARE)
+    gain_frequencies_hz: tuple[float, ...] = option((), "frequencies of a frequency-dependent gain [Hz]",
+                                                    allowed=Range(0.0, NYQUIST_HZ))
     first_gain: float = option(1.0, "the first drive as this share of H^-1 y_target (below 1: a first drive "
-                                    "beyond the rig's limits started lower)")
-    band_hz: tuple[float, ...] = option((0.5, 30.0), "replication band: low high [Hz]")
+                                    "beyond the rig's limits started lower)", allowed=SHARE)
+    band_hz: tuple[float, ...] = option((0.5, 30.0), "replication band: low high [Hz]", allowed=BAND_RANGE_HZ)
     regularization: str = option("tikhonov", "regularized inverse per frequency", choices=frf.METHODS)
-    threshold: float = option(0.05, "regularization threshold, relative to each frequency's largest singular value")
-    identification_s: float = option(60.0, "length of the random identification drive [s]")
-    excitation_level: float = option(0.25, "peak of the random drive, as a fraction of the usable stroke")
-    frf_resolution_hz: float = option(0.25, "frequency resolution of the FRF (Welch segments of rate/resolution)")
+    threshold: float = option(0.05, "regularization threshold, relative to each frequency's largest singular value",
+                              allowed=Range(0.0, 1.0, low_open=True, high_open=True))
+    identification_s: float = option(60.0, "length of the random identification drive [s]", allowed=SECONDS)
+    excitation_level: float = option(0.25, "peak of the random drive, as a fraction of the usable stroke",
+                                     allowed=SHARE)
+    frf_resolution_hz: float = option(0.25, "frequency resolution of the FRF (Welch segments of rate/resolution) "
+                                            "[Hz]", allowed=Range(0.0, responses.RATE_HZ / frf.MIN_NPERSEG,
+                                                                  low_open=True))
     reidentify: bool = option(False, "add every iteration's drive and response to the identification")
     all_iterations: bool = option(False, "run all --iterations even after the criteria are met")
-    rms_error_pct: float = option(5.0, "done when every channel's rms error is at most this [%]")
-    damage_ratio: tuple[float, ...] = option((0.8, 1.25), "... and its damage ratio within low high")
-    damage_exponent: float = option(5.0, "Basquin exponent m of the pseudo-damage")
-    seed: int = option(0, "seed of the random identification drive")
+    rms_error_pct: float = option(5.0, "done when every channel's rms error is at most this [%]",
+                                  allowed=Range(0.0, 100.0, low_open=True))
+    damage_ratio: tuple[float, ...] = option((0.8, 1.25), "... and its damage ratio within low high",
+                                             allowed=Range(0.0, 1000.0, low_open=True))
+    damage_exponent: float = option(5.0, "Basquin exponent m of the pseudo-damage", allowed=Range(1.0, 20.0))
+    seed: int = option(0, "seed of the random identification drive", allowed=SEED)
     drive_out: str | None = option(None, "write the last drive here (.rsp/.drv/.tim: RPC III, .csv)", output=True,
                                    metavar="FILE")
     time_road_run: bool = option(False, "also time one plain road run (on-road targets)")
@@ -102,31 +119,17 @@ class Settings:
     distance_unit: str = unit_option("distances (onroad:PATH)")
 
     def __post_init__(self):
-        positive = {"speed_mph": self.speed_mph, "target_seconds": self.target_seconds,
-                    "identification_s": self.identification_s, "frf_resolution_hz": self.frf_resolution_hz,
-                    "rms_error_pct": self.rms_error_pct, "damage_exponent": self.damage_exponent}
-        for name, value in positive.items():
-            if value is not None and not (math.isfinite(value) and value > 0):
-                raise ValueError(f"{name} = {value!r}; allowed: a finite number > 0")
-        require_speed_mph(self.speed_mph)
-        if not (isinstance(self.iterations, int) and self.iterations >= 0):
-            raise ValueError(f"iterations = {self.iterations!r}; allowed: an integer >= 0")
-        if not 0 < self.first_gain <= 1:
-            raise ValueError(f"first_gain = {self.first_gain!r}; allowed: 0 < first_gain <= 1")
-        if not 0 < self.excitation_level <= 1:
-            raise ValueError(f"excitation_level = {self.excitation_level!r}; allowed: 0 < level <= 1")
-        if len(self.damage_ratio) != 2 or not 0 < self.damage_ratio[0] <= 1 <= self.damage_ratio[1]:
-            raise ValueError(f"damage_ratio = {self.damage_ratio!r}; allowed: low <= 1 <= high, both > 0")
-        if len(self.band_hz) != 2 or not 0 < self.band_hz[0] < self.band_hz[1] < responses.RATE_HZ / 2 / 2**(1 / 3):
-            raise ValueError(f"band_hz = {self.band_hz!r}; allowed: 0 < low < high < "
-                             f"{responses.RATE_HZ / 2 / 2**(1 / 3):.0f} Hz")
+        check_ranges(self)
+        if len(self.damage_ratio) != 2 or not self.damage_ratio[0] <= 1 <= self.damage_ratio[1]:
+            raise ValueError(f"damage_ratio = {self.damage_ratio!r}; allowed: low <= 1 <= high")
+        if len(self.band_hz) != 2 or not self.band_hz[0] < self.band_hz[1]:
+            raise ValueError(f"band_hz = {self.band_hz!r}; allowed: low < high")
         if self.target_seconds is not None and not self.target_seconds > 2 * TAPER_S:
             raise ValueError(f"target_seconds = {self.target_seconds:g}; allowed: > {2 * TAPER_S:g} s (the drive's "
                              f"fade-in and fade-out, roads.drive.TAPER_S = {TAPER_S:g} s each)")
-        if not (self.frf_resolution_hz <= self.band_hz[0] and responses.RATE_HZ / self.frf_resolution_hz >= frf.MIN_NPERSEG):
+        if not self.frf_resolution_hz <= self.band_hz[0]:
             raise ValueError(f"frf_resolution_hz = {self.frf_resolution_hz:g}; allowed: <= the band's low edge "
-                             f"{self.band_hz[0]:g} Hz and <= {responses.RATE_HZ / frf.MIN_NPERSEG:g} Hz "
-                             f"({frf.MIN_NPERSEG} samples per Welch segment at {responses.RATE_HZ:g} Hz)")
+                             f"{self.band_hz[0]:g} Hz")
         if self.identification_s * self.frf_resolution_hz < 4:
             raise ValueError(f"identification_s = {self.identification_s:g}; allowed: at least 4 FRF segments, "
                              f"{4 / self.frf_resolution_hz:g} s at {self.frf_resolution_hz:g} Hz resolution")

@@ -26,7 +26,7 @@ from roadsim.controllers.relative_gain import rga, rga_number, step_gains
 from roadsim.runs.road_evaluation import rig_for, run_on_rig
 from roadsim.roads.road_profile import WHEELS
 from roadsim.experiments.protocol import Result
-from roadsim.settings import option
+from roadsim.settings import SECONDS, check_ranges, option
 
 OUTPUTS = ("position", "spindle_accel")
 STEP_M, SHARPNESS_S, STEP_TIME_S = 0.08, 0.05, 0.4
@@ -41,7 +41,11 @@ class Settings:
 
     controller: str = option(help="the posts' inner loops (thesis gains)", choices=("nlc", "pid_dp"))
     output: str = option("position", "the outputs whose interaction is measured", choices=OUTPUTS)
-    duration: float = option(1.6, "length of each step run [s]; at least 1 s after the step's centre")
+    duration: float = option(1.6, "length of each step run [s]; at least 1 s after the step's centre",
+                             allowed=SECONDS)
+
+    def __post_init__(self):
+        check_ranges(self)
 
 
 class _StepOn:

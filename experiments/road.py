@@ -28,7 +28,6 @@ only.
 
 from __future__ import annotations
 
-import math
 import re
 import pathlib
 from dataclasses import dataclass
@@ -38,15 +37,15 @@ from roadsim.assets.vehicles import TRANSIT_BUS
 from roadsim.envs.cameras import CAMERAS
 from roadsim.controllers import kinds
 from roadsim.roads import spec
-from roadsim.roads.drive import DEFAULT_HIGHPASS_WAVELENGTH_M, require_speed_mph
+from roadsim.roads.drive import DEFAULT_HIGHPASS_WAVELENGTH_M, HIGHPASS_WAVELENGTH_RANGE_M, SPEED_RANGE_MPH
 from roadsim.roads.road_profile import MPH, UNITS, WHEELS
 from roadsim.roads.spec import Road
 from roadsim.runs.road_evaluation import ACCELS, RoadEvaluation, RoadSetup, evaluate, road_setup
 from roadsim.experiments import road_video
 from roadsim.experiments.protocol import Result
-from roadsim.settings import option
-from roadsim.hydraulics.uncertainty import PARAMETERS
-from roadsim.setups import ROAD_SIMULATOR
+from roadsim.settings import SECONDS, SEED, Range, check_ranges, option
+from roadsim.hydraulics.uncertainty import CHANGE_RANGE, PARAMETERS
+from roadsim.setups import ROAD_SIMULATOR, SPOOL_FREQUENCY_RANGE_HZ
 
 REPORTS_FAULTS = True
 """Its records hold ``faults`` (the CLI's exit status 3 on end-stop contact)."""
@@ -76,7 +75,8 @@ SYNTHESIZED_SECONDS = 60.0
 
 def highpass_option():
     """The drive preparation's high-pass wavelength, an option of every road run."""
-    return option(DEFAULT_HIGHPASS_WAVELENGTH_M, "drive preparation: the longest road wavelength kept [m] (roads.drive)")
+    return option(DEFAULT_HIGHPASS_WAVELENGTH_M, "drive preparation: the longest road wavelength kept [m] (roads.drive)",
+                  allowed=HIGHPASS_WAVELENGTH_RANGE_M)
 
 
 def scale_option():
@@ -89,50 +89,54 @@ def unit_option(what: str):
     return option("m", f"unit of a profile file's {what}", choices=tuple(UNITS))
 
 
+def plant_option(what: str):
+    """``--plant-<parameter>``: the plant's relative change of a parameter (``what``)
+    against the controllers' model (``uncertainty.CHANGE_RANGE``)."""
+    return option(0.0, f"plant {what}", allowed=CHANGE_RANGE)
+
+
+EXAGGERATE_RANGE = Range(0.0, 1000.0, low_open=True)
+"""The video's motion factor: a shrink or a magnification, up to 1000x (the plates'
+sub-millimetre errors made visible; beyond, the bus leaves the frame)."""
+
+
 @dataclass(frozen=True)
 class Settings:
     """Options of ``roadsim experiment road``."""
 
     controller: str = option(help="the posts' inner loops", choices=kinds.NAMES)
-    speed_mph: float = option(35.0, "vehicle speed [mph]")
+    speed_mph: float = option(35.0, "vehicle speed [mph]", allowed=SPEED_RANGE_MPH)
     road: str = option("default", "'default' (the bundled 500 m IRI-170 road), a profile file, "
                                   "'iso8608:<A-H>' (a synthesized road of that class), or a drive file "
                                   "(.drv, .rsp, .tim: RPC III, e.g. from roadsim drive prepare; played as it is)")
     spool_frequency: float | None = option(
         None, "spool natural frequency of plant and controllers [Hz] "
-              f"(default: the actuator's, {ROAD_SIMULATOR.actuator.valve.frequency:g} Hz)")
+              f"(default: the actuator's, {ROAD_SIMULATOR.actuator.valve.frequency:g} Hz)",
+        allowed=SPOOL_FREQUENCY_RANGE_HZ)
     video: str | None = option(None, "write an MP4 of the bus on the rig here (needs MUJOCO_GL=egl headless)",
                                metavar="PATH", output=True)
-    video_seconds: float = option(10.0, "length of the video [s]")
+    video_seconds: float = option(10.0, "length of the video [s]", allowed=SECONDS)
     camera: str = option("chase", "the video's view: the bus on the rig, a close-up of the rear-left post, or "
                                   "the free camera", choices=CAMERAS)
     exaggerate: float = option(1.0, "the video's displayed motion times this factor about the rest pose "
-                                    "(stated on the frames); the metrics are unchanged")
+                                    "(stated on the frames); the metrics are unchanged",
+                                allowed=EXAGGERATE_RANGE)
     highpass_wavelength_m: float = highpass_option()
     scale_to_fit: bool = scale_option()
     elevation_unit: str = unit_option("elevations")
     distance_unit: str = unit_option("distances")
-    road_seed: int = option(0, "seed of a synthesized ISO 8608 road")
+    road_seed: int = option(0, "seed of a synthesized ISO 8608 road", allowed=SEED)
     road_seconds: float | None = option(
-        None, f"only the road's first seconds [s] (default: all of a profile, {SYNTHESIZED_SECONDS:g} s of a synthesized road)")
-    plant_bulk_modulus: float = option(0.0, "plant beta_e change against the controllers' model (-0.4: -40%)")
-    plant_flow_coefficient: float = option(0.0, "plant C_v change against the controllers' model")
-    plant_leakage_internal: float = option(0.0, "plant C_L change against the controllers' model")
-    plant_friction: float = option(0.0, "plant friction change against the controllers' model")
-    plant_supply_pressure: float = option(0.0, "plant p_S change against the controllers' model")
+        None, f"only the road's first seconds [s] (default: all of a profile, {SYNTHESIZED_SECONDS:g} s of a synthesized road)",
+        allowed=SECONDS)
+    plant_bulk_modulus: float = plant_option("beta_e change against the controllers' model (-0.4: -40%)")
+    plant_flow_coefficient: float = plant_option("C_v change against the controllers' model")
+    plant_leakage_internal: float = plant_option("C_L change against the controllers' model")
+    plant_friction: float = plant_option("friction change against the controllers' model")
+    plant_supply_pressure: float = plant_option("p_S change against the controllers' model")
 
     def __post_init__(self):
-        positive = {"speed_mph": self.speed_mph, "video_seconds": self.video_seconds, "exaggerate": self.exaggerate,
-                    "spool_frequency": self.spool_frequency, "road_seconds": self.road_seconds,
-                    "highpass_wavelength_m": self.highpass_wavelength_m}
-        for name, value in positive.items():
-            if value is not None and not (math.isfinite(value) and value > 0):
-                raise ValueError(f"{name} = {value!r}; allowed: a finite number > 0")
-        require_speed_mph(self.speed_mph)
-        for name in PARAMETERS:
-            change = getattr(self, f"plant_{name}")
-            if not (math.isfinite(change) and change > -1):
-                raise ValueError(f"plant_{name} = {change!r}; allowed: a finite relative change > -1")
+        check_ranges(self)
 
     def plant(self) -> dict[str, float]:
         """The plant's factors against the nominal model (``uncertainty.perturbed``), the

@@ -22,8 +22,9 @@ from roadsim.controllers.closed_loop import run as run_closed_loop
 from roadsim.controllers.nlc import NLCPosition
 from roadsim.controllers.references import Sine
 from roadsim.experiments.protocol import Result, columns
-from roadsim.settings import option
-from roadsim.experiments.test_system import scaled_plant
+from roadsim.settings import SECONDS, Range, check_ranges, option
+from roadsim.hydraulics.uncertainty import CHANGE_RANGE
+from roadsim.experiments.test_system import CONTROL_RATE_RANGE_HZ, scaled_plant
 from roadsim.hydraulics.parameters import TEST_ACTUATOR
 from roadsim.setups import TEST_SYSTEM
 
@@ -39,12 +40,15 @@ CASES = (("plant friction -100%", 0.0, "nonlinear"),
 class Settings:
     """Options of ``roadsim experiment robustness``."""
 
-    rate_hz: float = option(TEST_SYSTEM.control_rate_hz, "control rate [Hz]")
-    t_end: float = option(1.5, "length of each run [s]")
-    plant_friction: float | None = option(None, "one case: the plant friction's change (-1: -100%; "
-                                                "default: the five cases)")
+    rate_hz: float = option(TEST_SYSTEM.control_rate_hz, "control rate [Hz]", allowed=CONTROL_RATE_RANGE_HZ)
+    t_end: float = option(1.5, "length of each run [s]", allowed=SECONDS)
+    plant_friction: float | None = option(None, "one case: the plant friction's change (-1: -100%, none; "
+                                                "default: the five cases)", allowed=Range(-1.0, CHANGE_RANGE.high))
     friction_estimate: str | None = option(None, "one case: the NLC's friction estimate (default: the five cases)",
                                            choices=("none", "viscous", "nonlinear"))
+
+    def __post_init__(self):
+        check_ranges(self)
 
     def cases(self) -> tuple:
         """``CASES``, or the one case of ``plant_friction`` and ``friction_estimate`` (its

@@ -18,7 +18,9 @@ from roadsim.roads.road_profile import WHEELS
 from roadsim.runs.road_evaluation import evaluate, road_setup
 from roadsim.experiments import road
 from roadsim.experiments.protocol import Result
-from roadsim.settings import option
+from roadsim.roads.drive import SPEED_RANGE_MPH
+from roadsim.settings import check_ranges, option
+from roadsim.setups import SPOOL_FREQUENCY_RANGE_HZ
 
 REPORTS_FAULTS = True
 """Its records hold ``faults`` (the CLI's exit status 3 on end-stop contact)."""
@@ -28,9 +30,13 @@ REPORTS_FAULTS = True
 class Settings:
     """Options of ``roadsim experiment spool-sweep``."""
 
-    frequencies: tuple[float, ...] = option((66.0, 132.0, 264.0, 528.0, 1056.0), "spool natural frequencies [Hz]")
-    speed_mph: float = option(35.0, "vehicle speed [mph]")
+    frequencies: tuple[float, ...] = option((66.0, 132.0, 264.0, 528.0, 1056.0), "spool natural frequencies [Hz]",
+                                            allowed=SPOOL_FREQUENCY_RANGE_HZ)
+    speed_mph: float = option(35.0, "vehicle speed [mph]", allowed=SPEED_RANGE_MPH)
     road: str = option("default", "'default' (the bundled 500 m IRI-170 road) or a profile file")
+
+    def __post_init__(self):
+        check_ranges(self)
 
 
 def run(settings: Settings = Settings(), progress: bool = True) -> Result:

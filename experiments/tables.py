@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from roadsim.roads.drive import require_speed_mph
+from roadsim.roads.drive import SPEED_RANGE_MPH
 from roadsim.controllers import kinds
 from roadsim.roads import spec
 from roadsim.roads.road_profile import WHEELS
@@ -20,7 +20,7 @@ from roadsim.runs.road_evaluation import ACCELS, evaluate, road_setup
 from roadsim.experiments import road
 from roadsim.experiments.road import highpass_option, scale_option, unit_option
 from roadsim.experiments.protocol import Result
-from roadsim.settings import option
+from roadsim.settings import check_ranges, option
 
 REPORTS_FAULTS = True
 """Its records hold ``faults`` (the CLI's exit status 3 on end-stop contact)."""
@@ -34,7 +34,7 @@ reference of the reductions."""
 class Settings:
     """Options of ``roadsim experiment tables``."""
 
-    speeds: tuple[float, ...] = option((35.0, 55.0), "vehicle speeds [mph]")
+    speeds: tuple[float, ...] = option((35.0, 55.0), "vehicle speeds [mph]", allowed=SPEED_RANGE_MPH)
     road: str = option("default", "'default' (the bundled 500 m IRI-170 road) or a profile file")
     highpass_wavelength_m: float = highpass_option()
     scale_to_fit: bool = scale_option()
@@ -42,8 +42,7 @@ class Settings:
     distance_unit: str = unit_option("distances")
 
     def __post_init__(self):
-        for speed in self.speeds:
-            require_speed_mph(speed, "speeds")
+        check_ranges(self)
 
 
 def _key(kind: str, speed: float) -> str:

@@ -15,9 +15,14 @@ import dataclasses
 
 from roadsim.assets.single_actuator import SingleActuatorRig
 from roadsim.hydraulics.parameters import TEST_ACTUATOR, TEST_SYSTEM_LINES
+from roadsim.settings import Range
 from roadsim.setups import TEST_SYSTEM
 
 PLANTS = ("ideal", "valve", "valve_lines")
+
+CONTROL_RATE_RANGE_HZ = Range(1.0, TEST_SYSTEM.control_rate_hz)
+"""[Hz] Control rates of the Ch. 4 runs: at most the physics rate (a controller samples
+the plant once a step at the fastest)."""
 
 
 def plant(kind: str, mass: float) -> SingleActuatorRig:

@@ -37,7 +37,8 @@ from roadsim.runs.road_evaluation import Faults, rig_for, rollout_rig, run_on_ri
 from roadsim.roads.road_profile import MPH, WHEELS, WheelInputs, load
 from roadsim.experiments.open_loop_step import dominant_ripple
 from roadsim.experiments.protocol import Result
-from roadsim.settings import option
+from roadsim.roads.drive import SPEED_RANGE_MPH
+from roadsim.settings import SECONDS, check_ranges, option
 from roadsim.hydraulics import units as u
 from roadsim.hydraulics.parameters import FrictionParams
 from roadsim.setups import ROAD_SIMULATOR
@@ -92,11 +93,14 @@ name -> change; "thesis" is the plant unchanged."""
 class Settings:
     """Options of ``roadsim experiment thesis-gains``."""
 
-    settle_s: float = option(1.0, "PID+Delta p at rest: time left out after the start [s]")
-    rest_s: float = option(2.0, "PID+Delta p at rest: analysed time after settling [s]")
-    road_s: float = option(3.0, "NLC: time on the road [s]")
-    speed_mph: float = option(35.0, "NLC: vehicle speed [mph]")
+    settle_s: float = option(1.0, "PID+Delta p at rest: time left out after the start [s]", allowed=SECONDS)
+    rest_s: float = option(2.0, "PID+Delta p at rest: analysed time after settling [s]", allowed=SECONDS)
+    road_s: float = option(3.0, "NLC: time on the road [s]", allowed=SECONDS)
+    speed_mph: float = option(35.0, "NLC: vehicle speed [mph]", allowed=SPEED_RANGE_MPH)
     factors: tuple[str, ...] = option(tuple(FACTORS), "the single-factor changes to run", choices=tuple(FACTORS))
+
+    def __post_init__(self):
+        check_ranges(self)
 
 
 @dataclass(frozen=True)

@@ -23,7 +23,6 @@ reduction on the held-out road and of the validation reward against wall time.
 from __future__ import annotations
 
 import json
-import math
 import pathlib
 from dataclasses import dataclass
 
@@ -31,10 +30,10 @@ import numpy as np
 
 from roadsim import plotting
 from roadsim.controllers import kinds
-from roadsim.roads.drive import require_speed_mph
+from roadsim.roads.drive import SPEED_RANGE_MPH
 from roadsim.roads.road_profile import WHEELS
 from roadsim.experiments.protocol import Result
-from roadsim.settings import option
+from roadsim.settings import SECONDS, Range, check_ranges, option
 from roadsim.train import evaluation, heldout
 
 LIBRARIES = {"sb3": "stable-baselines3", "sbx": "sbx (JAX)"}
@@ -53,19 +52,16 @@ class Settings:
 
     runs: tuple[str, ...] = option(help="training run folders (roadsim train --out DIR) or bundled:<name>",
                                    metavar="DIR")
-    target_pct: float = option(heldout.TARGET_PCT, "the mark: every post's held-out error lower by this much [%]")
-    speed_mph: float = option(35.0, "held-out road speed [mph]")
+    target_pct: float = option(heldout.TARGET_PCT, "the mark: every post's held-out error lower by this much [%]",
+                               allowed=Range(0.0, 100.0, low_open=True, high_open=True))
+    speed_mph: float = option(35.0, "held-out road speed [mph]", allowed=SPEED_RANGE_MPH)
     road: str = option("default", "the held-out road ('default': the bundled 500 m IRI-170 road)")
-    seconds: float | None = option(None, "only the held-out road's first seconds (default: all)")
+    seconds: float | None = option(None, "only the held-out road's first seconds [s] (default: all)", allowed=SECONDS)
     every_checkpoint: bool = option(False, "evaluate every checkpoint, not only those up to the first at the mark")
 
     def __post_init__(self):
-        if not (isinstance(self.target_pct, (int, float)) and math.isfinite(self.target_pct)
-                and 0 < self.target_pct < 100):
-            raise ValueError(f"target_pct = {self.target_pct!r}; allowed: a finite number, 0 < target_pct < 100 [%]")
-        require_speed_mph(self.speed_mph)
+        check_ranges(self)  # the fewest seconds: each run's, at its agent rate (run_folder)
         evaluation.require_fixed_road(self.road)
-        evaluation.require_seconds(self.seconds)  # the fewest: each run's, at its agent rate (run_folder)
 
 
 def label(config: dict) -> str:

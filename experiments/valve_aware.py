@@ -15,7 +15,7 @@ from tqdm import tqdm
 
 from roadsim.experiments import chirp, position_step
 from roadsim.experiments.protocol import Result, columns
-from roadsim.settings import option
+from roadsim.settings import SECONDS, check_ranges, option
 from roadsim.hydraulics.parameters import TEST_ACTUATOR
 from roadsim.setups import TEST_SYSTEM, axle_controllers
 
@@ -31,7 +31,10 @@ CONTROLLERS = {"nlc": "nlc", "valve_aware": "nlc_valve"}
 class Settings:
     """Options of ``roadsim experiment valve-aware``."""
 
-    t_chirp: float = option(chirp.CHIRP.duration, "length of the chirp runs [s]")
+    t_chirp: float = option(chirp.CHIRP.duration, "length of the chirp runs [s]", allowed=SECONDS)
+
+    def __post_init__(self):
+        check_ranges(self)
 
 
 def controller(name: str, pole: float, params=TEST_ACTUATOR):

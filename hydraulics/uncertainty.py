@@ -13,8 +13,13 @@ import dataclasses
 import numpy as np
 
 from roadsim.hydraulics.parameters import FrictionParams, ServoActuatorParams
+from roadsim.settings import Range
 
 PARAMETERS = ("bulk_modulus", "flow_coefficient", "leakage_internal", "friction", "supply_pressure")
+CHANGE_RANGE = Range(-1.0, 10.0, low_open=True)
+"""A plant parameter's relative change against the controllers' model (-0.4: -40 %):
+the parameter kept positive (> -1), at most 11 times the model's (+10; the Ch. 4 ranges
+reach +200 % of C_L, and beyond 11x no servo-actuator of the class is described)."""
 THESIS_RANGES = {"bulk_modulus": 0.40, "flow_coefficient": 0.16, "leakage_internal": 2.0, "friction": 1.0}
 """Relative half-widths of the Ch. 4 uncertainty ranges."""
 

@@ -69,10 +69,16 @@ from scipy import interpolate, signal
 
 from roadsim.roads.road_profile import MPH, WHEELS, RoadProfile, WheelInputs, require_length
 from roadsim.roads.time_history import TimeHistory
+from roadsim.settings import Range
 
 DEFAULT_HIGHPASS_WAVELENGTH_M = 100.0
 """[m] Longest wavelength ``prepare`` keeps: the 2nd-order Butterworth's cut-off (-3 dB
 per pass), where the zero-phase pair passes gain 1/2 (-6 dB); see the module docstring."""
+HIGHPASS_WAVELENGTH_RANGE_M = Range(1.0, 10_000.0)
+"""[m] Wavelengths ``prepare``'s high-pass may keep up to (assumed): ISO 8608 describes
+roads from 0.1 to 100 m, and above 1 m the rig's stroke and a bus's wheelbase set what
+matters; 10 km is longer than any grade a road run need keep (beyond it the cut-off
+falls below a millionth of the sample rate, where the filter's design fails)."""
 
 STROKE_MARGIN = 0.1
 """Fraction of the half stroke kept free of the drive (assumed; module docstring)."""
@@ -86,7 +92,7 @@ TAPER_S = 0.5
 out at the start (``road_evaluation.SKIP_S``), so the metrics start where the drive is
 whole."""
 
-SPEED_RANGE_MPH = (1.0, 150.0)
+SPEED_RANGE_MPH = Range(1.0, 150.0)
 """[mph] Vehicle speeds a drive is prepared for (assumed): below 1 mph a rig plays a
 quasi-static drive (the bundled 500 m road would last 19 min, its 30 Hz low-pass at
 wavelengths under 15 mm, well inside a tyre's contact patch) and the 5 kHz ``check``
@@ -194,19 +200,18 @@ class Drive:
 
 def require_speed_mph(speed_mph: float, name: str = "speed_mph") -> None:
     """Refuses a vehicle speed [mph] outside ``SPEED_RANGE_MPH``, naming it ``name``."""
-    low, high = SPEED_RANGE_MPH
-    if not (np.isfinite(speed_mph) and low <= speed_mph <= high):
-        raise ValueError(f"{name} = {speed_mph:.6g} mph; allowed: {low:g} to {high:g} mph (roads.drive.SPEED_RANGE_MPH)")
+    SPEED_RANGE_MPH.check(speed_mph, name, "mph")
+
+
+def file_rate_range(cutoff_hz: float = CUTOFF_HZ) -> Range:
+    """[Hz] The rates of a drive file: ``POINTS_PER_CUTOFF_PERIOD`` samples per period of
+    ``cutoff_hz`` at least, ``MAX_FILE_RATE_HZ`` at most."""
+    return Range(POINTS_PER_CUTOFF_PERIOD * cutoff_hz, MAX_FILE_RATE_HZ)
 
 
 def require_file_rate(rate_hz: float, name: str = "rate_hz", cutoff_hz: float = CUTOFF_HZ) -> None:
-    """Refuses a file rate below ``POINTS_PER_CUTOFF_PERIOD`` samples per period of
-    ``cutoff_hz`` or above ``MAX_FILE_RATE_HZ``, naming it ``name``."""
-    low = POINTS_PER_CUTOFF_PERIOD * cutoff_hz
-    if not (np.isfinite(rate_hz) and low <= rate_hz <= MAX_FILE_RATE_HZ):
-        raise ValueError(f"{name} = {rate_hz!r}; allowed: {low:g} to {MAX_FILE_RATE_HZ:g} Hz "
-                         f"({POINTS_PER_CUTOFF_PERIOD} samples per period of the drive's {cutoff_hz:g} Hz low-pass, "
-                         "at most one per microsecond)")
+    """Refuses a file rate outside ``file_rate_range(cutoff_hz)``, naming it ``name``."""
+    file_rate_range(cutoff_hz).check(rate_hz, name, "Hz")
 
 
 def tapered(drive: Drive, seconds: float = TAPER_S) -> Drive:

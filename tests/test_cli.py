@@ -100,11 +100,11 @@ def test_version_and_one_line_errors_with_exit_status_2(capsys):
 
 
 def test_road_settings_out_of_range_are_one_line_naming_the_option(capsys):
-    # refused before any simulation: the message names the option and its value
+    # refused before any simulation: the message names the option as typed and its value
     for option, value in (("--speed-mph", "-5"), ("--road-seconds", "0"), ("--plant-bulk-modulus", "-1.5")):
         assert cli.main(["experiment", "road", "--controller", "nlc", option, value]) == 2
         err = capsys.readouterr().err.strip()
-        assert len(err.splitlines()) == 1 and option[2:].replace("-", "_") in err and value in err, err
+        assert len(err.splitlines()) == 1 and f"{option} = {value};" in err and value in err, err
 
 
 def test_train_seeds_refuses_a_bad_utd_in_one_line_before_the_sweep(tmp_path, monkeypatch, capsys):

@@ -105,12 +105,12 @@ def test_a_file_rate_below_ten_samples_per_cutoff_period_is_refused(capsys):
     assert err == pytest.approx(1 - np.cos(np.pi / 10), rel=1e-3)  # phase pi / 5: a peak mid-interval
     constant = drive.Drive.from_samples(np.full((3000, 4), 0.02), 1000.0)
     assert constant.history(300.0).points == 900
-    with pytest.raises(ValueError, match=r"rate_hz = 299\.9; allowed: 300 to 1e\+06 Hz \(10 samples per period"):
+    with pytest.raises(ValueError, match=r"rate_hz = 299\.9; allowed: a finite number >= 300 and <= 1000000 \[Hz\]"):
         constant.history(299.9)
     for rate in ("10", "0.001"):
         assert cli.main(["drive", "prepare", "default", "--speed-mph", "35", "--out", "x.drv", "--rate-hz", rate]) == 2
         err = capsys.readouterr().err
-        assert err.count("\n") == 1 and f"--rate-hz = {float(rate)!r}; allowed: 300 to 1e+06 Hz" in err
+        assert err.count("\n") == 1 and f"--rate-hz = {rate}; allowed: a finite number >= 300 and <= 1000000 [Hz]" in err
 
 
 @pytest.mark.parametrize("argv", [
@@ -126,8 +126,8 @@ def test_a_speed_outside_the_plausible_range_is_refused_before_any_work(capsys, 
     for speed in (0.01, 150.5):
         assert cli.main(argv + [str(speed)]) == 2
         err = capsys.readouterr().err
-        assert err.count("\n") == 1 and f"= {speed:g} mph; allowed: 1 to 150 mph" in err
-    with pytest.raises(ValueError, match="speed = 0.01 mph; allowed: 1 to 150 mph"):
+        assert err.count("\n") == 1 and f"= {speed:g}; allowed: a finite number >= 1 and <= 150 [mph]" in err
+    with pytest.raises(ValueError, match=r"speed = 0\.0\d*; allowed: a finite number >= 1 and <= 150 \[mph\]"):
         drive.prepare(load("default"), 0.01 * MPH, 6.2)
 
 

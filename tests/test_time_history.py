@@ -208,7 +208,7 @@ def test_a_drive_file_at_an_implausible_rate_is_refused_naming_delta_t(tmp_path,
     th.write(path, history)
     raw = path.read_bytes().replace(f"{1e-3!r}".encode().ljust(96, b"\0"), delta_t.encode().ljust(96, b"\0"), 1)
     path.write_bytes(raw)
-    with pytest.raises(ValueError, match=r"1 / DELTA_T\) = .*allowed: 300 to 1e\+06 Hz"):
+    with pytest.raises(ValueError, match=r"1 / DELTA_T\) = .*allowed: a finite number >= 300 and <= 1000000 \[Hz\]"):
         Drive.from_history(th.read(path))
 
 

@@ -216,7 +216,7 @@ def test_the_study_refuses_bad_settings_and_runs_it_cannot_measure_in_one_line(t
     from roadsim.experiments import training_study
 
     for bad in (float("nan"), 0.0, 100.0, float("inf")):
-        with pytest.raises(ValueError, match=f"target_pct = {bad!r}; allowed: a finite number, 0 < target_pct < 100"):
+        with pytest.raises(ValueError, match=rf"target_pct = {bad:g}; allowed: a finite number > 0 and < 100 \[%\]"):
             training_study.Settings(runs=("bundled:pid_dp_10min",), target_pct=bad)
     for spec, lacks in ((str(tmp_path / "none"), "no config.json"), ("bundled:pid_dp", "no eval/evaluations.npz")):
         with pytest.raises(ValueError, match=f"runs = {spec!r}: {lacks}; allowed: a run folder"):
@@ -228,7 +228,7 @@ def test_the_study_refuses_bad_settings_and_runs_it_cannot_measure_in_one_line(t
     # too short for its metrics (0.3 s: 150 agent steps at 500 Hz, 260 needed) said so
     # before what it lacks on those settings
     for bad in (float("nan"), -1.0, 0.0):
-        with pytest.raises(ValueError, match=f"seconds = {bad!r}; allowed: a finite number > 0"):
+        with pytest.raises(ValueError, match=rf"seconds = {bad:g}; allowed: a finite number > 0 and <= 86400 \[s\]"):
             training_study.Settings(runs=("bundled:pid_dp_10min",), seconds=bad)
     with pytest.raises(ValueError, match="road = 'iso8608:B'; allowed: 'default' or a profile file"):
         training_study.Settings(runs=("bundled:pid_dp_10min",), road="iso8608:B")  # no fixed road: no reference
@@ -472,9 +472,9 @@ def test_train_settings_refuse_what_roadsim_train_refuses_in_one_line(tmp_path, 
     # 0.3 gradient steps per transition at 8 simulations is 2.4 per vector step: 2/8 or 3/8 the nearest
     bad = {"utd": (0.3, "utd = 0.3; allowed: k / n_envs or 1 / (k n_envs), k an integer >= 1 (n_envs = 8; "
                         "nearest: 0.25 or 0.375)"),
-           "timesteps": (0, "timesteps = 0; allowed: an integer > 0"),
-           "n_envs": (0, "n_envs = 0; allowed: an integer > 0"),
-           "eval_every": (-5, "eval_every = -5; allowed: an integer > 0"),
+           "timesteps": (0, "timesteps = 0; allowed: an integer >= 1"),
+           "n_envs": (0, "n_envs = 0; allowed: an integer >= 1 and <= 1024"),
+           "eval_every": (-5, "eval_every = -5; allowed: an integer >= 1"),
            "algo": ("ppo2", "algo = 'ppo2' with backend = 'sb3'; allowed: sac, td3, ppo"),
            "base": ("lqr", "base = 'lqr'; allowed: pid_dp, nlc, nlc_valve")}
     for name, (value, message) in bad.items():
@@ -490,7 +490,7 @@ def test_train_settings_refuse_what_roadsim_train_refuses_in_one_line(tmp_path, 
     assert settings_from(args, TrainSettings) == TrainSettings(base="nlc", timesteps=100)
     assert cli.main(["train", "--base", "nlc", "--timesteps", "100", "--out", str(tmp_path), "--n-envs", "0"]) == 2
     err = capsys.readouterr().err.strip()
-    assert err == "roadsim train: n_envs = 0; allowed: an integer > 0" and not any(tmp_path.iterdir())
+    assert err == "roadsim train: --n-envs = 0; allowed: an integer >= 1 and <= 1024" and not any(tmp_path.iterdir())
 
 
 def test_a_run_too_short_for_its_metrics_is_refused_before_it_runs_and_null_after(monkeypatch, tmp_path, capsys):
@@ -589,10 +589,10 @@ def test_bad_train_settings_are_refused_before_the_run_folder_is_touched(tmp_pat
     from roadsim import cli
     from roadsim.train.settings import TrainSettings
 
-    bad = {"agent_rate_hz": (0.0, "agent_rate_hz = 0.0; allowed: a rate dividing the physics rate"),
-           "residual_fraction": (-1.0, "residual_fraction = -1.0; allowed: (0, 1]"),
-           "tracking_scale_mm": (0.0, "tracking_scale_mm = 0.0; allowed: a number > 0"),
-           "minutes": (0.0, "minutes = 0.0; allowed: a finite number > 0 [min], or none"),
+    bad = {"agent_rate_hz": (0.0, "agent_rate_hz = 0; allowed: a finite number > 0 and <= 5000 [Hz]"),
+           "residual_fraction": (-1.0, "residual_fraction = -1; allowed: a finite number > 0 and <= 1"),
+           "tracking_scale_mm": (0.0, "tracking_scale_mm = 0; allowed: a finite number > 0 and <= 1000 [mm]"),
+           "minutes": (0.0, "minutes = 0; allowed: a finite number > 0 and <= 525600 [min]"),
            "seed": (-1, "seed = -1; allowed: an integer >= 0")}
     stored = tmp_path / "heldout" / "default_35mph_whole" / "policy.json"
     stored.parent.mkdir(parents=True)
@@ -606,7 +606,7 @@ def test_bad_train_settings_are_refused_before_the_run_folder_is_touched(tmp_pat
         option = "--" + name.replace("_", "-")
         assert cli.main(["train", "--base", "pid_dp", "--timesteps", "100", "--out", str(tmp_path), option,
                          str(value)]) == 2
-        assert capsys.readouterr().err.startswith(f"roadsim train: {message}")
+        assert capsys.readouterr().err.startswith(f"roadsim train: --{message.replace('_', '-')}")
         # the earlier run's stored held-out evaluation kept, no folder made
         assert stored.read_text() == "{}" and sorted(p.name for p in tmp_path.iterdir()) == ["heldout"], name
     # --seed with --seeds would be dropped, --serial or --address without it ignored
@@ -656,8 +656,8 @@ def test_evaluates_options_are_its_settings_fields():
 
 
 @pytest.mark.parametrize("bad, message", [
-    ({"seconds": [0.0]}, "seconds = 0.0; allowed: a finite number > 0"),
-    ({"speed_mph": [500.0]}, "speed_mph = 500 mph; allowed: "),
+    ({"seconds": [0.0]}, r"seconds = 0; allowed: a finite number > 0 and <= 86400 \[s\]"),
+    ({"speed_mph": [500.0]}, r"speed_mph = 500; allowed: a finite number >= 1 and <= 150 \[mph\]"),
     ({"road": ["iso8608:B"]}, "road = 'iso8608:B'; allowed: 'default' or a profile file"),
 ])
 def test_a_sweep_of_evaluate_cases_is_refused_when_its_spec_is_made(bad, message):

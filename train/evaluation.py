@@ -27,6 +27,7 @@ import numpy as np
 from scipy import signal
 
 from roadsim.roads import spec
+from roadsim.settings import SECONDS
 from roadsim.roads.road_profile import MPH, WHEELS
 
 POLICY_DIR = pathlib.Path(__file__).resolve().parent / "policies"
@@ -145,9 +146,8 @@ def require_seconds(seconds: float | None) -> None:
     """Refuses ``seconds`` of the road in one line unless it is None (all) or a finite
     number > 0 (what a run's length is checked on before its agent rate is known; the
     fewest it may be, ``check_length``)."""
-    if seconds is not None and not (isinstance(seconds, (int, float)) and not isinstance(seconds, bool)
-                                    and math.isfinite(seconds) and seconds > 0):
-        raise ValueError(f"seconds = {seconds!r}; allowed: a finite number > 0 [s], or none: the whole road")
+    if seconds is not None:
+        SECONDS.check(seconds, "seconds", "s")
 
 
 def require_fixed_road(road: str) -> None:

@@ -14,7 +14,8 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass
 
-from roadsim.settings import option
+from roadsim.roads.drive import SPEED_RANGE_MPH
+from roadsim.settings import SECONDS, SEED, Range, check_ranges, option
 from roadsim.train.residual import ALGOS, BACKENDS, BASES
 
 
@@ -26,22 +27,26 @@ class TrainSettings:
 
     base: str = option(help="the base loop the residual is added to: PID+Delta p, NLC or valve-aware NLC",
                        choices=BASES)
-    timesteps: int = option(help="environment steps to train for, all simulations counted")
+    timesteps: int = option(help="environment steps to train for, all simulations counted", allowed=Range(1))
     algo: str = option("sac", "stable-baselines3 algorithm", choices=ALGOS)
-    n_envs: int = option(8, "batched simulations")
-    seed: int = option(0, "seed of the training roads, randomization and learner")
+    n_envs: int = option(8, "batched simulations", allowed=Range(1, 1024))
+    seed: int = option(0, "seed of the training roads, randomization and learner", allowed=SEED)
     eval_every: int | None = option(None, "environment steps between evaluations on the validation road (default: "
-                                          "a tenth of --timesteps)")
+                                          "a tenth of --timesteps)", allowed=Range(1))
     randomize: bool = option(False, "randomize beta_e, C_v, C_L, friction (Ch. 4 ranges)")
     mismatch: bool = option(False, "plant beta_e -50 %, C_v +15 % against the controller")
-    agent_rate_hz: float = option(500.0, "agent steps per second [Hz]")
-    residual_fraction: float = option(0.1, "residual range as a fraction of i_max")
-    minutes: float | None = option(None, "stop after this much wall time [min] (default: no limit)")
+    agent_rate_hz: float = option(500.0, "agent steps per second [Hz]", allowed=Range(0.0, 5000.0, low_open=True))
+    residual_fraction: float = option(0.1, "residual range as a fraction of i_max",
+                                      allowed=Range(0.0, 1.0, low_open=True))
+    minutes: float | None = option(None, "stop after this much wall time [min] (default: no limit)",
+                                   allowed=Range(0.0, 525_600.0, low_open=True))
     tracking_scale_mm: float | None = option(None, "reward error scale [mm] (default: each post's base-loop error "
-                                                   "on training roads)")
+                                                   "on training roads)",
+                                             allowed=Range(0.0, 1000.0, low_open=True))
     utd: float | None = option(None, "update-to-data ratio: gradient steps per collected transition, all "
                                      "simulations counted (sac, td3; k/n-envs or 1/(k n-envs); default 2 per vector "
-                                     "step, 0.25 at 8 simulations)", metavar="RATIO")
+                                     "step, 0.25 at 8 simulations)", metavar="RATIO",
+                               allowed=Range(0.0, 1000.0, low_open=True))
     backend: str = option("sb3", "stable-baselines3 (PyTorch) or sbx, its JAX build (extra 'sbx'; sac only)",
                           choices=tuple(BACKENDS))
 
@@ -53,6 +58,7 @@ class TrainSettings:
         them) are checked when the spec is made, before any case runs."""
         from roadsim.train import residual
 
+        check_ranges(self)
         residual.checked(**dataclasses.asdict(self))
 
 
@@ -62,18 +68,16 @@ class EvaluateSettings:
 
     policy: str = option(help="a training DIR or bundled:<name> (pid_dp, nlc_mismatch)")
     base: str | None = option(None, "the base loop (default: the policy's)", choices=BASES)
-    speed_mph: float = option(35.0, "vehicle speed [mph]")
+    speed_mph: float = option(35.0, "vehicle speed [mph]", allowed=SPEED_RANGE_MPH)
     road: str = option("default", "'default' (the bundled 500 m IRI-170 road) or a profile file")
-    seconds: float | None = option(None, "only the road's first seconds (default: all)")
+    seconds: float | None = option(None, "only the road's first seconds [s] (default: all)", allowed=SECONDS)
 
     def __post_init__(self):
         """Refuses a bad speed, road or seconds in one line naming it, its value and what
         is allowed, as ``evaluation.Evaluator`` does before it runs: a sweep's evaluate
         cases are checked when the spec is made, before any case runs (the fewest seconds,
         at the policy's agent rate, when its case runs: ``evaluation.check_length``)."""
-        from roadsim.roads.drive import require_speed_mph
         from roadsim.train import evaluation
 
-        require_speed_mph(self.speed_mph)
+        check_ranges(self)
         evaluation.require_fixed_road(self.road)
-        evaluation.require_seconds(self.seconds)
