@@ -14,8 +14,10 @@ from roadsim.commands.protocol import (
     allow_faults_option,
     json_option,
     plot_dir_option,
+    marked_failed,
     quiet_option,
     require_followed,
+    require_integrated,
     write_json,
 )
 from roadsim.train.settings import EvaluateSettings
@@ -41,13 +43,15 @@ def _cell(value, spec: str, suffix: str = "") -> str:
 
 
 def run(settings: Settings) -> int:
-    """Evaluates; the JSON, the table, the plots, then ``require_followed``'s refusal
-    where a run ended early (``evaluation.ended_early``) unless ``--allow-faults``."""
+    """Evaluates; the JSON (``marked_failed``), the table, the plots, then
+    ``require_integrated``'s refusal where a run could not be integrated, then
+    ``require_followed``'s where a run ended early (``evaluation.ended_early``) unless
+    ``--allow-faults``."""
     from roadsim.train import evaluation
 
     s = settings.evaluate
     result, runs = evaluation.Evaluator(s.base, s.speed_mph, s.road, s.seconds, progress=not settings.quiet)(s.policy)
-    write_json(result, settings.json)
+    write_json(marked_failed(result), settings.json)
     print(f"{result['base_controller']} alone against + residual {s.policy} on {s.road} at {s.speed_mph:g} mph"
           + (f", plant {result['plant']}" if result["plant"] else ""))
     print(f"{'post':>5s} {'base [mm]':>10s} {'residual [mm]':>14s} {'reduction':>10s}")
@@ -72,6 +76,7 @@ def run(settings: Settings) -> int:
     if settings.plot_dir:
         evaluation.plot(runs, result, settings.plot_dir)
         print(f"plots in {settings.plot_dir}")
+    require_integrated(result)
     require_followed(result, ended, settings.allow_faults)
     return 0
 

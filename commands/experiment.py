@@ -20,8 +20,10 @@ from roadsim.commands.protocol import (
     allow_faults_option,
     json_option,
     plot_dir_option,
+    marked_failed,
     quiet_option,
     require_followed,
+    require_integrated,
     write_json,
 )
 from roadsim.experiments import REGISTRY
@@ -46,9 +48,10 @@ def settings_type(module) -> type:
 
 def run(module, settings) -> int:
     """Runs ``module`` on ``settings.experiment``, writes its JSON (a failed run's saying
-    so), prints its table, then writes its plots and other outputs (a video); the
-    result's exit status, else ``require_followed``'s refusal where a run touched an end
-    stop or ended early (unless ``--allow-faults``)."""
+    so, ``marked_failed``), prints its table, then writes its plots and other outputs (a
+    video); then ``require_integrated``'s refusal where a run could not be integrated,
+    else the result's exit status, else ``require_followed``'s refusal where a run
+    touched an end stop or ended early (unless ``--allow-faults``)."""
     progress = not settings.quiet
     try:
         result = module.run(settings.experiment, progress=progress)
@@ -56,7 +59,7 @@ def run(module, settings) -> int:
         write_json({"run_failed": f"{type(e).__name__}: {e}", "settings": dataclasses.asdict(settings.experiment)},
                    settings.json)
         raise
-    write_json(result, settings.json)
+    write_json(marked_failed(result), settings.json)
     print(module.table(result))
     plot_dir = getattr(settings, "plot_dir", None)
     if plot_dir:
@@ -64,6 +67,7 @@ def run(module, settings) -> int:
         print(f"plots in {plot_dir}")
     for path in module.outputs(result, settings.experiment, progress=progress) if hasattr(module, "outputs") else ():
         print(f"wrote {path}")
+    require_integrated(result)
     if result.exit_status:
         return result.exit_status
     require_followed(result, module.ended_early(result) if hasattr(module, "ended_early") else (),

@@ -18,8 +18,9 @@ from the parsed options (a bad one refused by the settings' own checks, in one l
 naming it), the output paths they name are tried (``check_outputs``), then ``run``
 runs. A run reports what went wrong by raising: ValueError, OSError or ImportError for
 bad input, ``RUN_FAILURES`` for a run that failed, ``NotFollowed`` for a rig that could
-not follow its drive (after the outputs are written); ``roadsim.cli.main`` prints the one
-line and returns the exit status, so every command says it the same way.
+not follow its drive (after the outputs are written), ``RunFailed`` for a run the rig
+could not integrate (after the outputs are written); ``roadsim.cli.main`` prints the one line and returns the
+exit status, so every command says it the same way.
 """
 
 from __future__ import annotations
@@ -251,6 +252,37 @@ def write_json(result, path) -> None:
 RUN_FAILURES = (RuntimeError, np.linalg.LinAlgError)
 """A run that failed (the rig diverged, an integration or a solver failed): not bad input
 (``LinAlgError`` is a ``ValueError``, so it is named first)."""
+
+
+class RunFailed(RuntimeError):
+    """A run the rig could not integrate: a post carries an ``integration_failure`` or
+    ``diverged`` fault bit (``runs.road_evaluation.failed_posts``). Raised after the
+    command's outputs are written; a ``RUN_FAILURES`` error, exit status 1."""
+
+
+def run_failure(record) -> str | None:
+    """What failed in ``record`` (nested dicts and lists holding runs' ``faults``): "the
+    rig's integration failed (RUN: POST BITS; ...)" where a post carries a run-failure
+    fault bit (``failed_posts``), else None."""
+    from roadsim.runs.road_evaluation import failed_posts
+
+    posts = failed_posts(record)
+    return f"the rig's integration failed ({'; '.join(posts)})" if posts else None
+
+
+def marked_failed(result: dict, record=None) -> dict:
+    """``result`` as its JSON is written: with ``run_failed`` (``run_failure``) where a run
+    of ``record`` (default: ``result`` itself) could not be integrated, else as it is."""
+    failure = run_failure(result if record is None else record)
+    return {**result, "run_failed": failure} if failure else result
+
+
+def require_integrated(record) -> None:
+    """Raises ``RunFailed`` (``run_failure``) where a run of ``record`` could not be
+    integrated: before ``require_followed``, as a failed run is exit status 1, not 3."""
+    failure = run_failure(record)
+    if failure:
+        raise RunFailed(failure)
 
 
 class NotFollowed(Exception):

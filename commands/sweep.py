@@ -16,8 +16,10 @@ from roadsim.commands.protocol import (
     Command,
     allow_faults_option,
     json_option,
+    marked_failed,
     quiet_option,
     require_followed,
+    require_integrated,
     write_json,
 )
 from roadsim.experiments import sweep
@@ -58,16 +60,18 @@ def run_cases(spec: sweep.Spec, out, *, address: str | None, serial: bool, progr
     for path in sweep.plots(results):
         print(f"wrote {path} (and .svg)")
     if json_path:
-        write_json({"spec": spec.name, "target": spec.target.name, "table": str(results.table_path),
-                    "cases": [{k: v for k, v in r.items() if k != "record"} for r in
-                              (results.records[c.hash] for c in spec.cases if c.hash in results.records)]}, json_path)
+        done = [results.records[c.hash] for c in spec.cases if c.hash in results.records]
+        write_json(marked_failed({"spec": spec.name, "target": spec.target.name, "table": str(results.table_path),
+                                  "cases": [{k: v for k, v in r.items() if k != "record"} for r in done]},
+                                 {f"case {r['hash']}": r["record"] for r in done}), json_path)
     return results
 
 
 def run(settings: Settings) -> int:
     """``--list``, or runs the spec: ``EXIT_INTERRUPTED`` on Ctrl-C, else
-    ``require_followed``'s refusal where a case's run touched an end stop or ended early
-    (unless ``--allow-faults``)."""
+    ``require_integrated``'s refusal where a case's run could not be integrated, then
+    ``require_followed``'s where one touched an end stop or ended early (unless
+    ``--allow-faults``)."""
     if settings.list:
         for name, path in sweep.bundled().items():
             spec = sweep.Spec.load(str(path))
@@ -88,6 +92,7 @@ def run(settings: Settings) -> int:
               file=sys.stderr)
         return EXIT_INTERRUPTED
     records = {r["hash"]: r["record"] for r in results.records.values()}
+    require_integrated(records)
     ended = [f"case {h}: {line}" for h, record in records.items()
              for line in (spec.target.ended_early(record) if spec.target.ended_early else ())]
     require_followed(records, ended, settings.allow_faults)
