@@ -9,7 +9,8 @@ Conventions: ``--version``; every option has a help text with its default; every
 subcommand a description and an example; bad input is one line on stderr and exit status
 2, a run that failed one line saying so and exit status 1, a rig that could not follow
 its drive one line and exit status 3 (``--allow-faults``: 0) (``--debug``: the traceback
-instead of a failure's line); progress bars are tqdm's on stderr (``--quiet``: none)."""
+instead of a failure's line); progress bars are tqdm's on stderr (``--quiet``: none).
+Every line names the whole command ("roadsim drive prepare: ...")."""
 
 from __future__ import annotations
 
@@ -30,7 +31,9 @@ example: roadsim experiment tables --json results/ch5_tables.json --plot-dir res
 def build_parser() -> argparse.ArgumentParser:
     """The parser of every command of ``REGISTRY``: a group's subcommands under it (their
     choice in ``args.<group>``, the top level's in ``args.command``), a command's options
-    its settings' (``add_settings``) and ``Common``'s, the command itself ``args.func``."""
+    its settings' (``add_settings``) and ``Common``'s, the command itself ``args.func``
+    its path ("drive prepare") ``args.command_path`` and its parser ``args.command_parser``
+    (whose errors name the whole command)."""
     import roadsim
 
     parser = Parser(prog="roadsim", description=DESCRIPTION)
@@ -49,7 +52,7 @@ def build_parser() -> argparse.ArgumentParser:
                                                       epilog=epilog(entry.examples), parents=[common])
         if isinstance(entry, Command):
             add_settings(parsers[path], entry.settings)
-            parsers[path].set_defaults(func=entry)
+            parsers[path].set_defaults(func=entry, command_path=path, command_parser=parsers[path])
     return parser
 
 
@@ -66,9 +69,9 @@ def _fail(args, error: Exception) -> int:
     if args.debug:
         raise error
     if isinstance(error, RUN_FAILURES):
-        print(f"roadsim {args.command}: run failed: {error}", file=sys.stderr)
+        print(f"roadsim {args.command_path}: run failed: {error}", file=sys.stderr)
         return EXIT_RUN_FAILED
-    print(f"roadsim {args.command}: {error}", file=sys.stderr)
+    print(f"roadsim {args.command_path}: {error}", file=sys.stderr)
     return EXIT_BAD_INPUT
 
 
@@ -78,11 +81,14 @@ def main(argv: list[str] | None = None) -> int:
     ImportError; a file: OSError), ``EXIT_RUN_FAILED`` (1) for a run that failed
     (RuntimeError, the line saying "run failed") and ``EXIT_END_STOP`` (3) for a rig that
     could not follow its drive (``NotFollowed``, after the outputs are written)."""
-    args = build_parser().parse_args(argv)
+    parser = build_parser()
+    args, unknown = parser.parse_known_args(argv)
+    if unknown:  # refused by the command's own parser, so the line names the whole command
+        getattr(args, "command_parser", parser).error(f"unrecognized arguments: {' '.join(unknown)}")
     try:
         return args.func(args)
     except NotFollowed as e:
-        print(f"roadsim {args.command}: {e}", file=sys.stderr)
+        print(f"roadsim {args.command_path}: {e}", file=sys.stderr)
         return EXIT_END_STOP
     except (ValueError, OSError, ImportError, RuntimeError) as e:
         return _fail(args, e)

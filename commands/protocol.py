@@ -204,36 +204,42 @@ FOLDER_OPTIONS = ("plot_dir",)
 
 
 def check_outputs(**paths) -> None:
-    """Raises ValueError (one line naming the option) unless every output path given
-    (``option=path``; None: not asked for) can be written, tried for real: a file's folder
-    is made and the file opened for appending (removed again if it was not there); a
-    folder (``FOLDER_OPTIONS``) is made and a temporary file written in it. Run before any
-    long work."""
+    """``check_output`` of every output path given (``option=path``; None: not asked for),
+    a folder where the option is one of ``FOLDER_OPTIONS``. Run before any long work."""
+    for name, path in paths.items():
+        if path:
+            check_output(_flag(name), path, name in FOLDER_OPTIONS)
+
+
+def check_output(option: str, path, folder: bool = False) -> None:
+    """Raises ValueError (one line naming ``option``) unless ``path`` can be written, tried
+    for real: a file's folder is made and the file opened for appending (removed again if
+    it was not there); a ``folder`` is made and a temporary file written in it. A path
+    under an existing file is refused naming that file."""
     import tempfile
 
-    for name, path in paths.items():
-        if not path:
-            continue
-        option, target = _flag(name), pathlib.Path(path)
-        folder = name in FOLDER_OPTIONS
-        if folder and target.exists() and not target.is_dir():
-            raise ValueError(f"{option} = {str(path)!r}: a file, not a folder; allowed: a folder")
-        if not folder and target.is_dir():
-            raise ValueError(f"{option} = {str(path)!r}: a folder; allowed: a file path")
-        try:
-            (target if folder else target.parent).mkdir(parents=True, exist_ok=True)
-            if folder:
-                with tempfile.TemporaryFile(dir=target):
-                    pass
-            else:
-                existed = target.exists()
-                with open(target, "a"):
-                    pass
-                if not existed:
-                    target.unlink()
-        except OSError as e:
-            raise ValueError(f"{option} = {str(path)!r}: cannot be written ({e.strerror}); allowed: a writable "
-                             + ("folder" if folder else "file path")) from None
+    target = pathlib.Path(path)
+    if folder and target.exists() and not target.is_dir():
+        raise ValueError(f"{option} = {str(path)!r}: a file, not a folder; allowed: a folder")
+    if not folder and target.is_dir():
+        raise ValueError(f"{option} = {str(path)!r}: a folder; allowed: a file path")
+    above = next((p for p in target.parents if p.exists()), None)
+    if above is not None and not above.is_dir():
+        raise ValueError(f"{option} = {str(path)!r}: its folder {str(above)!r} is a file; allowed: a path in a folder")
+    try:
+        (target if folder else target.parent).mkdir(parents=True, exist_ok=True)
+        if folder:
+            with tempfile.TemporaryFile(dir=target):
+                pass
+        else:
+            existed = target.exists()
+            with open(target, "a"):
+                pass
+            if not existed:
+                target.unlink()
+    except OSError as e:
+        raise ValueError(f"{option} = {str(path)!r}: cannot be written ({e.strerror}); allowed: a writable "
+                         + ("folder" if folder else "file path")) from None
 
 
 def write_json(result, path) -> None:

@@ -3,7 +3,8 @@ settings (``roadsim.experiments.sweep``), and ``run_cases``, the one way a comma
 sweep's cases (``roadsim train --seeds`` too).
 
 ``--out`` is the sweep's results folder, which a rerun finishes: it is not an
-``output`` path tried before the run (trying it would make it before the spec is read).
+``output`` path tried before the run (trying it would make it before the spec is read),
+it is tried (``check_output``) once the spec is read.
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ from dataclasses import dataclass
 from roadsim.commands.protocol import (
     Command,
     allow_faults_option,
+    check_output,
     json_option,
     marked_failed,
     quiet_option,
@@ -81,9 +83,8 @@ def run(settings: Settings) -> int:
         raise ValueError("SPEC: a TOML file or a bundled spec (roadsim sweep --list)")
     spec = sweep.Spec.load(settings.spec)
     sweep.check_installed(settings.serial)
-    if settings.out and pathlib.Path(settings.out).exists() and not pathlib.Path(settings.out).is_dir():
-        raise ValueError(f"--out = {settings.out!r}: not a folder")
     out = settings.out or pathlib.Path("results", "sweeps", spec.name)
+    check_output("--out", out, folder=True)
     try:
         results = run_cases(spec, out, address=settings.address, serial=settings.serial, progress=not settings.quiet,
                             json_path=settings.json, overwrite=settings.overwrite)

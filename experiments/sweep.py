@@ -157,7 +157,10 @@ class Spec:
         path = bundled().get(spec, pathlib.Path(spec))
         if not path.is_file():
             raise ValueError(f"spec {spec!r}; allowed: a TOML file or a bundled spec ({', '.join(bundled())})")
-        text = path.read_text()
+        try:
+            text = path.read_text(encoding="utf-8")
+        except UnicodeDecodeError as e:
+            raise ValueError(f"spec {spec!r}: not UTF-8 text at byte {e.start}; allowed: a TOML file") from None
         try:
             data = tomllib.loads(text)
         except tomllib.TOMLDecodeError as e:

@@ -136,6 +136,8 @@ def load(path, elevation_unit: str = "m", distance_unit: str = "m") -> RoadProfi
             raise ValueError("the bundled road is in metres: elevation_unit and distance_unit must be 'm'")
         path = DEFAULT_ROAD
     path = pathlib.Path(path)
+    if path.is_dir():
+        raise IsADirectoryError(f"road profile {path} is a directory; allowed: a profile file")
     if not path.is_file():
         raise FileNotFoundError(f"road profile {path} does not exist")
     _require_text(path)

@@ -128,6 +128,8 @@ def resolve(spec: RoadSpec, *, seed: int = 0, length_m: float | None = None, ele
         profile = iso8608_profile(spec.iso_classes[0], seed, length_m)
         return Road(profile, profile.name)
     if spec.drive_file:
+        if pathlib.Path(spec.text).is_dir():  # time_history.read would say it does not exist
+            raise IsADirectoryError(f"drive file {spec.text} is a directory; allowed: an RPC III file")
         drive = Drive.from_history(time_history.read(spec.text), name=pathlib.Path(spec.text).stem)
         return Road(drive, drive.name)
     in_metres = elevation_unit == distance_unit == "m"

@@ -168,7 +168,7 @@ def test_a_run_that_failed_is_one_line_and_exit_status_1_after_its_json(tmp_path
     path = tmp_path / "r.json"
     assert cli.main(["experiment", "line-frf", "--json", str(path)]) == cli.EXIT_RUN_FAILED == 1
     err = capsys.readouterr().err
-    assert err == "roadsim experiment: run failed: the table failed\n", err
+    assert err == "roadsim experiment line-frf: run failed: the table failed\n", err
     # the JSON was written before the table
     assert json.loads(path.read_text()) == {"value": 1.5}
     with pytest.raises(RuntimeError, match="the table failed"):
@@ -186,7 +186,7 @@ def test_a_run_that_failed_says_so_in_its_json_and_exits_1(tmp_path, monkeypatch
     monkeypatch.setattr(REGISTRY["line-frf"], "run", run)
     path = tmp_path / "r.json"
     assert cli.main(["experiment", "line-frf", "--json", str(path)]) == 1
-    assert capsys.readouterr().err == f"roadsim experiment: run failed: {error}\n"
+    assert capsys.readouterr().err == f"roadsim experiment line-frf: run failed: {error}\n"
     record = json.loads(path.read_text())
     assert record == {"run_failed": f"{type(error).__name__}: {error}", "settings": {}}  # line-frf has no options
 
@@ -199,3 +199,30 @@ def test_a_plugin_built_for_another_mujoco_is_bad_input_not_a_failed_run(monkeyp
     assert cli.main(["info"]) == cli.EXIT_BAD_INPUT == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "built for MuJoCo 3.9.9" in err and "run failed" not in err, err
+
+
+def test_bad_paths_and_arguments_are_one_line_naming_the_problem_and_the_whole_command(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "keep.json").write_text("{}")
+    (tmp_path / "road_dir").mkdir()
+    (tmp_path / "drive_dir.drv").mkdir()
+    (tmp_path / "binary.toml").write_bytes(bytes(range(128, 256)))
+    for argv, line in (
+            (["experiment", "road", "--controller", "nlc", "--road", "road_dir"],
+             "roadsim experiment road: road profile road_dir is a directory; allowed: a profile file"),
+            (["experiment", "road", "--controller", "nlc", "--road", "drive_dir.drv"],
+             "roadsim experiment road: drive file drive_dir.drv is a directory; allowed: an RPC III file"),
+            (["experiment", "road", "--controller", "nlc", "--json", "keep.json/x.json"],
+             "roadsim experiment road: --json = 'keep.json/x.json': its folder 'keep.json' is a file; allowed: a "
+             "path in a folder"),
+            (["sweep", "spool-sweep", "--serial", "--out", "keep.json/sweep"],
+             "roadsim sweep: --out = 'keep.json/sweep': its folder 'keep.json' is a file; allowed: a path in a folder"),
+            (["sweep", "binary.toml", "--serial"],
+             "roadsim sweep: spec 'binary.toml': not UTF-8 text at byte 0; allowed: a TOML file"),
+    ):
+        assert cli.main(argv) == 2, argv
+        assert capsys.readouterr().err == line + "\n"
+    with pytest.raises(SystemExit) as refused:
+        cli.main(["drive", "prepare", "default", "--speed-mph", "35", "--out", "x.drv", "--bogus"])
+    assert refused.value.code == 2
+    assert capsys.readouterr().err.startswith("roadsim drive prepare: unrecognized arguments: --bogus")

@@ -18,7 +18,7 @@ def test_a_road_run_whose_integration_failed_exits_1_after_its_json(tmp_path):
                          capture_output=True, text=True, timeout=300)
     assert run.returncode == 1, run.stderr
     line, = run.stderr.splitlines()
-    assert line.startswith("roadsim experiment: run failed: the rig's integration failed (run: ")
+    assert line.startswith("roadsim experiment road: run failed: the rig's integration failed (run: ")
     result = json.loads(out.read_text())
     failed = [w for w, f in result["faults"].items() if "integration_failure" in f["fault_bits"]]
     assert failed and all(f"run: {w} integration_failure" in line for w in failed)

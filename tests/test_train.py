@@ -431,7 +431,7 @@ def test_the_training_study_lists_a_checkpoint_whose_held_out_run_ended_with_its
     argv = ["experiment", "training-study", "--runs", str(run), "--seconds", "1", "--quiet", "--json", str(path)]
     assert cli.main(argv) == cli.EXIT_END_STOP
     assert json.loads(path.read_text())["runs"][0]["not_followed_steps"] == [300]
-    assert capsys.readouterr().err == (f"roadsim experiment: ended early ({run} step 300: residual stroke; {run} kept "
+    assert capsys.readouterr().err == (f"roadsim experiment training-study: ended early ({run} step 300: residual stroke; {run} kept "
                                        "policy: residual stroke): the rig could not follow the drive; --allow-faults "
                                        "to exit 0\n")
     assert cli.main(argv + ["--allow-faults"]) == 0
