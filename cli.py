@@ -9,16 +9,30 @@ Conventions: ``--version``; every option has a help text with its default; every
 subcommand a description and an example; bad input is one line on stderr and exit status
 2, a run that failed one line saying so and exit status 1, a rig that could not follow
 its drive one line and exit status 3 (``--allow-faults``: 0) (``--debug``: the traceback
-instead of a failure's line); progress bars are tqdm's on stderr (``--quiet``: none).
-Every line names the whole command ("roadsim drive prepare: ...")."""
+instead of a failure's line), Ctrl-C (SIGINT) or SIGTERM one line saying what was
+written and exit status 130 or 143; progress bars are tqdm's on stderr (``--quiet``:
+none). Every line names the whole command ("roadsim drive prepare: ...")."""
 
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
+import time
 
 from roadsim.commands import REGISTRY, reference
-from roadsim.commands.protocol import RUN_FAILURES, Command, Common, NotFollowed, Parser, add_settings, epilog
+from roadsim.commands.protocol import (
+    RUN_FAILURES,
+    Command,
+    Common,
+    NotFollowed,
+    Parser,
+    Terminated,
+    add_settings,
+    epilog,
+    interrupted_status,
+    written_since,
+)
 from roadsim.experiments.protocol import EXIT_BAD_INPUT, EXIT_END_STOP, EXIT_RUN_FAILED
 
 DESCRIPTION = """An electrohydraulic four-post road simulator in MuJoCo: the thesis's experiments,
@@ -75,23 +89,42 @@ def _fail(args, error: Exception) -> int:
     return EXIT_BAD_INPUT
 
 
+def _terminate(signum, frame):
+    """SIGTERM's handler: stops the command as Ctrl-C does (``Terminated``)."""
+    raise Terminated
+
+
 def main(argv: list[str] | None = None) -> int:
     """Runs the command of ``argv``; an error is one line on stderr (``--debug``: the
     traceback), with exit status ``EXIT_BAD_INPUT`` (2) for bad input (ValueError,
     ImportError; a file: OSError), ``EXIT_RUN_FAILED`` (1) for a run that failed
     (RuntimeError, the line saying "run failed") and ``EXIT_END_STOP`` (3) for a rig that
-    could not follow its drive (``NotFollowed``, after the outputs are written)."""
+    could not follow its drive (``NotFollowed``, after the outputs are written). Ctrl-C
+    and SIGTERM (its handler installed here, for the command's run) are one line naming
+    the seconds run and the outputs written so far, with exit status 130 or 143
+    (``interrupted_status``)."""
     parser = build_parser()
     args, unknown = parser.parse_known_args(argv)
     if unknown:  # refused by the command's own parser, so the line names the whole command
         getattr(args, "command_parser", parser).error(f"unrecognized arguments: {' '.join(unknown)}")
+    started, started_wall = time.monotonic(), time.time()
+    previous = signal.signal(signal.SIGTERM, _terminate)
     try:
         return args.func(args)
+    except KeyboardInterrupt as e:
+        if args.debug:
+            raise
+        written = written_since(args.func.settings, args, started_wall)
+        print(f"roadsim {args.command_path}: interrupted after {time.monotonic() - started:.0f} s; "
+              + (f"results so far in {', '.join(written)}" if written else "no results written"), file=sys.stderr)
+        return interrupted_status(e)
     except NotFollowed as e:
         print(f"roadsim {args.command_path}: {e}", file=sys.stderr)
         return EXIT_END_STOP
     except (ValueError, OSError, ImportError, RuntimeError) as e:
         return _fail(args, e)
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 if __name__ == "__main__":

@@ -19,7 +19,8 @@ naming it), the output paths they name are tried (``check_outputs``), then ``run
 runs. A run reports what went wrong by raising: ValueError, OSError or ImportError for
 bad input, ``RUN_FAILURES`` for a run that failed, ``NotFollowed`` for a rig that could
 not follow its drive (after the outputs are written), ``RunFailed`` for a run the rig
-could not integrate (after the outputs are written); ``roadsim.cli.main`` prints the one line and returns the
+could not integrate (after the outputs are written), ``KeyboardInterrupt`` for Ctrl-C
+(``Terminated`` for SIGTERM); ``roadsim.cli.main`` prints the one line and returns the
 exit status, so every command says it the same way.
 """
 
@@ -36,7 +37,7 @@ from typing import Callable
 
 import numpy as np
 
-from roadsim.experiments.protocol import EXIT_BAD_INPUT, EXIT_END_STOP, json_ready
+from roadsim.experiments.protocol import EXIT_BAD_INPUT, EXIT_END_STOP, EXIT_INTERRUPTED, EXIT_TERMINATED, json_ready
 from roadsim.settings import argparse_keywords, check_range, option, options, output_paths
 
 
@@ -289,6 +290,32 @@ def require_integrated(record) -> None:
     failure = run_failure(record)
     if failure:
         raise RunFailed(failure)
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised in the main thread by the handler ``roadsim.cli.main`` installs, so
+    a command stops as on Ctrl-C (its ``finally`` blocks run; files are written whole)."""
+
+
+def interrupted_status(error: KeyboardInterrupt) -> int:
+    """The exit status of a command stopped by ``error``: ``EXIT_TERMINATED`` for
+    ``Terminated`` (SIGTERM), else ``EXIT_INTERRUPTED`` (Ctrl-C)."""
+    return EXIT_TERMINATED if isinstance(error, Terminated) else EXIT_INTERRUPTED
+
+
+def written_since(settings_type, args: argparse.Namespace, since: float) -> list[str]:
+    """The output paths of ``args`` (``settings_type``'s ``output`` options) written at or
+    after ``since`` (``time.time()``): a file modified since, a folder holding one."""
+    found = []
+    for f, _ in options(settings_type):
+        path = getattr(args, f.name, None)
+        if not (f.metadata.get("output") and path and pathlib.Path(path).exists()):
+            continue
+        target = pathlib.Path(path)
+        files = target.rglob("*") if target.is_dir() else (target,)
+        if any(p.is_file() and p.stat().st_mtime >= since for p in files):
+            found.append(str(path))
+    return found
 
 
 class NotFollowed(Exception):

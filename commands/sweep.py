@@ -17,6 +17,7 @@ from roadsim.commands.protocol import (
     Command,
     allow_faults_option,
     check_output,
+    interrupted_status,
     json_option,
     marked_failed,
     quiet_option,
@@ -26,11 +27,6 @@ from roadsim.commands.protocol import (
 )
 from roadsim.experiments import sweep
 from roadsim.settings import option
-
-EXIT_INTERRUPTED = 130
-"""Exit status of a sweep stopped by Ctrl-C (128 + SIGINT, as a shell's): its finished
-cases are kept, and the same command finishes the rest."""
-
 
 @dataclass(frozen=True, kw_only=True)
 class Settings:
@@ -70,7 +66,8 @@ def run_cases(spec: sweep.Spec, out, *, address: str | None, serial: bool, progr
 
 
 def run(settings: Settings) -> int:
-    """``--list``, or runs the spec: ``EXIT_INTERRUPTED`` on Ctrl-C, else
+    """``--list``, or runs the spec: on Ctrl-C or SIGTERM (``interrupted_status``) the
+    finished cases are kept and the same command finishes the rest; else
     ``require_integrated``'s refusal where a case's run could not be integrated, then
     ``require_followed``'s where one touched an end stop or ended early (unless
     ``--allow-faults``)."""
@@ -88,10 +85,10 @@ def run(settings: Settings) -> int:
     try:
         results = run_cases(spec, out, address=settings.address, serial=settings.serial, progress=not settings.quiet,
                             json_path=settings.json, overwrite=settings.overwrite)
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as e:
         print(f"roadsim sweep: interrupted; the finished cases are in {out}, the same command finishes the rest",
               file=sys.stderr)
-        return EXIT_INTERRUPTED
+        return interrupted_status(e)
     records = {r["hash"]: r["record"] for r in results.records.values()}
     require_integrated(records)
     ended = [f"case {h}: {line}" for h, record in records.items()

@@ -46,6 +46,12 @@ EXIT_END_STOP = 3
 """Exit status of a command whose run touched an end stop or ended early (without
 ``--allow-faults``), after its JSON is written."""
 
+EXIT_INTERRUPTED = 130
+"""Exit status of a command stopped by Ctrl-C (SIGINT): 128 + 2, as a shell's."""
+
+EXIT_TERMINATED = 143
+"""Exit status of a command stopped by SIGTERM: 128 + 15, as a shell's."""
+
 
 class Result(dict):
     """An experiment's record: this mapping, JSON-ready (str keys; numbers, strings,
