@@ -18,8 +18,10 @@ from the parsed options (a bad one refused by the settings' own checks, in one l
 naming it), the output paths they name are tried (``check_outputs``), then ``run``
 runs. A run reports what went wrong by raising: ValueError, OSError or ImportError for
 bad input, ``RUN_FAILURES`` for a run that failed, ``NotFollowed`` for a rig that could
-not follow its drive (after the outputs are written); ``roadsim.cli.main`` prints the one
-line and returns the exit status, so every command says it the same way.
+not follow its drive (after the outputs are written), ``RunFailed`` for a run the rig
+could not integrate (after the outputs are written), ``KeyboardInterrupt`` for Ctrl-C
+(``Terminated`` for SIGTERM); ``roadsim.cli.main`` prints the one line and returns the
+exit status, so every command says it the same way.
 """
 
 from __future__ import annotations
@@ -35,8 +37,8 @@ from typing import Callable
 
 import numpy as np
 
-from roadsim.experiments.protocol import EXIT_BAD_INPUT, EXIT_END_STOP, json_ready
-from roadsim.settings import argparse_keywords, option, options, output_paths
+from roadsim.experiments.protocol import EXIT_BAD_INPUT, EXIT_END_STOP, EXIT_INTERRUPTED, EXIT_TERMINATED, json_ready
+from roadsim.settings import argparse_keywords, check_range, option, options, output_paths
 
 
 @dataclass(frozen=True)
@@ -176,8 +178,11 @@ def settings_from(args: argparse.Namespace, settings_type):
     """The ``settings_type`` instance of the parsed options ``args`` (lists as tuples, a
     nested settings dataclass made of its own options); an option the parser left None
     takes its field's default (an excluded option not given). Raises ValueError naming
-    both where an option and the one it excludes were both given."""
-    for f, _ in options(settings_type):
+    the option (``--speed-mph``) where a value lies outside its field's range
+    (``roadsim.settings.check_range``), before any settings are made, and naming both
+    where an option and the one it excludes were both given."""
+    for f, annotation in options(settings_type):
+        check_range(f, annotation, getattr(args, f.name), _flag(f.name))
         excluded = f.metadata.get("excludes")
         if excluded and getattr(args, f.name) and getattr(args, excluded) is not None:
             raise ValueError(f"{_flag(excluded)} = {_shown(getattr(args, excluded))} with {_flag(f.name)} "
@@ -200,36 +205,42 @@ FOLDER_OPTIONS = ("plot_dir",)
 
 
 def check_outputs(**paths) -> None:
-    """Raises ValueError (one line naming the option) unless every output path given
-    (``option=path``; None: not asked for) can be written, tried for real: a file's folder
-    is made and the file opened for appending (removed again if it was not there); a
-    folder (``FOLDER_OPTIONS``) is made and a temporary file written in it. Run before any
-    long work."""
+    """``check_output`` of every output path given (``option=path``; None: not asked for),
+    a folder where the option is one of ``FOLDER_OPTIONS``. Run before any long work."""
+    for name, path in paths.items():
+        if path:
+            check_output(_flag(name), path, name in FOLDER_OPTIONS)
+
+
+def check_output(option: str, path, folder: bool = False) -> None:
+    """Raises ValueError (one line naming ``option``) unless ``path`` can be written, tried
+    for real: a file's folder is made and the file opened for appending (removed again if
+    it was not there); a ``folder`` is made and a temporary file written in it. A path
+    under an existing file is refused naming that file."""
     import tempfile
 
-    for name, path in paths.items():
-        if not path:
-            continue
-        option, target = _flag(name), pathlib.Path(path)
-        folder = name in FOLDER_OPTIONS
-        if folder and target.exists() and not target.is_dir():
-            raise ValueError(f"{option} = {str(path)!r}: a file, not a folder; allowed: a folder")
-        if not folder and target.is_dir():
-            raise ValueError(f"{option} = {str(path)!r}: a folder; allowed: a file path")
-        try:
-            (target if folder else target.parent).mkdir(parents=True, exist_ok=True)
-            if folder:
-                with tempfile.TemporaryFile(dir=target):
-                    pass
-            else:
-                existed = target.exists()
-                with open(target, "a"):
-                    pass
-                if not existed:
-                    target.unlink()
-        except OSError as e:
-            raise ValueError(f"{option} = {str(path)!r}: cannot be written ({e.strerror}); allowed: a writable "
-                             + ("folder" if folder else "file path")) from None
+    target = pathlib.Path(path)
+    if folder and target.exists() and not target.is_dir():
+        raise ValueError(f"{option} = {str(path)!r}: a file, not a folder; allowed: a folder")
+    if not folder and target.is_dir():
+        raise ValueError(f"{option} = {str(path)!r}: a folder; allowed: a file path")
+    above = next((p for p in target.parents if p.exists()), None)
+    if above is not None and not above.is_dir():
+        raise ValueError(f"{option} = {str(path)!r}: its folder {str(above)!r} is a file; allowed: a path in a folder")
+    try:
+        (target if folder else target.parent).mkdir(parents=True, exist_ok=True)
+        if folder:
+            with tempfile.TemporaryFile(dir=target):
+                pass
+        else:
+            existed = target.exists()
+            with open(target, "a"):
+                pass
+            if not existed:
+                target.unlink()
+    except OSError as e:
+        raise ValueError(f"{option} = {str(path)!r}: cannot be written ({e.strerror}); allowed: a writable "
+                         + ("folder" if folder else "file path")) from None
 
 
 def write_json(result, path) -> None:
@@ -248,6 +259,63 @@ def write_json(result, path) -> None:
 RUN_FAILURES = (RuntimeError, np.linalg.LinAlgError)
 """A run that failed (the rig diverged, an integration or a solver failed): not bad input
 (``LinAlgError`` is a ``ValueError``, so it is named first)."""
+
+
+class RunFailed(RuntimeError):
+    """A run the rig could not integrate: a post carries an ``integration_failure`` or
+    ``diverged`` fault bit (``runs.road_evaluation.failed_posts``). Raised after the
+    command's outputs are written; a ``RUN_FAILURES`` error, exit status 1."""
+
+
+def run_failure(record) -> str | None:
+    """What failed in ``record`` (nested dicts and lists holding runs' ``faults``): "the
+    rig's integration failed (RUN: POST BITS; ...)" where a post carries a run-failure
+    fault bit (``failed_posts``), else None."""
+    from roadsim.runs.road_evaluation import failed_posts
+
+    posts = failed_posts(record)
+    return f"the rig's integration failed ({'; '.join(posts)})" if posts else None
+
+
+def marked_failed(result: dict, record=None) -> dict:
+    """``result`` as its JSON is written: with ``run_failed`` (``run_failure``) where a run
+    of ``record`` (default: ``result`` itself) could not be integrated, else as it is."""
+    failure = run_failure(result if record is None else record)
+    return {**result, "run_failed": failure} if failure else result
+
+
+def require_integrated(record) -> None:
+    """Raises ``RunFailed`` (``run_failure``) where a run of ``record`` could not be
+    integrated: before ``require_followed``, as a failed run is exit status 1, not 3."""
+    failure = run_failure(record)
+    if failure:
+        raise RunFailed(failure)
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised in the main thread by the handler ``roadsim.cli.main`` installs, so
+    a command stops as on Ctrl-C (its ``finally`` blocks run; files are written whole)."""
+
+
+def interrupted_status(error: KeyboardInterrupt) -> int:
+    """The exit status of a command stopped by ``error``: ``EXIT_TERMINATED`` for
+    ``Terminated`` (SIGTERM), else ``EXIT_INTERRUPTED`` (Ctrl-C)."""
+    return EXIT_TERMINATED if isinstance(error, Terminated) else EXIT_INTERRUPTED
+
+
+def written_since(settings_type, args: argparse.Namespace, since: float) -> list[str]:
+    """The output paths of ``args`` (``settings_type``'s ``output`` options) written at or
+    after ``since`` (``time.time()``): a file modified since, a folder holding one."""
+    found = []
+    for f, _ in options(settings_type):
+        path = getattr(args, f.name, None)
+        if not (f.metadata.get("output") and path and pathlib.Path(path).exists()):
+            continue
+        target = pathlib.Path(path)
+        files = target.rglob("*") if target.is_dir() else (target,)
+        if any(p.is_file() and p.stat().st_mtime >= since for p in files):
+            found.append(str(path))
+    return found
 
 
 class NotFollowed(Exception):

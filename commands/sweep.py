@@ -3,7 +3,8 @@ settings (``roadsim.experiments.sweep``), and ``run_cases``, the one way a comma
 sweep's cases (``roadsim train --seeds`` too).
 
 ``--out`` is the sweep's results folder, which a rerun finishes: it is not an
-``output`` path tried before the run (trying it would make it before the spec is read).
+``output`` path tried before the run (trying it would make it before the spec is read),
+it is tried (``check_output``) once the spec is read.
 """
 
 from __future__ import annotations
@@ -15,18 +16,17 @@ from dataclasses import dataclass
 from roadsim.commands.protocol import (
     Command,
     allow_faults_option,
+    check_output,
+    interrupted_status,
     json_option,
+    marked_failed,
     quiet_option,
     require_followed,
+    require_integrated,
     write_json,
 )
 from roadsim.experiments import sweep
 from roadsim.settings import option
-
-EXIT_INTERRUPTED = 130
-"""Exit status of a sweep stopped by Ctrl-C (128 + SIGINT, as a shell's): its finished
-cases are kept, and the same command finishes the rest."""
-
 
 @dataclass(frozen=True, kw_only=True)
 class Settings:
@@ -58,16 +58,19 @@ def run_cases(spec: sweep.Spec, out, *, address: str | None, serial: bool, progr
     for path in sweep.plots(results):
         print(f"wrote {path} (and .svg)")
     if json_path:
-        write_json({"spec": spec.name, "target": spec.target.name, "table": str(results.table_path),
-                    "cases": [{k: v for k, v in r.items() if k != "record"} for r in
-                              (results.records[c.hash] for c in spec.cases if c.hash in results.records)]}, json_path)
+        done = [results.records[c.hash] for c in spec.cases if c.hash in results.records]
+        write_json(marked_failed({"spec": spec.name, "target": spec.target.name, "table": str(results.table_path),
+                                  "cases": [{k: v for k, v in r.items() if k != "record"} for r in done]},
+                                 {f"case {r['hash']}": r["record"] for r in done}), json_path)
     return results
 
 
 def run(settings: Settings) -> int:
-    """``--list``, or runs the spec: ``EXIT_INTERRUPTED`` on Ctrl-C, else
-    ``require_followed``'s refusal where a case's run touched an end stop or ended early
-    (unless ``--allow-faults``)."""
+    """``--list``, or runs the spec: on Ctrl-C or SIGTERM (``interrupted_status``) the
+    finished cases are kept and the same command finishes the rest; else
+    ``require_integrated``'s refusal where a case's run could not be integrated, then
+    ``require_followed``'s where one touched an end stop or ended early (unless
+    ``--allow-faults``)."""
     if settings.list:
         for name, path in sweep.bundled().items():
             spec = sweep.Spec.load(str(path))
@@ -77,17 +80,17 @@ def run(settings: Settings) -> int:
         raise ValueError("SPEC: a TOML file or a bundled spec (roadsim sweep --list)")
     spec = sweep.Spec.load(settings.spec)
     sweep.check_installed(settings.serial)
-    if settings.out and pathlib.Path(settings.out).exists() and not pathlib.Path(settings.out).is_dir():
-        raise ValueError(f"--out = {settings.out!r}: not a folder")
     out = settings.out or pathlib.Path("results", "sweeps", spec.name)
+    check_output("--out", out, folder=True)
     try:
         results = run_cases(spec, out, address=settings.address, serial=settings.serial, progress=not settings.quiet,
                             json_path=settings.json, overwrite=settings.overwrite)
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as e:
         print(f"roadsim sweep: interrupted; the finished cases are in {out}, the same command finishes the rest",
               file=sys.stderr)
-        return EXIT_INTERRUPTED
+        return interrupted_status(e)
     records = {r["hash"]: r["record"] for r in results.records.values()}
+    require_integrated(records)
     ended = [f"case {h}: {line}" for h, record in records.items()
              for line in (spec.target.ended_early(record) if spec.target.ended_early else ())]
     require_followed(records, ended, settings.allow_faults)
