@@ -18,6 +18,7 @@ from __future__ import annotations
 import codecs
 import dataclasses
 import pathlib
+import re
 
 import numpy as np
 from scipy import interpolate, signal
@@ -109,6 +110,9 @@ TYPICAL_IRI, TYPICAL_SPACING = 3.0, 0.1
 """m/km, m: a paved road's (the bundled 2.7, the measured one in shared/ 3.3 m/km) and a
 profiler's; of the units that make a refused profile plausible, the one nearest these is
 suggested first."""
+DECIMAL_COMMA = re.compile(r"\d,\d")
+"""A comma between digits in a ';'-separated line: a decimal comma (a spreadsheet's export
+in many locales), refused with a hint rather than misread."""
 JITTER = 0.01
 """Distances may sit off the uniform grid by this share of the spacing (rounding of the
 printed digits); farther is a jittered profile, to be resampled first."""
@@ -250,6 +254,10 @@ def _read_rows(path: pathlib.Path, skip: int, first_line: str) -> np.ndarray:
     ``np.loadtxt``; where it fails, the slow per-line parse names the bad line. A
     delimiter ending the first data line (a spreadsheet's export of ``0,1,``) is taken as
     one trailing empty field on every line and dropped."""
+    if ";" in first_line and DECIMAL_COMMA.search(first_line.split("#")[0]):
+        raise ProfileFormatError(f"{path}:{skip + 1}: decimal commas in {first_line.strip()!r}; allowed: decimal "
+                                 "points (save the table with '.' as the decimal sign, or convert it, e.g. "
+                                 "sed 's/,/./g' for a ';'-separated file)")
     delimiter = "," if "," in first_line else ";" if ";" in first_line else None
     trailing = delimiter is not None and first_line.split("#")[0].rstrip().endswith(delimiter)
     try:
@@ -307,6 +315,13 @@ def _grid(path: pathlib.Path, skip: int, data: np.ndarray, x: np.ndarray | None 
         kind = "repeats" if step[row - 1] == 0 else "decreases from"
         raise ProfileFormatError(f"{path}:{_line_of_row(path, skip, row)}: distance {x[row]:g} {kind} "
                                  f"{x[row - 1]:g}: distances must increase")
+    typical = np.median(step)
+    jump = np.abs(step - typical) > 2 * JITTER * typical  # each of a step's two ends may be JITTER off the grid
+    if jump.any():  # a missing or extra row: named at its own line, not where the drift it causes shows
+        row = int(np.argmax(jump)) + 1
+        raise ProfileFormatError(f"{path}:{_line_of_row(path, skip, row)}: distance {x[row]:g} is {step[row - 1]:g} "
+                                 f"after {x[row - 1]:g} where the rows are {typical:g} apart (a missing or extra "
+                                 "row?): resample the profile to a uniform spacing")
     spacing = (x[-1] - x[0]) / (x.size - 1)
     grid = x[0] + np.arange(x.size) * spacing
     off = np.abs(x - grid) > JITTER * spacing

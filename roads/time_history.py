@@ -361,6 +361,9 @@ def _read_csv(path: pathlib.Path) -> TimeHistory:
         header = line.decode("utf-8").strip().split(",")
     except UnicodeDecodeError:
         header = line.decode("latin-1").strip().split(",")
+    if len(header) == 1 and ";" in header[0]:
+        raise TimeHistoryFormatError(f"{path}:1: a ';'-separated header {header[0]!r} (with decimal commas?); "
+                                     "allowed: comma-separated columns with decimal points, time_s,name [unit],...")
     if header[0].strip() != "time_s" or len(header) < 2:
         raise TimeHistoryFormatError(f"{path}:1: header {','.join(header)!r} must be time_s,name [unit],...")
     columns = [_CSV_COLUMN.match(h.strip()) for h in header[1:]]

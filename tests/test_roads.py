@@ -141,8 +141,11 @@ def test_loaders(tmp_path):
 @pytest.mark.parametrize("text,match", [
     ("0,0\n1,x\n2,0\n", ":2: not a number"),
     ("0,0\n1,0,0\n2,0\n", ":2: 3 columns after 2"),
-    ("0,0\n1,0\n3,0\n4,0\n", ":2: distance 1 is -0.333 off the uniform grid"),
-    ("0,0\n0.1,0\n0.2,0\n0.303,0\n0.4,0\n", ":4: distance 0.303 is \\+0.003 off the uniform grid"),  # jitter 3 %
+    ("0,0\n1,0\n3,0\n4,0\n", ":3: distance 3 is 2 after 1 where the rows are 1 apart \\(a missing"),  # the gap's line
+    ("0,0\n0.1,0\n0.2,0\n0.303,0\n0.4,0\n", ":4: distance 0.303 is 0.103 after 0.2 where the rows are 0.1"),  # 3 %
+    ("0,0\n0.1,0\n0.2,0\n0.3,0\n0.4,0\n0.5,0\n0.6,0\n0.7,0\n0.8,0\n0.9,0\n1.0,0\n1.103,0\n",
+     ":12: distance 1.103 is 0.103 after 1"),  # a step off at the end: named there, not where its drift shows
+    ("0;0,5\n0,1;0,6\n0,2;0,7\n", ":1: decimal commas in '0;0,5'; allowed: decimal points"),
     ("0,0\n", "fewer than 3"),
     ("d,z\n# note\n\n0,0\n0.1,nan\n0.2,0\n", ":5: \\[0.1, nan\\] is not finite"),
     ("0,0\n0.1,0\n0.2,inf\n", ":3: .* is not finite"),

@@ -269,3 +269,10 @@ def test_bad_csv_rows_are_named_by_their_line(tmp_path, capsys, rows, match):
         th.read(path)
     assert cli.main(["drive", "info", str(path)]) == 2
     assert capsys.readouterr().err.count("\n") == 1
+
+
+def test_a_semicolon_file_with_decimal_commas_is_named_with_a_hint(tmp_path):
+    path = tmp_path / "european.csv"
+    path.write_text("time_s;FL [m]\n0,000;0,001\n0,001;0,002\n", encoding="latin-1")
+    with pytest.raises(th.TimeHistoryFormatError, match=r"european.csv:1: a ';'-separated header .* decimal points"):
+        th.read(path)
