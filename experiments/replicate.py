@@ -201,7 +201,7 @@ def _target(settings: Settings, names):
     """(target history, the sprung mass's acceleration or None, the road or None)."""
     kind, what = settings.target_kind()
     if kind == "file":
-        history = responses.file_target(what, names, settings.target_channels or ())
+        history = responses.file_target(what, names, settings.target_channels or (), tuple(settings.band_hz))
         if settings.target_seconds is not None:
             keep = min(history.points, int(settings.target_seconds * history.rate_hz))
             history = time_history.TimeHistory(history.data[:keep], history.rate_hz, history.names, history.units)

@@ -135,12 +135,18 @@ def road_target(profile: RoadProfile, speed_mph: float, names, seconds: float | 
     return history, responses
 
 
-def file_target(path, names, mapping=()) -> time_history.TimeHistory:
+def file_target(path, names, mapping=(), band_hz: tuple[float, float] = (0.0, 0.0)) -> time_history.TimeHistory:
     """The channels ``names`` of a time-history file (RPC III or CSV, ``time_history.read``)
     at ``RATE_HZ`` (resampled by a polyphase FIR if the file has another rate), in each
     channel's unit (``CHANNELS``): matched by name or by ``mapping`` ("RESPONSE=[-]CHANNEL",
-    ``--target-channels``) and converted from the file's units (``roads.channels.select``)."""
+    ``--target-channels``) and converted from the file's units (``roads.channels.select``).
+    The file's rate must exceed twice the replication band's upper edge ``band_hz[1]`` (its
+    Nyquist frequency above the band) and be at most ``drive.MAX_FILE_RATE_HZ``."""
     history = time_history.read(path)
+    low, high = 2.0 * band_hz[1], drives.MAX_FILE_RATE_HZ
+    if not low < history.rate_hz <= high:
+        raise ValueError(f"target {path}: sample rate {history.rate_hz:.6g} Hz (1 / DELTA_T); allowed: above "
+                         f"{low:g} Hz (twice the band's {band_hz[1]:g} Hz) and at most {high:g} Hz")
     data = channels.select(history, tuple(names), tuple(UNITS[n] for n in names), f"target {path}", mapping,
                            "--target-channels")
     if history.rate_hz != RATE_HZ:

@@ -164,3 +164,20 @@ def test_a_target_made_by_another_vehicle_is_replicated_through_the_model_error(
     assert (result["vehicle"], result["target_vehicle"]) == ("bus", "bus_plus20")
     worst = [max(h["rms_error_pct"].values()) for h in result["iterations"]]
     assert worst[2] < worst[1] < worst[0]
+
+
+@pytest.mark.parametrize("delta_t", ["1e300", "1e-300", "0.1"])
+def test_a_target_file_at_a_rate_the_band_cannot_use_is_refused_naming_delta_t(tmp_path, capsys, delta_t):
+    """A target's rate must lie above twice the band's upper edge (30 Hz by default) and
+    at most 1 MHz: DELTA_T = 1e300 and 1e-300 (corrupt headers) and 0.1 s (10 Hz) are one
+    line each, exit 2 (they gave SciPy's and NumPy's messages, or a replication of noise)."""
+    t = np.arange(3000) / 1000.0
+    names = tuple(f"spindle_accel_{w}" for w in ("FL", "FR", "RR", "RL"))
+    path = tmp_path / "target.rsp"
+    time_history.write(path, time_history.TimeHistory(np.column_stack([np.sin(2 * np.pi * 5 * t)] * 4), 1000.0,
+                                                      names, ("m/s^2",) * 4))
+    path.write_bytes(path.read_bytes().replace(repr(1e-3).encode().ljust(96, b"\0"),
+                                               delta_t.encode().ljust(96, b"\0"), 1))
+    assert cli.main(["replicate", "--controller", "nlc", "--target", str(path), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "1 / DELTA_T); allowed: above 60 Hz" in err
