@@ -179,8 +179,9 @@ def settings_from(args: argparse.Namespace, settings_type):
     nested settings dataclass made of its own options); an option the parser left None
     takes its field's default (an excluded option not given). Raises ValueError naming
     the option (``--speed-mph``) where a value lies outside its field's range
-    (``roadsim.settings.check_range``), before any settings are made, and naming both
-    where an option and the one it excludes were both given."""
+    (``roadsim.settings.check_range``), before any settings are made, naming both where
+    an option and the one it excludes were both given, and naming the option where the
+    settings' own checks refuse a field ("field = ..." becomes "--field = ...")."""
     for f, annotation in options(settings_type):
         check_range(f, annotation, getattr(args, f.name), _flag(f.name))
         excluded = f.metadata.get("excludes")
@@ -197,7 +198,13 @@ def settings_from(args: argparse.Namespace, settings_type):
         if value is None and f.default is not dataclasses.MISSING:
             value = f.default
         values[f.name] = tuple(value) if isinstance(value, list) else value
-    return settings_type(**values)
+    try:
+        return settings_type(**values)
+    except ValueError as e:  # the settings' own checks name a field: name it as the option is typed
+        field, sep, rest = str(e).partition(" = ")
+        if sep and field in {f.name for f, _ in options(settings_type)}:
+            raise ValueError(f"{_flag(field)} = {rest}") from None
+        raise
 
 
 FOLDER_OPTIONS = ("plot_dir",)

@@ -167,6 +167,8 @@ class Settings:
 
     def __post_init__(self):
         check_ranges(self)
+        if self.video is not None and pathlib.Path(self.video).suffix.lower() != ".mp4":
+            raise ValueError(f"video = {self.video!r}; allowed: an .mp4 path (the video is H.264 in MP4)")
         channels.parse_map(self.channel_map or (), WHEELS, "channel_map")
         self.model_vehicle()  # an unknown or unreadable vehicle is refused before any work
 

@@ -252,3 +252,9 @@ def test_bad_paths_and_arguments_are_one_line_naming_the_problem_and_the_whole_c
         cli.main(["drive", "prepare", "default", "--speed-mph", "35", "--out", "x.drv", "--bogus"])
     assert refused.value.code == 2
     assert capsys.readouterr().err.startswith("roadsim drive prepare: unrecognized arguments: --bogus")
+
+
+def test_a_video_that_is_not_mp4_is_refused_naming_the_option(capsys):
+    assert cli.main(["experiment", "road", "--controller", "nlc", "--video", "out/v.avi"]) == 2
+    assert capsys.readouterr().err == ("roadsim experiment road: --video = 'out/v.avi'; allowed: an .mp4 path "
+                                       "(the video is H.264 in MP4)\n")

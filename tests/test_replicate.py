@@ -105,10 +105,10 @@ def test_a_file_targets_units_are_converted_to_the_channels_or_refused(tmp_path,
 
 
 @pytest.mark.parametrize("options,match", [
-    (["--target-seconds", "0.9"], "target_seconds = 0.9; allowed: > 1 s"),
+    (["--target-seconds", "0.9"], "--target-seconds = 0.9; allowed: > 1 s"),
     (["--frf-resolution-hz", "300", "--identification-s", "8", "--band-hz", "300", "350"],
      "--frf-resolution-hz = 300; allowed: a finite number > 0 and <= 125 [Hz]"),
-    (["--frf-resolution-hz", "2"], "frf_resolution_hz = 2; allowed: <= the band's low edge 0.5 Hz"),
+    (["--frf-resolution-hz", "2"], "--frf-resolution-hz = 2; allowed: <= the band's low edge 0.5 Hz"),
 ])
 def test_options_are_refused_before_any_run(monkeypatch, capsys, options, match):
     def simulate(*args, **kwargs):
