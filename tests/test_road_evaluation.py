@@ -102,43 +102,12 @@ def test_failed_posts_are_those_with_an_integration_or_divergence_bit():
     assert end_stop_posts(record) == ["runs[0]: FR 0.25 s"]
 
 
-VAN = """name = "van"
-wheel_radius_m = 0.35
-[body]
-mass_kg = 2500.0
-pitch_inertia_kg_m2 = 4000.0
-roll_inertia_kg_m2 = 900.0
-[[axles]]
-name = "front"
-x_m = 1.6
-suspension = "independent"
-mass_kg = 120.0
-wheel_y_m = 0.80
-spring_y_m = 0.60
-tire_stiffness_n_per_m = 250e3
-tire_damping_n_s_per_m = 100.0
-spring_stiffness_n_per_m = 60e3
-damper_damping_n_s_per_m = 4e3
-[[axles]]
-name = "rear"
-x_m = -1.9
-suspension = "beam"
-mass_kg = 200.0
-roll_inertia_kg_m2 = 90.0
-wheel_y_m = 0.82
-spring_y_m = 0.60
-tire_stiffness_n_per_m = 280e3
-tire_damping_n_s_per_m = 100.0
-spring_stiffness_n_per_m = 80e3
-damper_damping_n_s_per_m = 5e3
-"""
-"""The issue's van, its rear a beam axle: a vehicle file of the test's own."""
-
-
 def test_a_vehicle_file_on_the_rig_reproduces_its_ride_on_the_road(tmp_path):
-    """The van of a file on the four posts under the valve-aware NLC: its body's rms
-    acceleration on the rig within 2 % of the same van on the road, the plates within
+    """The van of a file (written by the tests) on the four posts under the valve-aware
+    NLC: its body's rms acceleration on the rig within 2 % of the same van on the road, the plates within
     0.05 mm, and no thesis column (the thesis's numbers are the bus's)."""
+    from test_vehicle_file import VAN  # the issue's van, with its per-side override
+
     from roadsim.experiments import road
 
     path = tmp_path / "van.toml"
