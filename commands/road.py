@@ -7,9 +7,10 @@ that the commands that read a profile declare and load it one way.
 
 from __future__ import annotations
 
+import pathlib
 from dataclasses import dataclass
 
-from roadsim.commands.protocol import Command, Group, json_option, write_json
+from roadsim.commands.protocol import Command, Group, json_option, plot_dir_option, write_json
 from roadsim.roads.road_profile import UNITS
 from roadsim.settings import Range, option
 
@@ -26,15 +27,18 @@ def _unit(what: str):
 class ProfileFile:
     """A road profile file and the units of its columns."""
 
-    profile: str = option(help="'default', a CSV/whitespace table or an ERD file", positional=True, metavar="PROFILE")
+    profile: str = option(help="'default', a CSV/whitespace table, an ERD file or an OpenCRG surface (.crg)",
+                          positional=True, metavar="PROFILE")
     elevation_unit: str = _unit("elevation")
     distance_unit: str = _unit("distance")
 
-    def load(self):
-        """The profile (``road_profile.load``)."""
-        from roadsim.roads.road_profile import load
+    def load(self, track_m: float | None = None):
+        """The profile (``roads.spec.profile``; an OpenCRG surface's tracks at +-``track_m``
+        / 2, by default the bus's)."""
+        from roadsim.roads import spec
 
-        return load(self.profile, elevation_unit=self.elevation_unit, distance_unit=self.distance_unit)
+        return spec.profile(self.profile, elevation_unit=self.elevation_unit, distance_unit=self.distance_unit,
+                            track_m=spec.BUS_TRACK_M if track_m is None else track_m)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -45,6 +49,9 @@ class InfoSettings:
     road: ProfileFile
     segment_m: float | None = option(None, "also the IRI of each L-metre segment, the quarter car carried on through "
                                            "them [m]", metavar="L", allowed=Range(0.0, 1e6, low_open=True))
+    track_m: float | None = option(None, "an OpenCRG surface's track width: its tracks at v = +-T/2 [m] (default: the "
+                                         "bundled car's wheels)", metavar="T", allowed=Range(0.0, 100.0, low_open=True))
+    plot_dir: str | None = plot_dir_option()
 
 
 def info(settings: InfoSettings) -> int:
@@ -52,11 +59,22 @@ def info(settings: InfoSettings) -> int:
     with ``--segment-m`` per segment too."""
     from roadsim.roads.iri import IN_PER_MI
 
-    profile = settings.road.load()
+    from roadsim.assets.vehicles import PASSENGER_CAR
+    from roadsim.roads import crg, spec
+
+    surface = crg.surface(settings.road.profile) if spec.is_crg(settings.road.profile) else None
+    track = spec.front_track_m(PASSENGER_CAR) if settings.track_m is None else settings.track_m
+    profile = settings.road.load(track)
     segments = None if settings.segment_m is None else profile.iri_segments(settings.segment_m)
     left, right = profile.iri()
     result = {"length_m": profile.length, "iri_left_m_per_km": left, "iri_right_m_per_km": right,
               "spacing_m": profile.spacing, "name": profile.name}
+    if surface is not None:
+        result["width_m"] = surface.width
+        result["tracks"] = {side: {"lateral_m": sign * 0.5 * track, "min_m": float(z.min()), "max_m": float(z.max()),
+                                   "mean_m": float(z.mean()), "iri_m_per_km": iri}
+                            for side, sign, z, iri in (("left", 1, profile.left, left), ("right", -1, profile.right, right))}
+        print(f"OpenCRG surface {surface.width:g} m wide; tracks at v = +-{0.5 * track:g} m")
     print(f"{profile.name}: {profile.length:.1f} m at {profile.spacing:g} m spacing; IRI left "
           f"{left:.3f} m/km ({left / IN_PER_MI:.1f} in/mi), right {right:.3f} m/km "
           f"({right / IN_PER_MI:.1f} in/mi)")
@@ -67,8 +85,36 @@ def info(settings: InfoSettings) -> int:
             print(f"{seg['start_m']:10.1f} {seg['end_m']:10.1f} {seg['iri_left_m_per_km']:12.3f} "
                   f"{seg['iri_right_m_per_km']:12.3f}")
     write_json(result, settings.json)
+    if settings.plot_dir:
+        print(f"wrote {plot(profile, surface, track, settings.plot_dir)} (and .svg)")
     return 0
 
 
-INFO = Command("length and IRI (ASTM E1926) of a profile file or the bundled default", InfoSettings, info,
-               ("roadsim road info default --json out/road.json",))
+def plot(profile, surface, track_m: float, plot_dir) -> pathlib.Path:
+    """The road's plot in ``plot_dir``: an OpenCRG surface's height map with the two tracks
+    drawn on it above their elevations, or a profile's two tracks."""
+    from roadsim import plotting
+
+    plt = plotting.pyplot()
+    path = pathlib.Path(plot_dir) / f"road_{profile.name}.png"
+    if surface is None:
+        fig, ax = plt.subplots(figsize=(8, 3.5))
+        axes = [ax]
+    else:
+        fig, (top, ax) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+        mesh = top.pcolormesh(surface.u, surface.v, 1e3 * surface.elevation.T, shading="nearest", cmap="terrain")
+        fig.colorbar(mesh, ax=top, label="elevation [mm]")
+        for v, label in ((0.5 * track_m, "left track"), (-0.5 * track_m, "right track")):
+            top.axhline(v, color="k", lw=0.8, ls="--" if v < 0 else "-", label=label)
+        top.set(ylabel="v, to the left [m]", title=f"OpenCRG surface {profile.name}")
+        axes = [top, ax]
+    ax.plot(profile.x, 1e3 * profile.left, lw=0.8, label="left track")
+    ax.plot(profile.x, 1e3 * profile.right, lw=0.8, label="right track")
+    ax.set(xlabel="distance [m]", ylabel="elevation [mm]", title=None if surface is not None else profile.name)
+    plotting.save(fig, path, axes)
+    return path
+
+
+INFO = Command("length and IRI (ASTM E1926) of a profile file, an OpenCRG surface or the bundled default",
+               InfoSettings, info, ("roadsim road info default --json out/road.json",
+                                    "roadsim road info my_road.crg --track-m 1.6 --plot-dir out"))

@@ -20,6 +20,7 @@ from roadsim.assets.single_actuator import SingleActuatorRig
 from roadsim.assets.vehicles import CORNERS
 from roadsim.controllers import kinds
 from roadsim.envs.episode import check_road, parse_speed
+from roadsim.roads import spec
 from roadsim.envs.physics import RigLayout
 from roadsim.hydraulics.schema import SERVOACTUATOR_ATTRIBUTES, accepts_rate, allowed_rates
 from roadsim.hydraulics.uncertainty import PARAMETERS, draw, perturbed
@@ -196,6 +197,11 @@ class RigEnvConfig:
     @property
     def wheelbase(self) -> float:
         return self.vehicle_model.wheelbase
+
+    @property
+    def track_m(self) -> float:
+        """The front track [m]: where the wheels run on an OpenCRG road (``spec.front_track_m``)."""
+        return spec.front_track_m(self.vehicle_model)
 
     @property
     def wheels(self) -> tuple[int, ...]:

@@ -88,10 +88,11 @@ def prepared(profile: RoadProfile, speed: float, wheelbase: float):
 
 
 @lru_cache(maxsize=8)
-def file_drive(road: str, speed: float, wheelbase: float):
-    """``prepared`` of the road file ``road`` (``spec.file_profile``), made once per road,
-    speed [m/s] and wheelbase (every reset of a fixed-speed episode on a file road reuses it)."""
-    return prepared(spec.file_profile(road), speed, wheelbase)
+def file_drive(road: str, speed: float, wheelbase: float, track_m: float):
+    """``prepared`` of the road file ``road`` (``spec.file_profile``, an OpenCRG surface at
+    the track ``track_m``), made once per road, speed [m/s], wheelbase and track (every
+    reset of a fixed-speed episode on a file road reuses it)."""
+    return prepared(spec.file_profile(road, track_m), speed, wheelbase)
 
 
 @dataclass
@@ -106,7 +107,7 @@ class Episode:
 
     @classmethod
     def draw(cls, rng: np.random.Generator, road, speed_range, *, period: float, wheelbase: float,
-             wheels: tuple[int, ...], preview: int, episode_length: float | None,
+             track_m: float, wheels: tuple[int, ...], preview: int, episode_length: float | None,
              road_seed: int | None = None) -> "Episode":
         """The episode from ``rng``: the speed, an ISO road's class and synthesis seed (that
         seed drawn even where ``road_seed`` replaces it, so the stream stays the same)."""
@@ -123,8 +124,8 @@ class Episode:
             profile = spec.iso8608_profile(road_class, seed, length)
             inputs, report = prepared(profile, speed, wheelbase)
         else:
-            profile = spec.file_profile(road)
-            inputs, report = file_drive(road, speed, wheelbase)
+            profile = spec.file_profile(road, track_m)
+            inputs, report = file_drive(road, speed, wheelbase, track_m)
         name = profile.name if report["scale"] == 1.0 else f"{profile.name} (scaled {report['scale']:.4g} to the rig's limits)"
         available = inputs.duration - (preview + 1) * period
         duration = available if episode_length is None else min(episode_length, available)

@@ -174,7 +174,7 @@ class TrackingTask:
             factors.append(cfg.plant_factors(rng))
             self._set_plant(r, cfg.plant_params(factors[-1]))
             self.episodes[r] = Episode.draw(rng, road, speeds, period=1 / cfg.agent_rate_hz,
-                                            wheelbase=cfg.wheelbase, wheels=cfg.wheels, preview=cfg.preview,
+                                            wheelbase=cfg.wheelbase, track_m=cfg.track_m, wheels=cfg.wheels, preview=cfg.preview,
                                             episode_length=cfg.episode_length, road_seed=options.get("road_seed"))
             self.road_names[r], self.speeds_mph[r] = self.episodes[r].road_name, self.episodes[r].speed / MPH
             self._episode_steps[r] = self.episodes[r].steps

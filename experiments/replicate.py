@@ -173,9 +173,10 @@ class Settings:
         ``target_seconds`` at ``speed_mph`` under the target's vehicle."""
         road, seed = self.target_kind()[1]
         seconds = SYNTHESIZED_SECONDS if self.target_seconds is None else self.target_seconds
-        length = self.target_model().wheelbase + self.speed_mph * MPH * seconds + 5.0
+        vehicle = self.target_model()
+        length = vehicle.wheelbase + self.speed_mph * MPH * seconds + 5.0
         return spec.resolve(road, seed=seed, length_m=length, elevation_unit=self.elevation_unit,
-                            distance_unit=self.distance_unit)
+                            distance_unit=self.distance_unit, track_m=spec.front_track_m(vehicle))
 
     def rig(self) -> PostRig:
         """The four posts under ``vehicle`` (``catalog.four_post_vehicle``)."""

@@ -186,10 +186,11 @@ class Settings:
         ``road_seconds`` at ``speed_mph`` under the vehicle, from ``road_seed``; a drive file;
         a profile file in its units."""
         seconds = SYNTHESIZED_SECONDS if self.road_seconds is None else self.road_seconds
+        vehicle = self.model_vehicle()
         return spec.resolve(spec.parse(self.road), seed=self.road_seed,
-                            length_m=self.model_vehicle().wheelbase + self.speed_mph * MPH * seconds + 5.0,
+                            length_m=vehicle.wheelbase + self.speed_mph * MPH * seconds + 5.0,
                             elevation_unit=self.elevation_unit, distance_unit=self.distance_unit,
-                            channel_map=self.channel_map or ())
+                            channel_map=self.channel_map or (), track_m=spec.front_track_m(vehicle))
 
     def setup(self) -> RoadSetup:
         """The run, built: the vehicle on the rig under ``controller``'s loops with the

@@ -6,6 +6,8 @@ A road spec is one of
 * ``iso8608:<class>`` or ``iso8608:<low>-<high>``: a road synthesized from ISO 8608's
   displacement PSD of that class (A-H), one class of the range drawn per env episode;
 * a profile file (CSV, whitespace table or ERD; ``road_profile.load``);
+* an OpenCRG surface (``.crg``; ``roads.crg``), its wheel tracks at +-track / 2 of the
+  vehicle that runs on it;
 * a drive file (RPC III ``.rsp``, ``.drv``, ``.tim``; e.g. from ``roadsim drive prepare``),
   played as it is.
 
@@ -20,7 +22,8 @@ import pathlib
 from dataclasses import dataclass
 from functools import lru_cache
 
-from roadsim.roads import iso8608, time_history
+from roadsim.assets.vehicles import TRANSIT_BUS
+from roadsim.roads import crg, iso8608, time_history
 from roadsim.roads.drive import Drive
 from roadsim.roads.road_profile import DEFAULT_ROAD, RoadProfile, load
 
@@ -37,7 +40,8 @@ bundled road's, ``default_road.TRACK_WIDTH``)."""
 SYNTHESIS_HARMONICS = 800
 """Harmonics of a synthesized road (``iso8608.synthesize``)."""
 
-ALLOWED = "'default', a profile path, a drive file (.rsp, .drv, .tim), 'iso8608:<A-H or range>'"
+ALLOWED = ("'default', a profile path, an OpenCRG file (.crg), a drive file (.rsp, .drv, .tim), "
+           "'iso8608:<A-H or range>'")
 
 
 @dataclass(frozen=True)
@@ -55,6 +59,11 @@ class RoadSpec:
     @property
     def synthesized(self) -> bool:
         return bool(self.iso_classes)
+
+    @property
+    def crg(self) -> bool:
+        """An OpenCRG surface (``roads.crg``)."""
+        return not self.synthesized and is_crg(self.text)
 
     @property
     def drive_file(self) -> bool:
@@ -91,12 +100,37 @@ def iso8608_profile(road_class: str, seed: int, length: float) -> RoadProfile:
     return RoadProfile(x, left, right, name=f"iso8608_{road_class}_{seed}")
 
 
+def is_crg(path: str) -> bool:
+    """Whether ``path`` names an OpenCRG file (by its suffix)."""
+    return pathlib.Path(path).suffix.lower() == crg.SUFFIX
+
+
+def front_track_m(vehicle) -> float:
+    """The track width of ``vehicle``'s front wheels [m] (a vehicle model's
+    ``wheel_positions``): where its wheels run on an OpenCRG surface."""
+    positions = vehicle.wheel_positions()
+    return float(positions["FL"][1] - positions["FR"][1])
+
+
+BUS_TRACK_M = front_track_m(TRANSIT_BUS)
+"""[m] the bus's front track (Table E-2's b_lf + b_rf): the tracks of a CRG road by default."""
+
+
+def profile(path: str, *, elevation_unit: str = "m", distance_unit: str = "m",
+            track_m: float = BUS_TRACK_M) -> RoadProfile:
+    """The profile of a road file: an OpenCRG surface's tracks at +-``track_m`` / 2
+    (``crg.tracks``), or a profile file in its units (``road_profile.load``)."""
+    if is_crg(path):
+        return crg.tracks(path, track_m)
+    return load(path, elevation_unit=elevation_unit, distance_unit=distance_unit)
+
+
 @lru_cache(maxsize=8)
-def file_profile(path: str) -> RoadProfile:
-    """The profile of a road file (or ``"default"``) in metres, read once; ValueError naming
-    ``path`` if it is missing or unreadable."""
+def file_profile(path: str, track_m: float = BUS_TRACK_M) -> RoadProfile:
+    """The profile of a road file (or ``"default"``) in metres, read once (``profile``);
+    ValueError naming ``path`` if it is missing or unreadable."""
     try:
-        return load(path)
+        return profile(path, track_m=track_m)
     except (OSError, ValueError) as e:
         raise ValueError(f"road = {path!r}: {e}; allowed: {ALLOWED}") from None
 
@@ -119,20 +153,21 @@ class Road:
 
 
 def resolve(spec: RoadSpec, *, seed: int = 0, length_m: float | None = None, elevation_unit: str = "m",
-            distance_unit: str = "m", channel_map=()) -> Road:
+            distance_unit: str = "m", channel_map=(), track_m: float = BUS_TRACK_M) -> Road:
     """The ``Road`` of ``spec``: a synthesized road (one class) from ``seed``, ``length_m``
     long; a drive file read, its channels matched to the posts by name or ``channel_map``
-    (``Drive.from_history``); a profile file read in its units."""
+    (``Drive.from_history``); a profile file read in its units, an OpenCRG surface at the
+    tracks of a vehicle of front track ``track_m`` (``profile``)."""
     if spec.synthesized:
         if len(spec.iso_classes) != 1:
             raise ValueError(f"road = {spec.text!r}; allowed: one ISO 8608 class, 'iso8608:A' ... 'iso8608:H'")
-        profile = iso8608_profile(spec.iso_classes[0], seed, length_m)
-        return Road(profile, profile.name)
+        road = iso8608_profile(spec.iso_classes[0], seed, length_m)
+        return Road(road, road.name)
     if spec.drive_file:
         if pathlib.Path(spec.text).is_dir():  # time_history.read would say it does not exist
             raise IsADirectoryError(f"drive file {spec.text} is a directory; allowed: an RPC III file")
         drive = Drive.from_history(time_history.read(spec.text), pathlib.Path(spec.text).stem, channel_map)
         return Road(drive, drive.name)
     in_metres = elevation_unit == distance_unit == "m"
-    return Road(load(spec.text, elevation_unit=elevation_unit, distance_unit=distance_unit), spec.text,
-                spec.bundled and in_metres)
+    return Road(profile(spec.text, elevation_unit=elevation_unit, distance_unit=distance_unit, track_m=track_m),
+                spec.text, spec.bundled and in_metres)
