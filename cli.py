@@ -27,6 +27,7 @@ from roadsim.commands.protocol import (
     Common,
     NotFollowed,
     Parser,
+    Stopped,
     Terminated,
     add_settings,
     epilog,
@@ -121,6 +122,9 @@ def main(argv: list[str] | None = None) -> int:
     except NotFollowed as e:
         print(f"roadsim {args.command_path}: {e}", file=sys.stderr)
         return EXIT_END_STOP
+    except Stopped as e:
+        print(f"roadsim {args.command_path}: {e}", file=sys.stderr)
+        return e.status
     except (ValueError, OSError, ImportError, RuntimeError) as e:
         return _fail(args, e)
     finally:

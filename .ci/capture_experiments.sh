@@ -9,7 +9,7 @@ roadsim=$1 out=$2
 mkdir -p "$out"
 run() {
   local name=$1; shift
-  /usr/bin/time -f "$name %e s" "$roadsim" "$@" --json "$out/$name.json" > "$out/$name.log" 2>&1 || echo "FAILED $name"
+  /usr/bin/time -f "$name %e s" "$roadsim" "$@" --json "$out/$name.json" > "$out/$name.log" 2>&1 || echo "$name: exit status $?"
   tail -1 "$out/$name.log"
 }
 run open-loop-step experiment open-loop-step --quiet

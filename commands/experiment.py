@@ -24,6 +24,7 @@ from roadsim.commands.protocol import (
     quiet_option,
     require_followed,
     require_integrated,
+    Stopped,
     write_json,
 )
 from roadsim.experiments import REGISTRY
@@ -69,6 +70,8 @@ def run(module, settings) -> int:
         print(f"wrote {path}")
     require_integrated(result)
     if result.exit_status:
+        if result.message:
+            raise Stopped(result.message, result.exit_status)
         return result.exit_status
     require_followed(result, module.ended_early(result) if hasattr(module, "ended_early") else (),
                      getattr(settings, "allow_faults", True))

@@ -325,6 +325,16 @@ def written_since(settings_type, args: argparse.Namespace, since: float) -> list
     return found
 
 
+class Stopped(Exception):
+    """A command whose run ended short of what it was asked (``Result.message``, e.g. a
+    replication that did not converge), after its outputs are written: one line and its
+    ``status``."""
+
+    def __init__(self, message: str, status: int):
+        super().__init__(message)
+        self.status = status
+
+
 class NotFollowed(Exception):
     """The rig could not follow the drive: a run touched an end stop or ended early. Raised
     after the command's outputs are written; exit status ``EXIT_END_STOP``."""

@@ -46,6 +46,10 @@ EXIT_END_STOP = 3
 """Exit status of a command whose run touched an end stop or ended early (without
 ``--allow-faults``), after its JSON is written."""
 
+EXIT_NOT_CONVERGED = 4
+"""Exit status of a replication that did not meet its criteria within ``--iterations``,
+after its JSON is written."""
+
 EXIT_INTERRUPTED = 130
 """Exit status of a command stopped by Ctrl-C (SIGINT): 128 + 2, as a shell's."""
 
@@ -63,14 +67,17 @@ class Result(dict):
         of the record).
       exit_status: the command's exit status once the record is written: 0, or
         ``EXIT_RUN_FAILED`` for a run that did not do what it was asked (e.g. a replication
-        stopped by a drive beyond the rig's limits).
+        stopped by a drive beyond the rig's limits), ``EXIT_NOT_CONVERGED`` for one that did
+        not converge.
+      message: with a non-zero ``exit_status``, the one line the command prints on stderr.
     """
 
-    def __init__(self, record: dict, traces=None, exit_status: int = 0):
+    def __init__(self, record: dict, traces=None, exit_status: int = 0, message: str | None = None):
         super().__init__(json_ready(record))
         json.dumps(self, allow_nan=False)
         self.traces = traces
         self.exit_status = exit_status
+        self.message = message
 
 
 def json_ready(value, reason: str = "not a finite number"):

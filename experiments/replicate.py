@@ -52,7 +52,7 @@ from roadsim.roads import drive as drives
 from roadsim.runs import road_evaluation
 from roadsim.roads.drive import SPEED_RANGE_MPH, TAPER_S
 from roadsim.roads.road_profile import MPH, WHEELS
-from roadsim.experiments.protocol import EXIT_RUN_FAILED, Result, columns
+from roadsim.experiments.protocol import EXIT_NOT_CONVERGED, EXIT_RUN_FAILED, Result, columns
 from roadsim.settings import SECONDS, SEED, Range, check_ranges, option
 from roadsim.experiments.road import SYNTHESIZED_SECONDS, drive_format_option, unit_option, vehicle_option
 from roadsim.metrics import iso2631
@@ -222,7 +222,9 @@ def run(settings: Settings, progress: bool = True) -> Result:
     # the target as every iteration's metrics compare with it, made once (and a target
     # without content in the band refused before any rig run)
     compared = Target(target.data, names, rate, design.band_hz, TAPER_S, settings.damage_exponent)
-    plant = responses.RigPlant(settings.controller, names, rig=settings.rig())
+    plant = responses.RigPlant(settings.controller, names, rig=settings.rig(),
+                               limit_hint="it fits at {scale:.3g} of itself: a lower --first-gain (the first drive) "
+                                          "or --gain (the corrections)")
     nperseg = 2 * int(round(rate / settings.frf_resolution_hz / 2))
 
     start = time.perf_counter()
@@ -295,7 +297,25 @@ def run(settings: Settings, progress: bool = True) -> Result:
     }
     traces = {"target": target.data, "first": result.first_response, "final": result.response, "rate_hz": rate,
               "f": model.f, "coherence": model.coherence, "drive": result.drive, "limits": plant.limits}
-    return Result(record, traces=traces, exit_status=EXIT_RUN_FAILED if failed and not end_stopped else 0)
+    if failed and not end_stopped:
+        return Result(record, traces, EXIT_RUN_FAILED, f"stopped: {result.stop}")
+    if result.converged_iteration is None and result.history:
+        record["not_converged"] = not_converged_line(result.history, settings)
+        return Result(record, traces, EXIT_NOT_CONVERGED, record["not_converged"])
+    return Result(record, traces)
+
+
+def not_converged_line(history: list[dict], settings: Settings) -> str:
+    """Why the last iteration of ``history`` missed the criteria: its worst channel's rms
+    error above ``--rms-error-pct``, or a damage ratio outside ``--damage-ratio``."""
+    last, runs = history[-1], len(history) - 1
+    head = f"not converged after {runs} iteration{'s' if runs != 1 else ''} (--iterations)"
+    channel, error = max(last["rms_error_pct"].items(), key=lambda item: item[1])
+    if error > settings.rms_error_pct:
+        return f"{head}: worst {channel} rms error {error:.3g} % > {settings.rms_error_pct:g} % (--rms-error-pct)"
+    low, high = settings.damage_ratio
+    channel, ratio = max(last["damage_ratio"].items(), key=lambda item: max(low / item[1], item[1] / high))
+    return f"{head}: {channel} damage ratio {ratio:.3g} outside {low:g}-{high:g} (--damage-ratio)"
 
 
 def outputs(result: Result, settings: Settings, progress: bool = False) -> list[str]:

@@ -176,8 +176,10 @@ class RigPlant:
     (``drive.tapered``) and checked against the rig's limits (``drive.check``;
     ``DriveLimitError`` beyond one; ``report`` holds the check's report)."""
 
-    def __init__(self, kind: str, names, progress: bool = False, rig: four_poster.PostRig | None = None):
+    def __init__(self, kind: str, names, progress: bool = False, rig: four_poster.PostRig | None = None,
+                 limit_hint: str = "it fits at {scale:.3g} of itself"):
         self.rig = rig_for(kind, rig=rig)
+        self.limit_hint = limit_hint  # what a drive beyond a limit says would fit (``drive.check``'s hint)
         self.model = self.rig.model()
         self.limits = drives.RigLimits.of(self.rig)
         self.names, self.kind, self.progress = tuple(names), kind, progress
@@ -188,7 +190,7 @@ class RigPlant:
 
     def condition(self, samples, scale_to_fit: bool = False) -> np.ndarray:
         played, self.report = drives.check(drives.tapered(drives.Drive.from_samples(samples, RATE_HZ)),
-                                           self.limits, scale_to_fit)
+                                           self.limits, scale_to_fit, hint=self.limit_hint)
         return played.samples(RATE_HZ)[:len(samples)]
 
     def __call__(self, samples) -> np.ndarray:

@@ -27,7 +27,7 @@ def short_run(tmp_path_factory):
 
 def test_short_replication_end_to_end(short_run):
     code, result, out = short_run
-    assert code == 0
+    assert code == (0 if result["converged_iteration"] is not None else 4)  # 4: not converged (--iterations 2)
     assert set(result) >= {"iterations", "converged_iteration", "frf", "iso2631"}
     assert [h["iteration"] for h in result["iterations"]] == [0, 1, 2]
     channels = [f"spindle_accel_{w}" for w in ("FL", "FR", "RR", "RL")]
@@ -58,7 +58,7 @@ def test_a_file_target_replicates_as_the_road_it_holds(short_run, tmp_path):
     time_history.write(tmp_path / "target.csv", history)
     out = tmp_path / "file.json"
     assert cli.main(["replicate", "--controller", "nlc_valve", "--target", str(tmp_path / "target.csv"),
-                     "--iterations", "0", *SHORT, "--json", str(out)]) == 0
+                     "--iterations", "0", *SHORT, "--json", str(out)]) == 4  # no correction: not converged
     result = json.loads(out.read_text())
     assert result["iterations"][0]["rms_error_pct"] == pytest.approx(onroad["iterations"][0]["rms_error_pct"],
                                                                      rel=1e-9)
@@ -158,10 +158,11 @@ def test_a_target_made_by_another_vehicle_is_replicated_through_the_model_error(
     moved = np.sqrt(np.mean((other.data - nominal.data) ** 2, axis=0) / np.mean(nominal.data ** 2, axis=0))
     assert np.all(moved > 0.003), moved
     out = tmp_path / "heavy.json"
-    assert cli.main(["replicate", "--controller", "nlc_valve", "--target-vehicle", str(heavy), "--iterations", "2",
-                     *SHORT, "--json", str(out)]) == 0
+    code = cli.main(["replicate", "--controller", "nlc_valve", "--target-vehicle", str(heavy), "--iterations", "2",
+                     *SHORT, "--json", str(out)])
     result = json.loads(out.read_text())
     assert (result["vehicle"], result["target_vehicle"]) == ("bus", "bus_plus20")
+    assert code == (0 if result["converged_iteration"] is not None else 4)
     worst = [max(h["rms_error_pct"].values()) for h in result["iterations"]]
     assert worst[2] < worst[1] < worst[0]
 
@@ -181,3 +182,18 @@ def test_a_target_file_at_a_rate_the_band_cannot_use_is_refused_naming_delta_t(t
     assert cli.main(["replicate", "--controller", "nlc", "--target", str(path), "--quiet"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "1 / DELTA_T); allowed: above 60 Hz" in err
+
+
+def test_a_replication_that_does_not_converge_exits_4_naming_its_worst_channel(tmp_path, capsys):
+    """No correction (--iterations 0): the first drive's error, well above 5 % on a road the
+    rig's own dynamics shape, is not met; exit status 4 after the JSON, one line naming the
+    channel, its error and the option that bounds it."""
+    out = tmp_path / "r.json"
+    assert cli.main(["replicate", "--controller", "nlc", "--iterations", "0", *SHORT, "--json", str(out)]) == 4
+    result = json.loads(out.read_text())
+    worst, error = max(result["iterations"][0]["rms_error_pct"].items(), key=lambda item: item[1])
+    assert error > 5.0 and result["converged_iteration"] is None
+    line = capsys.readouterr().err
+    assert line == (f"roadsim replicate: not converged after 0 iterations (--iterations): worst {worst} rms error "
+                    f"{error:.3g} % > 5 % (--rms-error-pct)\n")
+    assert result["not_converged"] == line.removeprefix("roadsim replicate: ").strip()

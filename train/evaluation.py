@@ -274,7 +274,8 @@ class Evaluator:
         from roadsim.envs.vector import RigVectorEnv
 
         period = base_run["period_s"]
-        inputs, _ = file_drive(self.road, self.speed_mph * MPH, TRANSIT_BUS.wheelbase)  # the drive the env plays
+        inputs, _ = file_drive(self.road, self.speed_mph * MPH, TRANSIT_BUS.wheelbase,  # the drive the env plays
+                               spec.front_track_m(TRANSIT_BUS))
         _, sensors, road_model = run_on_road(TRANSIT_BUS, inputs, (steps + 1) * period)
         adr = vertical_acceleration_address(road_model, "acc_body")
         road_sprung_g = ((sensors[substeps::substeps, adr] - 9.81) / 9.81)[:steps]  # at t = k T, k = 1, 2, ...
