@@ -87,6 +87,9 @@ class Settings:
     vehicle: str = vehicle_option()
     target_vehicle: str | None = vehicle_option(None, "the vehicle that makes an on-road target (default: --vehicle; "
                                                       "another one is a model error the iteration must overcome)")
+    target_noise_pct: float = option(0.0, "measurement noise added to the target, band-limited to --band-hz, per "
+                                          "channel this share of its rms [%] (seeded by --seed)",
+                                     allowed=Range(0.0, 100.0))
     target_seconds: float | None = option(
         None, f"only the target's first seconds [s] (default: all of a road or file, {SYNTHESIZED_SECONDS:g} s of "
               "a synthesized road)", allowed=SECONDS)
@@ -198,19 +201,40 @@ def _iso(sprung, rate_hz: float) -> dict:
     return out
 
 
+def measurement_noise(data: np.ndarray, rate_hz: float, band_hz, pct: float, seed: int) -> np.ndarray:
+    """Seeded measurement noise for ``data`` (samples, channels): white noise band-passed to
+    ``band_hz`` (a 4th-order Butterworth, forward and backward), each channel's scaled to
+    ``pct`` % of that channel's rms; its own stream (``seed``, 1), apart from the
+    identification drive's."""
+    from scipy import signal
+
+    noise = np.random.default_rng([seed, 1]).standard_normal(data.shape)
+    sos = signal.butter(4, band_hz, btype="bandpass", fs=rate_hz, output="sos")
+    noise = signal.sosfiltfilt(sos, noise, axis=0)
+    rms = np.sqrt(np.mean(np.square(data), axis=0))
+    return noise * (0.01 * pct * rms / np.sqrt(np.mean(np.square(noise), axis=0)))
+
+
 def _target(settings: Settings, names):
-    """(target history, the sprung mass's acceleration or None, the road or None)."""
+    """(target history, the sprung mass's acceleration or None, the road or None), with
+    ``target_noise_pct`` of measurement noise (``measurement_noise``)."""
     kind, what = settings.target_kind()
     if kind == "file":
         history = responses.file_target(what, names, settings.target_channels or (), tuple(settings.band_hz))
         if settings.target_seconds is not None:
             keep = min(history.points, int(settings.target_seconds * history.rate_hz))
             history = time_history.TimeHistory(history.data[:keep], history.rate_hz, history.names, history.units)
-        return history, None, None
-    road = settings.target_road()
-    history, resp = responses.road_target(road.source, settings.speed_mph, names, settings.target_seconds,
-                                          settings.target_model())
-    return history, resp.sprung, road
+        sprung, road = None, None
+    else:
+        road = settings.target_road()
+        history, resp = responses.road_target(road.source, settings.speed_mph, names, settings.target_seconds,
+                                              settings.target_model())
+        sprung = resp.sprung
+    if settings.target_noise_pct:
+        noisy = history.data + measurement_noise(history.data, history.rate_hz, settings.band_hz,
+                                                 settings.target_noise_pct, settings.seed)
+        history = time_history.TimeHistory(noisy, history.rate_hz, history.names, history.units)
+    return history, sprung, road
 
 
 def run(settings: Settings, progress: bool = True) -> Result:
@@ -277,6 +301,7 @@ def run(settings: Settings, progress: bool = True) -> Result:
         "controller": settings.controller, "target": settings.target, "speed_mph": settings.speed_mph,
         "vehicle": plant.rig.vehicle.name,
         "target_vehicle": None if target_sprung is None else settings.target_model().name,
+        "target_noise_pct": settings.target_noise_pct,
         "channels": list(names), "units": list(units), "duration_s": target.duration_s,
         "iterations": result.history,
         "converged_iteration": result.converged_iteration,

@@ -197,3 +197,21 @@ def test_a_replication_that_does_not_converge_exits_4_naming_its_worst_channel(t
     assert line == (f"roadsim replicate: not converged after 0 iterations (--iterations): worst {worst} rms error "
                     f"{error:.3g} % > 5 % (--rms-error-pct)\n")
     assert result["not_converged"] == line.removeprefix("roadsim replicate: ").strip()
+
+
+def test_measurement_noise_is_seeded_band_limited_and_of_the_asked_rms():
+    from scipy import signal
+
+    from roadsim.experiments.replicate import measurement_noise
+
+    rate = responses.RATE_HZ
+    t = np.arange(int(20 * rate)) / rate
+    data = np.column_stack([np.sin(2 * np.pi * 3 * t), 10 * np.sin(2 * np.pi * 7 * t)])
+    noise = measurement_noise(data, rate, (1.0, 30.0), 5.0, seed=3)
+    np.testing.assert_allclose(np.sqrt(np.mean(noise ** 2, axis=0)), 0.05 * np.sqrt(np.mean(data ** 2, axis=0)),
+                               rtol=1e-12)
+    assert np.array_equal(noise, measurement_noise(data, rate, (1.0, 30.0), 5.0, seed=3))
+    assert not np.array_equal(noise, measurement_noise(data, rate, (1.0, 30.0), 5.0, seed=4))
+    f, psd = signal.welch(noise[:, 0], rate, nperseg=4096)
+    inside, outside = psd[(f > 2) & (f < 25)].mean(), psd[f > 60].mean()
+    assert outside < 1e-4 * inside  # the band's edges at 4th order forward and backward: 80 dB per decade
