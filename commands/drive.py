@@ -68,9 +68,9 @@ class PrepareSettings:
 
 
 def prepare(settings: PrepareSettings) -> int:
-    """Writes the profile's prepared drive (``roads.drive.prepare``) as a time history; its
-    limit check, of the drive as played from that file (``roads.drive.as_played``), on the
-    console and in the JSON."""
+    """Writes the profile's prepared drive (``roads.drive.prepare``) as a time history, block
+    by block (``Drive.write``); its limit check, of the drive as played from that file
+    (``roads.drive.as_played``, also block by block), on the console and in the JSON."""
     from roadsim.assets.four_poster import FourPosterRig
     from roadsim.experiments.road import drive_line
     from roadsim.roads import drive, time_history
@@ -80,17 +80,17 @@ def prepare(settings: PrepareSettings) -> int:
     suffix = time_history.require_suffix(settings.out)
 
     def played(d):
-        return drive.as_played(d.history(settings.rate_hz), suffix, settings.drive_format, d.name)
+        return drive.as_played(d, suffix, settings.drive_format, d.name, settings.rate_hz)
 
     prepared, report = drive.prepare(settings.road.load(), settings.speed_mph * MPH, rig.vehicle.wheelbase,
                                      settings.highpass_wavelength_m, limits=drive.RigLimits.of(rig),
                                      scale_to_fit=settings.scale_to_fit, played=played)
-    history = prepared.history(settings.rate_hz)
-    time_history.write(settings.out, history, data_type=time_history.FORMATS[settings.drive_format])
+    points = prepared.write(settings.out, settings.rate_hz, time_history.FORMATS[settings.drive_format])
+    duration_s = (points - 1) / settings.rate_hz  # as the file's time history gives it
     print(drive_line(report))
-    print(f"wrote {settings.out} ({history.points} points at {history.rate_hz:g} Hz, {history.duration_s:.3f} s)")
+    print(f"wrote {settings.out} ({points} points at {settings.rate_hz:g} Hz, {duration_s:.3f} s)")
     write_json({"profile": settings.road.profile, "speed_mph": settings.speed_mph, "out": settings.out,
-                "rate_hz": history.rate_hz, "points": history.points, "duration_s": history.duration_s,
+                "rate_hz": settings.rate_hz, "points": points, "duration_s": duration_s,
                 "drive_format": settings.drive_format, **report},
                settings.json)
     return 0

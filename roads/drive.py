@@ -123,6 +123,10 @@ per period errs by up to 1 - cos(pi / N) of its amplitude: 4.9 % at N = 10 (assu
 acceptable), 100 % at N = 2. At the lowest rate, 300 Hz, the shortest prepared drive
 (``2 * TAPER_S``) has 301 points, above the 6 of ``Drive.from_samples``' quintic spline."""
 
+SPLINE_WINDOW, SPLINE_MARGIN = 1 << 18, 128
+"""Samples of a ``Drive.from_rows`` window (262 s at 1 kHz: the bundled road's drive at any
+speed above 1.2 mph is one window) and the samples fitted beyond either end of it."""
+
 _CHECK_CHUNK_S = 10.0  # [s] evaluated at a time, so a long drive is checked in bounded memory
 _COARSE = 40  # ``peaks``' first pass takes every 40th point (125 per second at 5 kHz: 4 per period of the 30 Hz low-pass)
 
@@ -141,7 +145,7 @@ class Drive:
     @classmethod
     def from_samples(cls, displacement, rate_hz: float, name: str = "drive") -> "Drive":
         """A drive from post displacements [m], shape (samples, 4) in ``WHEELS`` order,
-        sampled at ``rate_hz``: a quintic interpolating spline in time."""
+        sampled at ``rate_hz``: a quintic interpolating spline in time (``from_rows``)."""
         d = np.asarray(displacement, dtype=float)
         if d.ndim != 2 or d.shape[1] != len(WHEELS) or d.shape[0] < 6:
             raise ValueError(f"drive displacement of shape {d.shape}; allowed: (samples >= 6, {len(WHEELS)} posts "
@@ -149,15 +153,43 @@ class Drive:
         if not np.all(np.isfinite(d)):
             row = int(np.argmax(~np.all(np.isfinite(d), axis=1)))
             raise ValueError(f"drive displacement not finite at sample {row}")
+        return cls.from_rows(lambda a, b: d[a:b], d.shape[0], rate_hz, name)
+
+    @classmethod
+    def from_rows(cls, rows: Callable[[int, int], np.ndarray], points: int, rate_hz: float,
+                  name: str = "drive") -> "Drive":
+        """A drive from the post displacements [m] of samples ``a`` to ``b`` (exclusive),
+        ``rows(a, b)`` (finite, (b - a, 4) in ``WHEELS`` order), of ``points`` >= 6 sampled at
+        ``rate_hz``: the quintic interpolating spline fitted window by window
+        (``SPLINE_WINDOW`` samples, each fitted with ``SPLINE_MARGIN`` more on either side and
+        evaluated only on its own; one window, the whole spline, for up to
+        ``SPLINE_WINDOW + SPLINE_MARGIN`` samples), so that a long drive takes bounded
+        memory. A window equals the whole spline to rounding: an interpolating quintic's
+        response to a change decays by 0.43 a knot, 1e-47 over the margin."""
         if not (np.isfinite(rate_hz) and rate_hz > 0):
             raise ValueError(f"drive rate_hz = {rate_hz!r}; allowed: a finite number > 0")
-        t = np.arange(d.shape[0]) / rate_hz
-        spline = interpolate.make_interp_spline(t, d, k=5, axis=0)
+        windows = max(1, -(-(points - SPLINE_MARGIN) // SPLINE_WINDOW))
+        fitted = {}  # the last window's spline: peaks and players go through a drive in time order
+
+        def spline(w):
+            if w not in fitted:
+                a = 0 if w == 0 else w * SPLINE_WINDOW - SPLINE_MARGIN
+                b = points if w == windows - 1 else (w + 1) * SPLINE_WINDOW + SPLINE_MARGIN
+                fitted.clear()
+                fitted[w] = interpolate.make_interp_spline(np.arange(a, b) / rate_hz, rows(a, b), k=5, axis=0)
+            return fitted[w]
 
         def signals(time, derivatives):
-            return np.stack([np.moveaxis(spline(time, nu=k), -1, 0) for k in range(derivatives)])
+            flat = time.reshape(-1)
+            out = np.empty((derivatives, len(WHEELS), flat.size))
+            window = np.clip(np.floor(flat * (rate_hz / SPLINE_WINDOW)), 0, windows - 1).astype(int)
+            for w in np.unique(window):
+                here = window == w
+                for k in range(derivatives):
+                    out[k][:, here] = spline(w)(flat[here], nu=k).T
+            return out.reshape((derivatives, len(WHEELS)) + time.shape)
 
-        return cls(signals, t[-1], name)
+        return cls(signals, (points - 1) / rate_hz, name)
 
     def __call__(self, t, derivatives: int = 4) -> np.ndarray:
         """(derivatives, 4 posts) + t.shape: the first ``derivatives`` of z, z', z'', z'''
@@ -177,16 +209,33 @@ class Drive:
         """This drive times ``factor`` (displacements and their derivatives alike)."""
         return Drive(self._signals, self.duration, self.name, self.scale * factor, self._bound)
 
+    def points(self, rate_hz: float) -> int:
+        """Samples at t = k / rate_hz over the duration."""
+        return int(np.floor(self.duration * rate_hz + 1e-9)) + 1
+
+    def rows(self, a: int, b: int, rate_hz: float) -> np.ndarray:
+        """The displacements [m] at t = k / rate_hz, a <= k < b, shape (b - a, 4)."""
+        return np.concatenate([self(np.arange(k, min(b, k + 100_000)) / rate_hz)[0].T
+                               for k in range(a, b, 100_000)])
+
     def samples(self, rate_hz: float) -> np.ndarray:
         """The displacements [m] at t = k / rate_hz over the duration, shape (samples, 4)."""
-        t = np.arange(int(np.floor(self.duration * rate_hz + 1e-9)) + 1) / rate_hz
-        return np.concatenate([self(t[k:k + 100_000])[0].T for k in range(0, t.size, 100_000)])
+        return self.rows(0, self.points(rate_hz), rate_hz)
 
     def history(self, rate_hz: float = FILE_RATE_HZ) -> TimeHistory:
         """The drive as a time history for a file (``roads.time_history.write``): one channel
         per post (named ``WHEELS``, in m) sampled at ``rate_hz`` (``require_file_rate``)."""
         require_file_rate(rate_hz)
         return TimeHistory(self.samples(rate_hz), rate_hz, WHEELS, ("m",) * len(WHEELS))
+
+    def write(self, path, rate_hz: float = FILE_RATE_HZ, data_type: str = "SHORT_INTEGER") -> int:
+        """Writes ``history(rate_hz)`` to ``path`` (``time_history.write``) without holding it:
+        ``time_history.write_rows`` of ``rows``, the same bytes; returns the points written."""
+        require_file_rate(rate_hz)
+        points = self.points(rate_hz)
+        time_history.write_rows(path, lambda a, b: self.rows(a, b, rate_hz), points, rate_hz, WHEELS,
+                                ("m",) * len(WHEELS), data_type=data_type)
+        return points
 
     @classmethod
     def from_history(cls, history: TimeHistory, name: str = "drive", channel_map=()) -> "Drive":
@@ -199,15 +248,26 @@ class Drive:
         return cls.from_samples(data, history.rate_hz, name)
 
 
-def as_played(history: TimeHistory, suffix: str, drive_format: str = "int16", name: str = "drive") -> Drive:
-    """The drive a player plays from ``history`` written to a file ending in ``suffix`` (RPC
-    III in ``drive_format``, a key of ``time_history.FORMATS``; or CSV): stored, read back
-    and re-fitted by ``Drive.from_history``. int16 rounding adds noise that the quintic
-    re-fit turns into acceleration: +2.2 % on the peak of the shared profile's drive at
-    35 mph (high-pass 100 m; float32: -0.004 %)."""
-    stored = time_history.stored(history, suffix, time_history.FORMATS[drive_format])
+def as_played(source: TimeHistory | Drive, suffix: str, drive_format: str = "int16", name: str = "drive",
+              rate_hz: float = FILE_RATE_HZ) -> Drive:
+    """The drive a player plays from ``source`` (a history, or a drive sampled at
+    ``rate_hz`` as ``Drive.write`` writes it) written to a file ending in ``suffix`` (RPC
+    III in ``drive_format``, a key of ``time_history.FORMATS``; or CSV) and read back
+    (``time_history.stored_rows``: the same bits as the file's reading, the samples made
+    as they are needed), then re-fitted (``Drive.from_rows``). int16 rounding adds noise
+    that the quintic re-fit turns into acceleration: +2.2 % on the peak of the shared
+    profile's drive at 35 mph (high-pass 100 m; float32: -0.004 %)."""
+    if isinstance(source, TimeHistory):
+        data = channels.select(source, WHEELS, ("m",) * len(WHEELS), f"drive {name!r}", posts=True)
+        rows, points, rate_hz = (lambda a, b: data[a:b]), source.points, source.rate_hz
+    else:
+        require_file_rate(rate_hz)
+        rows, points = (lambda a, b: source.rows(a, b, rate_hz)), source.points(rate_hz)
+    stored, rate = time_history.stored_rows(rows, points, rate_hz, suffix, time_history.FORMATS[drive_format])
     what = suffix if suffix == ".csv" else f"{drive_format} {suffix}"
-    return Drive.from_history(stored, f"{name} as played from {what} at {history.rate_hz:g} Hz")
+    played = f"{name} as played from {what} at {rate_hz:g} Hz"
+    require_file_rate(rate, f"drive {played!r}: sample rate (1 / DELTA_T)")
+    return Drive.from_rows(stored, points, rate, played)
 
 
 def require_speed_mph(speed_mph: float, name: str = "speed_mph") -> None:

@@ -58,6 +58,7 @@ import dataclasses
 import math
 import pathlib
 import re
+from collections.abc import Callable
 
 import numpy as np
 
@@ -149,26 +150,78 @@ def read(path) -> TimeHistory:
 def write(path, history: TimeHistory, *, data_type: str = "SHORT_INTEGER") -> None:
     """Writes ``history`` to ``path`` by its suffix; ``data_type`` (RPC III only):
     SHORT_INTEGER (int16 per-channel scales, within max|x| / 65534) or FLOATING_POINT."""
+    write_rows(path, lambda a, b: history.data[a:b], history.points, history.rate_hz, history.names, history.units,
+               data_type=data_type)
+
+
+def write_rows(path, rows: Callable[[int, int], np.ndarray], points: int, rate_hz: float, names, units, *,
+               data_type: str = "SHORT_INTEGER") -> None:
+    """Writes the time history whose samples ``a`` to ``b`` (exclusive) are ``rows(a, b)``,
+    (b - a, channels), as ``write`` does, ``ROWS_PER_BLOCK`` at a time: one pass for the
+    channels' extremes (the header's limits and int16 scales), one for the data, so that
+    memory does not grow with the history's length. The same bytes as ``write`` of all
+    rows at once (tests/test_time_history.py)."""
     path = pathlib.Path(path)
     suffix = require_suffix(path)
     if data_type not in DATA_TYPES:
         raise ValueError(f"data_type = {data_type!r}; allowed: {', '.join(DATA_TYPES)}")
+    names, units = tuple(names), tuple(units)
     if suffix == ".csv":
-        _write_csv(path, history)
-    else:
-        path.write_bytes(rpc_bytes(history, data_type, "DRIVE" if suffix == ".drv" else "RESPONSE"))
+        for text in names + units:
+            if any(c in text for c in ",[]\n"):
+                raise ValueError(f"{path}: channel name or unit {text!r} must not hold , [ ] or a line break")
+    blocks = _Blocks(rows, points)
+    part = path.with_name(path.name + ".part")  # renamed when whole, so an interrupted write leaves no torn file
+    try:
+        with part.open("wb") as f:
+            if suffix == ".csv":
+                _write_csv(f, blocks, rate_hz, names, units)
+            else:
+                f.write(_rpc_header(blocks, rate_hz, names, units, data_type,
+                                    "DRIVE" if suffix == ".drv" else "RESPONSE"))
+                for block in _rpc_body(blocks, data_type):
+                    f.write(block.tobytes())
+        part.replace(path)
+    finally:
+        part.unlink(missing_ok=True)
 
 
-def stored(history: TimeHistory, suffix: str, data_type: str = "SHORT_INTEGER") -> TimeHistory:
-    """``history`` as ``read`` returns it from a file ending in ``suffix`` that ``write``
-    wrote with ``data_type``: int16 quantization or float32 rounding (RPC III), the rate
-    as the CSV's times give it back. Written and read, so that it is that file's reading."""
-    import tempfile
+class _Blocks:
+    """A history's rows ``ROWS_PER_BLOCK`` at a time (``blocks(start)``, from row
+    ``start``) and its channels' extremes (``low``, ``high``, ``peak``), found in one pass."""
 
-    with tempfile.TemporaryDirectory() as folder:
-        path = pathlib.Path(folder) / f"stored{suffix}"
-        write(path, history, data_type=data_type)
-        return read(path)
+    def __init__(self, rows: Callable[[int, int], np.ndarray], points: int):
+        self.rows, self.points = rows, points
+        extremes = [(b.min(axis=0), b.max(axis=0)) for b in self.blocks()]
+        self.low = np.min([lo for lo, _ in extremes], axis=0)
+        self.high = np.max([hi for _, hi in extremes], axis=0)
+        self.peak = np.maximum(np.abs(self.low), np.abs(self.high))
+
+    def blocks(self):
+        for a in range(0, self.points, ROWS_PER_BLOCK):
+            yield np.asarray(self.rows(a, min(self.points, a + ROWS_PER_BLOCK)), dtype=float)
+
+
+ROWS_PER_BLOCK = 64 * PTS_PER_GROUP
+"""Rows ``write_rows`` takes at a time (a whole number of RPC III groups: 131,072, 4 MB of
+four float64 channels)."""
+
+
+def stored_rows(rows: Callable[[int, int], np.ndarray], points: int, rate_hz: float, suffix: str,
+                data_type: str = "SHORT_INTEGER") -> tuple[Callable[[int, int], np.ndarray], float]:
+    """(its rows, its rate) as ``read`` returns them from a file ending in ``suffix`` that
+    ``write_rows`` wrote with ``data_type`` from ``rows``, ``points`` and ``rate_hz``:
+    int16 quantization at the channels' scales (found in one pass) or float32 rounding (RPC
+    III; the rate from the DELTA_T written), the values as they are and the rate as the
+    CSV's times give it back (%.17g round-trips). The same bits as writing and reading the
+    file (tests/test_time_history.py), without the file or the whole history in memory."""
+    if suffix == ".csv":
+        return rows, 1.0 / (((points - 1) / rate_hz) / (points - 1))  # read's (t[-1] - t[0]) / (points - 1)
+    if data_type == "SHORT_INTEGER":
+        scales = int16_scales(_Blocks(rows, points).peak)
+        return (lambda a, b: int16_codes(np.asarray(rows(a, b), dtype=float), scales) * scales), 1.0 / float(
+            repr(1.0 / rate_hz))
+    return (lambda a, b: np.asarray(rows(a, b), dtype=float).astype("<f4") * 1.0), 1.0 / float(repr(1.0 / rate_hz))
 
 
 def require_suffix(path, name: str = "path") -> str:
@@ -185,35 +238,54 @@ def require_suffix(path, name: str = "path") -> str:
 
 def rpc_bytes(history: TimeHistory, data_type: str = "SHORT_INTEGER", time_type: str = "RESPONSE") -> bytes:
     """The RPC III file of ``history`` (module docstring), TIME_TYPE ``time_type``."""
-    n, channels = history.data.shape
+    blocks = _Blocks(lambda a, b: history.data[a:b], history.points)
+    return _rpc_header(blocks, history.rate_hz, history.names, history.units, data_type, time_type) + b"".join(
+        block.tobytes() for block in _rpc_body(blocks, data_type))
+
+
+def int16_scales(peak: np.ndarray) -> np.ndarray:
+    """SHORT_INTEGER's scale per channel of largest magnitude ``peak`` (module docstring)."""
+    return np.where(peak > 0, peak / INT_FULL_SCALE, 1.0)
+
+
+def int16_codes(data: np.ndarray, scales: np.ndarray) -> np.ndarray:
+    """The int16 codes of ``data`` (samples, channels) at ``scales``."""
+    return np.clip(np.rint(data / scales), -INT_FULL_SCALE, INT_FULL_SCALE).astype("<i2")
+
+
+def _rpc_header(blocks: _Blocks, rate_hz: float, names, units, data_type: str, time_type: str) -> bytes:
+    n, channels = blocks.points, blocks.peak.size
     groups = -(-n // PTS_PER_GROUP)
     frames = groups * (PTS_PER_GROUP // PTS_PER_FRAME)  # whole groups (module docstring)
-    padded = np.pad(history.data, ((0, groups * PTS_PER_GROUP - n), (0, 0)), mode="edge")
-    if data_type == "SHORT_INTEGER":
-        peak = np.abs(history.data).max(axis=0)
-        scales = np.where(peak > 0, peak / INT_FULL_SCALE, 1.0)
-        codes = np.clip(np.rint(padded / scales), -INT_FULL_SCALE, INT_FULL_SCALE).astype("<i2")
-    else:
-        scales = np.ones(channels)
-        codes = padded.astype("<f4")
+    scales = int16_scales(blocks.peak) if data_type == "SHORT_INTEGER" else np.ones(channels)
     entries = [("FORMAT", LITTLE_ENDIAN_FORMATS[1]), ("NUM_HEADER_BLOCKS", None), ("NUM_PARAMS", None),
                ("FILE_TYPE", "TIME_HISTORY"), ("TIME_TYPE", time_type), ("DATA_TYPE", data_type),
-               ("DELTA_T", repr(1.0 / history.rate_hz)), ("CHANNELS", channels),
+               ("DELTA_T", repr(1.0 / rate_hz)), ("CHANNELS", channels),
                ("PTS_PER_FRAME", PTS_PER_FRAME), ("PTS_PER_GROUP", PTS_PER_GROUP), ("FRAMES", frames),
                ("SAMPLES", n), ("HALF_FRAMES", 0), ("REPEATS", 1), ("BYPASS_FILTER", 0),
                ("INT_FULL_SCALE", HEADER_INT_FULL_SCALE), ("PARTITIONS", 1), ("PART.CHAN_1", 1),
                ("PART.NCHAN_1", channels), ("OPERATION", "roadsim")]
-    for c, (name, unit) in enumerate(zip(history.names, history.units), start=1):
+    for c, (name, unit) in enumerate(zip(names, units), start=1):
         entries += [(f"DESC.CHAN_{c}", name), (f"UNITS.CHAN_{c}", unit), (f"MAP.CHAN_{c}", c),
                     (f"SCALE.CHAN_{c}", repr(float(scales[c - 1]))),
-                    (f"LOWER_LIMIT.CHAN_{c}", repr(float(history.data[:, c - 1].min()))),
-                    (f"UPPER_LIMIT.CHAN_{c}", repr(float(history.data[:, c - 1].max())))]
-    blocks = -(-len(entries) // (BLOCK // ENTRY))
-    entries[1:3] = [("NUM_HEADER_BLOCKS", blocks), ("NUM_PARAMS", len(entries))]
-    header = b"".join(_entry(k, str(v)) for k, v in entries).ljust(blocks * BLOCK, b"\0")
-    # group g: PTS_PER_GROUP points of channel 1, then of channel 2, ...
-    body = codes.reshape(groups, PTS_PER_GROUP, channels).transpose(0, 2, 1)
-    return header + body.tobytes()
+                    (f"LOWER_LIMIT.CHAN_{c}", repr(float(blocks.low[c - 1]))),
+                    (f"UPPER_LIMIT.CHAN_{c}", repr(float(blocks.high[c - 1])))]
+    count = -(-len(entries) // (BLOCK // ENTRY))
+    entries[1:3] = [("NUM_HEADER_BLOCKS", count), ("NUM_PARAMS", len(entries))]
+    return b"".join(_entry(k, str(v)) for k, v in entries).ljust(count * BLOCK, b"\0")
+
+
+def _rpc_body(blocks: _Blocks, data_type: str):
+    """The data's bytes block by block: group g holds PTS_PER_GROUP points of channel 1,
+    then of channel 2, ...; the last group padded with the last sample."""
+    scales = int16_scales(blocks.peak)
+    n = blocks.points
+    for start, block in zip(range(0, n, ROWS_PER_BLOCK), blocks.blocks()):
+        if start + ROWS_PER_BLOCK >= n:  # the last block: padded to whole groups
+            block = np.pad(block, ((0, -(-block.shape[0] // PTS_PER_GROUP) * PTS_PER_GROUP - block.shape[0]),
+                                   (0, 0)), mode="edge")
+        codes = int16_codes(block, scales) if data_type == "SHORT_INTEGER" else block.astype("<f4")
+        yield codes.reshape(-1, PTS_PER_GROUP, block.shape[1]).transpose(0, 2, 1)
 
 
 def _entry(key: str, value: str) -> bytes:
@@ -344,14 +416,11 @@ def _int(params, key, path, low: int, high: int, why: str = "") -> int:
 
 # --- CSV -------------------------------------------------------------------------------
 
-def _write_csv(path: pathlib.Path, history: TimeHistory) -> None:
-    for text in history.names + history.units:
-        if any(c in text for c in ",[]\n"):
-            raise ValueError(f"{path}: channel name or unit {text!r} must not hold , [ ] or a line break")
-    header = ",".join(["time_s"] + [f"{n} [{u}]" for n, u in zip(history.names, history.units)])
-    t = np.arange(history.points) / history.rate_hz
-    np.savetxt(path, np.column_stack([t, history.data]), delimiter=",", header=header, comments="",
-               fmt="%.17g")
+def _write_csv(f, blocks: _Blocks, rate_hz: float, names: tuple, units: tuple) -> None:
+    f.write((",".join(["time_s"] + [f"{n} [{u}]" for n, u in zip(names, units)]) + "\n").encode("latin-1"))
+    for start, block in zip(range(0, blocks.points, ROWS_PER_BLOCK), blocks.blocks()):
+        t = np.arange(start, start + block.shape[0]) / rate_hz
+        np.savetxt(f, np.column_stack([t, block]), delimiter=",", fmt="%.17g")
 
 
 def _read_csv(path: pathlib.Path) -> TimeHistory:

@@ -215,3 +215,32 @@ def test_a_drive_prepared_near_the_limit_replays_without_refusal(tmp_path, drive
     assert _acceleration_ratio(report, limits) <= 1.0 and report["scale"] <= 1.0
     time_history.write(path, fitted.history(), data_type=time_history.FORMATS[drive_format])
     assert road.Settings(controller="nlc", road=str(path)).setup().report["peaks"] == report["peaks"]
+
+
+def test_a_drive_fitted_window_by_window_is_the_whole_spline_to_rounding(monkeypatch):
+    """A 30 s drive at 1 kHz in windows of 4096 samples (eight of them, each fitted with
+    128 more either side) against the one spline of all 30,000 samples: z, z', z'' and
+    z''' agree to 1e-12 of each one's peak, at the window edges too (measured: bit for bit,
+    the ends' influence rounded away within the margin)."""
+    from roadsim.roads import spec
+    from roadsim.roads.road_profile import MPH
+
+    speed = 35 * MPH
+    prepared, _ = drive.prepare(spec.iso8608_profile("C", 5, 6.0 + 30.5 * speed), speed, 6.0)
+    samples = prepared.samples(1000.0)
+    whole = drive.Drive.from_samples(samples, 1000.0)
+    monkeypatch.setattr(drive, "SPLINE_WINDOW", 4096)
+    windows = drive.Drive.from_samples(samples, 1000.0)
+    t = np.arange(int(whole.duration * drive.CHECK_RATE_HZ)) / drive.CHECK_RATE_HZ
+    a, b = whole(t), windows(t)
+    assert np.all(np.abs(a - b) <= 1e-12 * np.abs(a).max(axis=2, keepdims=True))
+
+
+def test_a_drive_written_block_by_block_is_its_history_written(tmp_path, monkeypatch):
+    from roadsim.roads import time_history
+
+    d = _bump_drive(0.01)
+    time_history.write(tmp_path / "whole.drv", d.history())
+    monkeypatch.setattr(time_history, "ROWS_PER_BLOCK", time_history.PTS_PER_GROUP)
+    assert d.write(tmp_path / "blocks.drv") == d.history().points
+    assert (tmp_path / "blocks.drv").read_bytes() == (tmp_path / "whole.drv").read_bytes()

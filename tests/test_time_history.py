@@ -276,3 +276,24 @@ def test_a_semicolon_file_with_decimal_commas_is_named_with_a_hint(tmp_path):
     path.write_text("time_s;FL [m]\n0,000;0,001\n0,001;0,002\n", encoding="latin-1")
     with pytest.raises(th.TimeHistoryFormatError, match=r"european.csv:1: a ';'-separated header .* decimal points"):
         th.read(path)
+
+
+@pytest.mark.parametrize("suffix", [".drv", ".csv"])
+@pytest.mark.parametrize("data_type", th.DATA_TYPES)
+def test_write_rows_block_by_block_is_write_of_the_whole_and_stored_rows_is_its_reading(tmp_path, monkeypatch,
+                                                                                       suffix, data_type):
+    """Streamed over blocks of 3 groups (7000 rows: two whole blocks and a padded third),
+    the file has the bytes of ``write`` of the whole history, and ``stored_rows`` gives
+    back what ``read`` of it gives, bit for bit."""
+    data = np.random.default_rng(3).normal(size=(7000, 4))
+    history = th.TimeHistory(data, 1000.0, ("FL", "FR", "RR", "RL"), ("m",) * 4)
+    whole = tmp_path / f"whole{suffix}"
+    th.write(whole, history, data_type=data_type)
+    monkeypatch.setattr(th, "ROWS_PER_BLOCK", 3 * th.PTS_PER_GROUP)
+    streamed = tmp_path / f"streamed{suffix}"
+    th.write_rows(streamed, lambda a, b: data[a:b], 7000, 1000.0, history.names, history.units, data_type=data_type)
+    assert streamed.read_bytes() == whole.read_bytes()
+    read = th.read(whole)
+    rows, rate = th.stored_rows(lambda a, b: data[a:b], 7000, 1000.0, suffix, data_type)
+    assert rate == read.rate_hz
+    assert np.array_equal(np.concatenate([rows(0, 2500), rows(2500, 7000)]), read.data)
