@@ -13,7 +13,8 @@ displayed motion times ``--exaggerate`` (headless machines need MUJOCO_GL=egl).
 Beyond the thesis, for sweeps (``roadsim sweep``): ``--road iso8608:<class>`` synthesizes
 an ISO 8608 road of that class from ``--road-seed`` (``roads.spec.iso8608_profile``,
 ``--road-seconds`` long, 60 s by default), ``--road-seconds`` keeps a profile's first
-seconds, and ``--plant-<parameter>`` changes a plant parameter against the controllers'
+seconds (the stretch they play, prepared and checked as a road of its own:
+``roads.drive.played_stretch``), and ``--plant-<parameter>`` changes a plant parameter against the controllers'
 nominal model (``hydraulics.uncertainty``; -0.4 is -40 %).
 
 The road is played as its prepared drive (``roads.drive``: high-passed at
@@ -24,12 +25,13 @@ pressure floor, with the current saturated, and the plugin's fault bits); the co
 exits with status 3 after writing its JSON when a post touched an end stop, unless
 ``--allow-faults``. ``--vehicle`` puts another two-axle vehicle (a bundled one or a file,
 docs/vehicles.md) on the rig and on the road. The thesis's columns are shown for the bus
-on the bundled road at 35 and 55 mph
-only.
+on the whole bundled road at 35 and 55 mph only (the JSON's ``whole_road`` says whether the
+run played the whole road).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import re
 import pathlib
 from dataclasses import dataclass
@@ -41,8 +43,9 @@ from roadsim.assets.vehicles import TRANSIT_BUS
 from roadsim.envs.cameras import CAMERAS
 from roadsim.controllers import kinds
 from roadsim.roads import channels, spec
-from roadsim.roads.drive import DEFAULT_HIGHPASS_WAVELENGTH_M, HIGHPASS_WAVELENGTH_RANGE_M, SPEED_RANGE_MPH
-from roadsim.roads.road_profile import MPH, UNITS, WHEELS
+from roadsim.roads.drive import (DEFAULT_HIGHPASS_WAVELENGTH_M, HIGHPASS_WAVELENGTH_RANGE_M, SPEED_RANGE_MPH,
+                                 played_stretch)
+from roadsim.roads.road_profile import MPH, UNITS, WHEELS, RoadProfile
 from roadsim.roads.spec import Road
 from roadsim.runs.road_evaluation import ACCELS, RoadEvaluation, RoadSetup, evaluate, road_setup
 from roadsim.experiments import road_video
@@ -184,13 +187,20 @@ class Settings:
     def played_road(self) -> Road:
         """The road (``roads.spec``): a synthesized ISO 8608 road long enough for
         ``road_seconds`` at ``speed_mph`` under the vehicle, from ``road_seed``; a drive file;
-        a profile file in its units."""
+        a profile file in its units. With ``road_seconds``, a file profile is cut to the
+        stretch those seconds play (``drive.played_stretch``), prepared as a road of its own,
+        and is the whole road only if it was no longer."""
         seconds = SYNTHESIZED_SECONDS if self.road_seconds is None else self.road_seconds
         vehicle = self.model_vehicle()
-        return spec.resolve(spec.parse(self.road), seed=self.road_seed,
+        road_spec = spec.parse(self.road)
+        road = spec.resolve(road_spec, seed=self.road_seed,
                             length_m=vehicle.wheelbase + self.speed_mph * MPH * seconds + 5.0,
                             elevation_unit=self.elevation_unit, distance_unit=self.distance_unit,
                             channel_map=self.channel_map or (), track_m=spec.front_track_m(vehicle))
+        if self.road_seconds is None or road_spec.synthesized or not isinstance(road.source, RoadProfile):
+            return road
+        stretch = played_stretch(road.source, self.road_seconds, self.speed_mph * MPH, vehicle.wheelbase)
+        return dataclasses.replace(road, source=stretch, whole=stretch is road.source)
 
     def setup(self) -> RoadSetup:
         """The run, built: the vehicle on the rig under ``controller``'s loops with the
@@ -202,10 +212,10 @@ class Settings:
 
 def record(evaluation: RoadEvaluation) -> dict:
     """The evaluation's metrics with the thesis's values beside them (Tables 5-1 to 5-3;
-    None where the thesis has none, and for any road but the bundled one at any speed but
-    exactly 35 or 55 mph), the PSDs last."""
+    None where the thesis has none, and for any road but the whole bundled one at any speed
+    but exactly 35 or 55 mph), the PSDs last."""
     kind, speed = evaluation["controller"], evaluation["speed_mph"]
-    if not (evaluation["bundled_road"] and speed in THESIS_SPEEDS_MPH and evaluation["vehicle"] == TRANSIT_BUS.name):
+    if not (evaluation["bundled_road"] and evaluation["whole_road"] and speed in THESIS_SPEEDS_MPH and evaluation["vehicle"] == TRANSIT_BUS.name):
         speed = None
     out = {k: v for k, v in evaluation.items() if k != "psd"}
     out["thesis_euclidean_position_error_mm"] = dict(zip(WHEELS, THESIS_TABLE_5_1.get((speed, kind), (None,) * 4)))

@@ -464,6 +464,21 @@ def check(drive: Drive, limits: RigLimits, scale_to_fit: bool = False,
     return drive, report
 
 
+def played_stretch(profile: RoadProfile, seconds: float, speed_mps: float, wheelbase: float) -> RoadProfile:
+    """The part of ``profile`` that a drive of ``seconds`` at ``speed_mps`` [m/s] plays: the
+    wheelbase (the rear axle's delay) and the front axle's ``seconds`` of road, to the first
+    sample at or beyond them (all of ``profile`` if it is no longer). A lab prepares such a
+    stretch as a road of its own (``prepare``: high-passed and tapered over its own length,
+    so the fade-out lies within the seconds played), so its drive differs from the whole
+    road's near the cut and its peaks lie within those seconds."""
+    end = profile.x[0] + wheelbase + speed_mps * seconds
+    last = int(np.searchsorted(profile.x, end * (1 - 1e-12)))  # the first sample at or beyond the end
+    if last >= profile.x.size - 1:
+        return profile
+    last = max(last, 2)
+    return RoadProfile(profile.x[:last + 1], profile.left[:last + 1], profile.right[:last + 1], name=profile.name)
+
+
 def prepare(profile: RoadProfile, speed_mps: float, wheelbase: float,
             highpass_wavelength_m: float = DEFAULT_HIGHPASS_WAVELENGTH_M, cutoff_hz: float = CUTOFF_HZ,
             limits: RigLimits | None = None, scale_to_fit: bool = False,

@@ -144,12 +144,16 @@ class Road:
         drive (checked against the rig's limits, played as it is).
       name: how results name it: the spec for a file road, the synthesized profile's or
         the drive's name otherwise.
-      bundled: the bundled road in metres (the thesis's columns are shown beside it).
+      bundled: the bundled road in metres (the thesis's columns are shown beside it
+        when ``whole``).
+      whole: the whole road is played (False for a profile cut to the seconds played,
+        ``drive.played_stretch``).
     """
 
     source: RoadProfile | Drive
     name: str
     bundled: bool = False
+    whole: bool = True
 
 
 def resolve(spec: RoadSpec, *, seed: int = 0, length_m: float | None = None, elevation_unit: str = "m",

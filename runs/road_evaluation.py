@@ -271,7 +271,8 @@ class RoadSetup:
       drive: the posts' drive, checked against ``rig``'s limits.
       report: the check's (and a road's preparation's) report (``drive.check``, ``drive.prepare``).
       road: the road's name in the results (``roads.spec.Road.name``).
-      bundled_road: the bundled road (the thesis's columns are shown beside it).
+      bundled_road: the bundled road (the thesis's columns are shown beside it when whole).
+      whole_road: the drive is the whole road (``roads.spec.Road.whole``).
     """
 
     controller: str
@@ -281,6 +282,7 @@ class RoadSetup:
     report: dict
     road: str
     bundled_road: bool = False
+    whole_road: bool = True
 
 
 def road_setup(kind: str, speed_mph: float, road: Road, *, rig: four_poster.FourPosterRig | None = None,
@@ -300,7 +302,7 @@ def road_setup(kind: str, speed_mph: float, road: Road, *, rig: four_poster.Four
     else:
         drive, report = drives.prepare(road.source, speed_mph * MPH, rig.vehicle.wheelbase, highpass_wavelength_m,
                                        limits=limits, scale_to_fit=scale_to_fit)
-    return RoadSetup(kind, rig, speed_mph, drive, report, road.name, road.bundled)
+    return RoadSetup(kind, rig, speed_mph, drive, report, road.name, road.bundled, road.whole)
 
 
 def evaluate(setup: RoadSetup, t_end: float | None = None, progress: bool = False,
@@ -309,7 +311,8 @@ def evaluate(setup: RoadSetup, t_end: float | None = None, progress: bool = Fals
     (default: all of it), streaming (module docstring).
 
     Returns the metrics: ``controller``, ``speed_mph``, ``road``, ``bundled_road`` (the
-    thesis's road stand-in), ``duration_s``, ``spool_frequency_hz``,
+    thesis's road stand-in), ``whole_road`` (all of the road's drive played),
+    ``duration_s``, ``spool_frequency_hz``,
     ``euclidean_position_error_mm`` per post (Eq 5.15), ``rms_accel_g`` and
     ``rms_accel_on_road_g`` of ``ACCELS`` (Eq 5.14, in g), ``psd_euclidean_error``
     [g^2/Hz], ``faults`` (``Faults.record``), ``drive`` (the preparation's report),
@@ -376,6 +379,7 @@ def evaluate(setup: RoadSetup, t_end: float | None = None, progress: bool = Fals
     metrics = {
         "controller": kind, "speed_mph": speed_mph, "vehicle": rig.vehicle.name,
         "road": setup.road, "bundled_road": setup.bundled_road,
+        "whole_road": setup.whole_road and n == int(drive.duration / dt),
         "duration_s": n * dt, "spool_frequency_hz": rig.actuator.valve.frequency,
         "euclidean_position_error_mm": dict(zip(WHEELS, (1e3 * error.rms()).tolist())),
         "rms_accel_g": dict(zip(ACCELS, (rig_acc.rms() / g).tolist())),

@@ -244,3 +244,11 @@ def test_a_drive_written_block_by_block_is_its_history_written(tmp_path, monkeyp
     monkeypatch.setattr(time_history, "ROWS_PER_BLOCK", time_history.PTS_PER_GROUP)
     assert d.write(tmp_path / "blocks.drv") == d.history().points
     assert (tmp_path / "blocks.drv").read_bytes() == (tmp_path / "whole.drv").read_bytes()
+
+
+def test_the_played_stretch_is_the_wheelbase_and_the_seconds_to_the_next_sample():
+    profile = RoadProfile(np.arange(1001) * 0.1, np.zeros(1001), np.zeros(1001))
+    stretch = drive.played_stretch(profile, 2.0, 10.0, 6.0)  # 6 m + 20 m
+    assert stretch.x[-1] == pytest.approx(26.0) and stretch.x.size == 261
+    assert drive.played_stretch(profile, 2.0, 10.0, 6.05).x[-1] == pytest.approx(26.1)  # the next sample beyond
+    assert drive.played_stretch(profile, 20.0, 10.0, 6.0) is profile  # no shorter: the whole road

@@ -82,13 +82,31 @@ def test_end_stop_contact_is_timed_on_the_post_that_touched_and_exits_3():
     protocol.require_followed({"faults": record}, allow_faults=True)  # --allow-faults: exit status 0
 
 
-def test_thesis_columns_only_for_the_bundled_road_at_35_and_55_mph():
+def test_thesis_columns_only_for_the_whole_bundled_road_at_35_and_55_mph():
     from roadsim.experiments.road import record
 
-    short = run("pid_dp", 35.9, 1.0)
-    assert record(short)["thesis_euclidean_position_error_mm"]["FL"] is None
-    exact = run("pid_dp", 35.0, 1.0)
-    assert record(exact)["thesis_euclidean_position_error_mm"]["FL"] == 0.166  # Table 5-1
+    partial = run("pid_dp", 35.0, 1.0)
+    assert partial["bundled_road"] and not partial["whole_road"]
+    assert record(partial)["thesis_euclidean_position_error_mm"]["FL"] is None  # 1 s of the road's 31
+    whole = {**partial, "whole_road": True}  # the record of the whole road's run, but for its numbers
+    assert record(whole)["thesis_euclidean_position_error_mm"]["FL"] == 0.166  # Table 5-1
+    assert record({**whole, "speed_mph": 35.9})["thesis_euclidean_position_error_mm"]["FL"] is None
+
+
+def test_road_seconds_prepare_and_check_only_the_stretch_played():
+    """``--road-seconds 2`` on the bundled road: the drive is the 2 s stretch's own
+    (to the next profile sample), its peaks within it, and the run no whole road; without
+    it the drive is the whole road's."""
+    from roadsim.experiments.road import Settings
+    from roadsim.roads.road_profile import MPH
+
+    setup = Settings(controller="nlc", road_seconds=2.0).setup()
+    assert not setup.whole_road and setup.bundled_road
+    assert 2.0 <= setup.drive.duration <= 2.0 + 0.05 / (35 * MPH)  # one 0.05 m sample beyond
+    times = [p["t_s"] for posts in setup.report["peaks"].values() for p in posts.values()]
+    assert 0.0 < min(times) and max(times) <= setup.drive.duration
+    whole = Settings(controller="nlc").setup()
+    assert whole.whole_road and whole.drive.duration > 30.0
 
 
 def test_failed_posts_are_those_with_an_integration_or_divergence_bit():
