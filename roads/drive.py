@@ -125,7 +125,8 @@ acceptable), 100 % at N = 2. At the lowest rate, 300 Hz, the shortest prepared d
 
 SPLINE_WINDOW, SPLINE_MARGIN = 1 << 18, 128
 """Samples of a ``Drive.from_rows`` window (262 s at 1 kHz: the bundled road's drive at any
-speed above 1.2 mph is one window) and the samples fitted beyond either end of it."""
+speed above 1.2 mph is one window) and the samples fitted beyond either end of it
+(``as_played``'s drive)."""
 
 _CHECK_CHUNK_S = 10.0  # [s] evaluated at a time, so a long drive is checked in bounded memory
 _COARSE = 40  # ``peaks``' first pass takes every 40th point (125 per second at 5 kHz: 4 per period of the 30 Hz low-pass)
@@ -145,7 +146,8 @@ class Drive:
     @classmethod
     def from_samples(cls, displacement, rate_hz: float, name: str = "drive") -> "Drive":
         """A drive from post displacements [m], shape (samples, 4) in ``WHEELS`` order,
-        sampled at ``rate_hz``: a quintic interpolating spline in time (``from_rows``)."""
+        sampled at ``rate_hz``: a quintic interpolating spline in time, of all of them (they
+        are in memory already; ``from_rows`` fits a long drive made as it is needed)."""
         d = np.asarray(displacement, dtype=float)
         if d.ndim != 2 or d.shape[1] != len(WHEELS) or d.shape[0] < 6:
             raise ValueError(f"drive displacement of shape {d.shape}; allowed: (samples >= 6, {len(WHEELS)} posts "
@@ -153,28 +155,37 @@ class Drive:
         if not np.all(np.isfinite(d)):
             row = int(np.argmax(~np.all(np.isfinite(d), axis=1)))
             raise ValueError(f"drive displacement not finite at sample {row}")
-        return cls.from_rows(lambda a, b: d[a:b], d.shape[0], rate_hz, name)
+        if not (np.isfinite(rate_hz) and rate_hz > 0):
+            raise ValueError(f"drive rate_hz = {rate_hz!r}; allowed: a finite number > 0")
+        t = np.arange(d.shape[0]) / rate_hz
+        spline = interpolate.make_interp_spline(t, d, k=5, axis=0)
+
+        def signals(time, derivatives):
+            return np.stack([np.moveaxis(spline(time, nu=k), -1, 0) for k in range(derivatives)])
+
+        return cls(signals, t[-1], name)
 
     @classmethod
     def from_rows(cls, rows: Callable[[int, int], np.ndarray], points: int, rate_hz: float,
-                  name: str = "drive") -> "Drive":
+                  name: str = "drive", window: int = SPLINE_WINDOW) -> "Drive":
         """A drive from the post displacements [m] of samples ``a`` to ``b`` (exclusive),
-        ``rows(a, b)`` (finite, (b - a, 4) in ``WHEELS`` order), of ``points`` >= 6 sampled at
+        ``rows(a, b)`` (finite, (b - a, 4) in ``WHEELS`` order, the same whenever asked: a
+        window is fitted when first evaluated), of ``points`` >= 6 sampled at
         ``rate_hz``: the quintic interpolating spline fitted window by window
-        (``SPLINE_WINDOW`` samples, each fitted with ``SPLINE_MARGIN`` more on either side and
+        (``window`` samples, each fitted with ``SPLINE_MARGIN`` more on either side and
         evaluated only on its own; one window, the whole spline, for up to
-        ``SPLINE_WINDOW + SPLINE_MARGIN`` samples), so that a long drive takes bounded
-        memory. A window equals the whole spline to rounding: an interpolating quintic's
-        response to a change decays by 0.43 a knot, 1e-47 over the margin."""
+        ``window + SPLINE_MARGIN`` samples), so that a long drive takes bounded memory. A
+        window equals the whole spline to rounding: an interpolating quintic's response to
+        a change decays by 0.43 a knot, 1e-47 over the margin."""
         if not (np.isfinite(rate_hz) and rate_hz > 0):
             raise ValueError(f"drive rate_hz = {rate_hz!r}; allowed: a finite number > 0")
-        windows = max(1, -(-(points - SPLINE_MARGIN) // SPLINE_WINDOW))
+        windows = max(1, -(-(points - SPLINE_MARGIN) // window))
         fitted = {}  # the last window's spline: peaks and players go through a drive in time order
 
         def spline(w):
             if w not in fitted:
-                a = 0 if w == 0 else w * SPLINE_WINDOW - SPLINE_MARGIN
-                b = points if w == windows - 1 else (w + 1) * SPLINE_WINDOW + SPLINE_MARGIN
+                a = 0 if w == 0 else w * window - SPLINE_MARGIN
+                b = points if w == windows - 1 else (w + 1) * window + SPLINE_MARGIN
                 fitted.clear()
                 fitted[w] = interpolate.make_interp_spline(np.arange(a, b) / rate_hz, rows(a, b), k=5, axis=0)
             return fitted[w]
@@ -182,9 +193,9 @@ class Drive:
         def signals(time, derivatives):
             flat = time.reshape(-1)
             out = np.empty((derivatives, len(WHEELS), flat.size))
-            window = np.clip(np.floor(flat * (rate_hz / SPLINE_WINDOW)), 0, windows - 1).astype(int)
-            for w in np.unique(window):
-                here = window == w
+            index = np.clip(np.floor(flat * (rate_hz / window)), 0, windows - 1).astype(int)
+            for w in np.unique(index):
+                here = index == w
                 for k in range(derivatives):
                     out[k][:, here] = spline(w)(flat[here], nu=k).T
             return out.reshape((derivatives, len(WHEELS)) + time.shape)

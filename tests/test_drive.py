@@ -217,7 +217,7 @@ def test_a_drive_prepared_near_the_limit_replays_without_refusal(tmp_path, drive
     assert road.Settings(controller="nlc", road=str(path)).setup().report["peaks"] == report["peaks"]
 
 
-def test_a_drive_fitted_window_by_window_is_the_whole_spline_to_rounding(monkeypatch):
+def test_a_drive_fitted_window_by_window_is_the_whole_spline_to_rounding():
     """A 30 s drive at 1 kHz in windows of 4096 samples (eight of them, each fitted with
     128 more either side) against the one spline of all 30,000 samples: z, z', z'' and
     z''' agree to 1e-12 of each one's peak, at the window edges too (measured: bit for bit,
@@ -229,8 +229,7 @@ def test_a_drive_fitted_window_by_window_is_the_whole_spline_to_rounding(monkeyp
     prepared, _ = drive.prepare(spec.iso8608_profile("C", 5, 6.0 + 30.5 * speed), speed, 6.0)
     samples = prepared.samples(1000.0)
     whole = drive.Drive.from_samples(samples, 1000.0)
-    monkeypatch.setattr(drive, "SPLINE_WINDOW", 4096)
-    windows = drive.Drive.from_samples(samples, 1000.0)
+    windows = drive.Drive.from_rows(lambda a, b: samples[a:b], samples.shape[0], 1000.0, window=4096)
     t = np.arange(int(whole.duration * drive.CHECK_RATE_HZ)) / drive.CHECK_RATE_HZ
     a, b = whole(t), windows(t)
     assert np.all(np.abs(a - b) <= 1e-12 * np.abs(a).max(axis=2, keepdims=True))
