@@ -7,7 +7,7 @@ a module that had been left), and the modules in the order first entered. Run wi
 
 import sys
 
-LAYERS = ("files plotting hydraulics metrics", "controllers", "assets setups", "roads", "runs", "envs",
+LAYERS = ("settings files plotting hydraulics metrics", "controllers", "assets setups", "roads", "runs", "envs",
           "train", "experiments benchmarks", "commands cli")
 LEVEL = {part: level for level, parts in enumerate(LAYERS) for part in parts.split()}
 
@@ -20,7 +20,7 @@ def level(module: str) -> int:
 def main() -> int:
     from roadsim.experiments import road
 
-    path, stack, left, counts = [], [], set(), {"climbs": 0, "returns": 0}
+    path, stack, left, counts, climbs = [], [], set(), {"climbs": 0, "returns": 0}, set()
 
     def profile(frame, event, arg):
         module = frame.f_globals.get("__name__", "")
@@ -31,6 +31,7 @@ def main() -> int:
             if caller != module:
                 if caller is not None and level(module) > level(caller):
                     counts["climbs"] += 1  # a lower layer calling a higher one (a callback)
+                    climbs.add(f"{caller.removeprefix('roadsim.')} -> {module.removeprefix('roadsim.')}")
                 if module in left and module not in stack:
                     counts["returns"] += 1  # a module entered again after it was left
                 path.append(module)
@@ -45,6 +46,7 @@ def main() -> int:
     road.run(settings, progress=False)
     sys.setprofile(None)
     print(f"{len(set(path))} modules, {counts['climbs']} climbs, {counts['returns']} returns to a module left")
+    print("climbs: " + "; ".join(sorted(climbs)))
     first = list(dict.fromkeys(path))
     print("entered first in this order: " + " -> ".join(m.removeprefix("roadsim.") for m in first))
     return 0
