@@ -111,8 +111,8 @@ def channel_map_option():
 def vehicle_option(default: str | None = catalog.DEFAULT_VEHICLE,
                    what: str = "the vehicle on the rig and on the road"):
     """The vehicle of a road run, an option: a bundled name or a two-axle vehicle file."""
-    return option(default, f"{what}: a bundled one (roadsim vehicle list) or a vehicle file (.toml, docs/vehicles.md); "
-                           "two axles, on four posts", metavar="NAME|FILE")
+    return option(default, f"{what}: a bundled one (roadsim vehicle list) or a vehicle file (.toml, "
+                           "docs/vehicles.md) with two axles", metavar="NAME|FILE")
 
 
 def unit_option(what: str):

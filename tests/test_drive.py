@@ -251,3 +251,29 @@ def test_the_played_stretch_is_the_wheelbase_and_the_seconds_to_the_next_sample(
     assert stretch.x[-1] == pytest.approx(26.0) and stretch.x.size == 261
     assert drive.played_stretch(profile, 2.0, 10.0, 6.05).x[-1] == pytest.approx(26.1)  # the next sample beyond
     assert drive.played_stretch(profile, 20.0, 10.0, 6.0) is profile  # no shorter: the whole road
+
+
+def test_a_drive_prepared_for_the_car_is_delayed_by_its_wheelbase_and_checked_at_its_loads(tmp_path):
+    """``drive prepare --vehicle car``: the rear posts play the front posts' road one
+    wheelbase later (2.776 m against the bus's 6.2 m), and the lighter car leaves the posts
+    more acceleration (their limit is the force capacity less the static load, Eq 3.45)."""
+    import json
+
+    from roadsim import cli
+    from roadsim.assets.vehicles import PASSENGER_CAR, TRANSIT_BUS
+    from roadsim.roads import time_history
+
+    limits = {}
+    for vehicle, params in (("bus", TRANSIT_BUS), ("car", PASSENGER_CAR)):
+        out = tmp_path / f"{vehicle}.csv"
+        assert cli.main(["drive", "prepare", "default", "--speed-mph", "35", "--vehicle", vehicle, "--out", str(out),
+                         "--json", str(tmp_path / f"{vehicle}.json")]) == 0
+        report = json.loads((tmp_path / f"{vehicle}.json").read_text())
+        assert report["vehicle"] == vehicle
+        limits[vehicle] = report["limits"]["acceleration_mps2"]["RR"]
+        history = time_history.read(out)
+        lag = int(round(params.wheelbase / (35 * 0.44704) * history.rate_hz))
+        front, rear = history.data[:, history.names.index("FL")], history.data[:, history.names.index("RL")]
+        a, b = int(history.rate_hz), len(front) - lag - int(history.rate_hz)  # away from the fades
+        assert np.corrcoef(front[a:b], rear[a + lag:b + lag])[0, 1] > 0.99  # the rear wheel meets it lag later
+    assert limits["car"] > 5 * limits["bus"]
