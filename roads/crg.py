@@ -42,15 +42,8 @@ class Surface:
     name: str
 
     @property
-    def length(self) -> float:
-        return float(self.u[-1] - self.u[0])
-
-    @property
-    def spacing(self) -> float:
-        return float(self.u[1] - self.u[0])
-
-    @property
     def width(self) -> float:
+        """From the rightmost long section to the leftmost [m]."""
         return float(self.v[-1] - self.v[0])
 
 

@@ -61,11 +61,6 @@ class RoadSpec:
         return bool(self.iso_classes)
 
     @property
-    def crg(self) -> bool:
-        """An OpenCRG surface (``roads.crg``)."""
-        return not self.synthesized and is_crg(self.text)
-
-    @property
     def drive_file(self) -> bool:
         """A drive file, played as it is (not a profile)."""
         return not self.synthesized and pathlib.Path(self.text).suffix.lower() in time_history.RPC_SUFFIXES
