@@ -310,20 +310,33 @@ def vertical_acceleration_address(model: mujoco.MjModel, sensor: str) -> int:
 
 def on_road_spec(p, timestep: float = 2e-4) -> mujoco.MjSpec:
     """The vehicle model ``p`` on the road (Sec. 5.5): its tire bases ``base_<wheel>`` are
-    mocap bodies that follow the road profile kinematically (set ``data.mocap_pos``), no
-    actuators. Mocap bodies carry no velocity, so the tire damping sees the wheel's velocity only (C_t z_u', not
-    C_t (x_p' - z_u') of Eq 5.2): with C_t = 75-150 N s/m that is tens of newtons against
-    tire loads of tens of kilonewtons."""
+    mocap bodies that follow the road profile kinematically (set ``data.mocap_pos``).
+    Mocap bodies carry no velocity, so the tire damping sees the wheel's velocity only,
+    C_t (0 - z_u'); the road's share of Eq 5.2's C_t (x_p' - z_u'), C_t x_p', comes from
+    an actuator per wheel, ``road_damping_<wheel>``, a vertical force [N] on the wheel
+    centre (its ctrl; ``road_damping``). It matters for stiffly damped tires: the truck's
+    C_t = 9221 N s/m at 0.2 m/s is 1.8 kN, where the bus's 75-150 N s/m give tens of newtons."""
     spec = p.spec()
     spec.option.timestep = timestep
     add_suspension(spec, p)
     bases = {}
     for w, (x, y) in p.wheel_positions().items():
-        base = spec.worldbody.add_body(name=f"base_{w.lower()}", pos=[x, y, 0.0], mocap=True)
-        base.add_site(name=f"ground_{w.lower()}", pos=[0.0, 0.0, 0.0])
-        bases[w] = f"ground_{w.lower()}"
+        c = w.lower()
+        base = spec.worldbody.add_body(name=f"base_{c}", pos=[x, y, 0.0], mocap=True)
+        base.add_site(name=f"ground_{c}", pos=[0.0, 0.0, 0.0])
+        bases[w] = f"ground_{c}"
+        # along the unrotated base's z (refsite): world z at the wheel centre, force = ctrl
+        spec.add_actuator(name=f"road_damping_{c}", trntype=mujoco.mjtTrn.mjTRN_SITE, target=f"wheel_{c}",
+                          refsite=f"ground_{c}", gear=[0, 0, 1, 0, 0, 0])
     add_tires(spec, p, bases)
     return spec
+
+
+def road_damping(p, road_velocity: np.ndarray, wheels: tuple[str, ...]) -> np.ndarray:
+    """The ``road_damping_<wheel>`` forces [N] of the vehicle model ``p`` on the road
+    (``on_road_spec``) for the road's vertical velocities [m/s] under ``wheels``, (wheels,
+    steps): C_t x_p' (Eq 5.2), the tires' damping being linear."""
+    return np.stack([p.tire(w)[1] * v for w, v in zip(wheels, road_velocity)])
 
 
 @dataclass(frozen=True)
@@ -340,12 +353,12 @@ class VehicleOnRoad:
 def rollout_on_road(p, wheel_inputs, t_end: float, consume, timestep: float = 2e-4,
                     chunk_s: float | None = None, wheels: tuple[str, ...] | None = None) -> mujoco.MjModel:
     """Drives the vehicle model ``p`` on the road (``on_road_spec``) with the wheel-base
-    elevations of ``wheel_inputs(t, 1)`` (a ``roadsim.roads.drive.Drive`` or
-    ``road_profile.WheelInputs``: first row z, one row per wheel of ``wheels``, default the
-    vehicle's ``wheels``, the bus's FL, FR, RR, RL; each wheel's input already delayed by
-    its ``lags()``; relative to t = 0, each held over its step) for t_end [s] from static
-    equilibrium, natively (``mujoco.rollout``
-    with mocap positions as controls), ``chunk_s`` [s] at a time (None: at once):
+    elevations of ``wheel_inputs(t, 2)`` (a ``roadsim.roads.drive.Drive`` or
+    ``road_profile.WheelInputs``: rows z and z', one column per wheel of ``wheels``, default
+    the vehicle's ``wheels``, the bus's FL, FR, RR, RL; each wheel's input already delayed
+    by its ``lags()``; z relative to t = 0, each held over its step) for t_end [s] from
+    static equilibrium, natively (``mujoco.rollout`` with the mocap positions and the
+    ``road_damping`` forces of z' as controls), ``chunk_s`` [s] at a time (None: at once):
     ``consume(model, sensordata)`` gets each chunk's sensors after each step (see
     ``model.sensor``). Returns the model."""
     from mujoco import rollout
@@ -357,20 +370,24 @@ def rollout_on_road(p, wheel_inputs, t_end: float, consume, timestep: float = 2e
     n = int(round(t_end / timestep))
     chunk = n if chunk_s is None else max(1, int(round(chunk_s / timestep)))
     z0 = wheel_inputs(np.zeros(1), 1)[0][:, 0]
-    mocap_ids = [model.body(f"base_{w.lower()}").mocapid[0] for w in (p.wheels if wheels is None else wheels)]
+    wheels = p.wheels if wheels is None else wheels
+    mocap_ids = [model.body(f"base_{w.lower()}").mocapid[0] for w in wheels]
+    dampers = [model.actuator(f"road_damping_{w.lower()}").id for w in wheels]
     rest = data.mocap_pos.copy()
-    spec_ctrl = mujoco.mjtState.mjSTATE_MOCAP_POS
+    spec_ctrl = mujoco.mjtState.mjSTATE_CTRL | mujoco.mjtState.mjSTATE_MOCAP_POS  # the control: ctrl, then mocap
     physics = mujoco.mjtState.mjSTATE_FULLPHYSICS
     state = np.empty(mujoco.mj_stateSize(model, physics))
     mujoco.mj_getState(model, data, state, physics)
     for k in range(0, n, chunk):
         steps = np.arange(k, min(n, k + chunk))
-        z = wheel_inputs(steps * timestep, 1)[0]  # held over each step, (wheels, steps)
+        z = wheel_inputs(steps * timestep, 2)  # held over each step, (2 derivatives, wheels, steps)
         mocap = np.tile(rest, (steps.size, 1, 1))
         for w, m in enumerate(mocap_ids):
-            mocap[:, m, 2] = z[w] - z0[w]  # relative to t = 0
-        states, sensordata = rollout.rollout(model, data, state, mocap.reshape(1, steps.size, -1),
-                                             control_spec=spec_ctrl)
+            mocap[:, m, 2] = z[0, w] - z0[w]  # relative to t = 0
+        ctrl = np.zeros((steps.size, model.nu))
+        ctrl[:, dampers] = road_damping(p, z[1], wheels).T
+        control = np.concatenate([ctrl, mocap.reshape(steps.size, -1)], axis=1)
+        states, sensordata = rollout.rollout(model, data, state, control[None], control_spec=spec_ctrl)
         consume(model, sensordata[0])
         state = states[0, -1]
     return model
