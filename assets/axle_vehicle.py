@@ -70,6 +70,27 @@ class AxleVehicle:
         front = self.vehicle.axles[0].x
         return {name: front - a.x for name, (a, _) in self.vehicle.wheels.items()}
 
+    @property
+    def wheelbase(self) -> float:
+        """Front to rear axle [m]."""
+        return self.vehicle.wheelbase
+
+    def static_shares(self) -> dict[str, tuple[float, float]]:
+        """Each wheel's share of the sprung weight at rest [N] (``vehicle_model.static_spring_loads``)
+        and its unsprung mass [kg] (half its axle's), by wheel name."""
+        springs = vehicle_model.static_spring_loads(self.vehicle)
+        return {name: (springs[name], a.mass / 2) for name, (a, _) in self.vehicle.wheels.items()}
+
+    def accelerometers(self) -> dict[str, tuple[str, ...]]:
+        """The vertical accelerations of Table 5-2 by name, each the mean of these
+        ``framelinacc`` sensors: the body's (``sprung``) and each axle's (``<axle>_unsprung``:
+        a beam axle's centre, or the mean of an independent axle's two wheel centres)."""
+        found = {"sprung": ("acc_body",)}
+        for a in self.vehicle.axles:
+            found[f"{a.name}_unsprung"] = ((f"acc_axle_{a.name}",) if a.suspension == "beam" else
+                                           tuple(f"acc_spindle_{w.name.lower()}" for w in a.wheels))
+        return found
+
     def suspension(self, wheel: str) -> tuple[float, np.ndarray, np.ndarray]:
         """Wheel ``wheel``'s suspension element (Eq 5.3): its reference z_axle - z_body at
         zero compression [m] (the body attachment ``suspension_height`` above the wheel

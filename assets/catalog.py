@@ -17,6 +17,7 @@ from roadsim.assets import ASSETS_DIR, vehicle_file
 from roadsim.assets.four_poster import FourPosterRig, PostRig
 from roadsim.assets.single_actuator import SingleActuatorRig
 from roadsim.assets.vehicles import PASSENGER_CAR, TRANSIT_BUS, VehicleOnRoad, from_file
+from roadsim.settings import option
 from roadsim.setups import ROAD_SIMULATOR, TEST_SYSTEM
 
 VEHICLES = {path.stem: vehicle_file.load(path) for path in sorted((ASSETS_DIR / "vehicles").glob("*.toml"))}
@@ -35,15 +36,17 @@ def vehicle(name_or_path: str | os.PathLike) -> vehicle_file.Vehicle:
     raise ValueError(f"unknown vehicle {str(name_or_path)!r}: give a bundled name ({', '.join(VEHICLES)}) "
                      "or the path of an existing vehicle file (.toml, docs/vehicles.md)")
 
-def four_post_vehicle(name_or_path: str | os.PathLike, option: str = "vehicle"):
-    """The MuJoCo model (``vehicles.from_file``) of a two-axle vehicle, bundled or a file:
-    what the four-post road runs, replications and envs carry; ValueError naming ``option``
-    for one with more axles (the six-post rig has no road run or env yet)."""
-    v = vehicle(name_or_path)
-    if len(v.axles) != 2:
-        raise ValueError(f"{option} = {str(name_or_path)!r}: {len(v.axles)} axles; allowed: a two-axle vehicle (four "
-                         "posts; the six-post rig has no road run or env yet)")
-    return from_file(v)
+def vehicle_option(default: str | None = DEFAULT_VEHICLE, what: str = "the vehicle on the rig and on the road"):
+    """The vehicle of a run, an option of every command that builds a rig (``settings.option``):
+    a bundled name or a vehicle file."""
+    return option(default, f"{what}: a bundled one (roadsim vehicle list) or a vehicle file (.toml, "
+                           "docs/vehicles.md); the rig has a post under each wheel", metavar="NAME|FILE")
+
+
+def vehicle_model(name_or_path: str | os.PathLike):
+    """The MuJoCo model (``vehicles.from_file``) of a vehicle, bundled or a file: what the
+    rigs (a post under each wheel), road runs, replications and envs carry."""
+    return from_file(vehicle(name_or_path))
 
 
 SETUPS = {"four_post": ROAD_SIMULATOR, "single_actuator": TEST_SYSTEM}

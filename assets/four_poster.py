@@ -159,6 +159,12 @@ FourPosterRig = PostRig
 """The thesis's four-post rig (Ch. 5): a ``PostRig`` under a two-axle vehicle, the bus by default."""
 
 
+def post_names(model: mujoco.MjModel) -> tuple[str, ...]:
+    """The posts of a compiled rig (its actuators ``actuator_<wheel>``, in actuator order)
+    by wheel name: FL FR RR RL on the bus's rig."""
+    return tuple(model.actuator(i).name.removeprefix("actuator_").upper() for i in range(model.nu))
+
+
 def _add_post(spec: mujoco.MjSpec, c: str, position: tuple[float, float], mass: float) -> None:
     """Post ``post_<c>`` under the wheel centre (x, y): a piston sliding vertically
     (joint ``post_<c>``, x_p = 0 at mid-stroke) of ``mass`` [kg] with its load plate,

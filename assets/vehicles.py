@@ -125,6 +125,18 @@ class VehicleParams:
         k = WHEELS.index(wheel)
         return self.tire_stiffness[k], self.tire_damping[k]
 
+    def static_shares(self) -> dict[str, tuple[float, float]]:
+        """Each wheel's share of the sprung weight at rest [N] (``static_corner_loads``) and
+        its unsprung mass [kg] (half its axle's), by wheel name."""
+        loads = self.static_corner_loads()
+        return {w: (float(loads[k]), (self.front_unsprung_mass if k < 2 else self.rear_unsprung_mass) / 2)
+                for k, w in enumerate(WHEELS)}
+
+    def accelerometers(self) -> dict[str, tuple[str, ...]]:
+        """The vertical accelerations of Table 5-2 by name, each the mean of these
+        ``framelinacc`` sensors: the body's and each axle's."""
+        return {"sprung": ("acc_body",), "front_unsprung": ("acc_axle_front",), "rear_unsprung": ("acc_axle_rear",)}
+
     def corner_x(self, k: int) -> float:
         return self.l_f if k < 2 else -self.l_r
 

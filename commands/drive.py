@@ -9,9 +9,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from roadsim.assets import catalog
 from roadsim.commands.protocol import Command, Group, json_option, write_json
 from roadsim.commands.road import ProfileFile
-from roadsim.experiments.road import drive_format_option, scale_option, vehicle_option
+from roadsim.experiments.road import drive_format_option, scale_option
 from roadsim.roads import drive
 from roadsim.settings import option
 
@@ -56,41 +57,38 @@ class PrepareSettings:
     rate_hz: float = option(drive.FILE_RATE_HZ, "samples per second in the file [Hz]", allowed=drive.file_rate_range())
     scale_to_fit: bool = scale_option()
     drive_format: str = drive_format_option()
-    vehicle: str = vehicle_option(what="the vehicle the drive is for (its wheelbase delays the rear posts, its "
-                                       "loads set the posts' limits, its track picks an OpenCRG road's tracks)")
+    vehicle: str = catalog.vehicle_option(what="the vehicle the drive is for (a post per wheel, each axle's delayed by "
+                                       "its distance behind the front one; its loads set the posts' limits, its track picks an OpenCRG road's tracks)")
     json: str | None = json_option("the limit check")
     road: ProfileFile
 
     def __post_init__(self):
-        """Refuses a drive file of an unknown suffix and a vehicle that is not a two-axle
-        one, each in one line naming the option (the numbers' ranges are their fields',
+        """Refuses a drive file of an unknown suffix and an unknown or unreadable vehicle,
+        each in one line naming the option (the numbers' ranges are their fields',
         checked by ``settings_from``)."""
-        from roadsim.assets import catalog
         from roadsim.roads import time_history
 
         time_history.require_suffix(self.out, "--out")
-        catalog.four_post_vehicle(self.vehicle)
+        catalog.vehicle_model(self.vehicle)
 
 
 def prepare(settings: PrepareSettings) -> int:
     """Writes the profile's prepared drive (``roads.drive.prepare``) as a time history, block
     by block (``Drive.write``); its limit check, of the drive as played from that file
     (``roads.drive.as_played``, also block by block), on the console and in the JSON."""
-    from roadsim.assets import catalog
-    from roadsim.assets.four_poster import FourPosterRig
+    from roadsim.assets.four_poster import PostRig
     from roadsim.experiments.road import drive_line
     from roadsim.roads import drive, spec, time_history
     from roadsim.roads.road_profile import MPH
 
-    rig = FourPosterRig(vehicle=catalog.four_post_vehicle(settings.vehicle))
+    rig = PostRig(vehicle=catalog.vehicle_model(settings.vehicle))
     suffix = time_history.require_suffix(settings.out)
 
     def played(d):
         return drive.as_played(d, suffix, settings.drive_format, d.name, settings.rate_hz)
 
     prepared, report = drive.prepare(settings.road.load(spec.front_track_m(rig.vehicle)), settings.speed_mph * MPH,
-                                     rig.vehicle.wheelbase,
-                                     settings.highpass_wavelength_m, limits=drive.RigLimits.of(rig),
+                                     rig.vehicle.lags(), settings.highpass_wavelength_m, limits=drive.RigLimits.of(rig),
                                      scale_to_fit=settings.scale_to_fit, played=played)
     points = prepared.write(settings.out, settings.rate_hz, time_history.FORMATS[settings.drive_format])
     duration_s = (points - 1) / settings.rate_hz  # as the file's time history gives it

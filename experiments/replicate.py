@@ -1,12 +1,13 @@
-"""Response replication: the drive iterated until the bus on the rig reproduces a target response.
+"""Response replication: the drive iterated until the vehicle on the rig reproduces a target response.
 
 What a road-simulator lab does with a measured vehicle (MTS RPC, Time Waveform
-Replication): the target is the bus's response on a road (``--target onroad:default``,
+Replication): the vehicle (``--vehicle``, the bus by default) stands on a post per wheel;
+the target is its response on a road (``--target onroad:default``,
 the bundled 500 m road; ``onroad:PATH``, a profile file; ``onroad:iso8608:C:SEED``, a
 synthesized ISO 8608 road of a class and seed, ``--target-seconds`` long, 60 s by
-default) at ``--speed-mph``, or a file of measured responses (``FILE``: RPC III .rsp,
+default) at ``--speed-mph``, starting settled (``runs.replication.settled``), or a file of measured responses (``FILE``: RPC III .rsp,
 .drv, .tim or CSV holding the channels by name). ``--channels``: ``spindle_accel`` (the
-four wheel centres' vertical accelerations, the default), ``sprung_accel`` (body bounce,
+wheel centres' vertical accelerations, ``spindle_accel_FL`` ..., the default), ``sprung_accel`` (body bounce,
 pitch, roll), ``tire_force``, ``post_displacement`` (``runs.replication``).
 
 The rig under ``--controller``'s inner loops first plays a band-limited random drive
@@ -51,10 +52,10 @@ from roadsim.roads import channels, spec, time_history
 from roadsim.roads import drive as drives
 from roadsim.runs import road_evaluation
 from roadsim.roads.drive import SPEED_RANGE_MPH, TAPER_S
-from roadsim.roads.road_profile import MPH, WHEELS
+from roadsim.roads.road_profile import MPH
 from roadsim.experiments.protocol import EXIT_NOT_CONVERGED, EXIT_RUN_FAILED, Result, columns
 from roadsim.settings import SECONDS, SEED, Range, check_ranges, option
-from roadsim.experiments.road import SYNTHESIZED_SECONDS, drive_format_option, unit_option, vehicle_option
+from roadsim.experiments.road import SYNTHESIZED_SECONDS, drive_format_option, unit_option
 from roadsim.metrics import iso2631
 from roadsim.metrics.replication import Target
 
@@ -84,8 +85,8 @@ class Settings:
     target: str = option("onroad:default", "onroad:default | onroad:PATH | onroad:iso8608:<A-H>:SEED | FILE "
                                            "(RPC III or CSV of measured responses)")
     speed_mph: float = option(35.0, "vehicle speed of an on-road target [mph]", allowed=SPEED_RANGE_MPH)
-    vehicle: str = vehicle_option()
-    target_vehicle: str | None = vehicle_option(None, "the vehicle that makes an on-road target (default: --vehicle; "
+    vehicle: str = catalog.vehicle_option()
+    target_vehicle: str | None = catalog.vehicle_option(None, "the vehicle that makes an on-road target (default: --vehicle; "
                                                       "another one is a model error the iteration must overcome)")
     target_noise_pct: float = option(0.0, "measurement noise added to the target, band-limited to --band-hz, per "
                                           "channel this share of its rms [%] (seeded by --seed)",
@@ -146,9 +147,14 @@ class Settings:
             raise ValueError(f"identification_s = {self.identification_s:g}; allowed: at least 4 FRF segments, "
                              f"{4 / self.frf_resolution_hz:g} s at {self.frf_resolution_hz:g} Hz resolution")
         self.design()  # gain, frequencies, threshold
-        channels.parse_map(self.target_channels or (), responses.channel_names(self.channels)[0], "target_channels")
+        # an unknown vehicle, or a target vehicle of other wheels, is refused before any work
+        wheels = self.rig().wheels
+        if set(self.target_model().wheels) != set(wheels):
+            raise ValueError(f"target_vehicle = {self.target_vehicle!r}: wheels {' '.join(self.target_model().wheels)}; "
+                             f"allowed: a vehicle with the rig vehicle's wheels, {' '.join(wheels)}")
+        channels.parse_map(self.target_channels or (), responses.channel_names(self.channels, wheels)[0],
+                           "target_channels")
         self.target_kind()
-        self.rig(), self.target_model()  # an unknown or three-axle vehicle is refused before any work
         if self.drive_out is not None:
             time_history.require_suffix(self.drive_out, "drive_out")
 
@@ -182,14 +188,14 @@ class Settings:
                             distance_unit=self.distance_unit, track_m=spec.front_track_m(vehicle))
 
     def rig(self) -> PostRig:
-        """The four posts under ``vehicle`` (``catalog.four_post_vehicle``)."""
-        return PostRig(vehicle=catalog.four_post_vehicle(self.vehicle))
+        """The rig under ``vehicle`` (``catalog.vehicle_model``): a post per wheel."""
+        return PostRig(vehicle=catalog.vehicle_model(self.vehicle))
 
     def target_model(self):
         """The vehicle of an on-road target: ``target_vehicle``, or ``vehicle``."""
         if self.target_vehicle is None:
-            return catalog.four_post_vehicle(self.vehicle)
-        return catalog.four_post_vehicle(self.target_vehicle, "target_vehicle")
+            return catalog.vehicle_model(self.vehicle)
+        return catalog.vehicle_model(self.target_vehicle)
 
 
 def _iso(sprung, rate_hz: float) -> dict:
@@ -239,7 +245,7 @@ def _target(settings: Settings, names):
 
 def run(settings: Settings, progress: bool = True) -> Result:
     """Identification, then the drive iteration (module docstring)."""
-    names, units = responses.channel_names(settings.channels)
+    names, units = responses.channel_names(settings.channels, settings.rig().wheels)
     target, target_sprung, road = _target(settings, names)
     rate = responses.RATE_HZ
     design = settings.design()
@@ -253,7 +259,7 @@ def run(settings: Settings, progress: bool = True) -> Result:
 
     start = time.perf_counter()
     samples = int(settings.identification_s * rate)
-    random = replication.excitation(samples, rate, design.band_hz, len(WHEELS), settings.seed)
+    random = replication.excitation(samples, rate, design.band_hz, len(plant.rig.wheels), settings.seed)
     excitation = plant.condition(settings.excitation_level * plant.limits.stroke_m * random, scale_to_fit=True)
     excitation_scale = plant.report["scale"]
     plant.progress = progress
@@ -318,7 +324,8 @@ def run(settings: Settings, progress: bool = True) -> Result:
         "gain": list(settings.gain), "gain_frequencies_hz": list(settings.gain_frequencies_hz),
         "first_gain": settings.first_gain,
         "iso2631": iso, "timing": timing,
-        "drive_peak_m": None if result.drive is None else dict(zip(WHEELS, np.max(np.abs(result.drive), 0).tolist())),
+        "drive_peak_m": None if result.drive is None else dict(zip(plant.rig.wheels,
+                                                                   np.max(np.abs(result.drive), 0).tolist())),
     }
     traces = {"target": target.data, "first": result.first_response, "final": result.response, "rate_hz": rate,
               "f": model.f, "coherence": model.coherence, "drive": result.drive, "limits": plant.limits}
@@ -344,16 +351,17 @@ def not_converged_line(history: list[dict], settings: Settings) -> str:
 
 
 def outputs(result: Result, settings: Settings, progress: bool = False) -> list[str]:
-    """``--drive-out``: the last drive played, posts FL, FR, RR, RL [m] at 1 kHz, in
+    """``--drive-out``: the last drive played, a channel per post (``post_FL`` ...) [m] at 1 kHz, in
     ``--drive-format``; refused (``DriveLimitError``) unless it is within the rig's limits
     as played from that file (``roads.drive.as_played``)."""
     drive = result.traces["drive"]
     if not settings.drive_out or drive is None:
         return []
-    history = time_history.TimeHistory(drive, responses.RATE_HZ, tuple(f"post_{w}" for w in WHEELS),
-                                       ("m",) * len(WHEELS))
+    posts = result.traces["limits"].posts
+    history = time_history.TimeHistory(drive, responses.RATE_HZ, tuple(f"post_{w}" for w in posts),
+                                       ("m",) * len(posts))
     played = drives.as_played(history, time_history.require_suffix(settings.drive_out), settings.drive_format,
-                              "the last drive")
+                              "the last drive", posts=posts)
     path = settings.drive_out.replace("{", "{{").replace("}", "}}")  # the hint is a format string
     drives.check(played, result.traces["limits"], hint=f"{path} not written; --drive-format float32 rounds it less")
     time_history.write(settings.drive_out, history, data_type=time_history.FORMATS[settings.drive_format])

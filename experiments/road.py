@@ -1,12 +1,13 @@
-"""The bus on the rig tracking a road, against the bus on the road (Sec. 5.5).
+"""A vehicle on its rig tracking a road, against the vehicle on the road (Sec. 5.5).
 
-The transit bus on the four-poster, each post tracking its wheel's road elevation under
+The transit bus on the four-poster (or ``--vehicle``: any vehicle on one post per wheel),
+each post tracking its wheel's road elevation under
 the thesis's decentralized loops (``--controller``: the NLC, the valve-aware NLC or
 PID+Delta p; native at 5 kHz), against the same bus driven on the road
 (``roadsim.runs.road_evaluation``): the Euclidean plate error per post beside Table 5-1,
 rms accelerations beside Table 5-2, the sprung-mass PSD error beside Table 5-3, the
 real-time factor. Plots in the style of Fig 5.11 (rear-left plate tracking) and Fig 5.12
-(sprung-mass PSDs), all four posts over the whole run and a 2 s zoom; ``--video`` renders
+(sprung-mass PSDs), every post over the whole run and a 2 s zoom; ``--video`` renders
 an MP4 from ``--camera`` (chase, side, free) beside the plates' tracking errors, the
 displayed motion times ``--exaggerate`` (headless machines need MUJOCO_GL=egl).
 
@@ -23,8 +24,9 @@ acceleration limits; a drive beyond them is refused unless ``--scale-to-fit``). 
 reports per post what the rig could not do (``faults``: time in an end stop, at the
 pressure floor, with the current saturated, and the plugin's fault bits); the command
 exits with status 3 after writing its JSON when a post touched an end stop, unless
-``--allow-faults``. ``--vehicle`` puts another two-axle vehicle (a bundled one or a file,
-docs/vehicles.md) on the rig and on the road. The thesis's columns are shown for the bus
+``--allow-faults``. ``--vehicle`` puts another vehicle (a bundled one or a file,
+docs/vehicles.md) on the rig, one post under each wheel, and on the road, each axle's
+wheels its distance behind the front axle. The thesis's columns are shown for the bus
 on the whole bundled road at 35 and 55 mph only (the JSON's ``whole_road`` says whether the
 run played the whole road).
 """
@@ -45,9 +47,9 @@ from roadsim.controllers import kinds
 from roadsim.roads import channels, spec
 from roadsim.roads.drive import (DEFAULT_HIGHPASS_WAVELENGTH_M, HIGHPASS_WAVELENGTH_RANGE_M, SPEED_RANGE_MPH,
                                  played_stretch)
-from roadsim.roads.road_profile import MPH, UNITS, WHEELS, RoadProfile
+from roadsim.roads.road_profile import MPH, UNITS, RoadProfile
 from roadsim.roads.spec import Road
-from roadsim.runs.road_evaluation import ACCELS, RoadEvaluation, RoadSetup, evaluate, road_setup
+from roadsim.runs.road_evaluation import RoadEvaluation, RoadSetup, evaluate, road_setup
 from roadsim.experiments import road_video
 from roadsim.experiments.protocol import Result
 from roadsim.settings import SECONDS, SEED, Range, check_ranges, option
@@ -108,13 +110,6 @@ def channel_map_option():
                       "POST=-FILECHANNEL (sign flipped) ...", metavar="POST=FILECHANNEL")
 
 
-def vehicle_option(default: str | None = catalog.DEFAULT_VEHICLE,
-                   what: str = "the vehicle on the rig and on the road"):
-    """The vehicle of a road run, an option: a bundled name or a two-axle vehicle file."""
-    return option(default, f"{what}: a bundled one (roadsim vehicle list) or a vehicle file (.toml, "
-                           "docs/vehicles.md) with two axles", metavar="NAME|FILE")
-
-
 def unit_option(what: str):
     """The unit of a profile file's ``what`` (``road_profile.UNITS``)."""
     return option("m", f"unit of a profile file's {what}", choices=tuple(UNITS))
@@ -137,7 +132,7 @@ class Settings:
 
     controller: str = option(help="the posts' inner loops", choices=kinds.NAMES)
     speed_mph: float = option(35.0, "vehicle speed [mph]", allowed=SPEED_RANGE_MPH)
-    vehicle: str = vehicle_option()
+    vehicle: str = catalog.vehicle_option()
     road: str = option("default", "'default' (the bundled 500 m IRI-170 road), a profile file, "
                                   "'iso8608:<A-H>' (a synthesized road of that class), or a drive file "
                                   "(.drv, .rsp, .tim: RPC III, e.g. from roadsim drive prepare; played as it is)")
@@ -172,8 +167,8 @@ class Settings:
         check_ranges(self)
         if self.video is not None and pathlib.Path(self.video).suffix.lower() != ".mp4":
             raise ValueError(f"video = {self.video!r}; allowed: an .mp4 path (the video is H.264 in MP4)")
-        channels.parse_map(self.channel_map or (), WHEELS, "channel_map")
-        self.model_vehicle()  # an unknown or unreadable vehicle is refused before any work
+        # an unknown or unreadable vehicle is refused before any work
+        channels.parse_map(self.channel_map or (), self.model_vehicle().wheels, "channel_map")
 
     def plant(self) -> dict[str, float]:
         """The plant's factors against the nominal model (``uncertainty.perturbed``), the
@@ -181,8 +176,8 @@ class Settings:
         return {name: 1.0 + change for name in PARAMETERS if (change := getattr(self, f"plant_{name}")) != 0.0}
 
     def model_vehicle(self):
-        """The vehicle's model (``catalog.four_post_vehicle``)."""
-        return catalog.four_post_vehicle(self.vehicle)
+        """The vehicle's model (``catalog.vehicle_model``)."""
+        return catalog.vehicle_model(self.vehicle)
 
     def played_road(self) -> Road:
         """The road (``roads.spec``): a synthesized ISO 8608 road long enough for
@@ -196,7 +191,8 @@ class Settings:
         road = spec.resolve(road_spec, seed=self.road_seed,
                             length_m=vehicle.wheelbase + self.speed_mph * MPH * seconds + 5.0,
                             elevation_unit=self.elevation_unit, distance_unit=self.distance_unit,
-                            channel_map=self.channel_map or (), track_m=spec.front_track_m(vehicle))
+                            channel_map=self.channel_map or (), track_m=spec.front_track_m(vehicle),
+                            posts=vehicle.wheels)
         if self.road_seconds is None or road_spec.synthesized or not isinstance(road.source, RoadProfile):
             return road
         stretch = played_stretch(road.source, self.road_seconds, self.speed_mph * MPH, vehicle.wheelbase)
@@ -218,9 +214,11 @@ def record(evaluation: RoadEvaluation) -> dict:
     if not (evaluation["bundled_road"] and evaluation["whole_road"] and speed in THESIS_SPEEDS_MPH and evaluation["vehicle"] == TRANSIT_BUS.name):
         speed = None
     out = {k: v for k, v in evaluation.items() if k != "psd"}
-    out["thesis_euclidean_position_error_mm"] = dict(zip(WHEELS, THESIS_TABLE_5_1.get((speed, kind), (None,) * 4)))
-    out["thesis_rms_accel_g"] = dict(zip(ACCELS, THESIS_TABLE_5_2.get((speed, kind), (None,) * 3)))
-    out["thesis_rms_accel_on_road_g"] = dict(zip(ACCELS, THESIS_TABLE_5_2.get((speed, "road"), (None,) * 3)))
+    posts, accels = list(evaluation["euclidean_position_error_mm"]), list(evaluation["rms_accel_g"])
+    out["thesis_euclidean_position_error_mm"] = dict(zip(posts, THESIS_TABLE_5_1.get((speed, kind),
+                                                                                     (None,) * len(posts))))
+    out["thesis_rms_accel_g"] = dict(zip(accels, THESIS_TABLE_5_2.get((speed, kind), (None,) * len(accels))))
+    out["thesis_rms_accel_on_road_g"] = dict(zip(accels, THESIS_TABLE_5_2.get((speed, "road"), (None,) * len(accels))))
     out["thesis_psd_euclidean_error"] = THESIS_TABLE_5_3.get((speed, kind))
     out["psd"] = evaluation["psd"]
     return out
@@ -300,7 +298,7 @@ def table(result: Result) -> str:
 
 
 def plot_run(evaluation: RoadEvaluation, plot_dir) -> None:
-    """Fig 5.11-style plate tracking of all four posts, over the whole run (left; decimated
+    """Fig 5.11-style plate tracking of every post, over the whole run (left; decimated
     to at most ``road_evaluation.TRACE_POINTS`` samples) and a 2 s zoom from mid-run (right,
     every step), the road drawn above the plate; and the sprung-mass PSDs on
     the rig and on the road (Fig 5.12). Legends and titles name the controller."""
@@ -318,7 +316,7 @@ def plot_run(evaluation: RoadEvaluation, plot_dir) -> None:
         plot_dir / f"{name}_tracking.png", t, evaluation.zoom,
         [(1e3 * x, dict(lw=1.2, color="C0", label=f"plate, {label}")),
          (1e3 * ref, dict(color="k", linestyle="--", lw=0.8, zorder=3, label="road"))],
-        WHEELS, "{post} position [mm]", (f"Load plates, {label}, {what}: whole run",
+        evaluation.posts, "{post} position [mm]", (f"Load plates, {label}, {what}: whole run",
                                          "2 s from mid-run (cf. Fig 5.11)"))
     psd = evaluation["psd"]
     fig, ax = plt.subplots(figsize=(7, 4))

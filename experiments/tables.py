@@ -1,5 +1,8 @@
 """Tables 5-1 to 5-3: NLC, valve-aware NLC and PID+Delta p on the road at 35 and 55 mph.
 
+``--vehicle`` runs the tables for another vehicle on its rig (a post per wheel); the
+thesis's columns are the bus's and are shown for it only (``experiments.road.record``).
+
 ``make run``: the road experiment (``experiments.road``) for the three controllers at each
 speed, printed beside the thesis's Tables 5-1 (Euclidean plate error per post), 5-2 (rms
 sprung and unsprung accelerations, rig and road) and 5-3 (sprung-mass PSD error), with
@@ -12,11 +15,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from roadsim.assets import catalog
+from roadsim.assets.four_poster import PostRig
 from roadsim.roads.drive import SPEED_RANGE_MPH
 from roadsim.controllers import kinds
 from roadsim.roads import spec
-from roadsim.roads.road_profile import WHEELS
-from roadsim.runs.road_evaluation import ACCELS, evaluate, road_setup
+from roadsim.runs.road_evaluation import evaluate, road_setup
 from roadsim.experiments import road
 from roadsim.experiments.road import highpass_option, scale_option, unit_option
 from roadsim.experiments.protocol import Result
@@ -36,6 +40,7 @@ class Settings:
 
     speeds: tuple[float, ...] = option((35.0, 55.0), "vehicle speeds [mph]", allowed=SPEED_RANGE_MPH)
     road: str = option("default", "'default' (the bundled 500 m IRI-170 road) or a profile file")
+    vehicle: str = catalog.vehicle_option()
     highpass_wavelength_m: float = highpass_option()
     scale_to_fit: bool = scale_option()
     elevation_unit: str = unit_option("elevations")
@@ -43,6 +48,7 @@ class Settings:
 
     def __post_init__(self):
         check_ranges(self)
+        catalog.vehicle_model(self.vehicle)  # an unknown or unreadable vehicle is refused before any work
 
 
 def _key(kind: str, speed: float) -> str:
@@ -55,7 +61,7 @@ def reductions(base: dict, other: dict) -> dict:
     e0, e1 = base["euclidean_position_error_mm"], other["euclidean_position_error_mm"]
     road_rms = base["rms_accel_on_road_g"]["sprung"]
     return {
-        "position_error_reduction_pct": {w: 100 * (1 - e1[w] / e0[w]) for w in WHEELS},
+        "position_error_reduction_pct": {w: 100 * (1 - e1[w] / e0[w]) for w in e0},
         "psd_error_reduction_pct": 100 * (1 - other["psd_euclidean_error"] / base["psd_euclidean_error"]),
         "sprung_rms_closer_to_road": bool(abs(other["rms_accel_g"]["sprung"] - road_rms)
                                           < abs(base["rms_accel_g"]["sprung"] - road_rms)),
@@ -64,17 +70,21 @@ def reductions(base: dict, other: dict) -> dict:
 
 def run(settings: Settings = Settings(), progress: bool = True) -> Result:
     runs, evaluations = {}, []
+    rig = PostRig(vehicle=catalog.vehicle_model(settings.vehicle))
     played = spec.resolve(spec.parse(settings.road), elevation_unit=settings.elevation_unit,
-                          distance_unit=settings.distance_unit)
+                          distance_unit=settings.distance_unit, track_m=spec.front_track_m(rig.vehicle),
+                          posts=rig.wheels)
     for speed in settings.speeds:
         for kind in CONTROLLERS:
-            evaluation = evaluate(road_setup(kind, speed, played, highpass_wavelength_m=settings.highpass_wavelength_m,
+            evaluation = evaluate(road_setup(kind, speed, played, rig=rig,
+                                             highpass_wavelength_m=settings.highpass_wavelength_m,
                                              scale_to_fit=settings.scale_to_fit), progress=progress)
             evaluations.append(evaluation)
             runs[_key(kind, speed)] = road.record(evaluation)
     claims = {_key(kind, speed): reductions(runs[_key(kinds.BASELINE, speed)], runs[_key(kind, speed)])
               for speed in settings.speeds for kind in CONTROLLERS if kind != kinds.BASELINE}
-    return Result({"road": str(settings.road), "runs": runs, "claims": claims}, traces=evaluations)
+    return Result({"road": str(settings.road), "vehicle": rig.vehicle.name, "runs": runs, "claims": claims},
+                  traces=evaluations)
 
 
 def _ours_thesis(value: float, thesis, fmt: str, missing: str = "-") -> str:
@@ -83,22 +93,26 @@ def _ours_thesis(value: float, thesis, fmt: str, missing: str = "-") -> str:
 
 def table(result: Result) -> str:
     runs = result["runs"]
-    lines = ["Table 5-1: Euclidean position error [mm] (ours / thesis)",
-             f"{'mph':>4s} {'controller':>10s} " + " ".join(f"{w:>15s}" for w in WHEELS)]
+    first = next(iter(runs.values()))
+    posts, accels = list(first["euclidean_position_error_mm"]), list(first["rms_accel_g"])
+    other = result["vehicle"] != road.TRANSIT_BUS.name
+    lines = [f"the {result['vehicle']} on its rig (no thesis columns: they are the bus's)"] if other else []
+    lines += ["Table 5-1: Euclidean position error [mm] (ours / thesis)",
+             f"{'mph':>4s} {'controller':>10s} " + " ".join(f"{w:>15s}" for w in posts)]
     for r in runs.values():
         thesis = r["thesis_euclidean_position_error_mm"]
         cells = [f"{r['euclidean_position_error_mm'][w]:7.4f}/"
-                 + (f"{'  -  ':>7s}" if thesis[w] is None else f"{thesis[w]:>7.3f}") for w in WHEELS]
+                 + (f"{'  -  ':>7s}" if thesis[w] is None else f"{thesis[w]:>7.3f}") for w in posts]
         lines.append(f"{r['speed_mph']:4g} {r['controller']:>10s} " + " ".join(f"{c:>15s}" for c in cells))
     lines.append("Table 5-2: rms accelerations [g] (ours / thesis), rig and road")
     for r in runs.values():
-        row = [f"{k} " + _ours_thesis(r["rms_accel_g"][k], r["thesis_rms_accel_g"][k], ".4f") for k in ACCELS]
+        row = [f"{k} " + _ours_thesis(r["rms_accel_g"][k], r["thesis_rms_accel_g"][k], ".4f") for k in accels]
         lines.append(f"{r['speed_mph']:4g} {r['controller']:>10s}  " + "  ".join(row))
     speeds = dict.fromkeys(r["speed_mph"] for r in runs.values())
     for speed in speeds:
         r = runs[_key(kinds.BASELINE, speed)]
         row = [f"{k} " + _ours_thesis(r["rms_accel_on_road_g"][k], r["thesis_rms_accel_on_road_g"][k], ".4f")
-               for k in ACCELS]
+               for k in accels]
         lines.append(f"{speed:4g} {'road':>10s}  " + "  ".join(row))
     lines.append("Table 5-3: Euclidean error of the sprung-mass acceleration PSD [1e-6 g^2/Hz] (ours / thesis)")
     for r in runs.values():

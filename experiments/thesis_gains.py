@@ -146,7 +146,7 @@ def nlc_cavitation(rig, speed_mph: float, road_s: float) -> dict:
     chamber at the pressure floor and the cavitation fault bit after the run
     (``road_evaluation.Faults``)."""
     rig = rig_for("nlc", rig=rig)
-    inputs = WheelInputs(load("default"), speed_mph * MPH, rig.vehicle.wheelbase)
+    inputs = WheelInputs(load("default"), speed_mph * MPH, rig.vehicle.lags())
     model = rig.model()
     faults = Faults(model, rig.actuator)
     rollout_rig(model, inputs, _steps(rig, road_s), lambda k, states, sensors: faults.add(states, sensors))

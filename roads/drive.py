@@ -1,10 +1,11 @@
-"""The drive: what the four posts play, prepared from a road and checked against the rig.
+"""The drive: what the posts play, prepared from a road and checked against the rig.
 
-A ``Drive`` is the four posts' displacement histories [m] (FL, FR, RR, RL,
-``road_profile.WHEELS``) as smooth functions of time: ``drive(t)`` is (4 derivatives,
-4 posts) + t.shape, z, z', z'', z''' (what the NLC needs, Eq 4.37), like
-``road_profile.WheelInputs``, and ``drive.duration`` [s] how long it lasts. It is built
-from samples (``Drive.from_samples``: an array (samples, 4) at ``rate_hz``, e.g. an
+A ``Drive`` is the posts' displacement histories [m] (named by the rig's wheels, ``posts``:
+the bus's FL, FR, RR, RL; a three-axle truck's FL FR ML MR RL RR) as smooth functions of
+time: ``drive(t)`` is (4 derivatives, posts) + t.shape, z, z', z'', z''' (what the NLC
+needs, Eq 4.37), like ``road_profile.WheelInputs``, and ``drive.duration`` [s] how long
+it lasts. It is built from samples (``Drive.from_samples``: an array (samples, posts) at
+``rate_hz``, e.g. an
 iterated drive file; a quintic spline in time, whose derivatives up to the third are
 continuous) or from a road (``prepare``).
 
@@ -15,8 +16,8 @@ high-pass in the distance domain (a 2nd-order Butterworth applied forward and ba
 first and the ends are extended oddly over three cut-off wavelengths, so that neither the
 grade nor the filter's start-up leaves a transient at the ends),
 then plays it at the speed through ``WheelInputs`` (the 30 Hz low-pass and the spline in
-distance; the rear posts one wheelbase behind) about mid-stroke, where the rig starts (the
-high-pass leaves the profile about zero), fades it in and out over ``TAPER_S``
+distance; each axle's posts its distance behind the front axle) about mid-stroke, where
+the rig starts (the high-pass leaves the profile about zero), fades it in and out over ``TAPER_S``
 (``tapered``) and checks it against the rig (``check``). The taper is what rig software
 does with every drive: the rig starts at rest and ends at rest, and the filters' and
 splines' edges at the profile's ends (on the shared measured profile at 35 mph:
@@ -34,7 +35,7 @@ leaves half the stroke free. At 35 and 70 mph its peak velocity is 0.69 and 1.03
 (synthesized from 0.01 cycles/m up) the drive spans -14.5...+11.1 mm at 100 m,
 -17.3...+13.5 mm at 500 m; its Tables 5-1/5-2 numbers are in docs/results.md, before and after.
 
-``RigLimits.of(rig)`` are the four-poster's limits, each from the model's parameters:
+``RigLimits.of(rig)`` are a multi-post rig's limits, each from the model's parameters:
 
 * stroke: +-(1 - ``STROKE_MARGIN``) stroke / 2 about mid-stroke, where the end-stop
   cushions begin (Table E-1: 21.6 cm, so +-108 mm, usable +-97.2 mm). The 10 % margin
@@ -47,7 +48,7 @@ leaves half the stroke free. At 35 and 70 mph its peak velocity is 0.69 and 1.03
 * acceleration: the force the actuator has left beyond the static load,
   (p_S - p_R) A_b - W, over the mass it moves (Eq 3.45 with p_L at most p_S - p_R). W is
   the post's static load (plate, the wheel's unsprung share and the body's corner share,
-  ``VehicleParams.static_corner_loads``); the moving mass is assumed to be the plate and
+  a vehicle model's ``static_shares``); the moving mass is assumed to be the plate and
   the wheel's unsprung share: above the body bounce (~1.2 Hz), where a road's
   accelerations are, the air spring isolates the body, whose force on the post stays near
   its static share (an assumption; it does not hold below the bounce, where accelerations
@@ -134,24 +135,27 @@ _COARSE = 40  # ``peaks``' first pass takes every 40th point (125 per second at 
 
 class Drive:
     """The posts' displacement histories (module docstring): ``drive(t)`` is (4 derivatives,
-    4 posts FL, FR, RR, RL) + t.shape [m, m/s, m/s^2, m/s^3]; ``duration`` [s]."""
+    posts in ``posts`` order) + t.shape [m, m/s, m/s^2, m/s^3]; ``duration`` [s]; ``posts``
+    the posts' names (a rig's ``wheels``: the bus's FL, FR, RR, RL by default)."""
 
     def __init__(self, signals: Callable[[np.ndarray, int], np.ndarray], duration: float, name: str = "drive",
-                 scale: float = 1.0, bound: Callable[[np.ndarray, int], np.ndarray] | None = None):
+                 scale: float = 1.0, bound: Callable[[np.ndarray, int], np.ndarray] | None = None,
+                 posts: tuple[str, ...] = WHEELS):
         if not (np.isfinite(duration) and duration > 0):
             raise ValueError(f"drive duration = {duration!r} s; allowed: a finite number > 0")
         self._signals, self.duration, self.name, self.scale = signals, float(duration), name, float(scale)
-        self._bound = bound
+        self._bound, self.posts = bound, tuple(posts)
 
     @classmethod
-    def from_samples(cls, displacement, rate_hz: float, name: str = "drive") -> "Drive":
-        """A drive from post displacements [m], shape (samples, 4) in ``WHEELS`` order,
+    def from_samples(cls, displacement, rate_hz: float, name: str = "drive",
+                     posts: tuple[str, ...] = WHEELS) -> "Drive":
+        """A drive from post displacements [m], shape (samples, posts) in ``posts`` order,
         sampled at ``rate_hz``: a quintic interpolating spline in time, of all of them (they
         are in memory already; ``from_rows`` fits a long drive made as it is needed)."""
         d = np.asarray(displacement, dtype=float)
-        if d.ndim != 2 or d.shape[1] != len(WHEELS) or d.shape[0] < 6:
-            raise ValueError(f"drive displacement of shape {d.shape}; allowed: (samples >= 6, {len(WHEELS)} posts "
-                             f"{', '.join(WHEELS)})")
+        if d.ndim != 2 or d.shape[1] != len(posts) or d.shape[0] < 6:
+            raise ValueError(f"drive displacement of shape {d.shape}; allowed: (samples >= 6, {len(posts)} posts "
+                             f"{', '.join(posts)})")
         if not np.all(np.isfinite(d)):
             row = int(np.argmax(~np.all(np.isfinite(d), axis=1)))
             raise ValueError(f"drive displacement not finite at sample {row}")
@@ -163,13 +167,13 @@ class Drive:
         def signals(time, derivatives):
             return np.stack([np.moveaxis(spline(time, nu=k), -1, 0) for k in range(derivatives)])
 
-        return cls(signals, t[-1], name)
+        return cls(signals, t[-1], name, posts=posts)
 
     @classmethod
     def from_rows(cls, rows: Callable[[int, int], np.ndarray], points: int, rate_hz: float,
-                  name: str = "drive", window: int = SPLINE_WINDOW) -> "Drive":
+                  name: str = "drive", window: int = SPLINE_WINDOW, posts: tuple[str, ...] = WHEELS) -> "Drive":
         """A drive from the post displacements [m] of samples ``a`` to ``b`` (exclusive),
-        ``rows(a, b)`` (finite, (b - a, 4) in ``WHEELS`` order, the same whenever asked: a
+        ``rows(a, b)`` (finite, (b - a, posts) in ``posts`` order, the same whenever asked: a
         window is fitted when first evaluated), of ``points`` >= 6 sampled at
         ``rate_hz``: the quintic interpolating spline fitted window by window
         (``window`` samples, each fitted with ``SPLINE_MARGIN`` more on either side and
@@ -192,24 +196,24 @@ class Drive:
 
         def signals(time, derivatives):
             flat = time.reshape(-1)
-            out = np.empty((derivatives, len(WHEELS), flat.size))
+            out = np.empty((derivatives, len(posts), flat.size))
             index = np.clip(np.floor(flat * (rate_hz / window)), 0, windows - 1).astype(int)
             for w in np.unique(index):
                 here = index == w
                 for k in range(derivatives):
                     out[k][:, here] = spline(w)(flat[here], nu=k).T
-            return out.reshape((derivatives, len(WHEELS)) + time.shape)
+            return out.reshape((derivatives, len(posts)) + time.shape)
 
-        return cls(signals, (points - 1) / rate_hz, name)
+        return cls(signals, (points - 1) / rate_hz, name, posts=posts)
 
     def __call__(self, t, derivatives: int = 4) -> np.ndarray:
-        """(derivatives, 4 posts) + t.shape: the first ``derivatives`` of z, z', z'', z'''
+        """(derivatives, posts) + t.shape: the first ``derivatives`` of z, z', z'', z'''
         [m, m/s, m/s^2, m/s^3] (each the same bits as among all four)."""
         out = self._signals(np.asarray(t, dtype=float), derivatives)
         return out if self.scale == 1.0 else out * self.scale
 
     def bound(self, t, derivatives: int = 4) -> np.ndarray | None:
-        """Upper bounds of the magnitudes ``self(t, derivatives)`` takes, (derivatives, 4
+        """Upper bounds of the magnitudes ``self(t, derivatives)`` takes, (derivatives,
         posts) + t.shape, or None where the drive has none (``peaks`` then evaluates
         every point)."""
         if self._bound is None:
@@ -218,67 +222,69 @@ class Drive:
 
     def scaled(self, factor: float) -> "Drive":
         """This drive times ``factor`` (displacements and their derivatives alike)."""
-        return Drive(self._signals, self.duration, self.name, self.scale * factor, self._bound)
+        return Drive(self._signals, self.duration, self.name, self.scale * factor, self._bound, self.posts)
 
     def points(self, rate_hz: float) -> int:
         """Samples at t = k / rate_hz over the duration."""
         return int(np.floor(self.duration * rate_hz + 1e-9)) + 1
 
     def rows(self, a: int, b: int, rate_hz: float) -> np.ndarray:
-        """The displacements [m] at t = k / rate_hz, a <= k < b, shape (b - a, 4)."""
+        """The displacements [m] at t = k / rate_hz, a <= k < b, shape (b - a, posts)."""
         return np.concatenate([self(np.arange(k, min(b, k + 100_000)) / rate_hz)[0].T
                                for k in range(a, b, 100_000)])
 
     def samples(self, rate_hz: float) -> np.ndarray:
-        """The displacements [m] at t = k / rate_hz over the duration, shape (samples, 4)."""
+        """The displacements [m] at t = k / rate_hz over the duration, shape (samples, posts)."""
         return self.rows(0, self.points(rate_hz), rate_hz)
 
     def history(self, rate_hz: float = FILE_RATE_HZ) -> TimeHistory:
         """The drive as a time history for a file (``roads.time_history.write``): one channel
-        per post (named ``WHEELS``, in m) sampled at ``rate_hz`` (``require_file_rate``)."""
+        per post (named by ``posts``, in m) sampled at ``rate_hz`` (``require_file_rate``)."""
         require_file_rate(rate_hz)
-        return TimeHistory(self.samples(rate_hz), rate_hz, WHEELS, ("m",) * len(WHEELS))
+        return TimeHistory(self.samples(rate_hz), rate_hz, self.posts, ("m",) * len(self.posts))
 
     def write(self, path, rate_hz: float = FILE_RATE_HZ, data_type: str = "SHORT_INTEGER") -> int:
         """Writes ``history(rate_hz)`` to ``path`` (``time_history.write``) without holding it:
         ``time_history.write_rows`` of ``rows``, the same bytes; returns the points written."""
         require_file_rate(rate_hz)
         points = self.points(rate_hz)
-        time_history.write_rows(path, lambda a, b: self.rows(a, b, rate_hz), points, rate_hz, WHEELS,
-                                ("m",) * len(WHEELS), data_type=data_type)
+        time_history.write_rows(path, lambda a, b: self.rows(a, b, rate_hz), points, rate_hz, self.posts,
+                                ("m",) * len(self.posts), data_type=data_type)
         return points
 
     @classmethod
-    def from_history(cls, history: TimeHistory, name: str = "drive", channel_map=()) -> "Drive":
+    def from_history(cls, history: TimeHistory, name: str = "drive", channel_map=(),
+                     posts: tuple[str, ...] = WHEELS) -> "Drive":
         """The drive of a time history of the posts' displacements (e.g. ``time_history.read``
-        of a .drv file): its channels matched to the posts by name, or by ``channel_map``
-        ("POST=[-]FILECHANNEL", ``--channel-map``), in any order, converted to m
-        (``roads.channels.select``)."""
-        data = channels.select(history, WHEELS, ("m",) * len(WHEELS), f"drive {name!r}", channel_map, posts=True)
+        of a .drv file): its channels matched to the rig's ``posts`` by name, or by
+        ``channel_map`` ("POST=[-]FILECHANNEL", ``--channel-map``), in any order, converted
+        to m (``roads.channels.select``)."""
+        data = channels.select(history, posts, ("m",) * len(posts), f"drive {name!r}", channel_map, posts=True)
         require_file_rate(history.rate_hz, f"drive {name!r}: sample rate (1 / DELTA_T)")
-        return cls.from_samples(data, history.rate_hz, name)
+        return cls.from_samples(data, history.rate_hz, name, posts)
 
 
 def as_played(source: TimeHistory | Drive, suffix: str, drive_format: str = "int16", name: str = "drive",
-              rate_hz: float = FILE_RATE_HZ) -> Drive:
+              rate_hz: float = FILE_RATE_HZ, posts: tuple[str, ...] = WHEELS) -> Drive:
     """The drive a player plays from ``source`` (a history, or a drive sampled at
     ``rate_hz`` as ``Drive.write`` writes it) written to a file ending in ``suffix`` (RPC
-    III in ``drive_format``, a key of ``time_history.FORMATS``; or CSV) and read back
+    III in ``drive_format``, a key of ``time_history.FORMATS``; or CSV; a history's channels
+    matched to ``posts``, a drive's posts its own) and read back
     (``time_history.stored_rows``: the same bits as the file's reading, the samples made
     as they are needed), then re-fitted (``Drive.from_rows``). int16 rounding adds noise
     that the quintic re-fit turns into acceleration: +2.2 % on the peak of the shared
     profile's drive at 35 mph (high-pass 100 m; float32: -0.004 %)."""
     if isinstance(source, TimeHistory):
-        data = channels.select(source, WHEELS, ("m",) * len(WHEELS), f"drive {name!r}", posts=True)
+        data = channels.select(source, posts, ("m",) * len(posts), f"drive {name!r}", posts=True)
         rows, points, rate_hz = (lambda a, b: data[a:b]), source.points, source.rate_hz
     else:
         require_file_rate(rate_hz)
-        rows, points = (lambda a, b: source.rows(a, b, rate_hz)), source.points(rate_hz)
+        rows, points, posts = (lambda a, b: source.rows(a, b, rate_hz)), source.points(rate_hz), source.posts
     stored, rate = time_history.stored_rows(rows, points, rate_hz, suffix, time_history.FORMATS[drive_format])
     what = suffix if suffix == ".csv" else f"{drive_format} {suffix}"
     played = f"{name} as played from {what} at {rate_hz:g} Hz"
     require_file_rate(rate, f"drive {played!r}: sample rate (1 / DELTA_T)")
-    return Drive.from_rows(stored, points, rate, played)
+    return Drive.from_rows(stored, points, rate, played, posts=posts)
 
 
 def require_speed_mph(speed_mph: float, name: str = "speed_mph") -> None:
@@ -321,7 +327,8 @@ def tapered(drive: Drive, seconds: float = TAPER_S) -> Drive:
     def bound(t, derivatives):  # w = 1 between the fades, where (w z)^(k) = z^(k); none inside them
         return np.where((t < seconds) | (t > drive.duration - seconds), np.inf, drive.bound(t, derivatives))
 
-    return Drive(signals, drive.duration, drive.name, bound=None if drive.bound(np.zeros(1)) is None else bound)
+    return Drive(signals, drive.duration, drive.name, bound=None if drive.bound(np.zeros(1)) is None else bound,
+                 posts=drive.posts)
 
 
 def highpass(profile: RoadProfile, wavelength_m: float) -> RoadProfile:
@@ -340,49 +347,54 @@ def highpass(profile: RoadProfile, wavelength_m: float) -> RoadProfile:
     return RoadProfile(profile.x, left, right, name=profile.name)
 
 
-def from_road(profile: RoadProfile, speed_mps: float, wheelbase: float, cutoff_hz: float = CUTOFF_HZ) -> Drive:
-    """The drive of ``profile``'s elevations as they stand at ``speed_mps`` [m/s]
-    (``WheelInputs``: low-passed at ``cutoff_hz``, rear posts one wheelbase behind)."""
-    inputs = WheelInputs(profile, speed_mps, wheelbase, cutoff_hz)
-    return Drive(inputs, inputs.duration, profile.name, bound=inputs.bound)
+def from_road(profile: RoadProfile, speed_mps: float, lags: dict[str, float], cutoff_hz: float = CUTOFF_HZ) -> Drive:
+    """The drive of ``profile``'s elevations as they stand at ``speed_mps`` [m/s] under the
+    wheels of ``lags`` (a vehicle model's ``lags()``; ``WheelInputs``: low-passed at
+    ``cutoff_hz``, each axle's posts its distance behind the front axle), a post each."""
+    inputs = WheelInputs(profile, speed_mps, lags, cutoff_hz)
+    return Drive(inputs, inputs.duration, profile.name, bound=inputs.bound, posts=inputs.wheels)
 
 
 @dataclasses.dataclass(frozen=True)
 class RigLimits:
-    """What the posts can play (module docstring), per post in ``WHEELS`` order.
+    """What the posts can play (module docstring), per post in ``posts`` order.
 
     Attributes:
       stroke_m: largest |displacement| from mid-stroke [m] (the margin taken off).
       velocity_mps: largest |velocity| [m/s].
       acceleration_mps2: largest |acceleration| [m/s^2], per post.
+      posts: the posts' names (the rig's ``wheels``).
     """
 
     stroke_m: float
     velocity_mps: float
-    acceleration_mps2: tuple[float, float, float, float]
+    acceleration_mps2: tuple[float, ...]
+    posts: tuple[str, ...] = WHEELS
 
     @classmethod
     def of(cls, rig=None, margin: float = STROKE_MARGIN) -> "RigLimits":
-        """The limits of ``rig`` (a ``FourPosterRig``; default the thesis's, Table E-1)."""
+        """The limits of ``rig`` (a ``PostRig``; default the thesis's four-poster, Table E-1)."""
         from roadsim.assets.four_poster import FourPosterRig
         from roadsim.hydraulics.orifice_flow import port_flows
 
         rig = FourPosterRig() if rig is None else rig
-        a, v, p = rig.actuator, rig.vehicle, rig.actuator.valve
+        a, p = rig.actuator, rig.actuator.valve
         x_v = p.gain * p.current_max if p.travel is None else min(p.gain * p.current_max, p.travel)
         p_mid = 0.5 * (a.supply_pressure + a.return_pressure)  # no load: p_b = p_t
         q_b, _ = port_flows(p, x_v, p_mid, p_mid, a.supply_pressure, a.return_pressure)  # Eq 3.39
         g = 9.81
-        unsprung = np.array([v.front_unsprung_mass, v.front_unsprung_mass, v.rear_unsprung_mass,
-                             v.rear_unsprung_mass]) / 2
-        weight = v.static_corner_loads() + (unsprung + rig.plate_mass) * g  # static load of each post [N]
         force = (a.supply_pressure - a.return_pressure) * a.area_bottom  # Eq 3.45, p_L = p_S - p_R
-        accel = (force - weight) / (rig.plate_mass + unsprung)
-        return cls((1.0 - margin) * 0.5 * a.stroke, float(q_b) / a.area_bottom, tuple(float(x) for x in accel))
+        loads = rig.vehicle.static_shares()
+        accel = []
+        for w in rig.wheels:
+            sprung, unsprung = loads[w]
+            weight = sprung + (unsprung + rig.plate_mass) * g  # the post's static load [N]
+            accel.append(float((force - weight) / (rig.plate_mass + unsprung)))
+        return cls((1.0 - margin) * 0.5 * a.stroke, float(q_b) / a.area_bottom, tuple(accel), rig.wheels)
 
     def as_dict(self) -> dict:
         return {"stroke_m": self.stroke_m, "velocity_mps": self.velocity_mps,
-                "acceleration_mps2": dict(zip(WHEELS, self.acceleration_mps2))}
+                "acceleration_mps2": dict(zip(self.posts, self.acceleration_mps2))}
 
 
 class DriveLimitError(ValueError):
@@ -402,14 +414,14 @@ def peaks(drive: Drive, rate_hz: float = CHECK_RATE_HZ) -> dict:
     every point, bit for bit (a point left out lies below a value taken)."""
     n = int(np.floor(drive.duration * rate_hz + 1e-9)) + 1
     chunk = int(_CHECK_CHUNK_S * rate_hz)
-    quantities = len(_QUANTITIES)
-    floor = np.zeros((quantities, 4))  # the coarse pass's peaks
+    quantities, posts = len(_QUANTITIES), len(drive.posts)
+    floor = np.zeros((quantities, posts))  # the coarse pass's peaks
     if drive.bound(np.zeros(1), quantities) is not None:
         for k in range(0, n, chunk):
             t = np.arange(k, min(n, k + chunk), _COARSE) / rate_hz
             floor = np.maximum(floor, np.abs(drive(t, quantities)).max(axis=2))
-    best = np.zeros((quantities, 4))
-    when = np.zeros((quantities, 4))
+    best = np.zeros((quantities, posts))
+    when = np.zeros((quantities, posts))
     for k in range(0, n, chunk):
         t = np.arange(k, min(n, k + chunk)) / rate_hz
         bound = drive.bound(t, quantities)
@@ -417,26 +429,34 @@ def peaks(drive: Drive, rate_hz: float = CHECK_RATE_HZ) -> dict:
             t = t[np.logical_or.reduce(bound >= floor[..., None], axis=(0, 1))]
             if t.size == 0:
                 continue
-        z = np.abs(drive(t, quantities))  # (3 quantities, 4 posts, steps)
+        z = np.abs(drive(t, quantities))  # (3 quantities, posts, steps)
         i = np.argmax(z, axis=2)
         value = np.take_along_axis(z, i[..., None], axis=2)[..., 0]
         better = value > best
         best[better], when[better] = value[better], t[i][better]
-    return {q: {w: (float(best[j, p]), float(when[j, p])) for p, w in enumerate(WHEELS)}
+    return {q: {w: (float(best[j, p]), float(when[j, p])) for p, w in enumerate(drive.posts)}
             for j, (_, q, _) in enumerate(_QUANTITIES)}
 
 
 def _worst(found: dict, limits: RigLimits) -> tuple:
-    """(ratio, limit, quantity, unit, post index, allowed) of the peak nearest its limit."""
-    allowed = {"stroke": [limits.stroke_m] * 4, "velocity": [limits.velocity_mps] * 4,
+    """(ratio, limit, quantity, unit, post, allowed) of the peak nearest its limit."""
+    posts = len(limits.posts)
+    allowed = {"stroke": [limits.stroke_m] * posts, "velocity": [limits.velocity_mps] * posts,
                "acceleration": list(limits.acceleration_mps2)}
     worst = None
     for limit, quantity, unit in _QUANTITIES:
-        for p, w in enumerate(WHEELS):
+        for p, w in enumerate(limits.posts):
             ratio = found[quantity][w][0] / allowed[limit][p]
             if worst is None or ratio > worst[0]:
-                worst = (ratio, limit, quantity, unit, p, allowed[limit][p])
+                worst = (ratio, limit, quantity, unit, w, allowed[limit][p])
     return worst
+
+
+def _require_posts(drive: Drive, limits: RigLimits) -> None:
+    """Refuses a drive whose posts are not the rig's, naming both."""
+    if drive.posts != limits.posts:
+        raise ValueError(f"drive {drive.name!r} has the posts {' '.join(drive.posts)}; allowed: the rig's, "
+                         f"{' '.join(limits.posts)}")
 
 
 def check(drive: Drive, limits: RigLimits, scale_to_fit: bool = False,
@@ -451,11 +471,11 @@ def check(drive: Drive, limits: RigLimits, scale_to_fit: bool = False,
     the drive bit for bit, so a scaled drive is checked again as played (and scaled again
     until it fits), and a drive that passes never fails its own replay. ``hint``: the
     refusal's advice, formatted with the ``scale`` that would fit."""
+    _require_posts(drive, limits)
     found = peaks(drive if played is None else played(drive))
-    ratio, limit, quantity, unit, p, allowed = _worst(found, limits)
+    ratio, limit, quantity, unit, w, allowed = _worst(found, limits)
     scale = 1.0
     if ratio > 1.0:
-        w = WHEELS[p]
         value, t = found[quantity][w]
         if not scale_to_fit:
             name = drive.name if played is None else played(drive).name
@@ -490,21 +510,22 @@ def played_stretch(profile: RoadProfile, seconds: float, speed_mps: float, wheel
     return RoadProfile(profile.x[:last + 1], profile.left[:last + 1], profile.right[:last + 1], name=profile.name)
 
 
-def prepare(profile: RoadProfile, speed_mps: float, wheelbase: float,
+def prepare(profile: RoadProfile, speed_mps: float, lags: dict[str, float],
             highpass_wavelength_m: float = DEFAULT_HIGHPASS_WAVELENGTH_M, cutoff_hz: float = CUTOFF_HZ,
             limits: RigLimits | None = None, scale_to_fit: bool = False,
             played: Callable[[Drive], Drive] | None = None) -> tuple[Drive, dict]:
     """The prepared drive of ``profile`` at ``speed_mps`` [m/s] and its check report
-    (module docstring): ``highpass`` at ``highpass_wavelength_m``, ``from_road``,
-    ``tapered``, ``check`` against ``limits`` (default ``RigLimits.of()``; ``played``: as a
-    file plays it). The
+    (module docstring) under the wheels of ``lags`` (a vehicle model's ``lags()``):
+    ``highpass`` at ``highpass_wavelength_m``, ``from_road``, ``tapered``, ``check``
+    against ``limits`` (default ``RigLimits.of()``; ``played``: as a file plays it). The
     report adds ``highpass_wavelength_m``. A profile too short for the wheelbase and the
     fade-in and fade-out (which also cover the road metrics' settling skip) is refused
     with both lengths, as is a speed outside ``SPEED_RANGE_MPH``."""
     require_speed_mph(speed_mps / MPH, "speed")
+    wheelbase = max(lags.values())
     require_length(profile, wheelbase + 2 * TAPER_S * speed_mps,
                    f"the wheelbase {wheelbase:g} m and the drive's fade-in and fade-out ({2 * TAPER_S:g} s at "
                    f"{speed_mps:.4g} m/s)")
-    drive, report = check(tapered(from_road(highpass(profile, highpass_wavelength_m), speed_mps, wheelbase, cutoff_hz)),
+    drive, report = check(tapered(from_road(highpass(profile, highpass_wavelength_m), speed_mps, lags, cutoff_hz)),
                           RigLimits.of() if limits is None else limits, scale_to_fit, played)
     return drive, {"highpass_wavelength_m": highpass_wavelength_m, **report}

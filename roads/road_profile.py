@@ -28,7 +28,10 @@ from roadsim.roads.iri import base_samples, iri, iri_segments
 DATA_DIR = pathlib.Path(__file__).with_name("data")
 DEFAULT_ROAD = DATA_DIR / "default_road.csv"
 WHEELS = ("FL", "FR", "RR", "RL")
-"""Wheel order of the rig (thesis Table 5-1): front-left, front-right, rear-right, rear-left."""
+"""The bus's wheels in the thesis's order (Table 5-1): front-left, front-right, rear-right,
+rear-left. Any vehicle model's ``wheels`` name its rig's posts (FL FR ML MR RL RR)."""
+TRACK_OF_SIDE = {"L": 0, "R": 1}
+"""The track a wheel runs on (0 left, 1 right), by the last letter of its name."""
 MPH = 0.44704
 """m/s per mile per hour (exact: 1609.344 m / 3600 s)."""
 
@@ -389,16 +392,23 @@ def _load_erd(path: pathlib.Path, elevation_unit: str, distance_unit: str) -> Ro
 
 class WheelInputs:
     """Wheel-base elevations and their time derivatives for a vehicle driving ``profile``
-    at ``speed`` [m/s]; rear wheels follow the front ones by ``wheelbase`` [m]."""
+    at ``speed`` [m/s]: each wheel of ``lags`` (wheel name -> its distance behind the front
+    axle [m], a vehicle model's ``lags()``, in the order of its ``wheels``) runs on the
+    left track if its name ends in L, on the right if in R, ``lags[wheel]`` behind the
+    front axle."""
 
-    def __init__(self, profile: RoadProfile, speed: float, wheelbase: float,
+    def __init__(self, profile: RoadProfile, speed: float, lags: dict[str, float],
                  cutoff_hz: float = 30.0, start: float | None = None):
-        for name, v in (("speed", speed), ("wheelbase", wheelbase), ("cutoff_hz", cutoff_hz)):
+        for name, v in (("speed", speed), ("cutoff_hz", cutoff_hz)):
             if not (np.isfinite(v) and v > 0):
                 raise ValueError(f"{name} = {v!r} must be a finite number > 0")
-        self.profile, self.speed, self.wheelbase = profile, speed, wheelbase
+        if not lags or any(w[-1:] not in TRACK_OF_SIDE or not (np.isfinite(d) and d >= 0) for w, d in lags.items()):
+            raise ValueError(f"wheel lags {dict(lags)!r}; allowed: wheel names ending in L or R, distances >= 0 m")
+        self.profile, self.speed, self.lags = profile, speed, dict(lags)
+        self.wheels = tuple(lags)
+        self.wheelbase = max(self.lags.values())  # [m] the last axle's lag behind the front one
         # the front axle starts one wheelbase into the road so that the rear has road too
-        self.start = profile.x[0] + wheelbase if start is None else start
+        self.start = profile.x[0] + self.wheelbase if start is None else start
         n_cut = cutoff_hz / speed  # cycles/m
         nyquist = 0.5 / profile.spacing
         tracks = []
@@ -415,21 +425,20 @@ class WheelInputs:
         return (self.profile.x[-1] - self.start) / self.speed
 
     def __call__(self, t, derivatives: int = 4) -> np.ndarray:
-        """Shape (derivatives, 4 wheels FL, FR, RR, RL) + t.shape: z, z', z'', z''' [m, m/s,
-        ...], the first ``derivatives`` of them (each computed alone: the same bits)."""
+        """Shape (derivatives, wheels in ``wheels`` order) + t.shape: z, z', z'', z''' [m,
+        m/s, ...], the first ``derivatives`` of them (each computed alone: the same bits)."""
         t = np.asarray(t, dtype=float)
-        out = np.empty((derivatives, 4) + t.shape)
+        out = np.empty((derivatives, len(self.wheels)) + t.shape)
         for w, (track, x) in enumerate(self._wheel_positions(t)):
             spline = self._tracks[track]
             for k in range(derivatives):
                 out[k, w] = spline(x, nu=k) * self.speed**k
         return out
 
-    def _wheel_positions(self, t: np.ndarray) -> tuple:
-        """(track, distance [m]) of each wheel FL, FR, RR, RL at times ``t``."""
+    def _wheel_positions(self, t: np.ndarray) -> list:
+        """(track, distance [m]) of each wheel at times ``t``, in ``wheels`` order."""
         front = self.start + self.speed * t
-        rear = front - self.wheelbase
-        return (0, front), (1, front), (1, rear), (0, rear)
+        return [(TRACK_OF_SIDE[w[-1]], front - self.lags[w] if self.lags[w] else front) for w in self.wheels]
 
     def bound(self, t, derivatives: int = 4) -> np.ndarray:
         """Upper bounds of |z|, |z'|, ... (as ``__call__``) at times ``t``: on the knot span
@@ -438,7 +447,7 @@ class WheelInputs:
         largest of their magnitudes, times speed^k, with the rounding of the direct
         evaluation added (``_span_bounds``)."""
         t = np.asarray(t, dtype=float)
-        out = np.empty((derivatives, 4) + t.shape)
+        out = np.empty((derivatives, len(self.wheels)) + t.shape)
         for w, (track, x) in enumerate(self._wheel_positions(t)):
             spline = self._tracks[track]
             span = np.clip(np.searchsorted(spline.t, x, side="right") - 1, spline.k, spline.c.size - 1)

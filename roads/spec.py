@@ -25,7 +25,7 @@ from functools import lru_cache
 from roadsim.assets.vehicles import TRANSIT_BUS
 from roadsim.roads import crg, iso8608, time_history
 from roadsim.roads.drive import Drive
-from roadsim.roads.road_profile import DEFAULT_ROAD, RoadProfile, load
+from roadsim.roads.road_profile import DEFAULT_ROAD, WHEELS, RoadProfile, load
 
 ISO_PREFIX = "iso8608:"
 CLASSES = "ABCDEFGH"
@@ -152,10 +152,11 @@ class Road:
 
 
 def resolve(spec: RoadSpec, *, seed: int = 0, length_m: float | None = None, elevation_unit: str = "m",
-            distance_unit: str = "m", channel_map=(), track_m: float = BUS_TRACK_M) -> Road:
+            distance_unit: str = "m", channel_map=(), track_m: float = BUS_TRACK_M,
+            posts: tuple[str, ...] = WHEELS) -> Road:
     """The ``Road`` of ``spec``: a synthesized road (one class) from ``seed``, ``length_m``
-    long; a drive file read, its channels matched to the posts by name or ``channel_map``
-    (``Drive.from_history``); a profile file read in its units, an OpenCRG surface at the
+    long; a drive file read, its channels matched to the rig's ``posts`` by name or
+    ``channel_map`` (``Drive.from_history``); a profile file read in its units, an OpenCRG surface at the
     tracks of a vehicle of front track ``track_m`` (``profile``)."""
     if spec.synthesized:
         if len(spec.iso_classes) != 1:
@@ -165,7 +166,7 @@ def resolve(spec: RoadSpec, *, seed: int = 0, length_m: float | None = None, ele
     if spec.drive_file:
         if pathlib.Path(spec.text).is_dir():  # time_history.read would say it does not exist
             raise IsADirectoryError(f"drive file {spec.text} is a directory; allowed: an RPC III file")
-        drive = Drive.from_history(time_history.read(spec.text), pathlib.Path(spec.text).stem, channel_map)
+        drive = Drive.from_history(time_history.read(spec.text), pathlib.Path(spec.text).stem, channel_map, posts)
         return Road(drive, drive.name)
     in_metres = elevation_unit == distance_unit == "m"
     return Road(profile(spec.text, elevation_unit=elevation_unit, distance_unit=distance_unit, track_m=track_m),

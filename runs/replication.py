@@ -1,18 +1,20 @@
-"""The bus's responses for response replication (``controllers.replication``): the
-target (the bus driven on a road, or a file of measured responses) and the rig's
+"""A vehicle's responses for response replication (``controllers.replication``): the
+target (the vehicle driven on a road, or a file of measured responses) and the rig's
 response to a drive, as the same channels at one sample rate.
 
-**Channels** (``CHANNELS``; groups of them by name, ``channel_names``), read from the
-vehicle's sensors (``assets/transit_bus.xml``) on the rig and on the road alike:
+**Channels** (``channels_of`` a vehicle's wheels, the bus's ``CHANNELS``; groups of them
+by name, ``channel_names``), read from the vehicle's sensors on the rig and on the road
+alike, one per wheel named by it (FL FR RR RL on the bus; FL FR ML MR RL RR on a
+three-axle truck):
 
 * ``spindle_accel`` (the default): the vertical proper acceleration (a - g) of each
-  wheel centre, ``acc_spindle_<corner>`` [m/s^2], FL, FR, RR, RL. The seven-DOF bus has
-  rigid axles (bounce and roll), so a "spindle" is the axle's end at the wheel, where a
-  lab bolts its spindle accelerometer; four channels, one per post, so H is square.
+  wheel centre, ``acc_spindle_<wheel>`` [m/s^2]. The bus has rigid axles (bounce and
+  roll), so a "spindle" is the axle's end at the wheel, where a lab bolts its spindle
+  accelerometer; one channel per post, so H is square.
 * ``sprung_accel``: the body's bounce (vertical proper acceleration at the centre of
   gravity, ``acc_body``) [m/s^2], pitch and roll angular accelerations (``angacc_body``,
   world y and x) [rad/s^2].
-* ``tire_force``: each tire's force (compressive positive, ``tire_<corner>_suspension``) [N].
+* ``tire_force``: each tire's force (compressive positive, ``tire_<wheel>_suspension``) [N].
 * ``post_displacement``: the wheel base's elevation [m]: the load plate on the rig, the
   road under the wheel on the road (relative to the start).
 
@@ -33,7 +35,7 @@ import numpy as np
 from scipy import signal
 
 from roadsim.assets import four_poster
-from roadsim.assets.vehicles import CORNERS, TRANSIT_BUS, run_on_road, vertical_acceleration_address
+from roadsim.assets.vehicles import TRANSIT_BUS, run_on_road, vertical_acceleration_address
 from roadsim.controllers.replication import PlantError
 from roadsim.roads import drive as drives
 from roadsim.roads import channels, time_history
@@ -44,15 +46,27 @@ from roadsim.hydraulics import schema
 RATE_HZ = 1000.0
 """Sample rate of drives and responses [Hz] (module docstring)."""
 
-CHANNELS = {
-    "spindle_accel": tuple((f"spindle_accel_{w}", "m/s^2") for w in WHEELS),
-    "sprung_accel": (("bounce_accel", "m/s^2"), ("pitch_accel", "rad/s^2"), ("roll_accel", "rad/s^2")),
-    "tire_force": tuple((f"tire_force_{w}", "N") for w in WHEELS),
-    "post_displacement": tuple((f"post_displacement_{w}", "m") for w in WHEELS),
-}
-"""Channel groups: (name, unit) of each channel (module docstring)."""
-UNITS = {name: unit for group in CHANNELS.values() for name, unit in group}
-"""Each channel's unit."""
+WHEEL_GROUPS = {"spindle_accel": "m/s^2", "tire_force": "N", "post_displacement": "m"}
+"""The channel groups of one channel per wheel, ``<group>_<wheel>``, and their unit."""
+BODY_CHANNELS = {"bounce_accel": "m/s^2", "pitch_accel": "rad/s^2", "roll_accel": "rad/s^2"}
+"""The ``sprung_accel`` group's channels and their units."""
+
+
+def channels_of(wheels: tuple[str, ...] = WHEELS) -> dict[str, tuple[tuple[str, str], ...]]:
+    """The channel groups of a vehicle of ``wheels`` (its model's ``wheels``, default the
+    bus's): (name, unit) of each channel (module docstring), in the wheels' order."""
+    groups = {g: tuple((f"{g}_{w}", unit) for w in wheels) for g, unit in WHEEL_GROUPS.items()}
+    return {"spindle_accel": groups["spindle_accel"], "sprung_accel": tuple(BODY_CHANNELS.items()),
+            "tire_force": groups["tire_force"], "post_displacement": groups["post_displacement"]}
+
+
+CHANNELS = channels_of()
+"""The bus's channel groups (every vehicle has the same groups, ``channels_of``)."""
+
+
+def unit(name: str) -> str:
+    """A channel's unit (``channels_of``)."""
+    return BODY_CHANNELS.get(name) or WHEEL_GROUPS[name.rsplit("_", 1)[0]]
 
 SPRUNG_XYZ = ("sprung_x", "sprung_y", "sprung_z")
 """The sprung mass's proper acceleration at its centre of gravity, world x, y, z [m/s^2]."""
@@ -60,28 +74,30 @@ SPRUNG_XYZ = ("sprung_x", "sprung_y", "sprung_z")
 _TIRE_FORCE = schema.SUSPENSION_SENSOR["force"].offset
 
 
-def channel_names(groups) -> tuple[tuple[str, ...], tuple[str, ...]]:
-    """(names, units) of the channels of ``groups`` (names of ``CHANNELS``), in order."""
+def channel_names(groups, wheels: tuple[str, ...] = WHEELS) -> tuple[tuple[str, ...], tuple[str, ...]]:
+    """(names, units) of the channels of ``groups`` (names of ``CHANNELS``) of a vehicle of
+    ``wheels``, in order."""
     if isinstance(groups, str):
         groups = (groups,)
     unknown = [g for g in groups if g not in CHANNELS]
     if unknown or not groups:
         raise ValueError(f"channels = {' '.join(groups)!r}; allowed: one or more of {', '.join(CHANNELS)}")
-    pairs = [c for g in groups for c in CHANNELS[g]]
+    every = channels_of(wheels)
+    pairs = [c for g in groups for c in every[g]]
     return tuple(n for n, _ in pairs), tuple(u for _, u in pairs)
 
 
-def _sensor_columns(model, prefix: str) -> dict:
+def _sensor_columns(model, prefix: str, wheels: tuple[str, ...]) -> dict:
     """Column of each channel (and of ``SPRUNG_XYZ``) in the model's sensordata; the
     post displacements come from elsewhere (None)."""
     g = -model.opt.gravity[2]
     body = int(model.sensor(f"{prefix}acc_body").adr[0])
     ang = int(model.sensor(f"{prefix}angacc_body").adr[0])
-    cols = {f"spindle_accel_{w}": (vertical_acceleration_address(model, f"{prefix}acc_spindle_{c}"), g)
-            for w, c in zip(WHEELS, CORNERS)}
+    cols = {f"spindle_accel_{w}": (vertical_acceleration_address(model, f"{prefix}acc_spindle_{w.lower()}"), g)
+            for w in wheels}
     cols.update({"bounce_accel": (body + 2, g), "pitch_accel": (ang + 1, 0.0), "roll_accel": (ang, 0.0)})
-    cols.update({f"tire_force_{w}": (int(model.sensor(f"tire_{c}_suspension").adr[0]) + _TIRE_FORCE, 0.0)
-                 for w, c in zip(WHEELS, CORNERS)})
+    cols.update({f"tire_force_{w}": (int(model.sensor(f"tire_{w.lower()}_suspension").adr[0]) + _TIRE_FORCE, 0.0)
+                 for w in wheels})
     cols.update({"sprung_x": (body, 0.0), "sprung_y": (body + 1, 0.0), "sprung_z": (body + 2, g)})
     return cols
 
@@ -101,12 +117,15 @@ class Responses:
     sprung: np.ndarray
 
 
-def _responses(model, sensordata, posts, names, prefix: str, physics_rate_hz: float) -> Responses:
-    cols = _sensor_columns(model, prefix)
+def _responses(model, sensordata, posts, names, prefix: str, physics_rate_hz: float,
+               wheels: tuple[str, ...]) -> Responses:
+    """The channels ``names`` of a run of a vehicle of ``wheels`` (``posts``: the wheel
+    bases' elevations, (steps, wheels)) and the sprung mass's acceleration, decimated."""
+    cols = _sensor_columns(model, prefix, wheels)
     columns = []
     for name in names:
         if name.startswith("post_displacement_"):
-            columns.append(posts[:, WHEELS.index(name.rsplit("_", 1)[1])])
+            columns.append(posts[:, wheels.index(name.rsplit("_", 1)[1])])
         else:
             col, offset = cols[name]
             columns.append(sensordata[:, col] - offset)
@@ -116,23 +135,39 @@ def _responses(model, sensordata, posts, names, prefix: str, physics_rate_hz: fl
 
 def road_target(profile: RoadProfile, speed_mph: float, names, seconds: float | None = None,
                 vehicle=TRANSIT_BUS) -> tuple[time_history.TimeHistory, Responses]:
-    """``vehicle`` (a two-axle model, the bus by default) driven on ``profile`` at
-    ``speed_mph`` (``vehicles.run_on_road``, the rig's physics step), for its first
+    """``vehicle`` (a vehicle model, the bus by default) driven on ``profile`` at
+    ``speed_mph``, settled at the start (``settled``; ``vehicles.run_on_road``, the rig's
+    physics step), for its first
     ``seconds`` (default: all of it): (the channels ``names`` as a time history, the
     responses with the sprung mass's)."""
     if not isinstance(profile, RoadProfile):
         raise ValueError(f"on-road target {getattr(profile, 'name', profile)!r}: a drive file; allowed: "
                          "onroad:default, onroad:PATH of a road profile, onroad:iso8608:<A-H>:SEED")
     dt = four_poster.FourPosterRig().timestep
-    inputs = WheelInputs(profile, speed_mph * MPH, vehicle.wheelbase)
-    duration = inputs.duration if seconds is None else min(seconds, inputs.duration)
+    road = settled(WheelInputs(profile, speed_mph * MPH, vehicle.lags()))
+    duration = road.duration if seconds is None else min(seconds, road.duration)
     q = int(round(1.0 / (dt * RATE_HZ)))
     n = int(duration * RATE_HZ) * q
-    t, sensordata, model = run_on_road(vehicle, inputs, n * dt, dt)
-    posts = (inputs(t - dt, 1)[0] - inputs(np.zeros(1), 1)[0][:, :1]).T  # the bases, held over each step
-    responses = _responses(model, sensordata, posts, names, "", 1.0 / dt)
-    history = time_history.TimeHistory(responses.channels, RATE_HZ, tuple(names), tuple(UNITS[n] for n in names))
+    t, sensordata, model = run_on_road(vehicle, road, n * dt, dt)
+    posts = road(t - dt, 1)[0].T  # the bases, held over each step
+    responses = _responses(model, sensordata, posts, names, "", 1.0 / dt, vehicle.wheels)
+    history = time_history.TimeHistory(responses.channels, RATE_HZ, tuple(names), tuple(map(unit, names)))
     return history, responses
+
+
+def settled(inputs: WheelInputs) -> drives.Drive:
+    """The road under the wheels relative to where they stand at t = 0, faded in and out
+    (``drive.tapered``): the vehicle starts at its equilibrium on the road's first metres,
+    meets the road's roughness over ``drive.TAPER_S`` with no start transient, and ends at
+    rest, as the rig's drives do (``RigPlant.condition``)."""
+    z0 = inputs(np.zeros(1), 1)[0][:, 0]
+
+    def relative(t, derivatives):
+        out = inputs(t, derivatives)
+        out[0] -= z0.reshape(z0.shape + (1,) * t.ndim)
+        return out
+
+    return drives.tapered(drives.Drive(relative, inputs.duration, inputs.profile.name, posts=inputs.wheels))
 
 
 def file_target(path, names, mapping=(), band_hz: tuple[float, float] = (0.0, 0.0)) -> time_history.TimeHistory:
@@ -147,14 +182,14 @@ def file_target(path, names, mapping=(), band_hz: tuple[float, float] = (0.0, 0.
     if not low < history.rate_hz <= high:
         raise ValueError(f"target {path}: sample rate {history.rate_hz:.6g} Hz (1 / DELTA_T); allowed: above "
                          f"{low:g} Hz (twice the band's {band_hz[1]:g} Hz) and at most {high:g} Hz")
-    data = channels.select(history, tuple(names), tuple(UNITS[n] for n in names), f"target {path}", mapping,
+    data = channels.select(history, tuple(names), tuple(map(unit, names)), f"target {path}", mapping,
                            "--target-channels")
     if history.rate_hz != RATE_HZ:
         from fractions import Fraction
 
         ratio = Fraction(RATE_HZ / history.rate_hz).limit_denominator(1000)
         data = signal.resample_poly(data, ratio.numerator, ratio.denominator, axis=0)
-    return time_history.TimeHistory(data, RATE_HZ, tuple(names), tuple(UNITS[n] for n in names))
+    return time_history.TimeHistory(data, RATE_HZ, tuple(names), tuple(map(unit, names)))
 
 
 FATAL_BITS = ("diverged", "integration_failure", "non_finite_current", "non_finite_reference")
@@ -165,9 +200,10 @@ run (``road_evaluation.Faults``); the replication stops on an end stop
 
 
 class RigPlant:
-    """The four-poster (``rig``, default the bus's) under ``kind``'s inner loops
+    """The rig (``rig``, default the bus's four-poster) under ``kind``'s inner loops
     (``road_evaluation.rig_for``) as the
-    replication's plant: ``plant(drive)`` plays ``drive`` (samples, 4 posts) [m] at
+    replication's plant: ``plant(drive)`` plays ``drive`` (samples, posts in the rig's
+    ``wheels`` order) [m] at
     ``RATE_HZ`` (``drive.Drive.from_samples``) with ``road_evaluation.run_on_rig`` and
     returns the channels ``names`` (samples, channels); ``last`` holds the last run's
     ``Responses``, ``faults`` what the rig could not do per post (``road_evaluation.Faults``)
@@ -189,7 +225,8 @@ class RigPlant:
         self.wall_s = 0.0
 
     def condition(self, samples, scale_to_fit: bool = False) -> np.ndarray:
-        played, self.report = drives.check(drives.tapered(drives.Drive.from_samples(samples, RATE_HZ)),
+        played, self.report = drives.check(drives.tapered(drives.Drive.from_samples(samples, RATE_HZ,
+                                                                                    posts=self.rig.wheels)),
                                            self.limits, scale_to_fit, hint=self.limit_hint)
         return played.samples(RATE_HZ)[:len(samples)]
 
@@ -199,7 +236,8 @@ class RigPlant:
         steps = samples.shape[0] * q
         faults = Faults(self.model, self.rig.actuator)
         try:
-            run = run_on_rig(self.rig, drives.Drive.from_samples(samples, RATE_HZ), steps, self.progress,
+            run = run_on_rig(self.rig, drives.Drive.from_samples(samples, RATE_HZ, posts=self.rig.wheels), steps,
+                             self.progress,
                              f"{self.kind} rig", model=self.model, faults=faults)
         except RuntimeError as e:
             raise PlantError(str(e)) from None
@@ -210,5 +248,5 @@ class RigPlant:
             raise PlantError("the rig could not follow the drive: " + ", ".join(
                 f"{w} {' '.join(bits)}" for w, bits in fatal.items() if bits))
         self.last = _responses(self.model, sensordata, x, self.names, four_poster.VEHICLE_PREFIX,
-                               1.0 / self.rig.timestep)
+                               1.0 / self.rig.timestep, self.rig.wheels)
         return self.last.channels

@@ -1,14 +1,17 @@
-"""The Ch. 5 road evaluation: the bus on the four-poster tracking a road, against the same
-bus driven over the road directly (Sec. 5.5, Eq 5.14-5.15).
+"""The Ch. 5 road evaluation: a vehicle on its multi-post rig (the bus on the four-poster,
+by default) tracking a road, against the same vehicle driven over the road directly (Sec.
+5.5, Eq 5.14-5.15).
 
-Each post tracks its wheel's road elevation (relative to the start, rear wheels delayed
-by the wheelbase) under decentralized inner loops with the thesis's gains
+Each post tracks its wheel's road elevation (relative to the start, each axle's wheels
+delayed by its distance behind the front axle) under decentralized inner loops with the
+thesis's gains
 (``roadsim.setups.ROAD_SIMULATOR``): the NLC position controller, PID+Delta p or the
 valve-aware NLC, run natively inside the plugin (``roadsim.controllers.native``) at every
 physics step, 5 kHz. ``run_on_rig`` drives them with ``mujoco.rollout``; ``evaluate``
 returns the metrics of the thesis's Tables 5-1 to 5-3 after the first 0.5 s: the Euclidean
 position error per post (Eq 5.15), rms vertical accelerations (Eq 5.14) of the sprung mass
-and the front and rear axles on the rig and on the road, the sprung-mass acceleration PSD
+and of each axle (the vehicle model's ``accelerometers``) on the rig and on the road, the
+sprung-mass acceleration PSD
 (Welch, of the acceleration in g, 0-50 Hz) and the Euclidean error between the two PSDs
 [g^2/Hz], the thesis's unit in Table 5-3; and what the rig could not do (``faults``).
 
@@ -34,9 +37,9 @@ import mujoco
 import numpy as np
 
 from roadsim.assets import four_poster
-from roadsim.assets.vehicles import rollout_on_road, vertical_acceleration_address
+from roadsim.assets.vehicles import TRANSIT_BUS, rollout_on_road, vertical_acceleration_address
 from roadsim.roads import drive as drives
-from roadsim.roads.road_profile import MPH, WHEELS
+from roadsim.roads.road_profile import MPH
 from roadsim.roads.spec import Road
 from roadsim.runs.streaming import MeanSquare, Welch
 from roadsim.hydraulics import schema
@@ -45,8 +48,9 @@ from roadsim.hydraulics.mjcf import SENSOR_SUFFIX
 from roadsim.hydraulics.uncertainty import perturbed
 from roadsim.setups import ROAD_SIMULATOR, LoopGains, axle_controllers
 
-ACCELS = ("sprung", "front_unsprung", "rear_unsprung")
-"""The vertical accelerations of Table 5-2: the body and the front and rear axles."""
+ACCELS = tuple(TRANSIT_BUS.accelerometers())
+"""The vertical accelerations of Table 5-2: the body and the front and rear axles (any
+vehicle's are its model's ``accelerometers``)."""
 
 SKIP_S = 0.5
 """Left out of the metrics [s]: the start, while the loops pick up the road."""
@@ -64,14 +68,27 @@ FLOOR_MARGIN = 1e3
 the floor exactly; the margin only absorbs the sensor's round-off)."""
 
 
+def _accelerometer_addresses(model: mujoco.MjModel, sensors: dict, prefix: str = "") -> list[list[int]]:
+    """The sensordata addresses of the vertical values of each group of a vehicle model's
+    ``accelerometers`` (its sensors prefixed by ``prefix`` on a rig)."""
+    return [[vertical_acceleration_address(model, prefix + s) for s in group] for group in sensors.values()]
+
+
+def _vertical_accelerations(sensordata: np.ndarray, addresses: list[list[int]]) -> np.ndarray:
+    """(steps, groups): each group's mean vertical acceleration [m/s^2], gravity included
+    (the mean of one sensor is its value, bit for bit)."""
+    return np.column_stack([sensordata[:, a].mean(axis=1) for a in addresses])
+
+
 def _rms(x) -> float:
     """Root mean square over the samples (Eq 5.14, 5.15)."""
     return float(np.sqrt(np.mean(np.square(x))))
 
 
-def rig_for(kind: str, spool_frequency: float | None = None, rig: four_poster.FourPosterRig | None = None,
+def rig_for(kind: str, spool_frequency: float | None = None, rig: four_poster.PostRig | None = None,
             plant: dict[str, float] | None = None, gains: LoopGains | None = None):
-    """The four-poster running ``kind``'s loops natively at its physics rate (5 kHz),
+    """The rig (default the thesis's four-poster) running ``kind``'s loops natively at its
+    physics rate (5 kHz), one per post (``PostRig.axle_loops``),
     optionally with another spool natural frequency [Hz] (plant and the controllers'
     nominal model alike), a plant mismatch (``plant`` maps parameters of
     ``hydraulics.uncertainty.PARAMETERS`` to the plant's factors against the controllers'
@@ -84,7 +101,7 @@ def rig_for(kind: str, spool_frequency: float | None = None, rig: four_poster.Fo
     front, rear = axle_controllers(kind, ROAD_SIMULATOR, rate_hz=1.0 / rig.timestep, params=params,
                                    gains=gains, moving_mass=rig.plate_mass)
     return dataclasses.replace(rig, actuator=perturbed(params, plant) if plant else params,
-                               controllers=(front, front, rear, rear))
+                               controllers=rig.axle_loops(front, rear))
 
 
 @dataclasses.dataclass
@@ -100,14 +117,15 @@ class RigRun:
 
 
 def post_addresses(model: mujoco.MjModel) -> list[int]:
-    """Indices of the posts' joint positions (x_p) in the mjSTATE_FULLPHYSICS vector."""
+    """Indices of the posts' joint positions (x_p) in the mjSTATE_FULLPHYSICS vector, in
+    actuator order (``four_poster.post_names``)."""
     qpos = mujoco.mj_stateSize(model, mujoco.mjtState.mjSTATE_TIME)
-    return [qpos + model.jnt_qposadr[model.actuator_trnid[i, 0]] for i in range(4)]
+    return [qpos + model.jnt_qposadr[model.actuator_trnid[i, 0]] for i in range(model.nu)]
 
 
 def rollout_rig(model: mujoco.MjModel, inputs, n: int, consume, progress: bool = False, desc: str = "rig") -> float:
-    """Drives the rig ``model``'s native loops along ``inputs`` (t -> (4 derivatives, 4 posts,
-    len(t)), a ``Drive`` or a ``WheelInputs``) for n steps from equilibrium with
+    """Drives the rig ``model``'s native loops along ``inputs`` (t -> (4 derivatives, posts,
+    len(t)) in the model's post order, a ``Drive`` or a ``WheelInputs``) for n steps from equilibrium with
     ``mujoco.rollout`` (the reference of each step written to userdata, no Python in the
     loop), ``CHUNK_S`` at a time: ``consume(k, states, sensordata)`` gets each chunk (steps
     k, k + 1, ...: the full-physics states after each step, the sensors at its start).
@@ -127,9 +145,9 @@ def rollout_rig(model: mujoco.MjModel, inputs, n: int, consume, progress: bool =
     with tqdm(total=n, disable=not progress, desc=desc, unit="step") as bar:
         for k in range(0, n, chunk):
             tk = np.arange(k, min(n, k + chunk)) * dt
-            ref = inputs(tk)  # (4 derivatives, 4 wheels, steps)
+            ref = inputs(tk)  # (4 derivatives, posts, steps)
             ref[0] -= z0[0][:, None]
-            block = np.concatenate([np.broadcast_to(tk, (1, 4, tk.size)), ref], axis=0)  # (5, 4, steps)
+            block = np.concatenate([np.broadcast_to(tk, (1, ref.shape[1], tk.size)), ref], axis=0)  # (5, posts, steps)
             control = block.transpose(2, 1, 0).reshape(1, tk.size, -1)
             states, sensors = rollout.rollout(model, data, state, control,
                                               control_spec=mujoco.mjtState.mjSTATE_USERDATA)
@@ -142,7 +160,7 @@ def rollout_rig(model: mujoco.MjModel, inputs, n: int, consume, progress: bool =
     return time.perf_counter() - start
 
 
-def run_on_rig(rig: four_poster.FourPosterRig, inputs, n: int, progress: bool = False,
+def run_on_rig(rig: four_poster.PostRig, inputs, n: int, progress: bool = False,
                desc: str = "rig", state_every: int | None = None, model: mujoco.MjModel | None = None,
                faults: "Faults | None" = None) -> RigRun:
     """``rollout_rig`` of ``rig`` (or of its compiled ``model``) with every step's post
@@ -150,7 +168,7 @@ def run_on_rig(rig: four_poster.FourPosterRig, inputs, n: int, progress: bool = 
     counted by ``faults`` if given."""
     model = rig.model() if model is None else model
     posts = post_addresses(model)
-    x, sens = np.empty((n, 4)), np.empty((n, model.nsensordata))
+    x, sens = np.empty((n, len(posts))), np.empty((n, model.nsensordata))
     kept = []
 
     def consume(k, states, sensors):
@@ -172,8 +190,10 @@ class RoadEvaluation(dict):
 
     Attributes:
       t: times of the kept samples [s] (after their physics step), increasing.
-      x: the posts' plate positions at those times [m], (samples, 4), in ``WHEELS`` order.
-      reference: the posts' references at those times [m], (samples, 4).
+      x: the posts' plate positions at those times [m], (samples, posts), in the rig's
+        ``wheels`` order (``posts``).
+      reference: the posts' references at those times [m], (samples, posts).
+      posts: the posts' names.
       zoom: mask of ``t`` over the ``ZOOM_S`` from mid-run (every step).
       model: the rig's ``MjModel``.
       states: every ``state_every``-th full-physics state of the first ``video_seconds``,
@@ -183,13 +203,15 @@ class RoadEvaluation(dict):
     def __init__(self, metrics: dict, t, x, reference, zoom, model, states=None):
         super().__init__(metrics)
         self.t, self.x, self.reference, self.zoom, self.model, self.states = t, x, reference, zoom, model, states
+        self.posts = four_poster.post_names(model)
 
 
 class Faults:
     """What the rig could not do, per post, counted step by step: time [s] with the piston
     in an end-stop cushion (|x_p| > stroke / 2, the plugin's cushions), with a chamber at
     the pressure floor (cavitation), with the valve current at +-i_max (saturated), and the
-    plugin's sticky fault bits after the run (``schema.FAULTS``)."""
+    plugin's sticky fault bits after the run (``schema.FAULTS``), for the posts of the
+    rig ``model`` (``four_poster.post_names``)."""
 
     def __init__(self, model: mujoco.MjModel, actuator):
         act = ServoActuators(model)
@@ -197,12 +219,14 @@ class Faults:
         adr = np.array([model.sensor(name + SENSOR_SUFFIX).adr[0] for name in act.names])
         self._p = np.stack([adr + y["p_b"], adr + y["p_t"]])
         self._i = adr + y["valve_current"]
-        self._fault = [act.state_address(k, model) + schema.ACTUATOR_STATE["faults"].offset for k in range(4)]
+        self.posts = four_poster.post_names(model)
+        self._fault = [act.state_address(k, model) + schema.ACTUATOR_STATE["faults"].offset
+                       for k in range(len(self.posts))]
         self._posts = post_addresses(model)
         self._half, self._floor = 0.5 * actuator.stroke, actuator.pressure_floor + FLOOR_MARGIN
         self._i_max, self._dt = actuator.valve.current_max, model.opt.timestep
-        self.steps = np.zeros((3, 4), dtype=np.int64)
-        self.bits = np.zeros(4, dtype=np.int64)
+        self.steps = np.zeros((3, len(self.posts)), dtype=np.int64)
+        self.bits = np.zeros(len(self.posts), dtype=np.int64)
 
     def add(self, states, sensors) -> None:
         """A chunk: the states after each step and the sensors at its start."""
@@ -217,7 +241,7 @@ class Faults:
         return {w: {"end_stop_s": float(seconds[0, p]), "cavitation_s": float(seconds[1, p]),
                     "current_saturated_s": float(seconds[2, p]),
                     "fault_bits": [name for bit, name in sorted(FAULTS.items()) if int(self.bits[p]) & bit]}
-                for p, w in enumerate(WHEELS)}
+                for p, w in enumerate(self.posts)}
 
 
 RUN_FAILURE_BITS = ("integration_failure", "diverged")
@@ -266,7 +290,7 @@ class RoadSetup:
 
     Attributes:
       controller: the inner loops' kind (``controllers.kinds.NAMES``).
-      rig: the four-poster with those loops (``rig_for``).
+      rig: the multi-post rig with those loops (``rig_for``).
       speed_mph: the vehicle's speed on the road [mph].
       drive: the posts' drive, checked against ``rig``'s limits.
       report: the check's (and a road's preparation's) report (``drive.check``, ``drive.prepare``).
@@ -276,7 +300,7 @@ class RoadSetup:
     """
 
     controller: str
-    rig: four_poster.FourPosterRig
+    rig: four_poster.PostRig
     speed_mph: float
     drive: drives.Drive
     report: dict
@@ -285,7 +309,7 @@ class RoadSetup:
     whole_road: bool = True
 
 
-def road_setup(kind: str, speed_mph: float, road: Road, *, rig: four_poster.FourPosterRig | None = None,
+def road_setup(kind: str, speed_mph: float, road: Road, *, rig: four_poster.PostRig | None = None,
                spool_frequency: float | None = None, plant: dict[str, float] | None = None,
                highpass_wavelength_m: float = drives.DEFAULT_HIGHPASS_WAVELENGTH_M,
                scale_to_fit: bool = False) -> RoadSetup:
@@ -300,7 +324,7 @@ def road_setup(kind: str, speed_mph: float, road: Road, *, rig: four_poster.Four
         drive, report = drives.check(road.source, limits, scale_to_fit)
         report = {"file": {"name": road.name, "duration_s": road.source.duration}, **report}
     else:
-        drive, report = drives.prepare(road.source, speed_mph * MPH, rig.vehicle.wheelbase, highpass_wavelength_m,
+        drive, report = drives.prepare(road.source, speed_mph * MPH, rig.vehicle.lags(), highpass_wavelength_m,
                                        limits=limits, scale_to_fit=scale_to_fit)
     return RoadSetup(kind, rig, speed_mph, drive, report, road.name, road.bundled, road.whole)
 
@@ -314,7 +338,8 @@ def evaluate(setup: RoadSetup, t_end: float | None = None, progress: bool = Fals
     thesis's road stand-in), ``whole_road`` (all of the road's drive played),
     ``duration_s``, ``spool_frequency_hz``,
     ``euclidean_position_error_mm`` per post (Eq 5.15), ``rms_accel_g`` and
-    ``rms_accel_on_road_g`` of ``ACCELS`` (Eq 5.14, in g), ``psd_euclidean_error``
+    ``rms_accel_on_road_g`` of the vehicle's ``accelerometers`` (Eq 5.14, in g; the bus's
+    ``ACCELS``), ``psd_euclidean_error``
     [g^2/Hz], ``faults`` (``Faults.record``), ``drive`` (the preparation's report),
     ``realtime_factor`` and the PSDs under ``psd`` (``f_hz``, ``rig``, ``road``); with
     ``state_every``, the states of the first ``video_seconds`` (default all) for a video.
@@ -329,11 +354,11 @@ def evaluate(setup: RoadSetup, t_end: float | None = None, progress: bool = Fals
                          f"than the metrics' settling skip, {SKIP_S:g} s")
     model = rig.model()
     g = -model.opt.gravity[2]
-    sensors = dict(zip(ACCELS, ("body", "axle_front", "axle_rear")))
+    sensors = rig.vehicle.accelerometers()
     z0 = drive(np.zeros(1))[0][:, 0]
     posts = post_addresses(model)
-    error = MeanSquare(4, skip)
-    rig_acc, road_acc = MeanSquare(3, skip), MeanSquare(3, skip)
+    error = MeanSquare(len(posts), skip)
+    rig_acc, road_acc = MeanSquare(len(sensors), skip), MeanSquare(len(sensors), skip)
     nperseg = min(PSD_SEGMENT, n - skip)
     welch_rig, welch_road = Welch(1.0 / dt, nperseg, skip), Welch(1.0 / dt, nperseg, skip)
     faults = Faults(model, rig.actuator)
@@ -342,7 +367,7 @@ def evaluate(setup: RoadSetup, t_end: float | None = None, progress: bool = Fals
     zoom = (mid, mid + int(round(ZOOM_S / dt)))
     head = 0 if state_every is None else n if video_seconds is None else min(n, int(round(video_seconds / dt)))
     kept, states_kept = [], []
-    rig_adr = [vertical_acceleration_address(model, f"{four_poster.VEHICLE_PREFIX}acc_{s}") for s in sensors.values()]
+    rig_adr = _accelerometer_addresses(model, sensors, four_poster.VEHICLE_PREFIX)
 
     def consume(k, states, sens):
         steps = np.arange(k, k + len(states))
@@ -350,7 +375,7 @@ def evaluate(setup: RoadSetup, t_end: float | None = None, progress: bool = Fals
         x = states[:, posts]
         ref = (drive(t_after, 1)[0] - z0[:, None]).T
         error.add(x - ref)
-        acc = sens[:, rig_adr] - g
+        acc = _vertical_accelerations(sens, rig_adr) - g
         rig_acc.add(acc)
         welch_rig.add(acc[:, 0] / g)
         faults.add(states, sens)
@@ -366,8 +391,8 @@ def evaluate(setup: RoadSetup, t_end: float | None = None, progress: bool = Fals
 
     def consume_road(road_model, s_road):
         if not road_adr:
-            road_adr.extend(vertical_acceleration_address(road_model, f"acc_{s}") for s in sensors.values())
-        acc = s_road[:, road_adr] - g
+            road_adr.extend(_accelerometer_addresses(road_model, sensors))
+        acc = _vertical_accelerations(s_road, road_adr) - g
         road_acc.add(acc)
         welch_road.add(acc[:, 0] / g)
 
@@ -381,9 +406,9 @@ def evaluate(setup: RoadSetup, t_end: float | None = None, progress: bool = Fals
         "road": setup.road, "bundled_road": setup.bundled_road,
         "whole_road": setup.whole_road and n == int(drive.duration / dt),
         "duration_s": n * dt, "spool_frequency_hz": rig.actuator.valve.frequency,
-        "euclidean_position_error_mm": dict(zip(WHEELS, (1e3 * error.rms()).tolist())),
-        "rms_accel_g": dict(zip(ACCELS, (rig_acc.rms() / g).tolist())),
-        "rms_accel_on_road_g": dict(zip(ACCELS, (road_acc.rms() / g).tolist())),
+        "euclidean_position_error_mm": dict(zip(rig.wheels, (1e3 * error.rms()).tolist())),
+        "rms_accel_g": dict(zip(sensors, (rig_acc.rms() / g).tolist())),
+        "rms_accel_on_road_g": dict(zip(sensors, (road_acc.rms() / g).tolist())),
         "psd_euclidean_error": _rms(psd_rig[band] - psd_road[band]),
         "faults": faults.record(), "drive": setup.report,
         "realtime_factor": n * dt / wall,

@@ -8,6 +8,11 @@ from roadsim.roads.road_profile import RoadProfile
 from roadsim.hydraulics.parameters import ROAD_SIMULATOR_ACTUATOR
 
 
+def two_axles(wheelbase: float) -> dict[str, float]:
+    """The wheel lags of a two-axle vehicle in the bus's wheel order [m]."""
+    return {"FL": 0.0, "FR": 0.0, "RR": wheelbase, "RL": wheelbase}
+
+
 def test_highpass_removes_grade_and_passes_short_wavelengths_with_the_filter_gain():
     x = np.arange(0.0, 2000.0, 0.1)
     cutoff = 100.0
@@ -78,13 +83,13 @@ def test_a_profile_too_short_for_the_wheelbase_and_the_fades_is_refused_with_bot
     speed = 15.6464  # 35 mph
     need = 6.2 + 2 * drive.TAPER_S * speed
     with pytest.raises(ValueError, match=rf"road short: 7\.900 m long, shorter than the {need:.3f} m that the wheelbase"):
-        drive.prepare(profile, speed, 6.2)
+        drive.prepare(profile, speed, two_axles(6.2))
 
 
 def test_a_drive_written_at_the_file_rate_plays_back_as_prepared():
     from roadsim.roads.road_profile import load
 
-    prepared, _ = drive.prepare(load("default"), 15.6464, 6.2)
+    prepared, _ = drive.prepare(load("default"), 15.6464, two_axles(6.2))
     again = drive.Drive.from_history(prepared.history())
     t = np.linspace(1.0, 20.0, 2001)
     z, z_again = prepared(t), again(t)
@@ -128,7 +133,7 @@ def test_a_speed_outside_the_plausible_range_is_refused_before_any_work(capsys, 
         err = capsys.readouterr().err
         assert err.count("\n") == 1 and f"= {speed:g}; allowed: a finite number >= 1 and <= 150 [mph]" in err
     with pytest.raises(ValueError, match=r"speed = 0\.0\d*; allowed: a finite number >= 1 and <= 150 \[mph\]"):
-        drive.prepare(load("default"), 0.01 * MPH, 6.2)
+        drive.prepare(load("default"), 0.01 * MPH, two_axles(6.2))
 
 
 def test_the_highpass_passes_half_the_amplitude_at_its_cutoff_wavelength():
@@ -148,7 +153,9 @@ def test_peaks_found_through_the_bound_are_those_of_every_point_bit_for_bit(road
     from roadsim.roads.road_profile import MPH
 
     speed = mph * MPH
-    prepared, report = episode.prepared(spec.iso8608_profile(road_class, 3, 8.0 + 2.5 * speed), speed, 6.0)
+    prepared, report = episode.prepared(spec.iso8608_profile(road_class, 3, 8.0 + 2.5 * speed), speed,
+                                        tuple(two_axles(6.0).items()),
+                                        drive.RigLimits.of())
     assert (report["scale"] < 1.0) == (road_class == "E")
     every_point = drive.Drive(prepared._signals, prepared.duration, prepared.name, prepared.scale)  # no bound
     assert every_point.bound(np.zeros(1)) is None
@@ -165,7 +172,7 @@ def test_the_wheel_inputs_bound_holds_where_a_derivative_is_only_rounding():
     from roadsim.roads.road_profile import WheelInputs
 
     x = np.arange(0.0, 200.0, 0.1)
-    flat = WheelInputs(RoadProfile(x, np.full(x.size, 1000.0), np.full(x.size, 1000.0)), 20.0, 6.0)
+    flat = WheelInputs(RoadProfile(x, np.full(x.size, 1000.0), np.full(x.size, 1000.0)), 20.0, two_axles(6.0))
     t = np.linspace(0.0, 9.0, 5001)
     assert np.all(np.abs(flat(t, 3)) <= flat.bound(t, 3))
 
@@ -196,7 +203,7 @@ def test_a_drive_prepared_near_the_limit_replays_without_refusal(tmp_path, drive
     def played(d):
         return drive.as_played(d.history(), ".drv", drive_format, d.name)
 
-    prepared, report = drive.prepare(load(str(SHARED_PROFILE)), 35 * MPH, TRANSIT_BUS.wheelbase, 50.0,
+    prepared, report = drive.prepare(load(str(SHARED_PROFILE)), 35 * MPH, TRANSIT_BUS.lags(), 50.0,
                                      limits=limits, played=played)
     near, report = drive.check(prepared.scaled(0.995 / _acceleration_ratio(report, limits)), limits, played=played)
     assert _acceleration_ratio(report, limits) == pytest.approx(0.995, rel=1e-3)  # float32 rounds anew
@@ -226,7 +233,7 @@ def test_a_drive_fitted_window_by_window_is_the_whole_spline_to_rounding():
     from roadsim.roads.road_profile import MPH
 
     speed = 35 * MPH
-    prepared, _ = drive.prepare(spec.iso8608_profile("C", 5, 6.0 + 30.5 * speed), speed, 6.0)
+    prepared, _ = drive.prepare(spec.iso8608_profile("C", 5, 6.0 + 30.5 * speed), speed, two_axles(6.0))
     samples = prepared.samples(1000.0)
     whole = drive.Drive.from_samples(samples, 1000.0)
     windows = drive.Drive.from_rows(lambda a, b: samples[a:b], samples.shape[0], 1000.0, window=4096)

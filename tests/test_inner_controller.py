@@ -28,7 +28,7 @@ def _python_vs_native(kind, rate_hz, steps, hold=1):
     four_poster.reset(model, data)
     act = ServoActuators(model)
     py_front, py_rear = axle_controllers(kind, rate_hz=rate_hz)
-    inputs = WheelInputs(load("default"), 35 * rev.MPH, rig.vehicle.wheelbase)
+    inputs = WheelInputs(load("default"), 35 * rev.MPH, rig.vehicle.lags())
     z0 = inputs(np.zeros(1))[0][:, 0]
     tires = np.array([model.sensor(f"tire_{c}_suspension").adr[0] for c in CORNERS])
     k_tire = np.array(rig.vehicle.tire_stiffness)

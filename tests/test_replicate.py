@@ -154,7 +154,7 @@ def test_a_target_made_by_another_vehicle_is_replicated_through_the_model_error(
     names, _ = responses.channel_names("spindle_accel")
     nominal, _ = responses.road_target(load_profile("default"), 35.0, names, seconds=3.0)
     other, _ = responses.road_target(load_profile("default"), 35.0, names, seconds=3.0,
-                                     vehicle=catalog.four_post_vehicle(str(heavy)))
+                                     vehicle=catalog.vehicle_model(str(heavy)))
     moved = np.sqrt(np.mean((other.data - nominal.data) ** 2, axis=0) / np.mean(nominal.data ** 2, axis=0))
     assert np.all(moved > 0.003), moved
     out = tmp_path / "heavy.json"

@@ -135,5 +135,23 @@ def test_a_vehicle_file_on_the_rig_reproduces_its_ride_on_the_road(tmp_path):
     assert result["rms_accel_g"]["sprung"] == pytest.approx(result["rms_accel_on_road_g"]["sprung"], rel=0.02)
     assert max(result["euclidean_position_error_mm"].values()) < 0.05
     assert set(result["thesis_euclidean_position_error_mm"].values()) == {None}
-    with pytest.raises(ValueError, match="vehicle = 'truck3': 3 axles"):
-        road.Settings(controller="nlc", vehicle="truck3")
+
+
+def test_the_truck_on_six_posts_reproduces_its_ride_on_the_road():
+    """The three-axle truck on a post per wheel under the valve-aware NLC: every per-post
+    and per-axle result keyed by name (FL FR ML MR RL RR; front, middle, rear), the plates
+    within 0.05 mm, each axle's rms acceleration on the rig within 3 % of the truck's on
+    the road (with the road's velocity in the on-road tires' damping, Eq 5.2; without it
+    the truck's 9.2 kN s/m tires put them 25-30 % apart)."""
+    from roadsim.experiments import road
+
+    result = road.run(road.Settings(controller="nlc_valve", vehicle="truck3", road_seconds=2.5), progress=False)
+    posts = ("FL", "FR", "ML", "MR", "RL", "RR")
+    assert tuple(result["euclidean_position_error_mm"]) == posts and tuple(result["faults"]) == posts
+    assert tuple(result["drive"]["limits"]["acceleration_mps2"]) == posts
+    assert max(result["euclidean_position_error_mm"].values()) < 0.05
+    accels = ("sprung", "front_unsprung", "middle_unsprung", "rear_unsprung")
+    assert tuple(result["rms_accel_g"]) == accels
+    for k in accels:
+        assert result["rms_accel_g"][k] == pytest.approx(result["rms_accel_on_road_g"][k], rel=0.03)
+    assert all(f["end_stop_s"] == 0.0 and not f["fault_bits"] for f in result["faults"].values())

@@ -231,7 +231,7 @@ def test_bad_erd_files_are_refused_in_one_line(tmp_path, text, match):
 def test_wheel_inputs_delay_and_derivatives():
     profile = load("default")
     speed, wheelbase = 55 * 0.44704, 6.2
-    inputs = WheelInputs(profile, speed, wheelbase)
+    inputs = WheelInputs(profile, speed, {"FL": 0.0, "FR": 0.0, "RR": wheelbase, "RL": wheelbase})
     t = np.linspace(1.0, 3.0, 40001)
     z = inputs(t)
     assert z.shape == (4, 4, t.size)
@@ -243,7 +243,26 @@ def test_wheel_inputs_delay_and_derivatives():
         np.testing.assert_allclose(np.gradient(z[k, 1], dt)[5:-5], z[k + 1, 1][5:-5],
                                    atol=1e-3 * np.abs(z[k + 1, 1]).max())
     with pytest.raises(ValueError, match="speed"):
-        WheelInputs(profile, 0.0, wheelbase)
+        WheelInputs(profile, 0.0, {"FL": 0.0})
+    with pytest.raises(ValueError, match="wheel names ending in L or R"):
+        WheelInputs(profile, speed, {"FX": 0.0})
+
+
+def test_each_axle_meets_the_road_its_distance_behind_the_front_axle():
+    """The truck's wheels (FL FR ML MR RL RR): the middle and rear wheels see the front
+    wheels' road on their side their axle's distance later, at 35 mph."""
+    from roadsim.assets.catalog import VEHICLES
+    from roadsim.assets.vehicles import from_file
+
+    truck = from_file(VEHICLES["truck3"])
+    speed = 35 * 0.44704
+    inputs = WheelInputs(load("default"), speed, truck.lags())
+    assert inputs.wheels == ("FL", "FR", "ML", "MR", "RL", "RR")
+    x = {a.name: a.x for a in VEHICLES["truck3"].axles}
+    t = np.linspace(1.0, 2.0, 101)
+    for axle, (left, right) in (("middle", (2, 3)), ("rear", (4, 5))):
+        delay = (x["front"] - x[axle]) / speed
+        np.testing.assert_allclose(inputs(t + delay)[0, [left, right]], inputs(t)[0, [0, 1]], atol=1e-12)
 
 
 def test_profile_validation():
@@ -277,7 +296,7 @@ def test_the_road_experiment_plays_a_drive_file_as_written(tmp_path):
     from roadsim.roads.road_profile import MPH
     from roadsim.experiments import road
 
-    prepared, _ = drive.prepare(load("default"), 35 * MPH, TRANSIT_BUS.wheelbase)
+    prepared, _ = drive.prepare(load("default"), 35 * MPH, TRANSIT_BUS.lags())
     path = tmp_path / "bundled_35mph.drv"
     time_history.write(path, prepared.history())
     stored = time_history.read(path)
@@ -295,7 +314,7 @@ def test_a_drive_files_channels_play_by_name_in_any_order_under_its_own_name(tmp
     from roadsim.roads import drive, time_history
     from roadsim.roads.road_profile import MPH
 
-    prepared, _ = drive.prepare(load("default"), 35 * MPH, TRANSIT_BUS.wheelbase)
+    prepared, _ = drive.prepare(load("default"), 35 * MPH, TRANSIT_BUS.lags())
     history = prepared.history()
     columns = [history.data[:, drive.WHEELS.index(w)] for w in ("FL", "FR", "RL", "RR")]
     errors = []
