@@ -17,10 +17,9 @@ import numpy as np
 
 from roadsim.assets import catalog, four_poster
 from roadsim.assets.single_actuator import SingleActuatorRig
-from roadsim.assets.vehicles import CORNERS
 from roadsim.controllers import kinds
 from roadsim.envs.episode import check_road, parse_speed
-from roadsim.roads import spec
+from roadsim.roads import drive, spec
 from roadsim.envs.physics import RigLayout
 from roadsim.hydraulics.schema import SERVOACTUATOR_ATTRIBUTES, accepts_rate, allowed_rates
 from roadsim.hydraulics.uncertainty import PARAMETERS, draw, perturbed
@@ -76,7 +75,11 @@ class RigEnvConfig:
                 raise ValueError(f"{name} = {value!r}; allowed: {' or '.join(names[t] for t in types)}")
         check("rig", self.rig in RIGS, ", ".join(RIGS))
         if self.rig == "four_post":
-            self.vehicle_model  # an unknown, unreadable or three-axle vehicle fails here, not at reset
+            self.vehicle_model  # an unknown or unreadable vehicle fails here, not at reset
+            if self.vehicle_accelerations:
+                several = [k for k, sensors in self.vehicle_model.accelerometers().items() if len(sensors) != 1]
+                check("vehicle_accelerations", not several, f"False for {self.vehicle!r}, whose {', '.join(several)} "
+                                                            "have no one accelerometer (independent wheels)")
         check("controller", self.controller in CONTROLLERS, ", ".join(CONTROLLERS))
         timestep = self.timestep
         check("agent_rate_hz", np.isfinite(self.agent_rate_hz) and 0 < self.agent_rate_hz <= 1 / timestep
@@ -131,13 +134,27 @@ class RigEnvConfig:
 
     @functools.cached_property
     def vehicle_model(self):
-        """The four-post rig's vehicle model (``catalog.four_post_vehicle`` of ``vehicle``: a
-        bundled name or a two-axle file), made once."""
-        return catalog.four_post_vehicle(self.vehicle)
+        """The multi-post rig's vehicle model (``catalog.vehicle_model`` of ``vehicle``: a
+        bundled name or a vehicle file), made once."""
+        return catalog.vehicle_model(self.vehicle)
+
+    @property
+    def post_names(self) -> tuple[str, ...]:
+        """The posts: one per wheel of the vehicle (the bus's FL FR RR RL), or the single
+        actuator's ``piston``."""
+        return ("piston",) if self.rig == "single_actuator" else tuple(self.vehicle_model.wheels)
 
     @property
     def n_posts(self) -> int:
-        return 1 if self.rig == "single_actuator" else len(CORNERS)
+        return len(self.post_names)
+
+    @property
+    def accelerations(self) -> tuple[str, ...]:
+        """The vehicle's accelerations observed (``vehicle_accelerations``): the body's and
+        each axle's (its model's ``accelerometers``), or none."""
+        if not (self.vehicle_accelerations and self.rig == "four_post"):
+            return ()
+        return tuple(self.vehicle_model.accelerometers())
 
     @property
     def speeds(self) -> tuple[float, float]:
@@ -152,7 +169,8 @@ class RigEnvConfig:
             return ()
         front, rear = axle_controllers(self.controller, self.setup, rate_hz=self.controller_rate_hz,
                                        gains=self.gains())
-        return (front,) if self.rig == "single_actuator" else (front, front, rear, rear)
+        return (front,) if self.rig == "single_actuator" else four_poster.PostRig(self.vehicle_model).axle_loops(front,
+                                                                                                                 rear)
 
     def plant_factors(self, rng: np.random.Generator | None) -> dict[str, float]:
         """The plant's parameter factors of an episode: ``plant`` times a ``randomize`` draw."""
@@ -176,7 +194,7 @@ class RigEnvConfig:
             rig = SingleActuatorRig(params=params, piston_mass=self.setup.moving_mass, timestep=self.timestep,
                                     controller=controllers[0] if controllers else None).balanced()
         else:
-            rig = four_poster.FourPosterRig(vehicle=self.vehicle_model, actuator=params, controllers=controllers)
+            rig = four_poster.PostRig(vehicle=self.vehicle_model, actuator=params, controllers=controllers)
         return rig.model()
 
     def plant_model(self, factors: dict[str, float], base_model: mujoco.MjModel) -> mujoco.MjModel:
@@ -187,16 +205,24 @@ class RigEnvConfig:
         """Where the posts' quantities are in ``model``'s arrays (the same for every plant)."""
         if self.rig == "single_actuator":
             return RigLayout.of(model)
-        return RigLayout.of(model, load_sensors=[f"tire_{c}_suspension" for c in CORNERS],
-                            vehicle_prefix=four_poster.VEHICLE_PREFIX)
+        sensors = self.vehicle_model.accelerometers()
+        return RigLayout.of(model, load_sensors=[f"tire_{w.lower()}_suspension" for w in self.post_names],
+                            accelerometers=[four_poster.VEHICLE_PREFIX + sensors[k][0] for k in self.accelerations]
+                            if self.accelerations else None)
 
     def keyframe(self, model: mujoco.MjModel) -> int:
         """The rest keyframe's id (the four-poster's static equilibrium), or -1 (the defaults)."""
         return model.key(four_poster.KEYFRAME).id if model.nkey else -1
 
-    @property
-    def wheelbase(self) -> float:
-        return self.vehicle_model.wheelbase
+    def lags(self) -> dict[str, float]:
+        """Each wheel's distance behind the front axle [m] (the vehicle model's ``lags``)."""
+        return self.vehicle_model.lags()
+
+    @functools.cached_property
+    def limits(self):
+        """The rig's limits under the vehicle (``drive.RigLimits.of``), which every episode's
+        drive is checked against, made once."""
+        return drive.RigLimits.of(four_poster.PostRig(self.vehicle_model))
 
     @property
     def track_m(self) -> float:
@@ -205,4 +231,6 @@ class RigEnvConfig:
 
     @property
     def wheels(self) -> tuple[int, ...]:
-        return (0,) if self.rig == "single_actuator" else (0, 1, 2, 3)
+        """Which of the vehicle's wheels (by index in its ``wheels``) the posts follow: all,
+        or the front-left one for the single actuator."""
+        return (0,) if self.rig == "single_actuator" else tuple(range(self.n_posts))

@@ -7,7 +7,7 @@ or a range (``"iso8608:B-D"``), one class drawn per episode, synthesized with a 
 from the episode's generator. ``speed_mph`` is a number or a (low, high) range drawn per
 episode. References are the road's prepared drive (``roads.drive.prepare``, as the road
 experiment plays it: high-passed, faded in and out, checked against the rig's limits), the
-posts' displacements relative to the start (rear wheels one wheelbase behind) with three
+posts' displacements relative to the start (each axle's wheels its distance behind the front one) with three
 time derivatives. An episode's drive beyond the rig's limits (a rough ISO class at a high
 speed) is scaled down to fit, and its road's name (``info["road"]``) says by how much.
 """
@@ -75,24 +75,20 @@ def parse_speed(speed_mph) -> tuple[float, float]:
     return lo, hi
 
 
-@lru_cache(maxsize=1)
-def _limits() -> drive.RigLimits:
-    """The thesis rig's limits, which every episode's drive is checked against."""
-    return drive.RigLimits.of()
-
-
-def prepared(profile: RoadProfile, speed: float, wheelbase: float):
-    """(drive, report) of ``profile`` at ``speed`` [m/s] as the episodes play it:
-    ``drive.prepare`` checked against the thesis rig's limits and scaled to fit (reported)."""
-    return drive.prepare(profile, speed, wheelbase, limits=_limits(), scale_to_fit=True)
+def prepared(profile: RoadProfile, speed: float, lags: tuple[tuple[str, float], ...], limits: drive.RigLimits):
+    """(drive, report) of ``profile`` at ``speed`` [m/s] under the wheels of ``lags`` (each
+    wheel and its distance behind the front axle [m]) as the episodes play it:
+    ``drive.prepare`` checked against the rig's ``limits`` and scaled to fit (reported)."""
+    return drive.prepare(profile, speed, dict(lags), limits=limits, scale_to_fit=True)
 
 
 @lru_cache(maxsize=8)
-def file_drive(road: str, speed: float, wheelbase: float, track_m: float):
+def file_drive(road: str, speed: float, lags: tuple[tuple[str, float], ...], track_m: float,
+               limits: drive.RigLimits):
     """``prepared`` of the road file ``road`` (``spec.file_profile``, an OpenCRG surface at
-    the track ``track_m``), made once per road, speed [m/s], wheelbase and track (every
-    reset of a fixed-speed episode on a file road reuses it)."""
-    return prepared(spec.file_profile(road, track_m), speed, wheelbase)
+    the track ``track_m``), made once per road, speed [m/s], vehicle and rig (every reset
+    of a fixed-speed episode on a file road reuses it)."""
+    return prepared(spec.file_profile(road, track_m), speed, lags, limits)
 
 
 @dataclass
@@ -106,11 +102,14 @@ class Episode:
     reference: np.ndarray  # (steps + preview + 1, 4 derivatives, n posts)
 
     @classmethod
-    def draw(cls, rng: np.random.Generator, road, speed_range, *, period: float, wheelbase: float,
-             track_m: float, wheels: tuple[int, ...], preview: int, episode_length: float | None,
-             road_seed: int | None = None) -> "Episode":
+    def draw(cls, rng: np.random.Generator, road, speed_range, *, period: float, lags: dict[str, float],
+             limits: drive.RigLimits, track_m: float, wheels: tuple[int, ...], preview: int,
+             episode_length: float | None, road_seed: int | None = None) -> "Episode":
         """The episode from ``rng``: the speed, an ISO road's class and synthesis seed (that
-        seed drawn even where ``road_seed`` replaces it, so the stream stays the same)."""
+        seed drawn even where ``road_seed`` replaces it, so the stream stays the same); the
+        road under the vehicle's wheels of ``lags`` (by name, each its distance behind the
+        front axle [m]) checked against ``limits``, the posts following ``wheels`` (indices)."""
+        lags, wheelbase = tuple(lags.items()), max(lags.values())
         classes = spec.parse(road).iso_classes
         speed = float(rng.uniform(*speed_range)) if speed_range[0] != speed_range[1] else speed_range[0]
         speed *= MPH
@@ -122,10 +121,10 @@ class Episode:
             # the episode, the preview, and the drive's fade-out after them
             length = wheelbase + speed * (duration + drive.TAPER_S + (preview + 2) * period) + 5.0
             profile = spec.iso8608_profile(road_class, seed, length)
-            inputs, report = prepared(profile, speed, wheelbase)
+            inputs, report = prepared(profile, speed, lags, limits)
         else:
             profile = spec.file_profile(road, track_m)
-            inputs, report = file_drive(road, speed, wheelbase, track_m)
+            inputs, report = file_drive(road, speed, lags, track_m, limits)
         name = profile.name if report["scale"] == 1.0 else f"{profile.name} (scaled {report['scale']:.4g} to the rig's limits)"
         available = inputs.duration - (preview + 1) * period
         duration = available if episode_length is None else min(episode_length, available)
@@ -133,6 +132,6 @@ class Episode:
         if steps < 1:
             raise ValueError(f"road {profile.name!r} is too short for one agent step at {speed / MPH:g} mph")
         t = np.arange(steps + preview + 1) * period
-        z = inputs(t)  # (4 derivatives, 4 wheels, n)
+        z = inputs(t)  # (4 derivatives, wheels, n)
         z[0] -= inputs(np.zeros(1))[0]
         return cls(name, speed, period, steps, np.ascontiguousarray(z[:, list(wheels)].transpose(2, 0, 1)))

@@ -25,10 +25,6 @@ from roadsim.controllers.native import REFERENCE_SIZE
 from roadsim.hydraulics import schema
 from roadsim.hydraulics.mjcf import SENSOR_SUFFIX
 
-ACCELERATIONS = ("sprung", "front_unsprung", "rear_unsprung")
-"""The vehicle's vertical accelerations, in ``vehicle_accelerations()`` order."""
-_ACC_SENSORS = {"sprung": "acc_body", "front_unsprung": "acc_axle_front", "rear_unsprung": "acc_axle_rear"}
-
 # offsets inside one servo-actuator's plugin state and sensor and a suspension sensor, from
 # the plugin's schema (hydraulics/plugin/*_schema.h)
 _P_BOTTOM, _P_TOP, _FAULTS, _REST_CURRENT = (schema.ACTUATOR_STATE[k].offset
@@ -43,9 +39,10 @@ class RigLayout:
 
     ``RigLayout.of(model, load_sensors, vehicle_prefix)``: ``load_sensors`` names per post a
     suspension sensor whose force is the post's load, or is None to use the joint's spring
-    and damper (a specimen); ``vehicle_prefix`` is where the vehicle's accelerometers live,
-    or None for a rig without vehicle. Models of one rig with other plant parameters share
-    the layout.
+    and damper (a specimen); ``accelerometers`` names the vehicle's ``framelinacc`` sensors
+    whose vertical values are its accelerations (a vehicle model's ``accelerometers``, each
+    one sensor, prefixed as on the rig), or is None for a rig without vehicle. Models of
+    one rig with other plant parameters share the layout.
     """
 
     qpos: np.ndarray
@@ -61,7 +58,7 @@ class RigLayout:
     sizes: tuple[int, int, int, int]  # nq, nv, the plugin state's and sensordata's sizes
 
     @classmethod
-    def of(cls, model: mujoco.MjModel, load_sensors=None, vehicle_prefix=None) -> "RigLayout":
+    def of(cls, model: mujoco.MjModel, load_sensors=None, accelerometers=None) -> "RigLayout":
         ids = [i for i in range(model.nactuator) if model.actuator_plugin[i] >= 0]
         joints = model.actuator_trnid[ids, 0]
         dof = model.jnt_dofadr[joints]
@@ -73,8 +70,8 @@ class RigLayout:
             load=None if load_sensors is None else np.array(
                 [model.sensor(s).adr[0] + _SUSPENSION_FORCE for s in load_sensors]),
             spring=model.jnt_stiffness[joints].copy(), damper=model.dof_damping[dof].copy(),
-            accelerometers=None if vehicle_prefix is None else np.array(
-                [vertical_acceleration_address(model, vehicle_prefix + _ACC_SENSORS[k]) for k in ACCELERATIONS]),
+            accelerometers=None if accelerometers is None else np.array(
+                [vertical_acceleration_address(model, s) for s in accelerometers]),
             gravity=float(-model.opt.gravity[2]), sizes=(model.nq, model.nv, model.npluginstate, model.nsensordata))
 
     @property
@@ -155,10 +152,11 @@ class RigPhysics:
         return self.arrays("sensordata")[:, self.layout.current]
 
     def vehicle_accelerations(self) -> np.ndarray:
-        """Vertical accelerations [m/s^2] of the sprung mass and the front and rear axles
-        (``ACCELERATIONS``), gravity removed, (nsim, 3); zeros without a vehicle."""
+        """Vertical accelerations [m/s^2] of the sprung mass and each axle (the vehicle
+        model's ``accelerometers``), gravity removed, (nsim, accelerometers); (nsim, 0)
+        without a vehicle."""
         if self.layout.accelerometers is None:
-            return np.zeros((self.arrays("qpos").shape[0], len(ACCELERATIONS)))
+            return np.zeros((self.arrays("qpos").shape[0], 0))
         return self.arrays("sensordata")[:, self.layout.accelerometers] - self.layout.gravity
 
     def set_residuals(self, currents, rows=None) -> None:

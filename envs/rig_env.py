@@ -173,14 +173,16 @@ class FourPostEnv(RigEnv):
     ## Description
 
     The seven-DOF transit bus of Eq 5.1-5.6 (Table E-2: air springs, blow-off dampers and
-    tires per corner) stands on four load plates, each driven by a servo-actuator of Table
+    tires per corner; or ``vehicle``: any vehicle, a post under each wheel, six for a
+    three-axle truck) stands on its load plates (four for the bus), each driven by a servo-actuator of Table
     E-1 (66 Hz servovalve, i_max = 9 mA, p_S = 20.7 MPa, 216 mm stroke, 63.5 kg piston and
     plate), simulated by the ``roadsim.servoactuator`` plugin inside ``mj_step`` at the 5 kHz
-    physics rate (0.2 ms). Each plate tracks its wheel's road input x_d (the rear wheels one
-    wheelbase behind the front ones) under an inner position loop run natively in the plugin
+    physics rate (0.2 ms). Each plate tracks its wheel's road input x_d (each axle's wheels
+    its distance behind the front ones) under an inner position loop run natively in the plugin
     at ``controller_rate_hz``: the thesis's NLC (Eq 4.37, poles -1000 front / -900 rear
     rad/s), the valve-aware NLC (spool-error poles 600 rad/s) or PID+Delta p (Eq D.19,
-    18 mA/cm and 0.004 mA/MPa front, 3.5 mA/cm and 0.005 mA/MPa rear), the gains of
+    18 mA/cm and 0.004 mA/MPa front, 3.5 mA/cm and 0.005 mA/MPa rear; every axle behind
+    the front one takes the rear gains), the gains of
     ``roadsim.setups.ROAD_SIMULATOR``. The agent acts every ``1 / agent_rate_hz`` (2 ms, 10
     physics steps) with a residual valve current per post. The same task serves dm_env
     users: ``roadsim.envs.suite.load("four_post", "track_road")``; ``gymnasium.make_vec``
@@ -188,9 +190,12 @@ class FourPostEnv(RigEnv):
 
     ## Action Space
 
-    ``Box(-1, 1, (4,), float32)``: a residual valve current per post, added to its inner
-    loop's and held over the agent step. An action of another shape, of a dtype that is not
-    a real number (bool, complex, object), with a NaN or out of range raises ``ValueError``.
+    ``Box(-1, 1, (n,), float32)``, n the posts (4 for the bus and the car, 6 for
+    ``truck3``): a residual valve current per post, added to its inner loop's and held over
+    the agent step, in the order of the vehicle's wheels (``env.unwrapped.config.post_names``:
+    the bus's FL FR RR RL as in the table; a three-axle vehicle's FL FR ML MR RL RR). An
+    action of another shape, of a dtype that is not a real number (bool, complex, object),
+    with a NaN or out of range raises ``ValueError``.
 
     | Num | Action | Min | Max | Unit |
     |-----|--------|-----|-----|------|
@@ -203,10 +208,12 @@ class FourPostEnv(RigEnv):
 
     ## Observation Space
 
-    ``Box(low, high, (4 (7 + preview) + 3,), float32)``, 51 entries by default (computed
-    in float64, returned as float32). Post p
-    (0 FL, 1 FR, 2 RR, 3 RL) fills indices ``P = p (7 + preview)`` to ``P + 6 + preview``;
-    the vehicle's accelerations close the vector (with ``vehicle_accelerations``):
+    ``Box(low, high, (n (7 + preview) + a,), float32)``, n posts and a = 1 + axles
+    accelerations: 51 entries by default for the bus (4 (7 + 5) + 3), 76 for ``truck3``
+    (6 (7 + 5) + 4) (computed in float64, returned as float32). Post p (in the action's
+    order; the bus's 0 FL, 1 FR, 2 RR, 3 RL) fills indices ``P = p (7 + preview)`` to
+    ``P + 6 + preview``; the vehicle's accelerations close the vector (with
+    ``vehicle_accelerations``; the body's, then each axle's front to rear):
 
     | Index | Observation | Unit (scale) | Bounds |
     |-------|-------------|--------------|--------|
@@ -218,16 +225,18 @@ class FourPostEnv(RigEnv):
     | P + 5 | reference velocity dx_d/dt | 0.1 m/s | -inf, inf |
     | P + 6 | valve current applied over the last physics step | i_max (9 mA) | -1, 1 (the valve saturates) |
     | P + 6 + j, j = 1..preview | preview x_d(t + j T) - x_p, T the agent period | 1 mm | -inf, inf |
-    | 4 (7 + preview) + 0 | sprung-mass vertical acceleration, gravity removed | g (9.81 m/s^2) | -inf, inf |
-    | 4 (7 + preview) + 1 | front axle vertical acceleration | g | -inf, inf |
-    | 4 (7 + preview) + 2 | rear axle vertical acceleration | g | -inf, inf |
+    | n (7 + preview) + 0 | sprung-mass vertical acceleration, gravity removed | g (9.81 m/s^2) | -inf, inf |
+    | n (7 + preview) + 1 | front axle vertical acceleration | g | -inf, inf |
+    | n (7 + preview) + 2 | (three axles) middle axle vertical acceleration, else the rear's | g | -inf, inf |
+    | n (7 + preview) + 3 | (three axles) rear axle vertical acceleration | g | -inf, inf |
 
     Position and pressures stay inside their ranges only until the step that terminates
     the episode, whose observation may lie outside: their bounds are infinite.
     ``observation_noise`` adds N(0, observation_noise^2) to every entry (every bound then
     infinite). The dm_env form
-    is an OrderedDict ``post_fl``, ``post_fr``, ``post_rr``, ``post_rl`` (7 + preview each),
-    ``vehicle_accelerations`` (3), whose concatenation is this vector.
+    is an OrderedDict ``post_fl``, ``post_fr``, ``post_rr``, ``post_rl`` (7 + preview each;
+    a post per wheel, ``post_ml`` ... on a three-axle vehicle), ``vehicle_accelerations``
+    (a), whose concatenation is this vector.
 
     ## Rewards
 
@@ -278,7 +287,7 @@ class FourPostEnv(RigEnv):
 
     | Parameter | Type | Default | Description |
     |-----------|------|---------|-------------|
-    | ``vehicle`` | str | ``"bus"`` | a bundled vehicle (``roadsim vehicle list``) or a vehicle file (.toml, docs/vehicles.md) with two axles; the drives are checked against the thesis rig's limits under the bus |
+    | ``vehicle`` | str | ``"bus"`` | a bundled vehicle (``roadsim vehicle list``: ``bus``, ``car``, ``truck3``) or a vehicle file (.toml, docs/vehicles.md), a post under each wheel; the drives are checked against the rig's limits under that vehicle (``vehicle_accelerations`` needs one accelerometer per axle: a three-axle file's independent axle has none) |
     | ``controller`` | str | ``"nlc"`` | inner loop: ``nlc`` (Eq 4.37), ``nlc_valve`` (valve-aware NLC), ``pid_dp`` (Eq D.19), or ``none`` (the action is the whole current) |
     | ``controller_gains`` | dict | the thesis's | ``nlc_poles`` (front, rear) [1/s], ``pid`` ((K_p [A/m], K_dp [A/Pa]) front, rear), ``spool_bandwidth`` [rad/s] (``nlc_valve``); ``roadsim.setups.LoopGains`` |
     | ``controller_rate_hz`` | float | physics rate | inner-loop sample rate [Hz] (the front PID+Delta p gain is unstable at 1 kHz) |
@@ -287,9 +296,9 @@ class FourPostEnv(RigEnv):
     | ``speed_mph`` | float or (low, high) | 35 | vehicle speed, or a range drawn per episode |
     | ``episode_length`` | float or None | None | seconds until truncation (None: the whole road) |
     | ``preview`` | int | 5 | future reference samples per post in the observation |
-    | ``vehicle_accelerations`` | bool | True | append the vehicle's three accelerations |
+    | ``vehicle_accelerations`` | bool | True | append the vehicle's accelerations (body, then each axle) |
     | ``residual_fraction`` | float | 0.1 | action 1 = this fraction of i_max |
-    | ``tracking_scale_mm`` | float or 4 floats | 1.0 | tracking error that costs 1 reward unit [mm] |
+    | ``tracking_scale_mm`` | float or one per post | 1.0 | tracking error that costs 1 reward unit [mm] |
     | ``effort_weight`` | float | 0.01 | weight of the residual effort |
     | ``observation_noise`` | float | 0.0 | std of the Gaussian noise on each observation entry |
     | ``randomize`` | dict | None | {parameter: relative half-width} drawn per episode: ``bulk_modulus``, ``flow_coefficient``, ``leakage_internal``, ``friction``, ``supply_pressure`` (``hydraulics/uncertainty.py``); the controllers keep the nominal values |

@@ -25,8 +25,8 @@ import numpy as np
 from roadsim.controllers.native import REFERENCE_SIZE
 from roadsim.envs.config import RigEnvConfig
 from roadsim.envs.episode import Episode
-from roadsim.envs.physics import ACCELERATIONS, RigLayout, RigPhysics
-from roadsim.roads.road_profile import MPH, WHEELS
+from roadsim.envs.physics import RigLayout, RigPhysics
+from roadsim.roads.road_profile import MPH
 from roadsim.envs.task_step import REASONS, StepKernel
 
 POSITION_SCALE = 0.01  # m: x_p in the observation
@@ -124,16 +124,15 @@ class TrackingTask:
 
     @property
     def has_accelerations(self) -> bool:
-        return self.config.vehicle_accelerations and self.config.rig == "four_post"
+        return bool(self.config.accelerations)
 
     @property
     def post_names(self) -> tuple[str, ...]:
-        return WHEELS if self.config.rig == "four_post" else ("piston",)
+        return self.config.post_names
 
     @property
     def observation_size(self) -> int:
-        return self.config.n_posts * (POST_FEATURES + self.config.preview) + (
-            len(ACCELERATIONS) if self.has_accelerations else 0)
+        return self.config.n_posts * (POST_FEATURES + self.config.preview) + len(self.config.accelerations)
 
     def observation_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """(low, high) of the observation, float32: the valve current in [-1, 1] i_max (the
@@ -156,7 +155,7 @@ class TrackingTask:
             parts[name if name == "piston" else f"post_{name.lower()}"] = slice(i * per_post, (i + 1) * per_post)
         if self.has_accelerations:
             start = self.config.n_posts * per_post
-            parts["vehicle_accelerations"] = slice(start, start + len(ACCELERATIONS))
+            parts["vehicle_accelerations"] = slice(start, start + len(self.config.accelerations))
         return parts
 
     # -- episodes -----------------------------------------------------------------------
@@ -174,7 +173,8 @@ class TrackingTask:
             factors.append(cfg.plant_factors(rng))
             self._set_plant(r, cfg.plant_params(factors[-1]))
             self.episodes[r] = Episode.draw(rng, road, speeds, period=1 / cfg.agent_rate_hz,
-                                            wheelbase=cfg.wheelbase, track_m=cfg.track_m, wheels=cfg.wheels, preview=cfg.preview,
+                                            lags=cfg.lags(), limits=cfg.limits, track_m=cfg.track_m,
+                                            wheels=cfg.wheels, preview=cfg.preview,
                                             episode_length=cfg.episode_length, road_seed=options.get("road_seed"))
             self.road_names[r], self.speeds_mph[r] = self.episodes[r].road_name, self.episodes[r].speed / MPH
             self._episode_steps[r] = self.episodes[r].steps
@@ -210,7 +210,7 @@ class TrackingTask:
         p_s, n = params.supply_pressure, self.config.n_posts
         self._bounds[r, :2 * n], self._bounds[r, 3 * n:5 * n] = -0.1 * p_s, 1.5 * p_s
         per_post = POST_FEATURES + self.config.preview
-        self._denominators[r] = _denominators(self.config, per_post, self.has_accelerations, p_s)
+        self._denominators[r] = _denominators(self.config, per_post, p_s)
 
     def reference(self, rows, offset=0, count=1) -> np.ndarray:
         """x_d [m] and its three time derivatives of each row at agent steps k + offset ..
@@ -336,7 +336,7 @@ class TrackingTask:
             sub[b + POST_FEATURES:b + per_post] = [x] * preview
         if self.has_accelerations:
             num[n * per_post:] = [("sensordata", int(c)) for c in layout.accelerometers]
-            sub[n * per_post:] = [("constant", 1)] * len(ACCELERATIONS)
+            sub[n * per_post:] = [("constant", 1)] * len(layout.accelerometers)
         return num, sub, [window(0, p)[1] for p in range(n)]
 
     def reward_terms(self) -> dict[str, np.ndarray]:
@@ -378,9 +378,9 @@ class TrackingTask:
                 "road": episode.road_name, "speed_mph": episode.speed / MPH}
 
 
-def _denominators(config: RigEnvConfig, per_post: int, has_accelerations: bool, p_s: float) -> np.ndarray:
+def _denominators(config: RigEnvConfig, per_post: int, p_s: float) -> np.ndarray:
     """Each observation entry's scale (the table's units) for a plant of supply pressure
     ``p_s`` [Pa]."""
     post = [POSITION_SCALE, VELOCITY_SCALE, p_s, ERROR_SCALE, FORCE_SCALE, VELOCITY_SCALE,
             config.nominal.valve.current_max] + [ERROR_SCALE] * (per_post - POST_FEATURES)
-    return np.array(post * config.n_posts + ([ACCEL_SCALE] * len(ACCELERATIONS) if has_accelerations else []))
+    return np.array(post * config.n_posts + [ACCEL_SCALE] * len(config.accelerations))

@@ -180,7 +180,7 @@ def test_zero_residual_reproduces_the_native_road_run():
     for _ in range(999):
         env.step(np.zeros(4))
         x_env.append(env.physics.plate_positions()[0])
-    inputs, _ = prepare(load("default"), 35 * 0.44704, TRANSIT_BUS.wheelbase)  # the drive the env plays
+    inputs, _ = prepare(load("default"), 35 * 0.44704, TRANSIT_BUS.lags())  # the drive the env plays
     x_rig = run_on_rig(rig_for("nlc"), inputs, 999).x
     np.testing.assert_array_equal(np.array(x_env[1:]), x_rig)
     assert np.ptp(x_rig) > 1e-4  # the plates followed the road
@@ -414,3 +414,31 @@ def test_the_car_env_passes_both_env_checkers_and_tracks_with_its_own_load(tmp_p
     loads = env.unwrapped.physics.load_forces()[0]
     expected = vehicle_model.static_wheel_loads(catalog.VEHICLES["car"])
     np.testing.assert_allclose(loads, [expected[w] for w in ("FL", "FR", "RR", "RL")], rtol=2e-3)
+
+
+def test_the_truck_env_has_six_posts_and_passes_both_env_checkers():
+    """``vehicle="truck3"``: six actions and 6 (7 + 5) + 4 observations (the body and three
+    axles), named by wheel in the dm_env form too; Gymnasium's and SB3's checks pass; the
+    posts carry the truck's static wheel loads at rest; zero residuals over 0.1 s keep the
+    plates within 0.05 mm of the road."""
+    from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+    from roadsim.assets import catalog, vehicle_model
+    from roadsim.envs import suite
+
+    env = gym.make("roadsim/FourPost-v0", vehicle="truck3", episode_length=0.1)
+    assert env.action_space.shape == (6,) and env.observation_space.shape == (6 * 12 + 4,)
+    check_env(env.unwrapped, skip_render_check=True)
+    sb3_check_env(gym.make("roadsim/FourPost-v0", vehicle="truck3", episode_length=0.05).unwrapped)
+    _, info = env.reset(seed=0)
+    wheels = ("FL", "FR", "ML", "MR", "RL", "RR")
+    assert tuple(info["euclidean_position_error_mm"]) == wheels
+    expected = vehicle_model.static_wheel_loads(catalog.VEHICLES["truck3"])
+    np.testing.assert_allclose(env.unwrapped.physics.load_forces()[0], [expected[w] for w in wheels], rtol=2e-3)
+    terminated = truncated = False
+    while not (terminated or truncated):
+        _, _, terminated, truncated, info = env.step(np.zeros(6))
+    assert truncated and max(info["euclidean_position_error_mm"].values()) < 0.05
+    dm = suite.load("four_post", "track_road", task_kwargs={"vehicle": "truck3", "episode_length": 0.05, "random": 0})
+    assert list(dm.observation_spec()) == [f"post_{w.lower()}" for w in wheels] + ["vehicle_accelerations"]
+    assert dm.action_spec().shape == (6,)
