@@ -50,9 +50,11 @@ def run(settings: Settings) -> int:
     from roadsim.train import evaluation
 
     s = settings.evaluate
-    result, runs = evaluation.Evaluator(s.base, s.speed_mph, s.road, s.seconds, progress=not settings.quiet)(s.policy)
+    result, runs = evaluation.Evaluator(s.base, s.speed_mph, s.road, s.seconds, progress=not settings.quiet,
+                                        vehicle=s.vehicle)(s.policy)
     write_json(marked_failed(result), settings.json)
     print(f"{result['base_controller']} alone against + residual {s.policy} on {s.road} at {s.speed_mph:g} mph"
+          + (f" with the {result['vehicle']}" if "vehicle" in result else "")
           + (f", plant {result['plant']}" if result["plant"] else ""))
     print(f"{'post':>5s} {'base [mm]':>10s} {'residual [mm]':>14s} {'reduction':>10s}")
     for w in result["base"]["euclidean_position_error_mm"]:

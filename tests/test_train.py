@@ -528,7 +528,7 @@ def test_a_run_too_short_for_its_metrics_is_refused_before_it_runs_and_null_afte
     # and never at the mark (no comparison of None)
     rng = np.random.default_rng(1)
     short = {"error_m": rng.normal(size=(255, 4)), "sprung_g": rng.normal(size=255), "period_s": period,
-             "termination_reason": None}
+             "termination_reason": None, "posts": WHEELS}
     metrics = evaluation._metrics(short, rng.normal(size=300))
     assert metrics["euclidean_position_error_mm"] == dict.fromkeys(WHEELS) and metrics["psd_euclidean_error"] is None
     assert metrics["psd_euclidean_error_reason"].startswith("the run: 255 agent steps (0.51 s at 2 ms)")

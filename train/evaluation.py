@@ -28,7 +28,7 @@ from scipy import signal
 
 from roadsim.roads import spec
 from roadsim.settings import SECONDS
-from roadsim.roads.road_profile import MPH, WHEELS
+from roadsim.roads.road_profile import MPH
 
 POLICY_DIR = pathlib.Path(__file__).resolve().parent / "policies"
 SKIP_S = 0.5
@@ -89,7 +89,7 @@ def run_rows(venv, policies: list, progress: bool = False, desc: str = "") -> li
     None, else that policy's deterministic action, until it ends. Each row is the single
     env's run bit for bit (the vector env's rows are), one batched step for all. Returns per
     row the plate errors [m], (steps, n), and the sprung acceleration [g] after each agent
-    step, and the termination reason if any."""
+    step, the termination reason if any, and the posts' names (the env's ``post_names``)."""
     from tqdm import tqdm
 
     rows = range(venv.num_envs)
@@ -111,7 +111,7 @@ def run_rows(venv, policies: list, progress: bool = False, desc: str = "") -> li
         if not any(live):
             break
     return [{"error_m": np.array(errors[r]), "sprung_g": np.array(accel[r]), "period_s": task.episodes[0].period,
-             "termination_reason": reasons[r]} for r in rows]
+             "termination_reason": reasons[r], "posts": venv.config.post_names} for r in rows]
 
 
 def skip_steps(period_s: float) -> int:
@@ -202,7 +202,8 @@ def _metrics(run: dict, road_sprung_g: np.ndarray) -> dict:
         first = int(np.argmin(np.all(np.isfinite(run["error_m"]), axis=1) & np.isfinite(run["sprung_g"])))
         reason = f"{how}: its samples are not finite from step {first + 1}: not a number to compare"
     if reason is not None:
-        return {"euclidean_position_error_mm": {w: None for w in WHEELS}, "euclidean_position_error_mm_reason": reason,
+        return {"euclidean_position_error_mm": {w: None for w in run["posts"]},
+                "euclidean_position_error_mm_reason": reason,
                 "psd_euclidean_error": None, "psd_euclidean_error_reason": reason,
                 "termination_reason": ended, "steps": steps}
     skip = skip_steps(period)
@@ -213,7 +214,8 @@ def _metrics(run: dict, road_sprung_g: np.ndarray) -> dict:
     f, p_rig = signal.welch(run["sprung_g"][skip:n], fs=fs, nperseg=nperseg)
     _, p_road = signal.welch(road_sprung_g[skip:n], fs=fs, nperseg=nperseg)
     band = f <= BAND_HZ
-    return {"euclidean_position_error_mm": {w: float(1e3 * np.sqrt(np.mean(err[:, i] ** 2))) for i, w in enumerate(WHEELS)},
+    return {"euclidean_position_error_mm": {w: float(1e3 * np.sqrt(np.mean(err[:, i] ** 2)))
+                                            for i, w in enumerate(run["posts"])},
             "psd_euclidean_error": float(np.sqrt(np.mean((p_rig[band] - p_road[band]) ** 2))),
             "termination_reason": ended, "steps": steps}
 
@@ -234,16 +236,29 @@ def agent_period(config: dict) -> float:
     return 1.0 / config["env"].get("agent_rate_hz", RigEnvConfig.agent_rate_hz)
 
 
-def env_settings(config: dict, base: str, speed_mph: float, road: str, seconds: float | None) -> dict:
+def env_settings(config: dict, base: str, speed_mph: float, road: str, seconds: float | None,
+                 vehicle: str | None = None) -> dict:
     """The ``RigVectorEnv`` keywords of an evaluation of a policy trained with ``config``
     under the base loop ``base`` on ``road`` at ``speed_mph`` over its first ``seconds``
-    (None: all): the training's agent rate, residual range and plant (mismatch)."""
+    (None: all): the training's agent rate, residual range, plant (mismatch) and vehicle,
+    or ``vehicle`` (one of as many wheels: the policy acts on a post each; ValueError
+    naming both otherwise)."""
+    from roadsim.assets import catalog
+
     kwargs = {"controller": base, "road": road, "speed_mph": speed_mph, "episode_length": seconds}
     for key in ("agent_rate_hz", "residual_fraction"):
         if key in config["env"]:
             kwargs[key] = config["env"][key]
     if config["env"].get("plant"):
         kwargs["plant"] = config["env"]["plant"]
+    trained = config["env"].get("vehicle", catalog.DEFAULT_VEHICLE)
+    vehicle = trained if vehicle is None else vehicle
+    posts, trained_posts = (catalog.vehicle_model(v).wheels for v in (vehicle, trained))
+    if len(posts) != len(trained_posts):
+        raise ValueError(f"vehicle = {vehicle!r}: posts {' '.join(posts)}; allowed: a vehicle of as many posts as the "
+                         f"policy's {trained!r} ({' '.join(trained_posts)})")
+    if vehicle != catalog.DEFAULT_VEHICLE:
+        kwargs["vehicle"] = vehicle
     return kwargs
 
 
@@ -252,31 +267,34 @@ class Evaluator:
     do not depend on the policy made once: the base loop alone (side by side with the first
     policy as the two rows of one ``RigVectorEnv``; each later policy then runs alone, one
     row: every row is the single env's run bit for bit, so each result is the one
-    ``evaluate`` gives), the bus on the road, and for a plant mismatch the base loop on the
-    nominal plant. ``evaluator(spec, checkpoint)``: (``evaluate``'s JSON, the runs
+    ``evaluate`` gives), the vehicle on the road, and for a plant mismatch the base loop on
+    the nominal plant. ``evaluator(spec, checkpoint)``: (``evaluate``'s JSON, the runs
     {"base", "residual"} of ``run_rows``); every policy must have been trained on the same
-    env settings (``env_settings``; a ValueError otherwise)."""
+    env settings (``env_settings``; a ValueError otherwise). ``vehicle``: the policies'
+    own (None) or another of as many wheels (a bus policy on the car, say)."""
 
     def __init__(self, base: str | None = None, speed_mph: float = 35.0, road: str = "default",
-                 seconds: float | None = None, progress: bool = False):
+                 seconds: float | None = None, progress: bool = False, vehicle: str | None = None):
         require_fixed_road(road)
         self.base, self.speed_mph, self.road, self.seconds, self.progress = base, speed_mph, road, seconds, progress
+        self.vehicle = vehicle
         self.kwargs = self.base_run = self.road_sprung_g = self.nominal_run = None
 
-    def _shared(self, kwargs: dict, base_run: dict, substeps: int, steps: int) -> None:
-        """The runs every policy's metrics compare with on the env settings ``kwargs``, from
-        the base loop's ``base_run`` (each result's metrics of them computed anew: no
-        result shares a mapping with another); the bus on the road over the episode's
-        ``steps`` agent steps, the base run's own when it ran to the end, so that a policy's
-        run is compared over all of it where the base run ended early."""
-        from roadsim.assets.vehicles import TRANSIT_BUS, run_on_road, vertical_acceleration_address
+    def _shared(self, kwargs: dict, base_run: dict, config, steps: int) -> None:
+        """The runs every policy's metrics compare with on the env settings ``kwargs`` (the
+        env's ``config``), from the base loop's ``base_run`` (each result's metrics of them
+        computed anew: no result shares a mapping with another); the env's vehicle on the
+        road over the episode's ``steps`` agent steps, the base run's own when it ran to
+        the end, so that a policy's run is compared over all of it where the base run ended
+        early."""
+        from roadsim.assets.vehicles import run_on_road, vertical_acceleration_address
         from roadsim.envs.episode import file_drive
         from roadsim.envs.vector import RigVectorEnv
 
-        period = base_run["period_s"]
-        inputs, _ = file_drive(self.road, self.speed_mph * MPH, TRANSIT_BUS.wheelbase,  # the drive the env plays
-                               spec.front_track_m(TRANSIT_BUS))
-        _, sensors, road_model = run_on_road(TRANSIT_BUS, inputs, (steps + 1) * period)
+        period, substeps = base_run["period_s"], config.substeps
+        inputs, _ = file_drive(self.road, self.speed_mph * MPH, tuple(config.lags().items()),  # the env's drive
+                               config.track_m, config.limits)
+        _, sensors, road_model = run_on_road(config.vehicle_model, inputs, (steps + 1) * period)
         adr = vertical_acceleration_address(road_model, "acc_body")
         road_sprung_g = ((sensors[substeps::substeps, adr] - 9.81) / 9.81)[:steps]  # at t = k T, k = 1, 2, ...
         if "plant" in kwargs:
@@ -291,11 +309,11 @@ class Evaluator:
         policy, config = load(spec, checkpoint)
         check_length(self.seconds, agent_period(config))
         base = config["base"] if self.base is None else self.base
-        kwargs = env_settings(config, base, self.speed_mph, self.road, self.seconds)
+        kwargs = env_settings(config, base, self.speed_mph, self.road, self.seconds, self.vehicle)
         if self.kwargs is None:
             venv = RigVectorEnv(2, **kwargs)
             base_run, run = run_rows(venv, [None, policy], self.progress, f"{base} alone and + residual")
-            self._shared(kwargs, base_run, venv.config.substeps, venv.core.task.episodes[0].steps)
+            self._shared(kwargs, base_run, venv.config, venv.core.task.episodes[0].steps)
         elif kwargs != self.kwargs:
             raise ValueError(f"policy {spec!r} ({checkpoint}): env settings {kwargs}; allowed: those of the "
                              f"evaluator's first policy, {self.kwargs}")
@@ -304,13 +322,16 @@ class Evaluator:
         runs = {"base": self.base_run, "residual": run}
         result = {"policy": spec, "base_controller": base, "speed_mph": self.speed_mph, "road": self.road,
                   "plant": kwargs.get("plant"), "config": config}
+        if "vehicle" in kwargs:
+            result["vehicle"] = kwargs["vehicle"]
+        posts = run["posts"]
         for name, r in runs.items():
             result[name] = _metrics(r, self.road_sprung_g)
         err = {name: result[name]["euclidean_position_error_mm"] for name in ("base", "residual")}
         # None where a run has no metrics (too short, not finite: _metrics), the reason beside
         unmeasured = _unmeasured(result, ("base", "residual"))
         result["position_error_reduction_pct"] = {
-            w: None if unmeasured else 100 * (1 - err["residual"][w] / err["base"][w]) for w in WHEELS}
+            w: None if unmeasured else 100 * (1 - err["residual"][w] / err["base"][w]) for w in posts}
         if unmeasured:
             result["position_error_reduction_pct_reason"] = unmeasured
         if "plant" in kwargs:
@@ -320,10 +341,10 @@ class Evaluator:
             e_nom = result["base_nominal_plant"]["euclidean_position_error_mm"]
             unmeasured = _unmeasured(result, RUNS)
             # None where the mismatch did not change the error: nothing to recover (0 / 0; JSON has no NaN)
-            unchanged = [] if unmeasured else [w for w in WHEELS if err["base"][w] == e_nom[w]]
+            unchanged = [] if unmeasured else [w for w in posts if err["base"][w] == e_nom[w]]
             result["mismatch_recovery_pct"] = {
                 w: 100 * (err["base"][w] - err["residual"][w]) / (err["base"][w] - e_nom[w])
-                if not unmeasured and w not in unchanged else None for w in WHEELS}
+                if not unmeasured and w not in unchanged else None for w in posts}
             if unmeasured or unchanged:
                 result["mismatch_recovery_pct_reason"] = unmeasured or (
                     ", ".join(f"{w}: the base loop's error is {err['base'][w]:.6g} mm on both plants" for w in unchanged)
@@ -340,13 +361,15 @@ def ended_early(result: dict) -> list[str]:
 
 
 def evaluate(spec: str, base: str | None = None, speed_mph: float = 35.0, road: str = "default",
-             progress: bool = False, seconds: float | None = None, checkpoint: str = "policy.zip") -> dict:
+             progress: bool = False, seconds: float | None = None, checkpoint: str = "policy.zip",
+             vehicle: str | None = None) -> dict:
     """The ``evaluate`` JSON: {"base": metrics, "residual": metrics, "policy", "config"};
     over the whole road, or its first ``seconds`` (enough for the metrics:
     ``check_length``). For a policy trained against a plant mismatch also the base loop on the
     nominal plant and ``mismatch_recovery_pct``. ``checkpoint``: which of the run's
-    policies (``load``). (``Evaluator`` for several policies on the same road.)"""
-    return Evaluator(base, speed_mph, road, seconds, progress)(spec, checkpoint)[0]
+    policies (``load``); ``vehicle``: another than the policy's, of as many wheels.
+    (``Evaluator`` for several policies on the same road.)"""
+    return Evaluator(base, speed_mph, road, seconds, progress, vehicle)(spec, checkpoint)[0]
 
 
 def plot(runs: dict, result: dict, plot_dir) -> None:
@@ -367,7 +390,7 @@ def plot(runs: dict, result: dict, plot_dir) -> None:
     plotting.posts_whole_and_zoom(pathlib.Path(plot_dir) / name, t, zoom,
                                   [(1e3 * _padded(run["error_m"], n), dict(lw=0.8, label=labels[run_name]))
                                    for run_name, run in runs.items()],
-                                  WHEELS, "{post} error [mm]",
+                                  runs["base"]["posts"], "{post} error [mm]",
                                   (f"Plate error, {base} alone and + residual: whole run", "2 s from mid-run"))
 
 

@@ -33,6 +33,7 @@ import time
 
 import numpy as np
 
+from roadsim.assets.catalog import DEFAULT_VEHICLE
 from roadsim.controllers import kinds
 from roadsim.files import write_whole
 from roadsim.hydraulics.uncertainty import THESIS_RANGES
@@ -56,11 +57,14 @@ HYPERPARAMETERS = {
 
 
 def env_kwargs(base: str, *, randomize: bool = False, mismatch: bool = False, agent_rate_hz: float = 500.0,
-               residual_fraction: float = 0.1) -> dict:
-    """The environment arguments of a training run (without road and speed)."""
+               residual_fraction: float = 0.1, vehicle: str = DEFAULT_VEHICLE) -> dict:
+    """The environment arguments of a training run (without road and speed; ``vehicle``
+    only where it is not the default bus, so the bus's configs stay as they were)."""
     if base not in BASES:
         raise ValueError(f"base = {base!r}; allowed: {', '.join(BASES)}")
     kwargs = {"controller": base, "agent_rate_hz": agent_rate_hz, "residual_fraction": residual_fraction}
+    if vehicle != DEFAULT_VEHICLE:
+        kwargs["vehicle"] = vehicle
     if randomize:
         kwargs["randomize"] = dict(THESIS_RANGES)
     if mismatch:
@@ -340,7 +344,7 @@ def save_whole(path, save) -> None:
 
 def checked(base: str, algo: str, timesteps: int, *, n_envs: int, seed: int, randomize: bool, mismatch: bool,
             eval_every: int | None, agent_rate_hz: float, residual_fraction: float, minutes: float | None,
-            tracking_scale_mm: float | None, utd: float | None, backend: str) -> tuple:
+            tracking_scale_mm: float | None, utd: float | None, backend: str, vehicle: str = DEFAULT_VEHICLE) -> tuple:
     """Every setting of a run (``train``'s keywords) checked before anything is built,
     removed or made (``train``, and ``settings.TrainSettings`` before a sweep of train cases
     starts): the learner (``learner``), the seed (an integer >= 0: the learner's and the
@@ -357,7 +361,7 @@ def checked(base: str, algo: str, timesteps: int, *, n_envs: int, seed: int, ran
                                     and math.isfinite(minutes) and minutes > 0):
         raise ValueError(f"minutes = {minutes!r}; allowed: a finite number > 0 [min], or none: no limit")
     kwargs = env_kwargs(base, randomize=randomize, mismatch=mismatch, agent_rate_hz=agent_rate_hz,
-                        residual_fraction=residual_fraction)
+                        residual_fraction=residual_fraction, vehicle=vehicle)
     scale = {} if tracking_scale_mm is None else {"tracking_scale_mm": tracking_scale_mm}
     RigEnvConfig(**TRAIN_ENV, **kwargs, **scale)
     return settings, kwargs
@@ -381,7 +385,8 @@ def learner(algo: str, backend: str, timesteps: int, n_envs: int, utd: float | N
 def train(base: str, algo: str, timesteps: int, out, *, n_envs: int = 8, seed: int = 0, randomize: bool = False,
           mismatch: bool = False, eval_every: int | None = None, progress: bool = True, agent_rate_hz: float = 500.0,
           residual_fraction: float = 0.1, minutes: float | None = None,
-          tracking_scale_mm: float | None = None, utd: float | None = None, backend: str = "sb3") -> dict:
+          tracking_scale_mm: float | None = None, utd: float | None = None, backend: str = "sb3",
+          vehicle: str = DEFAULT_VEHICLE) -> dict:
     """Trains a residual on ``base`` for ``timesteps`` environment steps (all simulations
     counted), or until ``minutes`` of wall time have passed; returns the run's config with
     its wall time, the steps it took and the kept policy (``policy``: ``kept`` "best",
@@ -389,7 +394,7 @@ def train(base: str, algo: str, timesteps: int, out, *, n_envs: int = 8, seed: i
     ``timesteps``. The reward's error scale is ``tracking_scale_mm``, or by default each
     post's base-loop error on training roads (``base_error_scale``). ``utd``: gradient
     steps per collected transition (``update_schedule``; SAC and TD3); ``backend``: sb3 or
-    sbx (``algorithm_class``). ``wall_s`` counts from the first validation (the
+    sbx (``algorithm_class``); ``vehicle``: the env's (a post per wheel). ``wall_s`` counts from the first validation (the
     ``minutes`` limit's clock; ``cpu_s`` this process's CPU time over it: on a shared
     machine their ratio is the share it got), ``setup_s`` the environments' construction
     and the base loop's error scale before it."""
@@ -402,7 +407,7 @@ def train(base: str, algo: str, timesteps: int, out, *, n_envs: int = 8, seed: i
     (cls, eval_every, hyperparameters), kwargs = checked(
         base, algo, timesteps, n_envs=n_envs, seed=seed, randomize=randomize, mismatch=mismatch, eval_every=eval_every,
         agent_rate_hz=agent_rate_hz, residual_fraction=residual_fraction, minutes=minutes,
-        tracking_scale_mm=tracking_scale_mm, utd=utd, backend=backend)  # all before anything is removed or made
+        tracking_scale_mm=tracking_scale_mm, utd=utd, backend=backend, vehicle=vehicle)  # before anything is made
     entered = time.perf_counter()
     out = pathlib.Path(out)
     # held-out evaluations stored by an earlier run into this folder belong to its policies

@@ -14,6 +14,7 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass
 
+from roadsim.assets.catalog import vehicle_model, vehicle_option
 from roadsim.roads.drive import SPEED_RANGE_MPH
 from roadsim.settings import SECONDS, SEED, Range, check_ranges, option
 from roadsim.train.residual import ALGOS, BACKENDS, BASES
@@ -49,6 +50,7 @@ class TrainSettings:
                                allowed=Range(0.0, 1000.0, low_open=True))
     backend: str = option("sb3", "stable-baselines3 (PyTorch) or sbx, its JAX build (extra 'sbx'; sac only)",
                           choices=tuple(BACKENDS))
+    vehicle: str = vehicle_option()
 
     def __post_init__(self):
         """Refuses a bad setting (``residual.checked``: the learner's, the seed, the minutes
@@ -71,6 +73,8 @@ class EvaluateSettings:
     speed_mph: float = option(35.0, "vehicle speed [mph]", allowed=SPEED_RANGE_MPH)
     road: str = option("default", "'default' (the bundled 500 m IRI-170 road) or a profile file")
     seconds: float | None = option(None, "only the road's first seconds [s] (default: all)", allowed=SECONDS)
+    vehicle: str | None = vehicle_option(None, "the vehicle on the rig and on the road (default: the policy's; "
+                                               "another of as many wheels tests the policy beyond its training)")
 
     def __post_init__(self):
         """Refuses a bad speed, road or seconds in one line naming it, its value and what
@@ -81,3 +85,5 @@ class EvaluateSettings:
 
         check_ranges(self)
         evaluation.require_fixed_road(self.road)
+        if self.vehicle is not None:
+            vehicle_model(self.vehicle)  # an unknown or unreadable vehicle (its posts are checked with the policy)
