@@ -5,7 +5,8 @@ road-simulator actuator. Values the thesis does not give are named defaults with
 their provenance in the comment beside them ("assumed", or the number they were
 calibrated to). ``ServoActuatorParams.plugin_config()`` turns a parameter set into
 the MJCF config attributes of the ``roadsim.servoactuator`` plugin, so the plugin
-and the NumPy reference always run on the same numbers.
+and the NumPy reference always run on the same numbers; ``with_attributes`` changes a
+parameter set by those names (``attribute_fields``: each name's fields).
 """
 
 from __future__ import annotations
@@ -133,51 +134,77 @@ class ServoActuatorParams:
     def plugin_config(self) -> dict[str, str]:
         """The MJCF config attributes of ``roadsim.servoactuator`` for these parameters.
 
-        Attribute names are the field paths: a field of this record by its name, one of
-        ``valve``/``friction`` with that prefix (tuples numbered from 1: ``valve_kv1``), the
-        lines by ``_line_values``; every key is checked against the plugin's table."""
-        values = _flatten(self, "")
+        Attribute names are the field paths (``attribute_fields``); a field that is None (a
+        default the plugin derives, e.g. F_s = F_c) is left out; every key is checked
+        against the plugin's table."""
+        values = {}
+        for name, paths in attribute_fields(self).items():
+            found = {_field(self, p) for p in paths}
+            if len(found) != 1:  # only the oil is one attribute of several fields
+                raise ValueError("all line sections must carry the same oil (density, viscosity)")
+            value = found.pop()
+            if value is not None:
+                values[name] = value
         if self.valve.model != "second_order":  # a static valve has no spool dynamics
             del values["valve_frequency"], values["valve_damping"]
         return schema.config(schema.SERVOACTUATOR_ATTRIBUTES, values)
 
+    def with_attributes(self, values: dict) -> "ServoActuatorParams":
+        """A copy with plugin attributes changed by their names (``attribute_fields``:
+        ``valve_kv1``, ``supply1_length``, ...); ValueError naming an attribute these
+        parameters do not have (the lines' without lines)."""
+        fields = attribute_fields(self)
+        unknown = sorted(set(values) - set(fields))
+        if unknown:
+            raise ValueError(f"{unknown} are not attributes of these parameters; allowed: {', '.join(fields)}")
+        params = self
+        for name, value in values.items():
+            for path in fields[name]:
+                params = _replaced(params, path, value)
+        return params
 
-def _flatten(record, prefix: str) -> dict:
-    """``record``'s fields as ``{prefix + name: value}``, nested records with their name as
-    prefix; None (a default the plugin derives, e.g. F_s = F_c) is left out."""
-    values = {}
+
+def attribute_fields(params: ServoActuatorParams) -> dict[str, tuple[tuple, ...]]:
+    """The plugin attributes of ``params`` by name, each with the paths of the fields it is
+    (field names, tuple indices): a field of ``ServoActuatorParams`` by its name, one of
+    ``valve``/``friction`` with that prefix (tuples numbered from 1: ``valve_kv1``), the lines
+    by ``_line_fields`` (none without lines); in the plugin config's order."""
+    return _fields(params, "", ())
+
+
+def _fields(record, prefix: str, path: tuple) -> dict[str, tuple[tuple, ...]]:
+    """``record``'s fields as ``{prefix + name: (path,)}``, nested records with their name as
+    prefix."""
+    found = {}
     for fld in dataclasses.fields(record):
-        value = getattr(record, fld.name)
-        if value is None:
-            continue
-        if isinstance(value, HydraulicSupply):
-            values.update(_line_values(value))
+        value, at = getattr(record, fld.name), path + (fld.name,)
+        if isinstance(value, HydraulicSupply) or fld.name == "lines":
+            found.update(_line_fields(value, at) if value is not None else {})
         elif dataclasses.is_dataclass(value):
-            values.update(_flatten(value, f"{prefix}{fld.name}_"))
+            found.update(_fields(value, f"{prefix}{fld.name}_", at))
         elif isinstance(value, tuple):
-            values.update({f"{prefix}{fld.name}{k + 1}": v for k, v in enumerate(value)})
+            found.update({f"{prefix}{fld.name}{k + 1}": (at + (k,),) for k in range(len(value))})
         else:
-            values[prefix + fld.name] = value
-    return values
+            found[prefix + fld.name] = (at,)
+    return found
 
 
-def _line_values(lines: HydraulicSupply) -> dict:
+def _line_fields(lines: HydraulicSupply, path: tuple) -> dict[str, tuple[tuple, ...]]:
     """The lines' attributes: ``lines_`` + the options, ``oil_`` + the oil shared by every
-    section, and per side (``supply``, ``return``) the hose sections numbered (``supply1_``),
-    the accumulator line, the accumulator and the side's own fields by their names."""
+    section (one attribute of every section's field), and per side (``supply``, ``return``)
+    the hose sections numbered (``supply1_``), the accumulator line, the accumulator and the
+    side's own fields by their names."""
     sections = ("section_1", "section_2") if lines.layout == "full" else ("section_1",)
-    sides = {fld.name.rstrip("_"): getattr(lines, fld.name) for fld in dataclasses.fields(lines)
+    sides = {fld.name.rstrip("_"): fld.name for fld in dataclasses.fields(lines)
              if isinstance(getattr(lines, fld.name), LineSide)}
-    oils = {(getattr(side, sec).density, getattr(side, sec).viscosity) for side in sides.values()
-            for sec in sections + ("accumulator_line",)}
-    if len(oils) != 1:
-        raise ValueError("all line sections must carry the same oil (density, viscosity)")
-    density, viscosity = oils.pop()
-    values = {f"lines_{fld.name}": getattr(lines, fld.name) for fld in dataclasses.fields(lines)
-              if fld.name not in (*sides, "return_")}
-    values.update(oil_density=density, oil_viscosity=viscosity)
-    oil = {"density", "viscosity"}
-    for name, side in sides.items():
+    found = {f"lines_{fld.name}": (path + (fld.name,),) for fld in dataclasses.fields(lines)
+             if fld.name not in sides.values()}
+    oil = ("density", "viscosity")
+    for f in oil:
+        found[f"oil_{f}"] = tuple(path + (side, sec, f) for side in sides.values()
+                                  for sec in sections + ("accumulator_line",))
+    for name, side_field in sides.items():
+        side, at = getattr(lines, side_field), path + (side_field,)
         for fld in dataclasses.fields(side):
             value = getattr(side, fld.name)
             if isinstance(value, LineSection):
@@ -185,14 +212,31 @@ def _line_values(lines: HydraulicSupply) -> dict:
                     continue
                 label = name + fld.name.removeprefix("section_") if fld.name.startswith("section_") \
                     else f"{name}_{fld.name}"
-                values.update({f"{label}_{f.name}": getattr(value, f.name)
-                               for f in dataclasses.fields(value) if f.name not in oil
-                               and not (fld.name == "accumulator_line" and f.name == "bulk_modulus")})
+                found.update({f"{label}_{f.name}": (at + (fld.name, f.name),)
+                              for f in dataclasses.fields(value) if f.name not in oil
+                              and not (fld.name == "accumulator_line" and f.name == "bulk_modulus")})
             elif isinstance(value, Accumulator):
-                values.update(_flatten(value, f"{name}_{fld.name}_"))
+                found.update(_fields(value, f"{name}_{fld.name}_", at + (fld.name,)))
             else:
-                values[f"{name}_{fld.name}"] = value
-    return values
+                found[f"{name}_{fld.name}"] = (at + (fld.name,),)
+    return found
+
+
+def _field(record, path: tuple):
+    """The value at ``path`` (field names, tuple indices) of ``record``."""
+    for step in path:
+        record = record[step] if isinstance(step, int) else getattr(record, step)
+    return record
+
+
+def _replaced(record, path: tuple, value):
+    """A copy of ``record`` with ``value`` at ``path`` (nested frozen records and tuples)."""
+    step, rest = path[0], path[1:]
+    if isinstance(step, int):
+        inner = value if not rest else _replaced(record[step], rest, value)
+        return record[:step] + (inner,) + record[step + 1:]
+    inner = value if not rest else _replaced(getattr(record, step), rest, value)
+    return dataclasses.replace(record, **{step: inner})
 
 
 _TEST_VALVE_GAIN = 1e-2
