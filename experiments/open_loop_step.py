@@ -152,7 +152,7 @@ def run(settings: Settings = Settings(), progress: bool = True) -> Result:
         "lines": settings.lines[0],
         "plant": settings.plant,
         "cases": cases,
-        "natural_frequency_hz": {"measured": f_measured, "predicted": natural_frequency_hz(rig, 0.0)},
+        "natural_frequency_hz": {"measured": f_measured, "predicted": natural_frequency_hz(rig.params, rig.piston_mass)},
         "timestep_s": rig.timestep,
     }
     ripples = []

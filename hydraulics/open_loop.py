@@ -13,9 +13,15 @@ Sec. 3.4.1, Fig 3.16).
   where C_v,eff = sqrt(2) C_a C_b / sqrt(C_a^2 + C_b^2) combines the two orifices in the
   flow path (1 and 3 for i > 0, 2 and 4 for i < 0) and equals C_v when they match (Eq 4.23),
   the solve's starting point.
-* Blocked actuator: with the valve closed, the oil columns are springs of stiffness
-  k_h = beta_e (A_b^2 / V_b(x) + A_t^2 / V_t(x)) on the moving mass, ringing at
-      w_h = sqrt(k_h / m_p).
+* Blocked actuator: with the valve closed (q_b = q_t = 0, leakage neglected), Eq 3.36-3.37
+  give dp_b = -beta_e A_b dx / V_b(x), dp_t = beta_e A_t dx / V_t(x), so the pressure force
+  of Eq 3.45 is a spring of stiffness
+      k_h = beta_e (A_b^2 / V_b(x) + A_t^2 / V_t(x))
+  (the volumes with the lines to the valve, as Eq 3.36-3.37 take them), and the moving mass
+  of Eq 3.47 rings at
+      w_h = sqrt((k_h + k_L) / m_p),
+  with a load spring k_L (part of F_L) to a point that stays still at w_h: the frame, or a
+  wheel whose own frequency on that spring lies far below w_h.
 
 ``rig`` is a ``roadsim.assets.single_actuator.SingleActuatorRig`` (its ``params``,
 ``piston_mass`` [kg] and ``gravity`` [m/s^2]).
@@ -81,9 +87,15 @@ def predicted_velocity(rig, current: float, v_guess: float | None = None) -> flo
     return float(solution.x[0])
 
 
-def natural_frequency_hz(rig, x_p: float) -> float:
-    """w_h / 2 pi = sqrt(k_h / m_p) / 2 pi of the blocked actuator at piston position x_p [m] [Hz]."""
-    v_b, v_t = chamber_volumes(rig.params, x_p)
-    p = rig.params
-    k_h = p.bulk_modulus * (p.area_bottom**2 / v_b + p.area_top**2 / v_t)
-    return float(np.sqrt(k_h / rig.piston_mass) / (2 * np.pi))
+def hydraulic_stiffness(params, x_p: float = 0.0) -> float:
+    """k_h = beta_e (A_b^2 / V_b(x_p) + A_t^2 / V_t(x_p)) [N/m], the oil columns of the blocked
+    actuator ``params`` at piston position x_p [m] (Eq 3.36-3.37, 3.45)."""
+    v_b, v_t = chamber_volumes(params, x_p)
+    return float(params.bulk_modulus * (params.area_bottom**2 / v_b + params.area_top**2 / v_t))
+
+
+def natural_frequency_hz(params, mass: float, x_p: float = 0.0, load_stiffness: float = 0.0) -> float:
+    """w_h / 2 pi = sqrt((k_h + k_L) / m) / 2 pi [Hz] of the blocked actuator ``params`` moving
+    ``mass`` [kg] at piston position x_p [m], with a load spring ``load_stiffness`` k_L [N/m]
+    to a still point (Eq 3.47)."""
+    return float(np.sqrt((hydraulic_stiffness(params, x_p) + load_stiffness) / mass) / (2 * np.pi))

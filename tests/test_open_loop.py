@@ -46,7 +46,7 @@ def test_blocked_natural_frequency(fraction):
     rig = SingleActuatorRig()
     x = fraction * rig.params.stroke / 2
     measured, _ = open_loop_step.measured_natural_frequency(rig, x)
-    assert measured == pytest.approx(open_loop.natural_frequency_hz(rig, x), rel=0.005)
+    assert measured == pytest.approx(open_loop.natural_frequency_hz(rig.params, rig.piston_mass, x), rel=0.005)
 
 
 def test_leakage_creep_rate():
