@@ -4,7 +4,8 @@
 ``vehicles.from_file``) on one post per wheel, named by the wheel (posts ``post_fl`` ...,
 ``post_rr``; four for two axles, six for three), in the order of the vehicle's ``wheels``
 (the bus's FL FR RR RL); ``FourPosterRig``, the thesis's rig, is its case of a two-axle
-vehicle. Every post has the setup's actuator and load plate (``ROAD_SIMULATOR``: Table E-1);
+vehicle. Every post has the setup's actuator and load plate (``ROAD_SIMULATOR``: Table E-1),
+or a post its own actuator (``post_actuators``, e.g. from a rig file: ``rig_file``);
 its inner loop's nominal model is the actuator with the plate's moving mass m_p, the load
 of its wheel (the tire force at the static equilibrium, which sets the loop's initial load
 pressure) and its tire's rate (the loop's load-force rate). ``axle_loops`` gives the loops
@@ -26,6 +27,7 @@ and tire load, so ``mj_resetDataKeyframe(model, data, key)`` starts the rig at r
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import mujoco
@@ -60,6 +62,8 @@ class PostRig:
       vehicle: the vehicle model (``VehicleParams`` of a two-axle vehicle, or an
         ``AxleVehicle``; ``vehicles.from_file``).
       actuator: every post's servo-actuator (Table E-1 by default).
+      post_actuators: a post's own servo-actuator by its wheel's name, in place of
+        ``actuator`` (``actuator_of``); none by default.
       plate_mass: m_p, piston and load plate [kg].
       timestep: MuJoCo's physics step [s].
       controllers: one inner loop per post in ``wheels`` order (``axle_loops``), run
@@ -71,11 +75,21 @@ class PostRig:
     plate_mass: float = ROAD_SIMULATOR.moving_mass  # m_p, piston and load plate [kg]
     timestep: float = ROAD_SIMULATOR.timestep
     controllers: tuple = ()
+    post_actuators: Mapping[str, ServoActuatorParams] = field(default_factory=dict)
+
+    def __post_init__(self):
+        unknown = [w for w in self.post_actuators if w not in self.wheels]
+        if unknown:
+            raise ValueError(f"post_actuators: no post {', '.join(unknown)}; the vehicle's posts: {' '.join(self.wheels)}")
 
     @property
     def wheels(self) -> tuple[str, ...]:
         """The posts' wheels, in the order of the posts (actuators, joints, reference blocks)."""
         return tuple(self.vehicle.wheels)
+
+    def actuator_of(self, wheel: str) -> ServoActuatorParams:
+        """The servo-actuator of the post under ``wheel``: its own, else ``actuator``."""
+        return self.post_actuators.get(wheel, self.actuator)
 
     def axle_loops(self, front, rear) -> tuple:
         """The posts' controllers in ``wheels`` order: ``front`` under the front wheels,
@@ -102,11 +116,11 @@ class PostRig:
         for k, w in enumerate(self.wheels):
             c = w.lower()
             if plain:
-                _add_plain_post(spec, c, self.actuator)
+                _add_plain_post(spec, c, self.actuator_of(w))
                 continue
             if load_pressures is None:
                 continue  # the mechanics alone
-            params = self.actuator.replace(reset_spool="leakage_balance",
+            params = self.actuator_of(w).replace(reset_spool="leakage_balance",
                                            initial_load_pressure=float(load_pressures[w]))
             loop = None
             if self.controllers:
@@ -128,18 +142,29 @@ class PostRig:
         held at mid-stroke: the vehicle shares no joint and no constraint with the posts, so
         their forces do not enter its accelerations; then the rig is built once, each
         actuator with the load pressure that carries its plate and tire."""
-        model = self._spec().compile()
-        data = mujoco.MjData(model)
-        q = equilibrium.solve(model, data, self.vehicle.dofs, prefix=VEHICLE_PREFIX)
-        area = self.actuator.area_bottom
-        gravity = -model.opt.gravity[2]
-        load_pressures = {w: (self.plate_mass * gravity + data.sensor(f"tire_{w.lower()}_suspension").data[_TIRE_FORCE])
-                          / area for w in self.wheels}
-        spec = self._spec(load_pressures)
+        model, q, loads = self._equilibrium()
+        spec = self._spec({w: loads[w] / self.actuator_of(w).area_bottom for w in self.wheels})
         qpos = np.zeros(model.nq)
         qpos[equilibrium.joint_addresses(model, self.vehicle.dofs, VEHICLE_PREFIX)] = q
         spec.add_key(name=KEYFRAME, qpos=qpos.tolist())
         return spec
+
+    def _equilibrium(self) -> tuple[mujoco.MjModel, np.ndarray, dict[str, float]]:
+        """The mechanics' model, the vehicle's joint positions at the static equilibrium
+        with the posts at mid-stroke, and each post's static load [N] by wheel: its plate's
+        weight m_p g and its tire's force there (Eq 5.2), what A_b p_L carries."""
+        model = self._spec().compile()
+        data = mujoco.MjData(model)
+        q = equilibrium.solve(model, data, self.vehicle.dofs, prefix=VEHICLE_PREFIX)
+        gravity = -model.opt.gravity[2]
+        loads = {w: self.plate_mass * gravity + data.sensor(f"tire_{w.lower()}_suspension").data[_TIRE_FORCE]
+                 for w in self.wheels}
+        return model, q, loads
+
+    def static_loads(self) -> dict[str, float]:
+        """Each post's static load [N] by wheel: its plate's weight and its tire's force at
+        the static equilibrium (``spec``), what the post's oil carries (A_b p_L)."""
+        return {w: float(f) for w, f in self._equilibrium()[2].items()}
 
     def model(self) -> mujoco.MjModel:
         return self.spec().compile()
