@@ -10,12 +10,10 @@ is allowed.
 
 from __future__ import annotations
 
-import difflib
 import math
-import pathlib
-import re
-import tomllib
 from dataclasses import dataclass
+
+from roadsim.assets import toml_file
 
 AXLE_WHEELS = {"front": ("FL", "FR"), "middle": ("ML", "MR"), "rear": ("RL", "RR")}
 """Wheel names (left, right) of each axle position; L at +y."""
@@ -104,23 +102,12 @@ class Vehicle:
 
 def load(path) -> Vehicle:
     """Reads and validates a vehicle file."""
-    path = pathlib.Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as e:
-        raise ValueError(f"{path}: cannot read the vehicle file: {e.strerror}") from None
-    return parse(text, str(path))
+    return parse(toml_file.read(path, "vehicle"), str(path))
 
 
 def parse(text: str, source: str = "<string>") -> Vehicle:
     """A ``Vehicle`` from the text of a vehicle file (``source`` names it in errors)."""
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as e:
-        line = re.search(r"line (\d+)", str(e))
-        where = f"{source}:{line.group(1)}" if line else source
-        raise ValueError(f"{where}: not TOML: {e}") from None
-    return _Reader(text, source).vehicle(data)
+    return _Reader(text, source).vehicle(toml_file.parse(text, source))
 
 
 def as_dict(v: Vehicle) -> dict:
@@ -150,79 +137,8 @@ def as_dict(v: Vehicle) -> dict:
             "axles": [axle(a) for a in v.axles]}
 
 
-_HEADER = re.compile(r"^\s*(\[\[?)\s*([A-Za-z0-9_.\- ]+?)\s*\]\]?\s*(#.*)?$")
-_KEY = re.compile(r"^\s*([A-Za-z0-9_\-]+)\s*=")
-
-
-class _Reader:
-    """Validation with the line of each key: the file's lines are indexed by table
-    (``("body",)``, ``("axles", 1)``, ``("axles", 1, "left")``) and key."""
-
-    def __init__(self, text: str, source: str):
-        self.source = source
-        self.lines: dict[tuple, int] = {}
-        table: tuple = ()
-        count = -1
-        for n, line in enumerate(text.splitlines(), start=1):
-            header = _HEADER.match(line)
-            if header:
-                parts = tuple(p.strip() for p in header.group(2).split("."))
-                if header.group(1) == "[[" and parts == ("axles",):
-                    count += 1
-                    table = ("axles", count)
-                elif parts[0] == "axles" and len(parts) == 2 and count >= 0:
-                    table = ("axles", count, parts[1])
-                else:
-                    table = parts
-                self.lines.setdefault((table, None), n)
-                continue
-            key = _KEY.match(line)
-            if key:
-                self.lines.setdefault((table, key.group(1)), n)
-
-    # ---- errors
-    def _where(self, table: tuple, key: str | None) -> str:
-        line = self.lines.get((table, key)) or self.lines.get((table, None))
-        return f"{self.source}:{line}" if line else self.source
-
-    @staticmethod
-    def _path(table: tuple, key: str | None) -> str:
-        name = "".join(f"[{p}]" if isinstance(p, int) else (f".{p}" if i else p) for i, p in enumerate(table))
-        return f"{name}.{key}" if name and key else (name or key or "")
-
-    def fail(self, table: tuple, key: str | None, problem: str, value=None) -> ValueError:
-        shown = "" if value is None else f" = {value!r}"
-        return ValueError(f"{self._where(table, key)}: {self._path(table, key)}{shown}: {problem}")
-
-    # ---- typed values
-    def known(self, table: tuple, data: dict, allowed) -> None:
-        for key in data:
-            if key not in allowed:
-                near = difflib.get_close_matches(key, allowed, n=1)
-                hint = f"did you mean {near[0]!r}?" if near else f"known keys: {', '.join(allowed)}"
-                raise self.fail(table, key, f"unknown key ({hint})")
-
-    def number(self, table: tuple, data: dict, key: str, rule: str, unit: str, default=None) -> float | None:
-        """``data[key]`` as a float: ``rule`` "positive" (> 0), "nonnegative" (>= 0) or "any"."""
-        if key not in data:
-            if default is not None:
-                return default
-            raise self.fail(table, key, f"missing (a number{_RULES[rule]} in {unit})")
-        value = data[key]
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-            raise self.fail(table, key, f"must be a finite number{_RULES[rule]} in {unit}", value)
-        if (rule == "positive" and value <= 0) or (rule == "nonnegative" and value < 0):
-            raise self.fail(table, key, f"must be{_RULES[rule]} ({unit})", value)
-        return float(value)
-
-    def string(self, table: tuple, data: dict, key: str, choices=None) -> str:
-        if key not in data:
-            raise self.fail(table, key, "missing (a string" + (f": {' | '.join(choices)})" if choices else ")"))
-        value = data[key]
-        if not isinstance(value, str) or (choices and value not in choices):
-            allowed = f"one of {' | '.join(choices)}" if choices else "a string"
-            raise self.fail(table, key, f"must be {allowed}", value)
-        return value
+class _Reader(toml_file.Reader):
+    """The vehicle file's tables, validated with the line of each key."""
 
     def table(self, table: tuple, data: dict, key: str, x_name: str) -> tuple[tuple[float, float], ...]:
         """A piecewise-linear table: at least two [x, force_n] points, x and force strictly
@@ -282,13 +198,6 @@ class _Reader:
         if all(given):
             self.check_loads(vehicle)
         return vehicle
-
-    def subtable(self, table: tuple, data: dict, key: str) -> dict:
-        if key not in data:
-            raise self.fail(table, key, f"missing: a [{self._path(table, key)}] table")
-        if not isinstance(data[key], dict):
-            raise self.fail(table, key, "must be a table", data[key])
-        return data[key]
 
     def axle(self, i: int, data: dict, order: tuple[str, ...]) -> Axle:
         at = ("axles", i)
@@ -369,6 +278,3 @@ class _Reader:
             raise self.fail(("axles", 0), "static_load_n", f"the axles' static_load_n have a pitch moment "
                             f"sum(x_m F) = {moment:.6g} N m about the CG: must be 0 within {rel:.1%} of M_s g L "
                             f"= {rel * weight * v.wheelbase:.6g} N m", v.axles[0].static_load)
-
-
-_RULES = {"positive": " > 0", "nonnegative": " >= 0", "any": ""}
