@@ -7,7 +7,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.roadsim-installed
 SOURCES := pyproject.toml CMakeLists.txt __init__.py cli.py files.py plotting.py settings.py setups.py \
-	$(wildcard hydraulics/*.py hydraulics/plugin/*.h hydraulics/plugin/*.cc envs/native/* assets/* assets/vehicles/* \
+	$(wildcard hydraulics/*.py hydraulics/plugin/*.h hydraulics/plugin/*.cc envs/native/* assets/* assets/vehicles/* assets/rigs/* \
 	benchmarks/*.py controllers/*.py envs/*.py roads/*.py runs/*.py metrics/*.py experiments/*.py experiments/sweeps/* \
 	roads/data/* train/*.py train/policies/* commands/*.py)
 OUT ?= out

@@ -6,7 +6,8 @@ doc, and the offsets of the plugin states and sensor values by name.
 ``config(attributes, **values)`` is the one place Python writes plugin attributes: every key
 must be in the plugin's table and every number is written so that it round-trips exactly.
 ``accepts_rate`` decides a sample rate (a row of kind ``"rate"``, e.g. ``controller_rate``) by
-the plugin's own rule, so a rate Python lets through is one the model build takes.
+the plugin's own rule, so a rate Python lets through is one the model build takes;
+``accepts`` and ``allowed`` do the same for a number, integer or keyword (a rig file's values).
 """
 
 from __future__ import annotations
@@ -81,3 +82,30 @@ def allowed_rates(attribute, timestep: float) -> str:
     lo, hi = "(" if attribute.lo_open else "[", ")" if attribute.hi_open else "]"
     return (f"in {lo}{attribute.lo:g}, {attribute.hi:g}{hi} [{attribute.unit}], dividing the physics rate "
             f"1 / timestep = {1 / timestep:g} Hz")
+
+
+def accepts(attribute, value) -> bool:
+    """Whether the plugin takes ``value`` for ``attribute`` (a row of kind ``"number"``,
+    ``"integer"`` or ``"keyword"``) alone, as its attribute reader decides: a finite number
+    (an integer) inside the row's range, or one of its words. Rules across attributes (V_b >
+    A_b stroke / 2, p_S > p_R, ...) are the plugin's, at the model build."""
+    if attribute.kind == "keyword":
+        return isinstance(value, str) and value in attribute.words
+    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not math.isfinite(value):
+        return False
+    if attribute.kind == "integer" and not isinstance(value, numbers.Integral):
+        return False
+    above = value > attribute.lo if attribute.lo_open else value >= attribute.lo
+    below = value < attribute.hi if attribute.hi_open else value <= attribute.hi
+    return above and below
+
+
+def allowed(attribute) -> str:
+    """What ``attribute`` (a row of kind ``"number"``, ``"integer"`` or ``"keyword"``)
+    allows, in words: "one of ...", or "a finite number > 0 [m^2]"."""
+    if attribute.kind == "keyword":
+        return f"one of {' | '.join(attribute.words)}"
+    bounds = [f"{'>' if attribute.lo_open else '>='} {attribute.lo:g}"] if attribute.lo > -math.inf else []
+    bounds += [f"{'<' if attribute.hi_open else '<='} {attribute.hi:g}"] if attribute.hi < math.inf else []
+    kind = "an integer" if attribute.kind == "integer" else "a finite number"
+    return " ".join(part for part in (kind, " and ".join(bounds), f"[{attribute.unit}]") if part)
