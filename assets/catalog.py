@@ -13,7 +13,7 @@ import pathlib
 
 import mujoco
 
-from roadsim.assets import ASSETS_DIR, vehicle_file
+from roadsim.assets import ASSETS_DIR, rig_file, vehicle_file
 from roadsim.assets.four_poster import FourPosterRig, PostRig
 from roadsim.assets.single_actuator import SingleActuatorRig
 from roadsim.assets.vehicles import PASSENGER_CAR, TRANSIT_BUS, VehicleOnRoad, from_file
@@ -41,6 +41,21 @@ def vehicle_option(default: str | None = DEFAULT_VEHICLE, what: str = "the vehic
     a bundled name or a vehicle file."""
     return option(default, f"{what}: a bundled one (roadsim vehicle list) or a vehicle file (.toml, "
                            "docs/vehicles.md); the rig has a post under each wheel", metavar="NAME|FILE")
+
+
+def rig_option():
+    """A rig file changing the setup's actuators and plates, an option of every command that
+    builds a multi-post rig (``post_rig``)."""
+    return option(None, "a rig file (.toml, docs/rig.md) changing the setup's actuators (Table E-1) and plates, for "
+                        "every post or per post", metavar="FILE")
+
+
+def post_rig(vehicle: str | os.PathLike = DEFAULT_VEHICLE, rig_file_path: str | os.PathLike | None = None) -> PostRig:
+    """The rig of a run: a post under each wheel of ``vehicle`` (``vehicle_model``), the
+    setup's actuators and plates changed by the rig file at ``rig_file_path`` if given
+    (``rig_file.load``)."""
+    rig = PostRig(vehicle=vehicle_model(vehicle))
+    return rig if rig_file_path is None else rig_file.load(rig_file_path, rig)
 
 
 def vehicle_model(name_or_path: str | os.PathLike):

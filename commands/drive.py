@@ -59,6 +59,7 @@ class PrepareSettings:
     drive_format: str = drive_format_option()
     vehicle: str = catalog.vehicle_option(what="the vehicle the drive is for (a post per wheel, each axle's delayed by "
                                        "its distance behind the front one; its loads set the posts' limits, its track picks an OpenCRG road's tracks)")
+    rig: str | None = catalog.rig_option()
     json: str | None = json_option("the limit check")
     road: ProfileFile
 
@@ -69,19 +70,18 @@ class PrepareSettings:
         from roadsim.roads import time_history
 
         time_history.require_suffix(self.out, "--out")
-        catalog.vehicle_model(self.vehicle)
+        catalog.post_rig(self.vehicle, self.rig)
 
 
 def prepare(settings: PrepareSettings) -> int:
     """Writes the profile's prepared drive (``roads.drive.prepare``) as a time history, block
     by block (``Drive.write``); its limit check, of the drive as played from that file
     (``roads.drive.as_played``, also block by block), on the console and in the JSON."""
-    from roadsim.assets.four_poster import PostRig
     from roadsim.experiments.road import drive_line
     from roadsim.roads import drive, spec, time_history
     from roadsim.roads.road_profile import MPH
 
-    rig = PostRig(vehicle=catalog.vehicle_model(settings.vehicle))
+    rig = catalog.post_rig(settings.vehicle, settings.rig)
     suffix = time_history.require_suffix(settings.out)
 
     def played(d):

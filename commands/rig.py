@@ -15,11 +15,10 @@ amplitude (0.2 % for the bus); no unsprung mass moves with the plate.
 
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass
 
+from roadsim.assets import catalog
 from roadsim.commands.protocol import Command, Group, json_option, write_json
-from roadsim.settings import option
 
 GROUP = Group("the rig: its posts' limits, loads and natural frequencies, and your own rig files (docs/rig.md)",
               ("roadsim rig info", "roadsim rig info --vehicle car --rig assets/rigs/twin_valve.toml"))
@@ -29,27 +28,19 @@ GROUP = Group("the rig: its posts' limits, loads and natural frequencies, and yo
 class InfoSettings:
     """The options of ``roadsim rig info``."""
 
-    vehicle: str = option("bus", "the vehicle on the rig: a bundled one (roadsim vehicle list) or a vehicle file "
-                                 "(.toml, docs/vehicles.md)", metavar="NAME|FILE")
-    rig: str | None = option(None, "a rig file (.toml, docs/rig.md) changing the setup's actuators (Table E-1) "
-                                   "and plates", metavar="FILE")
+    vehicle: str = catalog.vehicle_option()
+    rig: str | None = catalog.rig_option()
     json: str | None = json_option("each post's limits, load and natural frequency")
 
 
 def post_limits(rig) -> dict[str, dict]:
-    """Each post's limits by wheel (``RigLimits.of``, one actuator per rig): those of the rig
-    with the post's own actuator on every post, at the post's own load."""
-    from roadsim.roads.drive import WHEELS, RigLimits
+    """Each post's limits by wheel (``RigLimits.of``: its own actuator at its own load)."""
+    from roadsim.roads.drive import RigLimits
 
-    if len(rig.wheels) != len(WHEELS):  # until RigLimits takes any number of posts
-        raise ValueError(f"vehicle: {len(rig.wheels)} posts ({' '.join(rig.wheels)}); allowed for now: a two-axle "
-                         "vehicle (the rig's limits, roads.drive.RigLimits, take four posts)")
-    limits = {}
-    for w in rig.wheels:
-        one = RigLimits.of(dataclasses.replace(rig, actuator=rig.actuator_of(w), post_actuators={})).as_dict()
-        limits[w] = {"stroke_m": one["stroke_m"], "velocity_mps": one["velocity_mps"],
-                     "acceleration_mps2": one["acceleration_mps2"][w]}
-    return limits
+    limits = RigLimits.of(rig)
+    return {w: {"stroke_m": s, "velocity_mps": v, "acceleration_mps2": a}
+            for w, s, v, a in zip(limits.posts, limits.post_stroke_m, limits.post_velocity_mps,
+                                  limits.acceleration_mps2)}
 
 
 def info_of(rig) -> dict:
@@ -100,15 +91,8 @@ def info_text(result: dict) -> str:
 
 def info(settings: InfoSettings) -> int:
     """Prints (and writes as JSON) each post's limits, static load and natural frequency."""
-    from roadsim.assets import catalog, rig_file
-    from roadsim.assets.four_poster import PostRig
-    from roadsim.assets.vehicles import from_file
-
-    vehicle = catalog.vehicle(settings.vehicle)
-    rig = PostRig(vehicle=from_file(vehicle))
-    if settings.rig:
-        rig = rig_file.load(settings.rig, rig)
-    result = {"vehicle": vehicle.name, "rig_file": settings.rig, **info_of(rig)}
+    rig = catalog.post_rig(settings.vehicle, settings.rig)
+    result = {"vehicle": rig.vehicle.name, "rig_file": settings.rig, **info_of(rig)}
     print(info_text(result))
     write_json(result, settings.json)
     return 0

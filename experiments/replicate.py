@@ -86,6 +86,7 @@ class Settings:
                                            "(RPC III or CSV of measured responses)")
     speed_mph: float = option(35.0, "vehicle speed of an on-road target [mph]", allowed=SPEED_RANGE_MPH)
     vehicle: str = catalog.vehicle_option()
+    rig: str | None = catalog.rig_option()
     target_vehicle: str | None = catalog.vehicle_option(None, "the vehicle that makes an on-road target (default: --vehicle; "
                                                       "another one is a model error the iteration must overcome)")
     target_noise_pct: float = option(0.0, "measurement noise added to the target, band-limited to --band-hz, per "
@@ -148,7 +149,7 @@ class Settings:
                              f"{4 / self.frf_resolution_hz:g} s at {self.frf_resolution_hz:g} Hz resolution")
         self.design()  # gain, frequencies, threshold
         # an unknown vehicle, or a target vehicle of other wheels, is refused before any work
-        wheels = self.rig().wheels
+        wheels = self.post_rig().wheels
         if set(self.target_model().wheels) != set(wheels):
             raise ValueError(f"target_vehicle = {self.target_vehicle!r}: wheels {' '.join(self.target_model().wheels)}; "
                              f"allowed: a vehicle with the rig vehicle's wheels, {' '.join(wheels)}")
@@ -187,9 +188,9 @@ class Settings:
         return spec.resolve(road, seed=seed, length_m=length, elevation_unit=self.elevation_unit,
                             distance_unit=self.distance_unit, track_m=spec.front_track_m(vehicle))
 
-    def rig(self) -> PostRig:
-        """The rig under ``vehicle`` (``catalog.vehicle_model``): a post per wheel."""
-        return PostRig(vehicle=catalog.vehicle_model(self.vehicle))
+    def post_rig(self) -> PostRig:
+        """The rig under ``vehicle``, a post per wheel, changed by the rig file ``rig`` (``catalog.post_rig``)."""
+        return catalog.post_rig(self.vehicle, self.rig)
 
     def target_model(self):
         """The vehicle of an on-road target: ``target_vehicle``, or ``vehicle``."""
@@ -245,14 +246,14 @@ def _target(settings: Settings, names):
 
 def run(settings: Settings, progress: bool = True) -> Result:
     """Identification, then the drive iteration (module docstring)."""
-    names, units = responses.channel_names(settings.channels, settings.rig().wheels)
+    names, units = responses.channel_names(settings.channels, settings.post_rig().wheels)
     target, target_sprung, road = _target(settings, names)
     rate = responses.RATE_HZ
     design = settings.design()
     # the target as every iteration's metrics compare with it, made once (and a target
     # without content in the band refused before any rig run)
     compared = Target(target.data, names, rate, design.band_hz, TAPER_S, settings.damage_exponent)
-    plant = responses.RigPlant(settings.controller, names, rig=settings.rig(),
+    plant = responses.RigPlant(settings.controller, names, rig=settings.post_rig(),
                                limit_hint="it fits at {scale:.3g} of itself: a lower --first-gain (the first drive) "
                                           "or --gain (the corrections)")
     nperseg = 2 * int(round(rate / settings.frf_resolution_hz / 2))
@@ -292,7 +293,7 @@ def run(settings: Settings, progress: bool = True) -> Result:
               "rig_run_s": plant.wall_s, "road_run_s": None}
     if settings.time_road_run and road is not None:
         begin = time.perf_counter()
-        road_evaluation.evaluate(road_evaluation.road_setup(settings.controller, settings.speed_mph, road, rig=settings.rig()),
+        road_evaluation.evaluate(road_evaluation.road_setup(settings.controller, settings.speed_mph, road, rig=settings.post_rig()),
                                  t_end=settings.target_seconds)
         timing["road_run_s"] = time.perf_counter() - begin
     failed = result.stop not in ("converged", "iteration_limit")
@@ -305,7 +306,7 @@ def run(settings: Settings, progress: bool = True) -> Result:
         iso["rig_reason"] = "no drive was played"
     record = {
         "controller": settings.controller, "target": settings.target, "speed_mph": settings.speed_mph,
-        "vehicle": plant.rig.vehicle.name,
+        "vehicle": plant.rig.vehicle.name, **({} if settings.rig is None else {"rig_file": settings.rig}),
         "target_vehicle": None if target_sprung is None else settings.target_model().name,
         "target_noise_pct": settings.target_noise_pct,
         "channels": list(names), "units": list(units), "duration_s": target.duration_s,

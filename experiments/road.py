@@ -133,6 +133,7 @@ class Settings:
     controller: str = option(help="the posts' inner loops", choices=kinds.NAMES)
     speed_mph: float = option(35.0, "vehicle speed [mph]", allowed=SPEED_RANGE_MPH)
     vehicle: str = catalog.vehicle_option()
+    rig: str | None = catalog.rig_option()
     road: str = option("default", "'default' (the bundled 500 m IRI-170 road), a profile file, "
                                   "'iso8608:<A-H>' (a synthesized road of that class), or a drive file "
                                   "(.drv, .rsp, .tim: RPC III, e.g. from roadsim drive prepare; played as it is)")
@@ -167,8 +168,8 @@ class Settings:
         check_ranges(self)
         if self.video is not None and pathlib.Path(self.video).suffix.lower() != ".mp4":
             raise ValueError(f"video = {self.video!r}; allowed: an .mp4 path (the video is H.264 in MP4)")
-        # an unknown or unreadable vehicle is refused before any work
-        channels.parse_map(self.channel_map or (), self.model_vehicle().wheels, "channel_map")
+        # an unknown or unreadable vehicle or rig file is refused before any work
+        channels.parse_map(self.channel_map or (), self.post_rig().wheels, "channel_map")
 
     def plant(self) -> dict[str, float]:
         """The plant's factors against the nominal model (``uncertainty.perturbed``), the
@@ -178,6 +179,10 @@ class Settings:
     def model_vehicle(self):
         """The vehicle's model (``catalog.vehicle_model``)."""
         return catalog.vehicle_model(self.vehicle)
+
+    def post_rig(self) -> PostRig:
+        """The vehicle on its rig, changed by the rig file (``catalog.post_rig``)."""
+        return catalog.post_rig(self.vehicle, self.rig)
 
     def played_road(self) -> Road:
         """The road (``roads.spec``): a synthesized ISO 8608 road long enough for
@@ -201,7 +206,7 @@ class Settings:
     def setup(self) -> RoadSetup:
         """The run, built: the vehicle on the rig under ``controller``'s loops with the
         plant's changes and the spool frequency, and the road's drive."""
-        return road_setup(self.controller, self.speed_mph, self.played_road(), rig=PostRig(vehicle=self.model_vehicle()),
+        return road_setup(self.controller, self.speed_mph, self.played_road(), rig=self.post_rig(),
                           spool_frequency=self.spool_frequency, plant=self.plant(),
                           highpass_wavelength_m=self.highpass_wavelength_m, scale_to_fit=self.scale_to_fit)
 
@@ -230,7 +235,8 @@ def run(settings: Settings, progress: bool = True) -> Result:
     stride = road_video.frame_stride(ROAD_SIMULATOR.timestep) if settings.video else None
     evaluation = evaluate(settings.setup(), t_end=settings.road_seconds, progress=progress, state_every=stride,
                           video_seconds=settings.video_seconds)
-    return Result(record(evaluation), traces=evaluation)
+    out = record(evaluation) if settings.rig is None else {**record(evaluation), "rig_file": settings.rig}
+    return Result(out, traces=evaluation)
 
 
 def outputs(result: Result, settings: Settings, progress: bool = True) -> list[str]:

@@ -16,7 +16,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from roadsim.assets import catalog
-from roadsim.assets.four_poster import PostRig
 from roadsim.roads.drive import SPEED_RANGE_MPH
 from roadsim.controllers import kinds
 from roadsim.roads import spec
@@ -41,6 +40,7 @@ class Settings:
     speeds: tuple[float, ...] = option((35.0, 55.0), "vehicle speeds [mph]", allowed=SPEED_RANGE_MPH)
     road: str = option("default", "'default' (the bundled 500 m IRI-170 road) or a profile file")
     vehicle: str = catalog.vehicle_option()
+    rig: str | None = catalog.rig_option()
     highpass_wavelength_m: float = highpass_option()
     scale_to_fit: bool = scale_option()
     elevation_unit: str = unit_option("elevations")
@@ -48,7 +48,7 @@ class Settings:
 
     def __post_init__(self):
         check_ranges(self)
-        catalog.vehicle_model(self.vehicle)  # an unknown or unreadable vehicle is refused before any work
+        catalog.post_rig(self.vehicle, self.rig)  # an unknown or unreadable vehicle or rig file: refused before any work
 
 
 def _key(kind: str, speed: float) -> str:
@@ -70,7 +70,7 @@ def reductions(base: dict, other: dict) -> dict:
 
 def run(settings: Settings = Settings(), progress: bool = True) -> Result:
     runs, evaluations = {}, []
-    rig = PostRig(vehicle=catalog.vehicle_model(settings.vehicle))
+    rig = catalog.post_rig(settings.vehicle, settings.rig)
     played = spec.resolve(spec.parse(settings.road), elevation_unit=settings.elevation_unit,
                           distance_unit=settings.distance_unit, track_m=spec.front_track_m(rig.vehicle),
                           posts=rig.wheels)

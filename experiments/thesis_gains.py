@@ -148,7 +148,7 @@ def nlc_cavitation(rig, speed_mph: float, road_s: float) -> dict:
     rig = rig_for("nlc", rig=rig)
     inputs = WheelInputs(load("default"), speed_mph * MPH, rig.vehicle.lags())
     model = rig.model()
-    faults = Faults(model, rig.actuator)
+    faults = Faults(model, rig)
     rollout_rig(model, inputs, _steps(rig, road_s), lambda k, states, sensors: faults.add(states, sensors))
     record = faults.record()
     return {"cavitation_time_s": {w: f["cavitation_s"] for w, f in record.items()},

@@ -360,41 +360,62 @@ class RigLimits:
     """What the posts can play (module docstring), per post in ``posts`` order.
 
     Attributes:
-      stroke_m: largest |displacement| from mid-stroke [m] (the margin taken off).
-      velocity_mps: largest |velocity| [m/s].
+      post_stroke_m: largest |displacement| from mid-stroke [m] (the margin taken off), per post.
+      post_velocity_mps: largest |velocity| [m/s], per post.
       acceleration_mps2: largest |acceleration| [m/s^2], per post.
       posts: the posts' names (the rig's ``wheels``).
     """
 
-    stroke_m: float
-    velocity_mps: float
+    post_stroke_m: tuple[float, ...]
+    post_velocity_mps: tuple[float, ...]
     acceleration_mps2: tuple[float, ...]
     posts: tuple[str, ...] = WHEELS
 
     @classmethod
     def of(cls, rig=None, margin: float = STROKE_MARGIN) -> "RigLimits":
-        """The limits of ``rig`` (a ``PostRig``; default the thesis's four-poster, Table E-1)."""
+        """The limits of ``rig`` (a ``PostRig``; default the thesis's four-poster, Table E-1),
+        each post's from its own actuator (``PostRig.actuator_of``) and load."""
         from roadsim.assets.four_poster import FourPosterRig
         from roadsim.hydraulics.orifice_flow import port_flows
 
         rig = FourPosterRig() if rig is None else rig
-        a, p = rig.actuator, rig.actuator.valve
-        x_v = p.gain * p.current_max if p.travel is None else min(p.gain * p.current_max, p.travel)
-        p_mid = 0.5 * (a.supply_pressure + a.return_pressure)  # no load: p_b = p_t
-        q_b, _ = port_flows(p, x_v, p_mid, p_mid, a.supply_pressure, a.return_pressure)  # Eq 3.39
         g = 9.81
-        force = (a.supply_pressure - a.return_pressure) * a.area_bottom  # Eq 3.45, p_L = p_S - p_R
         loads = rig.vehicle.static_shares()
-        accel = []
+        stroke, velocity, accel = [], [], []
         for w in rig.wheels:
+            a = rig.actuator_of(w)
+            p = a.valve
+            x_v = p.gain * p.current_max if p.travel is None else min(p.gain * p.current_max, p.travel)
+            p_mid = 0.5 * (a.supply_pressure + a.return_pressure)  # no load: p_b = p_t
+            q_b, _ = port_flows(p, x_v, p_mid, p_mid, a.supply_pressure, a.return_pressure)  # Eq 3.39
+            force = (a.supply_pressure - a.return_pressure) * a.area_bottom  # Eq 3.45, p_L = p_S - p_R
             sprung, unsprung = loads[w]
             weight = sprung + (unsprung + rig.plate_mass) * g  # the post's static load [N]
+            stroke.append((1.0 - margin) * 0.5 * a.stroke)
+            velocity.append(float(q_b) / a.area_bottom)
             accel.append(float((force - weight) / (rig.plate_mass + unsprung)))
-        return cls((1.0 - margin) * 0.5 * a.stroke, float(q_b) / a.area_bottom, tuple(accel), rig.wheels)
+        return cls(tuple(stroke), tuple(velocity), tuple(accel), rig.wheels)
+
+    @property
+    def stroke_m(self) -> float:
+        """The smallest post's stroke limit [m] (every post's on a rig of one actuator)."""
+        return min(self.post_stroke_m)
+
+    @property
+    def velocity_mps(self) -> float:
+        """The slowest post's velocity limit [m/s]."""
+        return min(self.post_velocity_mps)
 
     def as_dict(self) -> dict:
-        return {"stroke_m": self.stroke_m, "velocity_mps": self.velocity_mps,
-                "acceleration_mps2": dict(zip(self.posts, self.acceleration_mps2))}
+        """``stroke_m`` and ``velocity_mps`` (the smallest post's), ``acceleration_mps2``
+        per post; where posts differ in stroke or velocity, each post's beside it
+        (``stroke_m_per_post``, ``velocity_mps_per_post``)."""
+        out = {"stroke_m": self.stroke_m, "velocity_mps": self.velocity_mps,
+               "acceleration_mps2": dict(zip(self.posts, self.acceleration_mps2))}
+        for key, values in (("stroke_m", self.post_stroke_m), ("velocity_mps", self.post_velocity_mps)):
+            if len(set(values)) > 1:
+                out[f"{key}_per_post"] = dict(zip(self.posts, values))
+        return out
 
 
 class DriveLimitError(ValueError):
@@ -440,9 +461,8 @@ def peaks(drive: Drive, rate_hz: float = CHECK_RATE_HZ) -> dict:
 
 def _worst(found: dict, limits: RigLimits) -> tuple:
     """(ratio, limit, quantity, unit, post, allowed) of the peak nearest its limit."""
-    posts = len(limits.posts)
-    allowed = {"stroke": [limits.stroke_m] * posts, "velocity": [limits.velocity_mps] * posts,
-               "acceleration": list(limits.acceleration_mps2)}
+    allowed = {"stroke": limits.post_stroke_m, "velocity": limits.post_velocity_mps,
+               "acceleration": limits.acceleration_mps2}
     worst = None
     for limit, quantity, unit in _QUANTITIES:
         for p, w in enumerate(limits.posts):

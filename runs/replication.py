@@ -234,7 +234,7 @@ class RigPlant:
         samples = np.asarray(samples, float)
         q = int(round(1.0 / (self.rig.timestep * RATE_HZ)))
         steps = samples.shape[0] * q
-        faults = Faults(self.model, self.rig.actuator)
+        faults = Faults(self.model, self.rig)
         try:
             run = run_on_rig(self.rig, drives.Drive.from_samples(samples, RATE_HZ, posts=self.rig.wheels), steps,
                              self.progress,

@@ -93,15 +93,29 @@ def rig_for(kind: str, spool_frequency: float | None = None, rig: four_poster.Po
     nominal model alike), a plant mismatch (``plant`` maps parameters of
     ``hydraulics.uncertainty.PARAMETERS`` to the plant's factors against the controllers'
     nominal model, ``uncertainty.perturbed``) and other gains (default: the thesis's,
-    ``ROAD_SIMULATOR``)."""
+    ``ROAD_SIMULATOR``). A post with its own actuator (``PostRig.post_actuators``) gets its
+    loop on that actuator as the nominal model."""
     rig = four_poster.FourPosterRig() if rig is None else rig
-    params = rig.actuator
-    if spool_frequency is not None:
-        params = params.replace(valve=dataclasses.replace(params.valve, frequency=float(spool_frequency)))
-    front, rear = axle_controllers(kind, ROAD_SIMULATOR, rate_hz=1.0 / rig.timestep, params=params,
-                                   gains=gains, moving_mass=rig.plate_mass)
-    return dataclasses.replace(rig, actuator=perturbed(params, plant) if plant else params,
-                               controllers=rig.axle_loops(front, rear))
+
+    def nominal(params):
+        if spool_frequency is None:
+            return params
+        return params.replace(valve=dataclasses.replace(params.valve, frequency=float(spool_frequency)))
+
+    def loops(params):  # (front, rear)
+        return axle_controllers(kind, ROAD_SIMULATOR, rate_hz=1.0 / rig.timestep, params=params, gains=gains,
+                                moving_mass=rig.plate_mass)
+
+    def plant_of(params):
+        return perturbed(params, plant) if plant else params
+
+    params = nominal(rig.actuator)
+    own = {w: nominal(a) for w, a in rig.post_actuators.items()}
+    pairs = {w: loops(a) for w, a in own.items()}
+    front, rear = loops(params)
+    controllers = tuple(rig.axle_loops(*pairs.get(w, (front, rear)))[k] for k, w in enumerate(rig.wheels))
+    return dataclasses.replace(rig, actuator=plant_of(params), post_actuators={w: plant_of(a) for w, a in own.items()},
+                               controllers=controllers)
 
 
 @dataclasses.dataclass
@@ -211,9 +225,10 @@ class Faults:
     in an end-stop cushion (|x_p| > stroke / 2, the plugin's cushions), with a chamber at
     the pressure floor (cavitation), with the valve current at +-i_max (saturated), and the
     plugin's sticky fault bits after the run (``schema.FAULTS``), for the posts of the
-    rig ``model`` (``four_poster.post_names``)."""
+    rig ``model`` (``four_poster.post_names``), each against its actuator of ``rig``
+    (``PostRig.actuator_of``)."""
 
-    def __init__(self, model: mujoco.MjModel, actuator):
+    def __init__(self, model: mujoco.MjModel, rig: four_poster.PostRig):
         act = ServoActuators(model)
         y = {name: slot.offset for name, slot in schema.SERVOACTUATOR_SENSOR.items()}
         adr = np.array([model.sensor(name + SENSOR_SUFFIX).adr[0] for name in act.names])
@@ -223,8 +238,10 @@ class Faults:
         self._fault = [act.state_address(k, model) + schema.ACTUATOR_STATE["faults"].offset
                        for k in range(len(self.posts))]
         self._posts = post_addresses(model)
-        self._half, self._floor = 0.5 * actuator.stroke, actuator.pressure_floor + FLOOR_MARGIN
-        self._i_max, self._dt = actuator.valve.current_max, model.opt.timestep
+        actuators = [rig.actuator_of(w) for w in self.posts]
+        self._half = np.array([0.5 * a.stroke for a in actuators])
+        self._floor = np.array([a.pressure_floor + FLOOR_MARGIN for a in actuators])
+        self._i_max, self._dt = np.array([a.valve.current_max for a in actuators]), model.opt.timestep
         self.steps = np.zeros((3, len(self.posts)), dtype=np.int64)
         self.bits = np.zeros(len(self.posts), dtype=np.int64)
 
@@ -361,7 +378,7 @@ def evaluate(setup: RoadSetup, t_end: float | None = None, progress: bool = Fals
     rig_acc, road_acc = MeanSquare(len(sensors), skip), MeanSquare(len(sensors), skip)
     nperseg = min(PSD_SEGMENT, n - skip)
     welch_rig, welch_road = Welch(1.0 / dt, nperseg, skip), Welch(1.0 / dt, nperseg, skip)
-    faults = Faults(model, rig.actuator)
+    faults = Faults(model, rig)
     stride = max(1, -(-n // TRACE_POINTS))
     mid = n // 2
     zoom = (mid, mid + int(round(ZOOM_S / dt)))

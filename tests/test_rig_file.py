@@ -231,20 +231,25 @@ def test_rig_info_a_rig_that_cannot_carry_its_load(tmp_path, capsys):
     assert "initial_load_pressure" in capsys.readouterr().err
 
 
-@pytest.mark.xfail(strict=True, reason="to be completed: RigLimits.of takes four posts until roads.drive is "
-                                       "generalized to any number (the six-post work); then drop the guard in "
-                                       "commands.rig.post_limits")
 def test_rig_info_truck3_six_posts(tmp_path):
+    """The truck on six posts: every post by name, its static loads summing to the truck's
+    and the plates' weight (the tires carry the whole vehicle, Eq 5.2), each acceleration
+    limit (p_S - p_R) A_b less that load over the plate and half its axle (roads.drive)."""
+    from roadsim.assets.catalog import VEHICLES
+
     out = tmp_path / "rig.json"
     assert cli.main(["rig", "info", "--vehicle", "truck3", "--json", str(out)]) == 0
-    result = json.loads(out.read_text())
-    assert tuple(result["posts"]) == ("FL", "FR", "ML", "MR", "RL", "RR")
-    assert all(p["acceleration_mps2"] > 0 for p in result["posts"].values())
-
-
-def test_truck3_fails_in_one_line_for_now(capsys):
-    assert cli.main(["rig", "info", "--vehicle", "truck3"]) == 2
-    assert "6 posts (FL FR ML MR RL RR)" in capsys.readouterr().err
+    posts = json.loads(out.read_text())["posts"]
+    assert tuple(posts) == ("FL", "FR", "ML", "MR", "RL", "RR")
+    truck, g = VEHICLES["truck3"], 9.81
+    weight = (truck.mass + sum(a.mass for a in truck.axles) + 6 * ROAD_SIMULATOR.moving_mass) * g
+    assert sum(p["static_load_n"] for p in posts.values()) == pytest.approx(weight, rel=1e-3)
+    force = (P_S - P_R) * AREA
+    for axle in truck.axles:
+        for wheel in axle.wheels:
+            post = posts[wheel.name]
+            mass = ROAD_SIMULATOR.moving_mass + axle.mass / 2
+            assert post["acceleration_mps2"] == pytest.approx((force - post["static_load_n"]) / mass, rel=2e-3)
 
 
 def test_the_documented_example_loads(tmp_path):

@@ -68,7 +68,7 @@ def test_end_stop_contact_is_timed_on_the_post_that_touched_and_exits_3():
     d[:, 2] = 0.13 * np.exp(-0.5 * ((t - 0.5) / 0.08) ** 2)
     rig = rig_for("nlc_valve")
     model = rig.model()
-    faults, x = Faults(model, rig.actuator), []
+    faults, x = Faults(model, rig), []
     posts = post_addresses(model)
     rollout_rig(model, Drive.from_samples(d, rate), 4500, lambda k, s, y: (faults.add(s, y), x.append(s[:, posts])))
     record = faults.record()
