@@ -20,7 +20,8 @@ out and checked against the rig's stroke, velocity and acceleration (``roads.dri
 until every channel is within ``--rms-error-pct`` of the target's rms with a damage
 ratio in ``--damage-ratio``, or after ``--iterations`` corrections
 (``controllers.replication``; ``--all-iterations`` goes on to the last).
-``--reidentify`` adds every run to the identification. Metrics per channel and iteration
+``--reidentify`` adds every run to the identification. ``--target-start-s`` starts a file
+target's window of ``--target-seconds``. Metrics per channel and iteration
 (``metrics.replication``, in the band, without the drive's 0.5 s fades): rms error [% of
 the target's rms], damage ratio (rainflow pseudo-damage, Basquin ``--damage-exponent``),
 peak ratio; ISO 2631-1 Wk (vertical) and Wd (horizontal) weighted rms and VDV of the
@@ -93,6 +94,8 @@ class Settings:
     target_seconds: float | None = option(
         None, f"only the target's first seconds [s] (default: all of a road or file, {SYNTHESIZED_SECONDS:g} s of "
               "a synthesized road)", allowed=SECONDS)
+    target_start_s: float = option(0.0, "a target file's window starts here (with --target-seconds: [start, start + "
+                                        "seconds)) [s]", allowed=Range(0.0, SECONDS.high))
     channels: tuple[str, ...] = option(("spindle_accel",), "channel groups to replicate",
                                        choices=tuple(responses.CHANNELS))
     iterations: int = option(10, "drive corrections at most (runs: one more)", allowed=Range(0, 1000))
@@ -151,6 +154,9 @@ class Settings:
         self.rig(), self.target_model()  # an unknown or three-axle vehicle is refused before any work
         if self.drive_out is not None:
             time_history.require_suffix(self.drive_out, "drive_out")
+        if self.target_start_s and self.target_kind()[0] != "file":
+            raise ValueError(f"target_start_s = {self.target_start_s:g}; allowed: 0 with an on-road target (a "
+                             "window of a --target FILE)")
 
     def design(self) -> replication.InverseDesign:
         return replication.InverseDesign(tuple(self.band_hz), self.regularization, self.threshold, tuple(self.gain),
@@ -220,10 +226,8 @@ def _target(settings: Settings, names):
     ``target_noise_pct`` of measurement noise (``measurement_noise``)."""
     kind, what = settings.target_kind()
     if kind == "file":
-        history = responses.file_target(what, names, settings.target_channels or (), tuple(settings.band_hz))
-        if settings.target_seconds is not None:
-            keep = min(history.points, int(settings.target_seconds * history.rate_hz))
-            history = time_history.TimeHistory(history.data[:keep], history.rate_hz, history.names, history.units)
+        history = responses.file_target(what, names, settings.target_channels or (), tuple(settings.band_hz),
+                                        settings.target_start_s, settings.target_seconds)
         sprung, road = None, None
     else:
         road = settings.target_road()
@@ -301,7 +305,7 @@ def run(settings: Settings, progress: bool = True) -> Result:
         "controller": settings.controller, "target": settings.target, "speed_mph": settings.speed_mph,
         "vehicle": plant.rig.vehicle.name,
         "target_vehicle": None if target_sprung is None else settings.target_model().name,
-        "target_noise_pct": settings.target_noise_pct,
+        "target_noise_pct": settings.target_noise_pct, "target_start_s": settings.target_start_s,
         "channels": list(names), "units": list(units), "duration_s": target.duration_s,
         "iterations": result.history,
         "converged_iteration": result.converged_iteration,

@@ -135,11 +135,15 @@ def road_target(profile: RoadProfile, speed_mph: float, names, seconds: float | 
     return history, responses
 
 
-def file_target(path, names, mapping=(), band_hz: tuple[float, float] = (0.0, 0.0)) -> time_history.TimeHistory:
+def file_target(path, names, mapping=(), band_hz: tuple[float, float] = (0.0, 0.0), start_s: float = 0.0,
+                seconds: float | None = None) -> time_history.TimeHistory:
     """The channels ``names`` of a time-history file (RPC III or CSV, ``time_history.read``)
     at ``RATE_HZ`` (resampled by a polyphase FIR if the file has another rate), in each
     channel's unit (``CHANNELS``): matched by name or by ``mapping`` ("RESPONSE=[-]CHANNEL",
-    ``--target-channels``) and converted from the file's units (``roads.channels.select``).
+    ``--target-channels``) and converted from the file's units (``roads.channels.select``);
+    the window of ``seconds`` (default: to the end) from ``start_s`` [s] (the sample
+    nearest it, ``--target-start-s``), cut at ``RATE_HZ`` (the whole file resampled, so
+    that the window's ends hold no resampling transient), refused beyond the file.
     The file's rate must exceed twice the replication band's upper edge ``band_hz[1]`` (its
     Nyquist frequency above the band) and be at most ``drive.MAX_FILE_RATE_HZ``."""
     history = time_history.read(path)
@@ -154,7 +158,13 @@ def file_target(path, names, mapping=(), band_hz: tuple[float, float] = (0.0, 0.
 
         ratio = Fraction(RATE_HZ / history.rate_hz).limit_denominator(1000)
         data = signal.resample_poly(data, ratio.numerator, ratio.denominator, axis=0)
-    return time_history.TimeHistory(data, RATE_HZ, tuple(names), tuple(UNITS[n] for n in names))
+    first = int(round(start_s * RATE_HZ))
+    end = data.shape[0] if seconds is None else first + int(seconds * RATE_HZ)
+    if first >= data.shape[0] or end > data.shape[0]:
+        window = f"{start_s:g} s" + ("" if seconds is None else f" + --target-seconds {seconds:g} s")
+        raise ValueError(f"--target-start-s = {start_s:g}: the window {window} is beyond target {path}'s "
+                         f"{data.shape[0] / RATE_HZ:g} s; allowed: a window within it")
+    return time_history.TimeHistory(data[first:end], RATE_HZ, tuple(names), tuple(UNITS[n] for n in names))
 
 
 FATAL_BITS = ("diverged", "integration_failure", "non_finite_current", "non_finite_reference")

@@ -215,3 +215,37 @@ def test_measurement_noise_is_seeded_band_limited_and_of_the_asked_rms():
     f, psd = signal.welch(noise[:, 0], rate, nperseg=4096)
     inside, outside = psd[(f > 2) & (f < 25)].mean(), psd[f > 60].mean()
     assert outside < 1e-4 * inside  # the band's edges at 4th order forward and backward: 80 dB per decade
+
+
+@pytest.mark.parametrize("rate_hz", [1000.0, 2000.0])
+def test_a_window_of_a_long_file_is_the_target(tmp_path, rate_hz):
+    """A 10 s ramp (each channel's value is its time [s], plus the channel's index): the
+    window from 2.5 s for 4 s starts with 2.5, ends with 6.499 and holds 4000 samples at
+    1 kHz (a 2 kHz file resampled first; a ramp goes through its linear-phase FIR as it
+    is, but at the file's ends)."""
+    names, _ = responses.channel_names("spindle_accel")
+    t = np.arange(int(10 * rate_hz)) / rate_hz
+    ramp = t[:, None] + np.arange(4)
+    time_history.write(tmp_path / "ramp.csv", time_history.TimeHistory(ramp, rate_hz, names, ("m/s^2",) * 4))
+    window = responses.file_target(tmp_path / "ramp.csv", names, start_s=2.5, seconds=4.0)
+    expected = 2.5 + np.arange(4000)[:, None] / 1000.0 + np.arange(4)
+    np.testing.assert_allclose(window.data, expected, rtol=0, atol=1e-9 if rate_hz == 1000.0 else 1e-4)
+    assert responses.file_target(tmp_path / "ramp.csv", names, start_s=9.0).points == 1000  # to the end
+    with pytest.raises(ValueError, match=r"--target-start-s = 8: the window 8 s \+ --target-seconds 4 s is beyond "
+                                         rf"target {tmp_path / 'ramp.csv'}'s 10 s"):
+        responses.file_target(tmp_path / "ramp.csv", names, start_s=8.0, seconds=4.0)
+
+
+def test_a_window_beyond_the_file_or_of_an_on_road_target_is_refused(tmp_path, capsys):
+    names, _ = responses.channel_names("spindle_accel")
+    t = np.arange(5000) / 1000.0
+    data = np.column_stack([np.sin(2 * np.pi * (k + 3) * t) for k in range(4)])
+    time_history.write(tmp_path / "five.csv", time_history.TimeHistory(data, 1000.0, names, ("m/s^2",) * 4))
+    assert cli.main(["replicate", "--controller", "nlc_valve", "--target", str(tmp_path / "five.csv"),
+                     "--target-start-s", "3", "--target-seconds", "3", "--quiet"]) == 2
+    assert cli.main(["replicate", "--controller", "nlc_valve", "--target-start-s", "3"]) == 2
+    errors = capsys.readouterr().err.strip().splitlines()
+    assert len(errors) == 2, errors
+    assert "--target-start-s = 3: the window 3 s + --target-seconds 3 s is beyond target" in errors[0]
+    assert "five.csv's 5 s" in errors[0]
+    assert "--target-start-s = 3; allowed: 0 with an on-road target" in errors[1]
