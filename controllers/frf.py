@@ -23,6 +23,17 @@ U diag(s) V^H: ``tikhonov`` H^+ = V diag(s / (s^2 + lambda^2)) U^H with lambda =
 ``threshold`` s_max(f); ``tsvd`` keeps the s_k >= ``threshold`` s_max(f) and drops the
 rest (the truncated SVD pseudo-inverse). Both are relative to each frequency's largest
 singular value, so the threshold is a bound on the inverse's condition number, not a unit.
+H need not be square: with more outputs than inputs H^+ is the least-squares inverse
+(the inputs that minimize the sum of the outputs' squared errors, each in its own unit),
+with fewer the minimum-norm one; the regularization acts on the min(outputs, inputs)
+singular values alike. ``singular_values_kept`` counts the s_k >= ``threshold`` s_max(f):
+those ``tsvd`` keeps, and those ``tikhonov`` passes at more than half their plain
+inverse's gain (s^2 / (s^2 + lambda^2) >= 1/2 where s >= lambda).
+
+**Identification file** (``Identification``): the cross-spectra with the names of the
+inputs and outputs, the rate and what identified them, as NumPy ``.npz`` (H and the
+coherence beside them for other tools): a lab identifies once and iterates many targets
+on it, re-identifying when the specimen changes.
 
 **FIR form.** A response R(f) (inputs x outputs) given on the Welch grid (nperseg points)
 becomes a two-sided FIR filter of nperseg taps, the inverse FFT centred on its middle tap
@@ -34,6 +45,9 @@ tap at the present sample.
 from __future__ import annotations
 
 import dataclasses
+import io
+import json
+import zipfile
 
 import numpy as np
 
@@ -111,15 +125,20 @@ class FRF:
         return 2 * (self.f.size - 1)
 
 
+def _svd(h, threshold: float):
+    """(U, s, V^H, ``threshold`` s_max) per frequency of ``h`` (f, outputs, inputs)."""
+    if not (np.isfinite(threshold) and 0 < threshold < 1):
+        raise ValueError(f"threshold = {threshold!r}; allowed: 0 < threshold < 1 (of the largest singular value)")
+    u, s, vh = np.linalg.svd(h, full_matrices=False)
+    return u, s, vh, threshold * s[:, :1]
+
+
 def regularized_inverse(h, method: str = "tikhonov", threshold: float = 0.05) -> np.ndarray:
     """Per frequency the regularized inverse (f, inputs, outputs) of ``h`` (f, outputs,
     inputs), ``method`` and relative ``threshold`` as the module docstring says."""
     if method not in METHODS:
         raise ValueError(f"method = {method!r}; allowed: {', '.join(METHODS)}")
-    if not (np.isfinite(threshold) and 0 < threshold < 1):
-        raise ValueError(f"threshold = {threshold!r}; allowed: 0 < threshold < 1 (of the largest singular value)")
-    u, s, vh = np.linalg.svd(h, full_matrices=False)
-    floor = threshold * s[:, :1]
+    u, s, vh, floor = _svd(h, threshold)
     if method == "tikhonov":
         with np.errstate(divide="ignore", invalid="ignore"):
             inv_s = np.where(s > 0, s / (s**2 + floor**2), 0.0)
@@ -127,6 +146,13 @@ def regularized_inverse(h, method: str = "tikhonov", threshold: float = 0.05) ->
         with np.errstate(divide="ignore"):
             inv_s = np.where((s >= floor) & (s > 0), 1.0 / s, 0.0)
     return np.einsum("fji,fj,fkj->fik", vh.conj(), inv_s, u.conj())  # V diag(.) U^H
+
+
+def singular_values_kept(h, threshold: float) -> np.ndarray:
+    """Per frequency (f,) the number of singular values of ``h`` (f, outputs, inputs) at
+    least ``threshold`` times the largest (module docstring)."""
+    _, s, _, floor = _svd(h, threshold)
+    return np.count_nonzero((s >= floor) & (s > 0), axis=1)
 
 
 def fir(response) -> np.ndarray:
@@ -146,3 +172,57 @@ def apply(taps, signal) -> np.ndarray:
     size = 1 << int(np.ceil(np.log2(n + ntaps)))
     spectrum = np.einsum("fio,fo->fi", np.fft.rfft(taps, size, axis=0), np.fft.rfft(signal, size, axis=0))
     return np.fft.irfft(spectrum, size, axis=0)[ntaps // 2:ntaps // 2 + n]
+
+
+@dataclasses.dataclass(frozen=True)
+class Identification:
+    """An identification as a lab keeps it between runs (module docstring): the
+    ``spectra``, the names of the ``inputs`` and the ``outputs``, the sample rate
+    ``rate_hz`` [Hz] and ``provenance`` (JSON-ready: what identified it)."""
+
+    spectra: Spectra
+    inputs: tuple[str, ...]
+    outputs: tuple[str, ...]
+    rate_hz: float
+    provenance: dict
+
+    KEYS = ("f", "sxx", "syx", "syy", "segments", "inputs", "outputs", "rate_hz", "provenance")
+    """The arrays a file must hold (``h`` and ``coherence`` are written for other tools)."""
+
+    def to_bytes(self) -> bytes:
+        """The ``.npz`` file's content."""
+        model = FRF.from_spectra(self.spectra)
+        buffer = io.BytesIO()
+        s = self.spectra
+        np.savez(buffer, f=s.f, sxx=s.sxx, syx=s.syx, syy=s.syy, segments=s.segments, h=model.h,
+                 coherence=model.coherence, inputs=np.array(self.inputs, str), outputs=np.array(self.outputs, str),
+                 rate_hz=self.rate_hz, provenance=json.dumps(self.provenance))
+        return buffer.getvalue()
+
+    @classmethod
+    def read(cls, path) -> "Identification":
+        """The identification in the ``.npz`` file ``path``; ValueError (one line naming the
+        file) if it is not one."""
+        if not zipfile.is_zipfile(path):
+            raise ValueError(f"FRF file {path}: not a NumPy .npz file; allowed: a file written by --frf-out")
+        with np.load(path, allow_pickle=False) as z:
+            missing = [k for k in cls.KEYS if k not in z.files]
+            if missing:
+                raise ValueError(f"FRF file {path}: no {', '.join(missing)}; allowed: a file written by --frf-out")
+            spectra = Spectra(z["f"], z["sxx"], z["syx"], z["syy"], int(z["segments"]))
+            return cls(spectra, tuple(z["inputs"].tolist()), tuple(z["outputs"].tolist()), float(z["rate_hz"]),
+                       json.loads(str(z["provenance"])))
+
+    def require_fits(self, path, inputs, outputs, rate_hz: float, f) -> None:
+        """Raises ValueError (one line naming the file ``path`` and what differs) unless the
+        identification has these ``inputs``, ``outputs``, ``rate_hz`` and grid ``f`` [Hz]."""
+        f = np.asarray(f, float)
+        for what, mine, theirs in (("inputs", self.inputs, tuple(inputs)), ("outputs", self.outputs, tuple(outputs))):
+            if mine != theirs:
+                raise ValueError(f"FRF file {path}: {what} {' '.join(mine)}; this run's: {' '.join(theirs)}")
+        if self.rate_hz != rate_hz:
+            raise ValueError(f"FRF file {path}: rate {self.rate_hz:g} Hz; this run's: {rate_hz:g} Hz")
+        if self.spectra.f.shape != f.shape or not np.array_equal(self.spectra.f, f):
+            grid = self.spectra.f
+            raise ValueError(f"FRF file {path}: {grid.size} lines {grid[0]:g}-{grid[-1]:g} Hz by "
+                             f"{grid[1] - grid[0]:g} Hz; this run's: {f.size} lines by {f[1] - f[0]:g} Hz")

@@ -12,14 +12,19 @@ plant from the posts' drive x (samples, posts) to the responses y (samples, chan
    at a constant speed), so it moves the vehicle as a road does: more stroke at low
    frequency, more acceleration at high.
 2. **Inverse** (``InverseDesign``): the regularized inverse of H per frequency
-   (``frf.regularized_inverse``) times the band weight (1 in the band, half-cosine ramps
+   (``frf.regularized_inverse``; H may have more or fewer responses than posts: the
+   least-squares or minimum-norm inverse) times the band weight (1 in the band, half-cosine ramps
    to 0 over the third-octave outside each edge: the drive holds nothing outside the band
    it was identified in) as a two-sided FIR filter.
 3. **Iteration** (``replicate``): x_0 = H^-1 y_target, then
 
        x_{k+1} = x_k + beta(f) H^-1 (y_target - y_k),
 
-   beta the gain (default 0.8) or a frequency-dependent gain (piecewise linear in f).
+   beta the gain (default 0.8) or a frequency-dependent gain (piecewise linear in f),
+   0 at the frequencies where any response's multiple coherence is below
+   ``coherence_min`` (``InverseDesign``: there the responses are not the drive's linear
+   effect, and every post's correction mixes every response's error, so the whole line
+   is left as it is; x_0 keeps them: the target needs a drive there).
    With an exact H on a linear plant the error in the band falls by (1 - beta) each
    iteration; with a plant P = c H by (1 - beta c). Every drive is conditioned before it
    is played (on the rig: faded in and out and checked against the rig's limits,
@@ -101,6 +106,8 @@ class InverseDesign:
       gain: beta, one value or one per ``gain_frequencies_hz`` (piecewise linear, constant
         beyond the ends).
       gain_frequencies_hz: where the values of ``gain`` hold [Hz]; empty for one gain.
+      coherence_min: the corrections leave the frequencies where any response's multiple
+        coherence is below it as they are (0: none); in [0, 1].
     """
 
     band_hz: tuple[float, float] = (0.5, 30.0)
@@ -108,6 +115,7 @@ class InverseDesign:
     threshold: float = 0.05
     gain: tuple[float, ...] = (DEFAULT_GAIN,)
     gain_frequencies_hz: tuple[float, ...] = ()
+    coherence_min: float = 0.0
 
     def __post_init__(self):
         low, high = self.band_hz
@@ -120,6 +128,8 @@ class InverseDesign:
             if f.size != len(self.gain) or np.any(np.diff(f) <= 0) or np.any(f < 0):
                 raise ValueError(f"gain_frequencies_hz = {self.gain_frequencies_hz!r}; allowed: increasing "
                                  f"frequencies, one per gain ({len(self.gain)})")
+        if not 0 <= self.coherence_min <= 1:
+            raise ValueError(f"coherence_min = {self.coherence_min!r}; allowed: 0 ... 1")
         frf.regularized_inverse(np.eye(1)[None], self.method, self.threshold)  # validates both
 
     def beta(self, f) -> np.ndarray:
@@ -128,11 +138,29 @@ class InverseDesign:
             return np.full(np.shape(f), self.gain[0])
         return np.interp(f, self.gain_frequencies_hz, self.gain)
 
+    def coherent(self, model: frf.FRF) -> np.ndarray:
+        """Per frequency of ``model`` whether every response's coherence is at least
+        ``coherence_min`` (the lines the corrections act on)."""
+        return np.all(model.coherence >= self.coherence_min, axis=1)
+
     def filters(self, model: frf.FRF) -> tuple[np.ndarray, np.ndarray]:
-        """(the FIR of the band-weighted inverse, the FIR of beta(f) times it)."""
+        """(the FIR of the band-weighted inverse, the FIR of beta(f) times it where
+        ``coherent``, 0 elsewhere)."""
         inverse = frf.regularized_inverse(model.h, self.method, self.threshold)
         inverse = inverse * band_weight(model.f, self.band_hz)[:, None, None]
-        return frf.fir(inverse), frf.fir(inverse * self.beta(model.f)[:, None, None])
+        return frf.fir(inverse), frf.fir(inverse * (self.beta(model.f) * self.coherent(model))[:, None, None])
+
+    def summary(self, model: frf.FRF) -> dict:
+        """In the band: the lines, those the corrections leave out (``coherent``), and the
+        singular values per line at least ``threshold`` times the largest
+        (``frf.singular_values_kept``: min, median, max, of min(responses, posts))."""
+        band = (model.f >= self.band_hz[0]) & (model.f <= self.band_hz[1])
+        kept = frf.singular_values_kept(model.h[band], self.threshold)
+        return {"lines": int(np.count_nonzero(band)),
+                "excluded_lines": int(np.count_nonzero(~self.coherent(model)[band])),
+                "singular_values": min(model.h.shape[1:]),
+                "singular_values_kept": {"min": int(kept.min()), "median": float(np.median(kept)),
+                                         "max": int(kept.max())}}
 
 
 @dataclasses.dataclass

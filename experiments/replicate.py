@@ -20,8 +20,13 @@ out and checked against the rig's stroke, velocity and acceleration (``roads.dri
 until every channel is within ``--rms-error-pct`` of the target's rms with a damage
 ratio in ``--damage-ratio``, or after ``--iterations`` corrections
 (``controllers.replication``; ``--all-iterations`` goes on to the last).
-``--reidentify`` adds every run to the identification. ``--target-start-s`` starts a file
-target's window of ``--target-seconds``. Metrics per channel and iteration
+``--reidentify`` adds every run to the identification; ``--coherence-min`` leaves the
+lines where a response's multiple coherence is below it out of the corrections. H may
+have more or fewer responses than posts (channel groups combined): the inverse is then
+the least-squares or minimum-norm one. ``--frf-out`` saves the identification (.npz) and
+``--frf`` reuses one instead of identifying, refused unless its posts, channels, rate,
+frequency grid and band fit this run. ``--target-start-s`` starts a file target's window
+of ``--target-seconds``. Metrics per channel and iteration
 (``metrics.replication``, in the band, without the drive's 0.5 s fades): rms error [% of
 the target's rms], damage ratio (rainflow pseudo-damage, Basquin ``--damage-exponent``),
 peak ratio; ISO 2631-1 Wk (vertical) and Wd (horizontal) weighted rms and VDV of the
@@ -52,7 +57,7 @@ from roadsim.roads import channels, spec, time_history
 from roadsim.roads import drive as drives
 from roadsim.runs import road_evaluation
 from roadsim.roads.drive import SPEED_RANGE_MPH, TAPER_S
-from roadsim.roads.road_profile import MPH, WHEELS
+from roadsim.roads.road_profile import MPH
 from roadsim.experiments.protocol import EXIT_NOT_CONVERGED, EXIT_RUN_FAILED, Result, columns
 from roadsim.settings import SECONDS, SEED, Range, check_ranges, option
 from roadsim.experiments.road import SYNTHESIZED_SECONDS, drive_format_option, unit_option, vehicle_option
@@ -109,6 +114,8 @@ class Settings:
     regularization: str = option("tikhonov", "regularized inverse per frequency", choices=frf.METHODS)
     threshold: float = option(0.05, "regularization threshold, relative to each frequency's largest singular value",
                               allowed=Range(0.0, 1.0, low_open=True, high_open=True))
+    coherence_min: float = option(0.0, "no correction at frequencies where a response's multiple coherence is below "
+                                       "this (0: off)", allowed=Range(0.0, 1.0))
     identification_s: float = option(60.0, "length of the random identification drive [s]", allowed=SECONDS)
     excitation_level: float = option(0.25, "peak of the random drive, as a fraction of the usable stroke",
                                      allowed=SHARE)
@@ -132,6 +139,9 @@ class Settings:
     time_road_run: bool = option(False, "also time one plain road run (on-road targets)")
     elevation_unit: str = unit_option("elevations (onroad:PATH)")
     distance_unit: str = unit_option("distances (onroad:PATH)")
+    frf_out: str | None = option(None, "write the identified FRF here (.npz; for --frf)", output=True, metavar="FILE")
+    frf: str | None = option(None, "use this FRF (.npz of --frf-out) instead of identifying one (--seed, "
+                                   "--identification-s, --excitation-level unused)", metavar="FILE")
 
     def __post_init__(self):
         check_ranges(self)
@@ -154,13 +164,21 @@ class Settings:
         self.rig(), self.target_model()  # an unknown or three-axle vehicle is refused before any work
         if self.drive_out is not None:
             time_history.require_suffix(self.drive_out, "drive_out")
+        if self.frf_out is not None and not self.frf_out.endswith(".npz"):
+            raise ValueError(f"frf_out = {self.frf_out!r}; allowed: a path ending .npz")
+        if self.frf is not None and not (self.frf.endswith(".npz") and pathlib.Path(self.frf).is_file()):
+            raise ValueError(f"frf = {self.frf!r}; allowed: an .npz file that exists (written by --frf-out)")
         if self.target_start_s and self.target_kind()[0] != "file":
             raise ValueError(f"target_start_s = {self.target_start_s:g}; allowed: 0 with an on-road target (a "
                              "window of a --target FILE)")
 
     def design(self) -> replication.InverseDesign:
         return replication.InverseDesign(tuple(self.band_hz), self.regularization, self.threshold, tuple(self.gain),
-                                         tuple(self.gain_frequencies_hz))
+                                         tuple(self.gain_frequencies_hz), self.coherence_min)
+
+    def nperseg(self) -> int:
+        """Samples per Welch segment of the FRF at ``frf_resolution_hz``."""
+        return 2 * int(round(responses.RATE_HZ / self.frf_resolution_hz / 2))
 
     def target_kind(self):
         """("road", (the road's ``RoadSpec``, its synthesis seed)) or ("file", the path)."""
@@ -241,9 +259,53 @@ def _target(settings: Settings, names):
     return history, sprung, road
 
 
+def post_names(rig: PostRig) -> tuple[str, ...]:
+    """The drive's channels: ``post_<wheel>`` of each of ``rig``'s posts."""
+    return tuple(f"post_{w}" for w in rig.wheels)
+
+
+def read_identification(settings: Settings, names) -> frf.Identification:
+    """``--frf``'s identification, refused (one line naming the file and what differs)
+    unless it has this run's posts, response channels ``names``, rate and frequency grid,
+    and was identified over the replication band."""
+    known = frf.Identification.read(settings.frf)
+    rate = responses.RATE_HZ
+    known.require_fits(settings.frf, post_names(settings.rig()), names, rate,
+                       np.fft.rfftfreq(settings.nperseg(), 1.0 / rate))
+    band = known.provenance.get("identified_by", {}).get("band_hz")
+    if band is None:
+        raise ValueError(f"FRF file {settings.frf}: no identified_by band_hz; allowed: a file written by --frf-out")
+    low, high = band
+    if not low <= settings.band_hz[0] < settings.band_hz[1] <= high:
+        raise ValueError(f"FRF file {settings.frf}: identified in {low:g}-{high:g} Hz; this run's band "
+                         f"{settings.band_hz[0]:g}-{settings.band_hz[1]:g} Hz (--band-hz) is not within it")
+    return known
+
+
+def identification(settings: Settings, plant: responses.RigPlant, band_hz, progress: bool) -> frf.Identification:
+    """The rig plays the random drive (module docstring) and H is identified from it; the
+    provenance holds the drive's peak, its scale to the rig's limits, the rig's faults and
+    what identified it."""
+    rate = responses.RATE_HZ
+    random = replication.excitation(int(settings.identification_s * rate), rate, band_hz, len(plant.rig.wheels),
+                                    settings.seed)
+    excitation = plant.condition(settings.excitation_level * plant.limits.stroke_m * random, scale_to_fit=True)
+    scale = plant.report["scale"]
+    plant.progress = progress
+    spectra, _ = replication.identify(plant, excitation, rate, settings.nperseg())
+    plant.progress = False
+    provenance = {"excitation_peak_m": settings.excitation_level * plant.limits.stroke_m * scale,
+                  "excitation_scale": scale, "identification_s": settings.identification_s, "faults": plant.faults,
+                  "identified_by": {"controller": settings.controller, "vehicle": plant.rig.vehicle.name,
+                                    "seed": settings.seed, "band_hz": list(band_hz),
+                                    "excitation_level": settings.excitation_level}}
+    return frf.Identification(spectra, post_names(plant.rig), plant.names, rate, provenance)
+
+
 def run(settings: Settings, progress: bool = True) -> Result:
-    """Identification, then the drive iteration (module docstring)."""
+    """Identification (or ``--frf``'s), then the drive iteration (module docstring)."""
     names, units = responses.channel_names(settings.channels)
+    known = read_identification(settings, names) if settings.frf else None
     target, target_sprung, road = _target(settings, names)
     rate = responses.RATE_HZ
     design = settings.design()
@@ -253,17 +315,10 @@ def run(settings: Settings, progress: bool = True) -> Result:
     plant = responses.RigPlant(settings.controller, names, rig=settings.rig(),
                                limit_hint="it fits at {scale:.3g} of itself: a lower --first-gain (the first drive) "
                                           "or --gain (the corrections)")
-    nperseg = 2 * int(round(rate / settings.frf_resolution_hz / 2))
 
     start = time.perf_counter()
-    samples = int(settings.identification_s * rate)
-    random = replication.excitation(samples, rate, design.band_hz, len(WHEELS), settings.seed)
-    excitation = plant.condition(settings.excitation_level * plant.limits.stroke_m * random, scale_to_fit=True)
-    excitation_scale = plant.report["scale"]
-    plant.progress = progress
-    spectra, _ = replication.identify(plant, excitation, rate, nperseg)
-    plant.progress = False
-    identification_faults = plant.faults
+    identified = known or identification(settings, plant, design.band_hz, progress)
+    spectra = identified.spectra
     identification_s = time.perf_counter() - start
     model = frf.FRF.from_spectra(spectra)
     band = (model.f >= design.band_hz[0]) & (model.f <= design.band_hz[1])
@@ -315,17 +370,18 @@ def run(settings: Settings, progress: bool = True) -> Result:
                 "coherence_min_per_channel": dict(zip(names, np.min(model.coherence[band], axis=0).tolist())),
                 "band_hz": list(design.band_hz), "resolution_hz": float(model.f[1]),
                 "regularization": design.method, "threshold": design.threshold,
-                "excitation_peak_m": settings.excitation_level * plant.limits.stroke_m * excitation_scale,
-                "excitation_scale": excitation_scale, "identification_s": settings.identification_s,
-                "faults": identification_faults,
+                **design.summary(result.model), "coherence_exclusion": design.coherence_min,
+                **identified.provenance, "read_from": settings.frf,
                 "reidentified": settings.reidentify},
         "gain": list(settings.gain), "gain_frequencies_hz": list(settings.gain_frequencies_hz),
         "first_gain": settings.first_gain,
         "iso2631": iso, "timing": timing,
-        "drive_peak_m": None if result.drive is None else dict(zip(WHEELS, np.max(np.abs(result.drive), 0).tolist())),
+        "drive_peak_m": None if result.drive is None else dict(zip(plant.rig.wheels,
+                                                                   np.max(np.abs(result.drive), 0).tolist())),
     }
     traces = {"target": target.data, "first": result.first_response, "final": result.response, "rate_hz": rate,
-              "f": model.f, "coherence": model.coherence, "drive": result.drive, "limits": plant.limits}
+              "f": model.f, "coherence": model.coherence, "drive": result.drive, "limits": plant.limits,
+              "identification": identified}
     if failed and not end_stopped:
         return Result(record, traces, EXIT_RUN_FAILED, f"stopped: {result.stop}")
     if result.converged_iteration is None and result.history:
@@ -348,20 +404,27 @@ def not_converged_line(history: list[dict], settings: Settings) -> str:
 
 
 def outputs(result: Result, settings: Settings, progress: bool = False) -> list[str]:
-    """``--drive-out``: the last drive played, posts FL, FR, RR, RL [m] at 1 kHz, in
+    """``--frf-out``: the identification (``frf.Identification``, also where the iteration
+    stopped). ``--drive-out``: the last drive played, one channel per post [m] at 1 kHz, in
     ``--drive-format``; refused (``DriveLimitError``) unless it is within the rig's limits
     as played from that file (``roads.drive.as_played``)."""
+    from roadsim.files import write_whole
+
+    written = []
+    identified = result.traces["identification"]
+    if settings.frf_out:
+        write_whole(settings.frf_out, identified.to_bytes())
+        written.append(settings.frf_out)
     drive = result.traces["drive"]
     if not settings.drive_out or drive is None:
-        return []
-    history = time_history.TimeHistory(drive, responses.RATE_HZ, tuple(f"post_{w}" for w in WHEELS),
-                                       ("m",) * len(WHEELS))
+        return written
+    history = time_history.TimeHistory(drive, responses.RATE_HZ, identified.inputs, ("m",) * len(identified.inputs))
     played = drives.as_played(history, time_history.require_suffix(settings.drive_out), settings.drive_format,
                               "the last drive")
     path = settings.drive_out.replace("{", "{{").replace("}", "}}")  # the hint is a format string
     drives.check(played, result.traces["limits"], hint=f"{path} not written; --drive-format float32 rounds it less")
     time_history.write(settings.drive_out, history, data_type=time_history.FORMATS[settings.drive_format])
-    return [settings.drive_out]
+    return written + [settings.drive_out]
 
 
 def table(result: Result) -> str:

@@ -217,6 +217,51 @@ def test_measurement_noise_is_seeded_band_limited_and_of_the_asked_rms():
     assert outside < 1e-4 * inside  # the band's edges at 4th order forward and backward: 80 dB per decade
 
 
+def test_a_reused_frf_replays_the_identifying_runs_iterations(tmp_path, monkeypatch):
+    """--frf-out, then --frf with the same settings: the same drives and errors, and no
+    identification drive played (the rig runs one run fewer)."""
+    common = ["replicate", "--controller", "nlc_valve", "--iterations", "1", *SHORT]
+    assert cli.main([*common, "--json", str(tmp_path / "a.json"), "--frf-out", str(tmp_path / "h.npz"),
+                     "--drive-out", str(tmp_path / "a.csv")]) in (0, 4)
+    played = []
+    call = responses.RigPlant.__call__
+    monkeypatch.setattr(responses.RigPlant, "__call__", lambda self, x: played.append(len(x)) or call(self, x))
+    assert cli.main([*common, "--json", str(tmp_path / "b.json"), "--frf", str(tmp_path / "h.npz"),
+                     "--drive-out", str(tmp_path / "b.csv")]) in (0, 4)
+    a, b = (json.loads((tmp_path / f"{k}.json").read_text()) for k in "ab")
+    assert b["iterations"] == a["iterations"]
+    np.testing.assert_array_equal(time_history.read(tmp_path / "b.csv").data, time_history.read(tmp_path / "a.csv").data)
+    assert played == [3000, 3000]  # the target's 3 s twice: iterations 0 and 1, no 8 s random drive
+    assert b["frf"]["read_from"] == str(tmp_path / "h.npz") and a["frf"]["read_from"] is None
+    for key in ("identified_by", "excitation_peak_m", "faults", "coherence_min"):
+        assert b["frf"][key] == a["frf"][key]
+
+
+@pytest.mark.parametrize("options,match", [
+    (["--channels", "sprung_accel"], "outputs spindle_accel_FL spindle_accel_FR spindle_accel_RR spindle_accel_RL; "
+                                     "this run's: bounce_accel pitch_accel roll_accel"),
+    (["--frf-resolution-hz", "0.5"], "501 lines 0-500 Hz by 1 Hz; this run's: 1001 lines by 0.5 Hz"),
+    (["--band-hz", "1", "40"], "identified in 1-30 Hz; this run's band 1-40 Hz (--band-hz) is not within it"),
+])
+def test_a_reused_frf_that_does_not_fit_is_refused_before_any_run(tmp_path_factory, monkeypatch, capsys, options,
+                                                                  match):
+    """The file of a SHORT run (1 Hz lines, 1-30 Hz, the spindles) under other settings
+    (given after SHORT's: argparse keeps the last)."""
+    path = tmp_path_factory.getbasetemp() / "fits.npz"
+    if not path.exists():
+        assert cli.main(["replicate", "--controller", "nlc_valve", "--iterations", "0", *SHORT,
+                         "--frf-out", str(path)]) == 4
+    capsys.readouterr()
+
+    def simulate(*args, **kwargs):
+        raise AssertionError("ran before the FRF file was checked")
+
+    monkeypatch.setattr(responses, "road_target", simulate)
+    assert cli.main(["replicate", "--controller", "nlc_valve", *SHORT, *options, "--frf", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and f"FRF file {path}: {match}" in err, err
+
+
 @pytest.mark.parametrize("rate_hz", [1000.0, 2000.0])
 def test_a_window_of_a_long_file_is_the_target(tmp_path, rate_hz):
     """A 10 s ramp (each channel's value is its time [s], plus the channel's index): the
@@ -249,3 +294,26 @@ def test_a_window_beyond_the_file_or_of_an_on_road_target_is_refused(tmp_path, c
     assert "--target-start-s = 3: the window 3 s + --target-seconds 3 s is beyond target" in errors[0]
     assert "five.csv's 5 s" in errors[0]
     assert "--target-start-s = 3; allowed: 0 with an on-road target" in errors[1]
+
+
+def test_more_responses_than_posts_and_a_coherence_floor(tmp_path):
+    """The spindles and the body's bounce, pitch and roll (7 responses, 4 posts): the
+    least-squares inverse keeps 4 singular values per line (at Tikhonov's 0.05 here) and
+    the errors fall; a coherence floor above the identification's lowest coherence leaves
+    lines out, one at it none."""
+    common = ["replicate", "--controller", "nlc_valve", "--channels", "spindle_accel", "sprung_accel",
+              "--iterations", "2", *SHORT]
+    assert cli.main([*common, "--json", str(tmp_path / "r.json"), "--frf-out", str(tmp_path / "h.npz")]) in (0, 4)
+    result = json.loads((tmp_path / "r.json").read_text())
+    assert len(result["channels"]) == 7 and result["frf"]["singular_values"] == 4
+    assert 1 <= result["frf"]["singular_values_kept"]["min"] <= result["frf"]["singular_values_kept"]["max"] <= 4
+    worst = [max(h["rms_error_pct"].values()) for h in result["iterations"]]
+    assert worst[2] < worst[0]
+    floor = result["frf"]["coherence_min"]
+    for c, excluded in ((floor, False), (min(1.0, floor + 0.1), True)):
+        out = tmp_path / f"c{c}.json"
+        assert cli.main([*common, "--json", str(out), "--frf", str(tmp_path / "h.npz"),
+                         "--coherence-min", repr(c)]) in (0, 4)
+        frf_ = json.loads(out.read_text())["frf"]
+        assert (frf_["excluded_lines"] > 0) == excluded and frf_["coherence_exclusion"] == c
+        assert frf_["excluded_lines"] <= frf_["lines"] == 30  # 1-30 Hz by 1 Hz

@@ -122,3 +122,108 @@ def test_frequency_dependent_gain_and_bad_designs():
         replication.InverseDesign(gain=(0.8, 0.4))
     with pytest.raises(ValueError, match="gain = "):
         replication.InverseDesign(gain=(1.5,))
+
+
+def _orthonormal(rows, cols, rng):
+    """A (rows, cols) complex matrix with orthonormal columns."""
+    q, _ = np.linalg.qr(rng.standard_normal((rows, cols)) + 1j * rng.standard_normal((rows, cols)))
+    return q
+
+
+@pytest.mark.parametrize("outputs", [7, 3])
+def test_the_inverse_of_a_rectangular_h_is_the_least_squares_one(outputs):
+    """More responses than posts: the drive minimizing the squared response error (lstsq);
+    fewer: the least-norm drive reproducing them (lstsq's answer too), per frequency."""
+    rng = np.random.default_rng(5)
+    h = rng.standard_normal((6, outputs, 4)) + 1j * rng.standard_normal((6, outputs, 4))
+    y = rng.standard_normal((6, outputs)) + 1j * rng.standard_normal((6, outputs))
+    inverse = frf.regularized_inverse(h, "tsvd", 1e-9)
+    assert inverse.shape == (6, 4, outputs)
+    for k in range(6):
+        np.testing.assert_allclose(inverse[k] @ y[k], np.linalg.lstsq(h[k], y[k], rcond=None)[0], atol=1e-10)
+        np.testing.assert_allclose(inverse[k], np.linalg.pinv(h[k]), atol=1e-10)
+    assert frf.singular_values_kept(h, 1e-9).tolist() == [min(outputs, 4)] * 6
+
+
+def test_svd_truncation_drops_exactly_the_singular_values_below_the_threshold():
+    """H = U diag(1, 0.5, 2e-3, 5e-4) V^H (7 responses, 4 posts): at a threshold of 1e-3
+    the inverse is V diag(1, 2, 500, 0) U^H, below 5e-4 all four are kept."""
+    rng = np.random.default_rng(6)
+    u, v = _orthonormal(7, 4, rng), _orthonormal(4, 4, rng)
+    s = np.array([1.0, 0.5, 2e-3, 5e-4])
+    h = (u * s) @ v.conj().T
+    expected = (v * np.array([1.0, 2.0, 500.0, 0.0])) @ u.conj().T
+    np.testing.assert_allclose(frf.regularized_inverse(h[None], "tsvd", 1e-3)[0], expected, atol=1e-9)
+    assert frf.singular_values_kept(h[None], 1e-3).tolist() == [3]
+    assert frf.singular_values_kept(h[None], 4.9e-4).tolist() == [4]
+    design = replication.InverseDesign(band_hz=(1.0, 2.0), method="tsvd", threshold=1e-3)
+    model = frf.FRF(np.array([0.0, 1.0, 2.0]), np.stack([h] * 3), np.ones((3, 7)))
+    assert design.summary(model) == {"lines": 2, "excluded_lines": 0, "singular_values": 4,
+                                     "singular_values_kept": {"min": 3, "median": 3.0, "max": 3}}
+
+
+def test_coherence_exclusion_leaves_the_drive_unchanged_at_the_excluded_lines():
+    """Lines 20-40 with one response's coherence below coherence_min: the correction's
+    filter is 0 there (its Hann taper spreads each line over its two neighbours, so
+    exactly 0 where both are excluded too), the first drive's is not, and one correction
+    of the toy plant leaves the drive's spectrum there as it was."""
+    taps = _system()
+    nperseg = 512
+    spectra = _exact(taps, nperseg)
+    model = frf.FRF.from_spectra(spectra)
+    low = np.zeros(model.f.size, bool)
+    low[20:41] = True
+    coherence = np.where(low[:, None] & (np.arange(4) == 2), 0.5, 1.0)
+    model = frf.FRF(model.f, model.h, coherence)
+    design = replication.InverseDesign(band_hz=BAND, threshold=1e-3, coherence_min=0.6)
+    initial, update = design.filters(model)
+    response = np.abs(np.fft.rfft(update, axis=0))  # (f, posts, responses)
+    inner = np.flatnonzero(low)[1:-1]
+    assert np.max(response[inner]) < 1e-12 * np.max(response)
+    assert np.min(np.abs(np.fft.rfft(initial, axis=0))[inner].max(axis=(1, 2))) > 0.1 * np.max(response)
+    assert design.summary(model)["excluded_lines"] == 21
+    assert design.coherent(model).tolist() == (~low).tolist()
+    # the same through a correction of a drive: its spectrum (Hann-windowed, so that the
+    # record's ends leak little) holds next to nothing inside the excluded lines
+    error = replication.excitation(nperseg * 16, RATE, BAND, 4, seed=7)
+    step = frf.apply(update, error)
+    spectrum = np.abs(np.fft.rfft(step[:, 0] * np.hanning(step.shape[0])))
+    fine = np.fft.rfftfreq(step.shape[0], 1 / RATE)
+    interior = (fine > model.f[24]) & (fine < model.f[36])
+    passed = (fine > BAND[0]) & (fine < BAND[1]) & ~((fine > model.f[18]) & (fine < model.f[42]))
+    assert np.sqrt(np.mean(spectrum[interior] ** 2)) < 1e-3 * np.sqrt(np.mean(spectrum[passed] ** 2))
+    with pytest.raises(ValueError, match="coherence_min = 1.5"):
+        replication.InverseDesign(coherence_min=1.5)
+
+
+def test_an_identification_file_round_trips_and_refuses_another_run(tmp_path):
+    rng = np.random.default_rng(8)
+    x, y = rng.standard_normal((4000, 4)), rng.standard_normal((4000, 7))
+    spectra = frf.spectra(x, y, RATE, 64)
+    posts, responses = ("post_FL", "post_FR", "post_RR", "post_RL"), tuple(f"y{i}" for i in range(7))
+    kept = frf.Identification(spectra, posts, responses, RATE, {"identified_by": {"seed": 3}, "faults": {}})
+    path = tmp_path / "h.npz"
+    path.write_bytes(kept.to_bytes())
+    read = frf.Identification.read(path)
+    for name in ("f", "sxx", "syx", "syy"):
+        assert np.array_equal(getattr(read.spectra, name), getattr(spectra, name))
+    assert (read.spectra.segments, read.inputs, read.outputs, read.rate_hz, read.provenance) == \
+        (spectra.segments, posts, responses, RATE, kept.provenance)
+    with np.load(path) as z:  # H and the coherence for other tools, those of the spectra
+        model = frf.FRF.from_spectra(spectra)
+        assert np.array_equal(z["h"], model.h) and np.array_equal(z["coherence"], model.coherence)
+    read.require_fits(path, posts, responses, RATE, spectra.f)
+    for args, match in [((posts[:3], responses, RATE, spectra.f), "inputs post_FL post_FR post_RR post_RL; this "
+                                                                   "run's: post_FL post_FR post_RR"),
+                        ((posts, responses[::-1], RATE, spectra.f), "outputs y0 y1"),
+                        ((posts, responses, 2 * RATE, spectra.f), "rate 200 Hz; this run's: 400 Hz"),
+                        ((posts, responses, RATE, np.fft.rfftfreq(128, 1 / RATE)), "33 lines 0-100 Hz by 3.125 Hz; "
+                                                                                     "this run's: 65 lines")]:
+        with pytest.raises(ValueError, match=f"FRF file {path}: {match}"):
+            read.require_fits(path, *args)
+    (tmp_path / "bad.npz").write_text("not a zip")
+    with pytest.raises(ValueError, match="not a NumPy .npz file"):
+        frf.Identification.read(tmp_path / "bad.npz")
+    np.savez(tmp_path / "other.npz", f=spectra.f)
+    with pytest.raises(ValueError, match="no sxx, syx"):
+        frf.Identification.read(tmp_path / "other.npz")
