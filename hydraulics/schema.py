@@ -55,7 +55,8 @@ def config(attributes: dict, values: dict) -> dict[str, str]:
 
 
 def whole_steps_per_sample(rate_hz: float, timestep: float) -> bool:
-    """Whether a loop sampling at ``rate_hz`` on the physics grid of ``timestep`` [s] takes a
+    """Whether a loop sampling at ``rate_hz`` on the grid of ``timestep`` [s] (the physics
+    step, or with substeps the hydraulic substep) takes a
     whole number (>= 1) of steps per sample, to ``STEPS_PER_SAMPLE_TOLERANCE``: the plugin's
     ``WholeStepsPerSample`` (hydraulics/plugin/schema.h), operation for operation, so the two
     decide every pair of doubles alike."""
@@ -63,21 +64,23 @@ def whole_steps_per_sample(rate_hz: float, timestep: float) -> bool:
     return steps >= 1 - STEPS_PER_SAMPLE_TOLERANCE and abs(steps - round(steps)) <= STEPS_PER_SAMPLE_TOLERANCE * steps
 
 
-def accepts_rate(attribute, rate_hz, timestep: float) -> bool:
+def accepts_rate(attribute, rate_hz, timestep: float, substeps: int = 1) -> bool:
     """Whether the plugin takes ``rate_hz`` [Hz] for ``attribute`` (a row of kind ``"rate"``)
-    on a model of physics step ``timestep`` [s], as its attribute reader decides: a finite
-    number inside the row's range with a whole number of steps per sample."""
+    on a model of physics step ``timestep`` [s] with ``substeps`` hydraulic substeps, as its
+    attribute reader decides: a finite number inside the row's range with a whole number of
+    substeps per sample."""
     rate = float(rate_hz)
     if not math.isfinite(rate):
         return False
     above = rate > attribute.lo if attribute.lo_open else rate >= attribute.lo
     below = rate < attribute.hi if attribute.hi_open else rate <= attribute.hi
-    return above and below and whole_steps_per_sample(rate, timestep)
+    return above and below and whole_steps_per_sample(rate, timestep / substeps)
 
 
-def allowed_rates(attribute, timestep: float) -> str:
+def allowed_rates(attribute, timestep: float, substeps: int = 1) -> str:
     """The rates ``attribute`` (a row of kind ``"rate"``) allows at physics step ``timestep``
-    [s], in the words of the plugin's messages."""
+    [s] with ``substeps`` hydraulic substeps, in the words of the plugin's messages."""
     lo, hi = "(" if attribute.lo_open else "[", ")" if attribute.hi_open else "]"
-    return (f"in {lo}{attribute.lo:g}, {attribute.hi:g}{hi} [{attribute.unit}], dividing the physics rate "
-            f"1 / timestep = {1 / timestep:g} Hz")
+    grid = (f"the physics rate 1 / timestep = {1 / timestep:g} Hz" if substeps == 1
+            else f"the hydraulic rate substeps / timestep = {substeps / timestep:g} Hz")
+    return f"in {lo}{attribute.lo:g}, {attribute.hi:g}{hi} [{attribute.unit}], dividing {grid}"

@@ -4,6 +4,7 @@ is built, by ``roadsim.hydraulics.schema.accepts_rate``, which the environments'
 calls. One table of rates against physics steps, both deciders asked every case."""
 
 import math
+import re
 
 import pytest
 
@@ -49,15 +50,16 @@ CASES = [  # (rate [Hz], timestep [s], accepted)
 IDS = [f"{rate!r}Hz-{timestep:.3g}s" for rate, timestep, _ in CASES]
 
 
-def _model(rate, timestep):
-    """A single actuator on a physics step of ``timestep`` [s] with an inner loop whose
-    controller_rate attribute is ``rate``, compiled (ValueError: the plugin refused it)."""
+def _model(rate, timestep, substeps=1):
+    """A single actuator on a physics step of ``timestep`` [s] in ``substeps`` hydraulic
+    substeps with an inner loop whose controller_rate attribute is ``rate``, compiled
+    (ValueError: the plugin refused it)."""
     loop = native.loop_config(PIDDeltaP(ROAD_SIMULATOR_ACTUATOR, 1000.0, k_p=0.5), ROAD_SIMULATOR_ACTUATOR,
                               reference_address=0)
     loop["controller_rate"] = schema.format_value(rate)
     spec = SingleActuatorRig(timestep=timestep).mechanics_spec()
     spec.nuserdata = 5
-    attach_servo_actuator(spec, "piston", ROAD_SIMULATOR_ACTUATOR, "servo", loop)
+    attach_servo_actuator(spec, "piston", ROAD_SIMULATOR_ACTUATOR.replace(substeps=substeps), "servo", loop)
     return spec.compile()
 
 
@@ -85,6 +87,33 @@ def test_plugin_and_python_state_the_same_allowed_rates():
 def test_plugin_names_a_rate_that_does_not_divide_the_physics_rate():
     with pytest.raises(ValueError, match=r"'controller_rate' = 3000 Hz must divide the physics rate 1 / timestep = 10000 Hz"):
         _model(3000, 1e-4)
+
+
+SUBSTEP_CASES = [  # (rate [Hz], timestep [s], hydraulic substeps, accepted)
+    (5000.0, 1e-3, 5, True),  # every substep
+    (2500.0, 1e-3, 5, True),
+    (1000.0, 1e-3, 5, True),  # every step
+    (10000.0, 1e-3, 5, False),  # faster than the substeps
+    (3000.0, 1e-3, 5, False),  # 1.67 substeps
+    (5000.0, 1e-3, 1, False),  # faster than the physics without substeps
+]
+
+
+@pytest.mark.parametrize("rate, timestep, substeps, accepted", SUBSTEP_CASES)
+def test_with_substeps_a_rate_takes_a_whole_number_of_them_by_both_deciders(rate, timestep, substeps, accepted):
+    assert schema.accepts_rate(RATE, rate, timestep, substeps) is accepted
+    if accepted:
+        assert _model(rate, timestep, substeps).opt.timestep == timestep
+    else:
+        grid = schema.allowed_rates(RATE, timestep, substeps).split("dividing ")[1]  # the grid both name
+        with pytest.raises(ValueError, match=f"'controller_rate' = .* must divide {re.escape(grid)}"):
+            _model(rate, timestep, substeps)
+
+
+def test_plugin_names_a_rate_that_does_not_divide_the_hydraulic_rate():
+    with pytest.raises(ValueError, match=r"'controller_rate' = 3000 Hz must divide the hydraulic rate "
+                                         r"substeps / timestep = 5000 Hz"):
+        _model(3000, 1e-3, 5)
 
 
 def test_env_config_refuses_what_the_plugin_refuses():

@@ -57,10 +57,9 @@ class AttributeReader {
       } else if (!InRange(a.range, value)) {
         Fail(a, "= " + text + " is out of range");
       } else if (a.range.kind == schema::Kind::kRate &&
-                 !schema::WholeStepsPerSample(value, m_->opt.timestep)) {
+                 !schema::WholeStepsPerSample(value, m_->opt.timestep / rate_substeps_)) {
         Check(false, std::string("attribute '") + a.name + "' = " + text + " " + a.unit +
-                         " must divide the physics rate " + PhysicsRate() +
-                         " (a whole number of steps per sample)");
+                         " must divide " + RateGrid() + " (a whole number of steps per sample)");
       }
     }
     Record(id, {value});
@@ -134,6 +133,10 @@ class AttributeReader {
     return site;
   }
 
+  // Rates (kRate) read from now on sample on the grid of timestep / substeps, the hydraulic
+  // substeps (1 until called: the physics steps).
+  void RateSubsteps(int substeps) { rate_substeps_ = substeps; }
+
   void Check(bool condition, const std::string& message) {
     if (!condition && error_.empty()) error_ = Prefix() + message;
   }
@@ -182,10 +185,16 @@ class AttributeReader {
     return words;
   }
 
-  // "1 / timestep = 10000 Hz"
-  std::string PhysicsRate() const {
-    char text[64];
-    std::snprintf(text, sizeof(text), "1 / timestep = %g Hz", 1.0 / m_->opt.timestep);
+  // "the physics rate 1 / timestep = 10000 Hz", with substeps "the hydraulic rate
+  // substeps / timestep = 5000 Hz"
+  std::string RateGrid() const {
+    char text[80];
+    if (rate_substeps_ == 1) {
+      std::snprintf(text, sizeof(text), "the physics rate 1 / timestep = %g Hz", 1.0 / m_->opt.timestep);
+    } else {
+      std::snprintf(text, sizeof(text), "the hydraulic rate substeps / timestep = %g Hz",
+                    rate_substeps_ / m_->opt.timestep);
+    }
     return text;
   }
 
@@ -204,8 +213,7 @@ class AttributeReader {
                     r.hi, r.hi_open ? ')' : ']');
     }
     const std::string allowed = std::string(text) + " [" + a.unit + "]";
-    return r.kind == schema::Kind::kRate ? allowed + ", dividing the physics rate " + PhysicsRate()
-                                         : allowed;
+    return r.kind == schema::Kind::kRate ? allowed + ", dividing " + RateGrid() : allowed;
   }
 
   void Fail(const schema::Attribute& a, const std::string& what) {
@@ -224,6 +232,7 @@ class AttributeReader {
   const schema::Attribute* table_;
   AttributeValues values_;
   std::string error_;
+  int rate_substeps_ = 1;
 };
 
 }  // namespace roadsim::hydraulics

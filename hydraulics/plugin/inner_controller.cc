@@ -16,7 +16,7 @@ double SignedRoot(double dp) { return dp >= 0 ? std::sqrt(dp) : -std::sqrt(-dp);
 
 }  // namespace
 
-LoopConfig LoopConfig::FromModel(const mjModel* m, const NominalModel& plant,
+LoopConfig LoopConfig::FromModel(const mjModel* m, const NominalModel& plant, int substeps,
                                  AttributeReader<schema::ServoAttr>* r) {
   using A = schema::ServoAttr;
   constexpr LoopKind kKinds[] = {LoopKind::kNone, LoopKind::kNLC, LoopKind::kNLCValve,
@@ -25,7 +25,7 @@ LoopConfig LoopConfig::FromModel(const mjModel* m, const NominalModel& plant,
   c.kind = kKinds[r->Keyword(A::controller)];
   if (c.kind == LoopKind::kNone) return c;
 
-  c.rate = r->Number(A::controller_rate, 1.0 / m->opt.timestep);  // on the physics grid (kRate)
+  c.rate = r->Number(A::controller_rate, substeps / m->opt.timestep);  // on the substeps' grid (kRate)
   const bool nlc = c.kind != LoopKind::kPIDDeltaP;
   const std::vector<double> gains = r->Numbers(A::controller_gains);
   r->Check(gains.size() == (nlc ? 3u : 4u),

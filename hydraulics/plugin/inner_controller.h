@@ -2,7 +2,7 @@
 //
 // With the attribute controller = nlc | nlc_valve | pid_dp the actuator's ctrl is no longer
 // the valve current but a residual current [A] added to the loop's output, and the plugin
-// computes the valve current every step from the states at the step's start:
+// computes the valve current every hydraulic substep from the states at its start:
 //
 //   nlc        Near IO linearizing position control, Eq 4.37 (controllers/nlc.py
 //              NLCPosition): i = m_p / g_F (x_d''' - k3 e'' - k2 e' - k1 e
@@ -14,18 +14,19 @@
 //              spool position and velocity.
 //   pid_dp     PID + delta-p, Eq D.19 (PIDDeltaP): i = K_p e + K_I int e + K_D e' - K_dp p_L.
 //
-// The loop samples at controller_rate on the grid t0 + k / rate (t0: the first step) and
-// holds its current between samples; the applied current is the held one plus ctrl,
+// The loop samples at controller_rate (a whole number of substeps per sample) on the grid
+// t0 + k / rate (t0: the first step) and holds its current between samples; the applied current is the held one plus ctrl,
 // saturated at +-i_max. The Python controllers in controllers/ are the reference of these
 // laws (tests/test_inner_controller.py compares the two sample by sample).
 //
 // Inputs, from mjData.userdata at controller_reference (5 numbers per actuator):
 //   [0] t_ref [s], [1..4] x_d, x_d', x_d'', x_d''' at t_ref [m, m/s, m/s^2, m/s^3];
 //   between updates the reference is the cubic x_d(t_ref + tau) = sum x_d^(k) tau^k / k!.
-// Measurements: piston position, velocity and acceleration (this step's qacc), chamber
-// pressures and spool states, and the load-force rate dF_L/dt = k_L (v_p - v_z,site) of a
-// spring of stiffness controller_load_stiffness to controller_load_site (a tire, Eq 5.2;
-// without a site, to the ground: k_L v_p).
+// Measurements: piston position and velocity on the piston's path over the MuJoCo step and
+// its acceleration (this step's qacc), chamber pressures and spool states at the substep's
+// start, and the load-force rate dF_L/dt = k_L (v_p - v_z,site) of a spring of stiffness
+// controller_load_stiffness to controller_load_site (a tire, Eq 5.2, the site's velocity
+// the step start's; without a site, to the ground: k_L v_p).
 //
 // Plugin state of the loop: after the actuator's own states, laid out by
 // ROADSIM_LOOP_STATES in servo_actuator_schema.h.
@@ -82,8 +83,9 @@ struct LoopConfig {
   NominalModel nominal;
 
   // Reads the controller_* and nominal_* attributes; the plant's values fill the nominal
-  // model. On a bad value r records the message.
-  static LoopConfig FromModel(const mjModel* m, const NominalModel& plant,
+  // model, and the rate defaults to the hydraulic rate substeps / timestep. On a bad value
+  // r records the message.
+  static LoopConfig FromModel(const mjModel* m, const NominalModel& plant, int substeps,
                               AttributeReader<schema::ServoAttr>* r);
 };
 

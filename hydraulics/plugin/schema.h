@@ -21,7 +21,7 @@ inline constexpr double kInf = std::numeric_limits<double>::infinity();
 enum class Kind {
   kNumber,   // one finite number in [lo, hi] (ends excluded where open)
   kInteger,  // one integer in [lo, hi]
-  kRate,     // a sample rate [Hz] in [lo, hi] that divides the physics rate 1 / timestep
+  kRate,     // a sample rate [Hz] in [lo, hi] that divides the rate of the steps or substeps
   kKeyword,  // one of the blank-separated words of `words`
   kNumbers,  // blank-separated finite numbers; how many is checked by the reader's caller
   kSite,     // the name of a site of the model
@@ -48,8 +48,8 @@ constexpr Range SiteName() { return {Kind::kSite, 0, 0, false, false, ""}; }
 // rarely an exact divisor (10000 / 3 Hz at 10 kHz: 3 steps give or take an ulp).
 inline constexpr double kStepsPerSampleTolerance = 1e-9;
 
-// The rule of Kind::kRate: whether a loop sampling at `rate` [Hz] on the physics grid of
-// `timestep` [s] takes a whole number (>= 1) of steps per sample; else its sample spacing
+// The rule of Kind::kRate: whether a loop sampling at `rate` [Hz] on the grid of `timestep`
+// [s] (the physics step, or with substeps the hydraulic substep) takes a whole number (>= 1) of steps per sample; else its sample spacing
 // alternates (3000 Hz at 10 kHz: 4, 3, 3 steps). roadsim.hydraulics.schema's
 // whole_steps_per_sample repeats it operation for operation.
 inline bool WholeStepsPerSample(double rate, double timestep) {

@@ -132,26 +132,31 @@ void ServoActuator::Reset(mjtNum* state) const {
   ResetLines(sides, plants, LineStates(state));
 }
 
-double ServoActuator::Current(const mjModel* m, const mjData* d, mjtNum* s, int* flags) const {
+namespace {
+
+// The actuator's component of a dof vector (qvel, qacc): its moment row times the vector.
+double AlongActuator(const mjData* d, int out, const mjtNum* dofs) {
+  double sum = 0;
+  const int adr = d->moment_rowadr[out];
+  for (int j = 0; j < d->moment_rownnz[out]; ++j) {
+    sum += d->actuator_moment[adr + j] * dofs[d->moment_colind[adr + j]];
+  }
+  return sum;
+}
+
+}  // namespace
+
+double ServoActuator::Current(const mjModel* m, const mjData* d, mjtNum* s, double tau,
+                              LoopMeasurement y, int* flags) const {
   double i = d->ctrl[m->actuator_ctrladr[actuator_]];
   if (!std::isfinite(i)) {
     *flags |= schema::kFaultNonFiniteCurrent;
     i = 0;
   }
   if (config_.loop.kind != LoopKind::kNone) {
-    // the measurements at the step's start: positions and velocities of its forward pass,
-    // this step's acceleration, the states before Advance updates them
-    const int out = m->actuator_outadr[actuator_];
-    double a = 0;
-    const int adr = d->moment_rowadr[out];
-    for (int j = 0; j < d->moment_rownnz[out]; ++j) {
-      a += d->actuator_moment[adr + j] * d->qacc[d->moment_colind[adr + j]];
-    }
-    const double v = d->actuator_velocity[out];
-    const ActuatorStateView<mjtNum> st = ActuatorStates(s);
-    const LoopMeasurement y{d->actuator_length[out], v, a, st.p_b(), st.p_t(), st.x_v(), st.v_v(),
-                            loop_.LoadRate(m, d, v)};
-    const double t = d->time - m->opt.timestep;  // Advance runs after the time update
+    // the load site's velocity is the step start's (its forward pass)
+    y.load_rate = loop_.LoadRate(m, d, y.v);
+    const double t = d->time - m->opt.timestep + tau;  // Advance runs after the time update
     double r[4];
     if (!loop_.Reference(d, t, r)) {
       // a NaN reference would become a bound in the clamps below, inf one directly: the
@@ -236,24 +241,40 @@ void ServoActuator::ComputeForce(const mjModel* m, mjData* d, int instance) cons
   const ActuatorStateView<const mjtNum> st = ActuatorStates(s);
   const int out = m->actuator_outadr[actuator_];
   const double x = d->actuator_length[out], v = d->actuator_velocity[out];
-  // The force acts over the whole step, so it uses the chamber pressures predicted at
-  // the step's midpoint (an implicit half step from the current state, port pressures
-  // held), with the spool at the step's midpoint driven by the current AdvanceStates will
-  // hold (the same valve state as the pressure update). This makes the
-  // hydraulic-mechanical coupling second order; the states themselves are not changed.
-  const double half = 0.5 * m->opt.timestep;
+  // MuJoCo holds the force over the whole step, so its pressure force is the mean of the
+  // substeps' at their midpoints (midpoint rule): the impulse over the step is then the
+  // substeps' impulse, the momentum the hydraulics deliver (the last substep's force would
+  // lead it by half a step). The midpoint pressures are predicted from the current state by
+  // linearly implicit steps from midpoint to midpoint (port pressures held), the piston
+  // moving on at v, the spool driven by the current AdvanceStates will hold at the step's
+  // start (an inner loop's later samples in the step need its motion, not known yet). With
+  // one substep this is the pressure at the step's midpoint, which makes the
+  // hydraulic-mechanical coupling second order. The states themselves are not changed.
+  const double dt = m->opt.timestep;
+  const int n = config_.substeps;
+  const double h = dt / n;
   const double x_ss = config_.valve_gain * PlannedCurrent(m, d, s);
-  double xv_mid = SpoolStop(x_ss, nullptr);
-  if (config_.valve_model == ValveModel::kSecondOrder) {
-    const SpoolStep& h = DiscretisationFor(m->opt.timestep).spool.force;
-    xv_mid = SpoolStop(h.phi[0] * st.x_v() + h.phi[1] * st.v_v() + h.gamma[0] * x_ss, nullptr);
-  }
+  const SpoolSteps& spool = DiscretisationFor(dt).spool;
+  const ImplicitPressureStep step = PressureStep();
+  const Chambers& ch = config_.chambers;
+  double x_v = st.x_v(), v_v = st.v_v();
   PortState z{st.p_b(), st.p_t(), 0, 0, 0, 0};
   PortPressures(s, &z.p_s, &z.p_r);
-  PressureStep().LinearlyImplicit(half, x + half * v, v, xv_mid, PortModel::Held(), &z);
-  const Chambers& ch = config_.chambers;
-  d->actuator_force[out] = ch.area_bottom * z.p_b - ch.area_top * z.p_t -
-                           PluginFriction(v) + EndStopForce(x, v);
+  double sum = 0;  // of A_b p_b - A_t p_t at the substeps' midpoints [N] (Eq 3.45)
+  for (int k = 0; k < n; ++k) {
+    // from the last midpoint (the step's start for the first) to substep k's
+    const double tau = (k + 0.5) * h, span = k == 0 ? 0.5 * h : h;
+    double xv_mid = x_ss;
+    if (config_.valve_model == ValveModel::kSecondOrder) {
+      const SpoolStep& p = k == 0 ? spool.half : spool.full;  // Eq 3.44, exact for the held current
+      xv_mid = p.phi[0] * x_v + p.phi[1] * v_v + p.gamma[0] * x_ss;
+      v_v = p.phi[2] * x_v + p.phi[3] * v_v + p.gamma[1] * x_ss;
+    }
+    x_v = SpoolStop(xv_mid, &v_v);
+    step.LinearlyImplicit(span, x + tau * v, v, x_v, PortModel::Held(), &z);
+    sum += ch.area_bottom * z.p_b - ch.area_top * z.p_t;
+  }
+  d->actuator_force[out] = sum / n - PluginFriction(v) + EndStopForce(x, v);
 }
 
 void ServoActuator::ComputeSensors(const mjModel* m, mjData* d, int instance) const {
@@ -295,20 +316,15 @@ void ServoActuator::Advance(const mjModel* m, mjData* d, int instance) const {
     flags |= schema::kFaultDiverged;
   }
 
-  // valve current, held over the step; its steady spool position
-  const double x_ss = config_.valve_gain * Current(m, d, s, &flags);
-
   // piston velocity before (v0) and after (v1) MuJoCo's velocity update; over the step
   // the velocity is taken as linear in time and the position as its integral
-  double v1 = 0;
-  const int adr = d->moment_rowadr[out];
-  for (int j = 0; j < d->moment_rownnz[out]; ++j) {
-    v1 += d->actuator_moment[adr + j] * d->qvel[d->moment_colind[adr + j]];
-  }
+  const double v1 = AlongActuator(d, out, d->qvel);
   const double dt = m->opt.timestep;
   const double x0 = d->actuator_length[out], v0 = d->actuator_velocity[out];
   const double accel = (v1 - v0) / dt;
-  AdvanceStates(m, s, x_ss, x0, v0, accel, &flags);
+  // the acceleration an inner loop measures: this step's qacc along the actuator
+  const double a = config_.loop.kind != LoopKind::kNone ? AlongActuator(d, out, d->qacc) : 0;
+  AdvanceStates(m, d, s, x0, v0, accel, a, &flags);
   if (std::fabs(x0 + v0 * dt + 0.5 * accel * dt * dt) > 0.5 * config_.stroke) {
     flags |= schema::kFaultEndStop;
   }
@@ -318,8 +334,7 @@ void ServoActuator::Advance(const mjModel* m, mjData* d, int instance) const {
 ServoActuator::SpoolSteps ServoActuator::DiscretiseSpoolSteps(double dt) const {
   const double h = dt / config_.substeps;
   return {DiscretiseSpool(config_.valve_omega, config_.valve_damping, h),
-          DiscretiseSpool(config_.valve_omega, config_.valve_damping, 0.5 * h),
-          DiscretiseSpool(config_.valve_omega, config_.valve_damping, 0.5 * dt)};
+          DiscretiseSpool(config_.valve_omega, config_.valve_damping, 0.5 * h)};
 }
 
 void ServoActuator::Discretise(double dt, Discretisation* out) const {

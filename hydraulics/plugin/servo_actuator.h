@@ -1,10 +1,11 @@
 // roadsim.servoactuator: an electrohydraulic servo-actuator as a MuJoCo actuator plugin.
 //
 // One instance drives one actuator (a slide joint, or any single-output transmission).
-// ctrl is the servovalve current i_v [A]. Every substep the plugin writes the piston
-// force F = A_b p_b - A_t p_t (Eq 3.45) - F_f(v) (Eq 3.48) + F_stop(x, v) to
-// actuator_force, and after MuJoCo's time integration (advance) it integrates the
-// spool and chamber-pressure states over the step with the new piston velocity.
+// ctrl is the servovalve current i_v [A]. Every step the plugin writes the piston force
+// F = A_b p_b - A_t p_t (Eq 3.45) - F_f(v) (Eq 3.48) + F_stop(x, v) to actuator_force, the
+// pressure force the mean over the step's hydraulic substeps as predicted, and after
+// MuJoCo's time integration (advance) it integrates the spool, chamber-pressure, line and
+// inner-loop states over the step's substeps with the piston's motion over the step.
 //
 // The config attributes, the plugin-state layout (actuator, line and inner-loop states)
 // and the sensor's values are the tables of servo_actuator_schema.h; the build exports them
@@ -48,10 +49,12 @@ class ServoActuator {
  private:
   ServoActuator(Config config, int actuator, std::vector<int> sensor_adr, int loop_state);
 
-  // Saturated valve current minus the offset, i_v - i_voff [A], over the step that starts
-  // now; a non-finite ctrl is 0. With an inner loop, its sample (which updates its states
-  // in s) plus ctrl.
-  double Current(const mjModel* m, const mjData* d, mjtNum* s, int* flags) const;
+  // Saturated valve current minus the offset, i_v - i_voff [A], over the substep that starts
+  // tau [s] into the step; a non-finite ctrl is 0. With an inner loop, its sample where one
+  // is due (which updates its states in s) from the measurement y there (its load rate
+  // filled in here), plus ctrl.
+  double Current(const mjModel* m, const mjData* d, mjtNum* s, double tau, LoopMeasurement y,
+                 int* flags) const;
   // The current Current() will return for the step that starts now, as far as it is known
   // before MuJoCo's velocity update: ctrl, with an inner loop added to the loop's held
   // current (a sample due in this step is not known yet; it needs this step's acceleration).
@@ -74,13 +77,13 @@ class ServoActuator {
 
   // Valve-port pressures: the line states when lines are modelled, else the constants.
   void PortPressures(const mjtNum* s, double* ps, double* pr) const;
-  // Integrates spool, chambers (and lines) over one MuJoCo step for the piston motion
-  // x(tau) = x0 + v0 tau + accel tau^2 / 2 (servo_actuator_substeps.cc).
-  void AdvanceStates(const mjModel* m, mjtNum* s, double x_ss, double x0, double v0,
-                     double accel, int* flags) const;
+  // Integrates spool, chambers (and lines) over one MuJoCo step in substeps for the piston
+  // motion x(tau) = x0 + v0 tau + accel tau^2 / 2, the valve current of each substep from
+  // Current with the loop's measured acceleration a (servo_actuator_substeps.cc).
+  void AdvanceStates(const mjModel* m, const mjData* d, mjtNum* s, double x0, double v0,
+                     double accel, double a, int* flags) const;
   struct SpoolSteps {
     SpoolStep full, half;  // over a substep h and over h/2
-    SpoolStep force;       // over half a MuJoCo step, the force's midpoint
   };
   SpoolSteps DiscretiseSpoolSteps(double dt) const;
   // The spool's and the lines' discretisations for a MuJoCo timestep dt [s], the lines'

@@ -167,9 +167,11 @@ void ReadLines(Reader* r, Config* c) {
                                                               : c->source.return_pressure;
 }
 
-// The chamber-pressure step (pressure_step.h): its substeps per MuJoCo step and its scheme.
+// The hydraulic substeps per MuJoCo step, on whose grid the inner loop samples, and the
+// chamber-pressure scheme (pressure_step.h).
 void ReadPressureStep(Reader* r, Config* c) {
   c->substeps = static_cast<int>(r->Number(A::substeps));
+  r->RateSubsteps(c->substeps);
   // auto: without lines Richardson, which keeps the thesis results (ROS2 moves the NLC's
   // limit-cycle statistics); with lines, where Richardson's three Newton solves couple the
   // line modes, ROS2 (docs/plugin.md, Numerics)
@@ -199,7 +201,7 @@ LoopConfig ReadInnerLoop(const mjModel* m, const Config& c, Reader* r) {
   plant.valve_gain = c.valve_gain;
   plant.valve_omega = c.valve_omega;
   plant.valve_damping = c.valve_damping;
-  return LoopConfig::FromModel(m, plant, r);
+  return LoopConfig::FromModel(m, plant, c.substeps, r);
 }
 
 }  // namespace

@@ -71,7 +71,10 @@ inline constexpr char kServoActuatorPlugin[] = "roadsim.servoactuator";
   X(pressure_floor, "Pa", AtLeast(0), Value(0), "lowest chamber pressure (cavitation)")       \
   X(initial_load_pressure, "Pa", AnyNumber(), Value(0),                                        \
     "p_L at reset (Eq 4.19-4.20); |p_L| < p_S - p_R")                                          \
-  X(substeps, "-", Integers(1, 64), Value(1), "implicit pressure sub-steps per MuJoCo step")  \
+  X(substeps, "-", Integers(1, 64), Value(1),                                                 \
+    "hydraulic substeps per MuJoCo step: spool, chambers, lines and inner loop advance at "    \
+    "timestep / substeps on the piston's motion over the step; the force is their mean "       \
+    "(multi-rate: the mechanics at timestep, docs/plugin.md)")                                 \
   X(pressure_scheme, "-", OneOf("auto rosenbrock richardson"), FirstWord(),                    \
     "chamber-pressure step (pressure_step.h), both second order and L-stable: the two-stage "  \
     "Rosenbrock ROS2 (2 orifice evaluations; the Richardson scheme where its result falls "    \
@@ -118,8 +121,8 @@ inline constexpr char kServoActuatorPlugin[] = "roadsim.servoactuator";
   X(return_hsm_resistance, "Pa s/m^3", AtLeast(0), Value(0), "R_HSM (Eq 3.1)")                \
   X(controller, "-", OneOf("none nlc nlc_valve pid_dp"), FirstWord(),                          \
     "inner position loop (inner_controller.h); with one, ctrl is a residual current")          \
-  X(controller_rate, "Hz", SampleRate(0.1, 1e6), From("1 / timestep"),                         \
-    "sample rate of the loop; a whole number of physics steps per sample")                     \
+  X(controller_rate, "Hz", SampleRate(0.1, 1e6), From("substeps / timestep"),                  \
+    "sample rate of the loop; a whole number of hydraulic substeps per sample")                \
   X(controller_gains, "1/s^3 1/s^2 1/s | A/m A/(m s) A s/m A/Pa", Numbers(), Required(),     \
     "nlc, nlc_valve: k1 k2 k3 (Eq 4.33); pid_dp: K_p K_I K_D K_dp (Eq D.19)")                  \
   X(controller_mass, "kg", Above(0), Required(), "m_p of the NLC (Eq 4.37)")                  \

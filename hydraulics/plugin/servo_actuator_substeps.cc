@@ -1,7 +1,11 @@
 // ServoActuator::AdvanceStates: the spool, chamber-pressure and line states integrated over
 // one MuJoCo step in config_.substeps substeps, each by the configured pressure scheme
-// (pressure_step.h). A substep ROS2 cannot take is the Richardson scheme's; one whose
-// Newton solves do not converge is retried in backward-Euler steps (RetrySubstep).
+// (pressure_step.h), with the valve current of each substep from its start's states (an
+// inner loop samples there when due). With several substeps this is the multi-rate rig:
+// the mechanics at MuJoCo's step, the hydraulics, valve and loop at timestep / substeps on
+// the piston's motion over the step (docs/plugin.md, Multi-rate). A substep ROS2 cannot
+// take is the Richardson scheme's; one whose Newton solves do not converge is retried in
+// backward-Euler steps (RetrySubstep).
 
 #include <cmath>
 
@@ -40,8 +44,8 @@ bool RetrySubstep(const ImplicitPressureStep& step, double x_v, double xv_end, d
 
 }  // namespace
 
-void ServoActuator::AdvanceStates(const mjModel* m, mjtNum* s, double x_ss, double x0,
-                                  double v0, double accel, int* flags) const {
+void ServoActuator::AdvanceStates(const mjModel* m, const mjData* d, mjtNum* s, double x0,
+                                  double v0, double accel, double a, int* flags) const {
   auto velocity = [&](double tau) { return v0 + accel * tau; };
   auto position = [&](double tau) { return x0 + v0 * tau + 0.5 * accel * tau * tau; };
   const double dt = m->opt.timestep;
@@ -63,6 +67,10 @@ void ServoActuator::AdvanceStates(const mjModel* m, mjtNum* s, double x_ss, doub
   PortPressures(s, &z.p_s, &z.p_r);
   for (int k = 0; k < n; ++k) {
     const double tau = k * h;
+    // the valve current held over the substep, from the states at its start; its steady
+    // spool position
+    const LoopMeasurement y{position(tau), velocity(tau), a, z.p_b, z.p_t, x_v, v_v, 0};
+    const double x_ss = config_.valve_gain * Current(m, d, s, tau, y, flags);
     // spool at the substep's midpoint and end (exact for the held current), then stopped
     // at its travel
     double xv_mid = x_ss, xv_end = x_ss, vv_end = 0;
