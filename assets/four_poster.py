@@ -26,6 +26,7 @@ and tire load, so ``mj_resetDataKeyframe(model, data, key)`` starts the rig at r
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 
 import mujoco
@@ -61,7 +62,9 @@ class PostRig:
         ``AxleVehicle``; ``vehicles.from_file``).
       actuator: every post's servo-actuator (Table E-1 by default).
       plate_mass: m_p, piston and load plate [kg].
-      timestep: MuJoCo's physics step [s].
+      timestep: MuJoCo's physics step [s], the mechanics'; the hydraulics, valves and inner
+        loops advance in ``actuator.substeps`` substeps of it (``hydraulic_step``; multi-rate
+        with more than one, ``multirate``).
       controllers: one inner loop per post in ``wheels`` order (``axle_loops``), run
         natively by the plugin, or none (the valve current is the control).
     """
@@ -76,6 +79,24 @@ class PostRig:
     def wheels(self) -> tuple[str, ...]:
         """The posts' wheels, in the order of the posts (actuators, joints, reference blocks)."""
         return tuple(self.vehicle.wheels)
+
+    @property
+    def hydraulic_step(self) -> float:
+        """[s] The step of the hydraulics, valves and inner loops: ``timestep`` over the
+        actuator's substeps."""
+        return self.timestep / self.actuator.substeps
+
+    def multirate(self, timestep: float) -> "PostRig":
+        """This rig with the mechanics at MuJoCo step ``timestep`` [s] and the hydraulics,
+        valves and inner loops substepped at this rig's ``hydraulic_step`` (docs/plugin.md,
+        Multi-rate): ``timestep`` a whole multiple of it, at most the plugin's most substeps."""
+        substeps = timestep / self.hydraulic_step
+        most = int(schema.SERVOACTUATOR_ATTRIBUTES["substeps"].hi)
+        if not (np.isfinite(substeps) and 1 - 1e-9 <= substeps <= most and abs(substeps - round(substeps)) <= 1e-9 * substeps):
+            raise ValueError(f"timestep = {timestep:g} s; allowed: a whole multiple (1 to {most}) of the hydraulic step "
+                             f"{self.hydraulic_step:g} s")
+        return dataclasses.replace(self, timestep=float(timestep),
+                                   actuator=self.actuator.replace(substeps=int(round(substeps))))
 
     def axle_loops(self, front, rear) -> tuple:
         """The posts' controllers in ``wheels`` order: ``front`` under the front wheels,

@@ -14,8 +14,10 @@ Beyond the thesis, for sweeps (``roadsim sweep``): ``--road iso8608:<class>`` sy
 an ISO 8608 road of that class from ``--road-seed`` (``roads.spec.iso8608_profile``,
 ``--road-seconds`` long, 60 s by default), ``--road-seconds`` keeps a profile's first
 seconds (the stretch they play, prepared and checked as a road of its own:
-``roads.drive.played_stretch``), and ``--plant-<parameter>`` changes a plant parameter against the controllers'
-nominal model (``hydraulics.uncertainty``; -0.4 is -40 %).
+``roads.drive.played_stretch``), ``--plant-<parameter>`` changes a plant parameter against the controllers'
+nominal model (``hydraulics.uncertainty``; -0.4 is -40 %), and ``--physics-step-ms`` steps the mechanics
+coarser with the hydraulics, valves and loops substepped at 0.2 ms inside (the multi-rate rig,
+docs/plugin.md).
 
 The road is played as its prepared drive (``roads.drive``: high-passed at
 ``--highpass-wavelength-m``, tapered, checked against the rig's stroke, velocity and
@@ -51,6 +53,7 @@ from roadsim.runs.road_evaluation import ACCELS, RoadEvaluation, RoadSetup, eval
 from roadsim.experiments import road_video
 from roadsim.experiments.protocol import Result
 from roadsim.settings import SECONDS, SEED, Range, check_ranges, option
+from roadsim.hydraulics.schema import SERVOACTUATOR_ATTRIBUTES
 from roadsim.hydraulics.uncertainty import CHANGE_RANGE, PARAMETERS
 from roadsim.setups import ROAD_SIMULATOR, SPOOL_FREQUENCY_RANGE_HZ
 
@@ -126,6 +129,25 @@ def plant_option(what: str):
     return option(0.0, f"plant {what}", allowed=CHANGE_RANGE)
 
 
+PHYSICS_STEP_RANGE_MS = Range(1e3 * ROAD_SIMULATOR.timestep,
+                              1e3 * ROAD_SIMULATOR.timestep * SERVOACTUATOR_ATTRIBUTES["substeps"].hi)
+"""[ms] MuJoCo steps a road run may give the mechanics: from the 0.2 ms single-rate step to
+the plugin's most hydraulic substeps of it (``PostRig.multirate``)."""
+
+
+def physics_step_option():
+    """MuJoCo's step for the mechanics, the hydraulics substepping inside it, an option of
+    every road run."""
+    return option(None, "MuJoCo's step for the mechanics [ms], a whole multiple of the 0.2 ms step at which the "
+                        "hydraulics, valves and inner loops then substep inside it (multi-rate, docs/plugin.md; "
+                        "default: 0.2 ms, single-rate)", allowed=PHYSICS_STEP_RANGE_MS)
+
+
+def rig_with_step(rig: PostRig, physics_step_ms: float | None) -> PostRig:
+    """``rig``, or with ``physics_step_ms`` its multi-rate form (``PostRig.multirate``)."""
+    return rig if physics_step_ms is None else rig.multirate(1e-3 * physics_step_ms)
+
+
 EXAGGERATE_RANGE = Range(0.0, 1000.0, low_open=True)
 """The video's motion factor: a shrink or a magnification, up to 1000x (the plates'
 sub-millimetre errors made visible; beyond, the bus leaves the frame)."""
@@ -155,6 +177,7 @@ class Settings:
                                 allowed=EXAGGERATE_RANGE)
     highpass_wavelength_m: float = highpass_option()
     scale_to_fit: bool = scale_option()
+    physics_step_ms: float | None = physics_step_option()
     elevation_unit: str = unit_option("elevations")
     distance_unit: str = unit_option("distances")
     channel_map: tuple[str, ...] | None = channel_map_option()
@@ -174,6 +197,7 @@ class Settings:
             raise ValueError(f"video = {self.video!r}; allowed: an .mp4 path (the video is H.264 in MP4)")
         channels.parse_map(self.channel_map or (), WHEELS, "channel_map")
         self.model_vehicle()  # an unknown or unreadable vehicle is refused before any work
+        rig_with_step(PostRig(), self.physics_step_ms)  # a step off the hydraulic grid too
 
     def plant(self) -> dict[str, float]:
         """The plant's factors against the nominal model (``uncertainty.perturbed``), the
@@ -205,7 +229,8 @@ class Settings:
     def setup(self) -> RoadSetup:
         """The run, built: the vehicle on the rig under ``controller``'s loops with the
         plant's changes and the spool frequency, and the road's drive."""
-        return road_setup(self.controller, self.speed_mph, self.played_road(), rig=PostRig(vehicle=self.model_vehicle()),
+        rig = rig_with_step(PostRig(vehicle=self.model_vehicle()), self.physics_step_ms)
+        return road_setup(self.controller, self.speed_mph, self.played_road(), rig=rig,
                           spool_frequency=self.spool_frequency, plant=self.plant(),
                           highpass_wavelength_m=self.highpass_wavelength_m, scale_to_fit=self.scale_to_fit)
 
@@ -229,8 +254,9 @@ def record(evaluation: RoadEvaluation) -> dict:
 def run(settings: Settings, progress: bool = True) -> Result:
     """The road on the rig and on the road (with ``settings.video``, the states the video
     needs; ``outputs`` writes it)."""
-    stride = road_video.frame_stride(ROAD_SIMULATOR.timestep) if settings.video else None
-    evaluation = evaluate(settings.setup(), t_end=settings.road_seconds, progress=progress, state_every=stride,
+    setup = settings.setup()
+    stride = road_video.frame_stride(setup.rig.timestep) if settings.video else None
+    evaluation = evaluate(setup, t_end=settings.road_seconds, progress=progress, state_every=stride,
                           video_seconds=settings.video_seconds)
     return Result(record(evaluation), traces=evaluation)
 

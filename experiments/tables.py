@@ -18,7 +18,8 @@ from roadsim.roads import spec
 from roadsim.roads.road_profile import WHEELS
 from roadsim.runs.road_evaluation import ACCELS, evaluate, road_setup
 from roadsim.experiments import road
-from roadsim.experiments.road import highpass_option, scale_option, unit_option
+from roadsim.assets.four_poster import PostRig
+from roadsim.experiments.road import highpass_option, physics_step_option, rig_with_step, scale_option, unit_option
 from roadsim.experiments.protocol import Result
 from roadsim.settings import check_ranges, option
 
@@ -38,11 +39,13 @@ class Settings:
     road: str = option("default", "'default' (the bundled 500 m IRI-170 road) or a profile file")
     highpass_wavelength_m: float = highpass_option()
     scale_to_fit: bool = scale_option()
+    physics_step_ms: float | None = physics_step_option()
     elevation_unit: str = unit_option("elevations")
     distance_unit: str = unit_option("distances")
 
     def __post_init__(self):
         check_ranges(self)
+        rig_with_step(PostRig(), self.physics_step_ms)  # a step off the hydraulic grid is refused before any work
 
 
 def _key(kind: str, speed: float) -> str:
@@ -68,7 +71,8 @@ def run(settings: Settings = Settings(), progress: bool = True) -> Result:
                           distance_unit=settings.distance_unit)
     for speed in settings.speeds:
         for kind in CONTROLLERS:
-            evaluation = evaluate(road_setup(kind, speed, played, highpass_wavelength_m=settings.highpass_wavelength_m,
+            evaluation = evaluate(road_setup(kind, speed, played, rig=rig_with_step(PostRig(), settings.physics_step_ms),
+                                             highpass_wavelength_m=settings.highpass_wavelength_m,
                                              scale_to_fit=settings.scale_to_fit), progress=progress)
             evaluations.append(evaluation)
             runs[_key(kind, speed)] = road.record(evaluation)

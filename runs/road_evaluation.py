@@ -58,7 +58,8 @@ TRACE_POINTS = 20_000
 ZOOM_S = 2.0
 """[s] from mid-run kept at every step (the plots' zoom)."""
 PSD_SEGMENT = 16384
-"""Welch segment length [samples] (at most the record after the skip)."""
+"""Welch segment length [samples] at the 5 kHz step (at most the record after the skip); at
+another step the same duration."""
 FLOOR_MARGIN = 1e3
 """[Pa] above the pressure floor that counts as at the floor (the plugin holds a chamber at
 the floor exactly; the margin only absorbs the sensor's round-off)."""
@@ -71,7 +72,7 @@ def _rms(x) -> float:
 
 def rig_for(kind: str, spool_frequency: float | None = None, rig: four_poster.FourPosterRig | None = None,
             plant: dict[str, float] | None = None, gains: LoopGains | None = None):
-    """The four-poster running ``kind``'s loops natively at its physics rate (5 kHz),
+    """The four-poster running ``kind``'s loops natively at its hydraulic rate (5 kHz),
     optionally with another spool natural frequency [Hz] (plant and the controllers'
     nominal model alike), a plant mismatch (``plant`` maps parameters of
     ``hydraulics.uncertainty.PARAMETERS`` to the plant's factors against the controllers'
@@ -81,7 +82,7 @@ def rig_for(kind: str, spool_frequency: float | None = None, rig: four_poster.Fo
     params = rig.actuator
     if spool_frequency is not None:
         params = params.replace(valve=dataclasses.replace(params.valve, frequency=float(spool_frequency)))
-    front, rear = axle_controllers(kind, ROAD_SIMULATOR, rate_hz=1.0 / rig.timestep, params=params,
+    front, rear = axle_controllers(kind, ROAD_SIMULATOR, rate_hz=1.0 / rig.hydraulic_step, params=params,
                                    gains=gains, moving_mass=rig.plate_mass)
     return dataclasses.replace(rig, actuator=perturbed(params, plant) if plant else params,
                                controllers=(front, front, rear, rear))
@@ -334,7 +335,7 @@ def evaluate(setup: RoadSetup, t_end: float | None = None, progress: bool = Fals
     posts = post_addresses(model)
     error = MeanSquare(4, skip)
     rig_acc, road_acc = MeanSquare(3, skip), MeanSquare(3, skip)
-    nperseg = min(PSD_SEGMENT, n - skip)
+    nperseg = min(int(round(PSD_SEGMENT * ROAD_SIMULATOR.timestep / dt)), n - skip)
     welch_rig, welch_road = Welch(1.0 / dt, nperseg, skip), Welch(1.0 / dt, nperseg, skip)
     faults = Faults(model, rig.actuator)
     stride = max(1, -(-n // TRACE_POINTS))
