@@ -15,8 +15,10 @@ Beyond the thesis, for sweeps (``roadsim sweep``): ``--road iso8608:<class>`` sy
 an ISO 8608 road of that class from ``--road-seed`` (``roads.spec.iso8608_profile``,
 ``--road-seconds`` long, 60 s by default), ``--road-seconds`` keeps a profile's first
 seconds (the stretch they play, prepared and checked as a road of its own:
-``roads.drive.played_stretch``), and ``--plant-<parameter>`` changes a plant parameter against the controllers'
-nominal model (``hydraulics.uncertainty``; -0.4 is -40 %).
+``roads.drive.played_stretch``), ``--plant-<parameter>`` changes a plant parameter against the controllers'
+nominal model (``hydraulics.uncertainty``; -0.4 is -40 %), and ``--physics-step-ms`` steps the mechanics
+coarser with the hydraulics, valves and loops substepped at 0.2 ms inside (the multi-rate rig,
+docs/plugin.md).
 
 The road is played as its prepared drive (``roads.drive``: high-passed at
 ``--highpass-wavelength-m``, tapered, checked against the rig's stroke, velocity and
@@ -53,6 +55,7 @@ from roadsim.runs.road_evaluation import RoadEvaluation, RoadSetup, evaluate, ro
 from roadsim.experiments import road_video
 from roadsim.experiments.protocol import Result
 from roadsim.settings import SECONDS, SEED, Range, check_ranges, option
+from roadsim.hydraulics.schema import SERVOACTUATOR_ATTRIBUTES
 from roadsim.hydraulics.uncertainty import CHANGE_RANGE, PARAMETERS
 from roadsim.setups import ROAD_SIMULATOR, SPOOL_FREQUENCY_RANGE_HZ
 
@@ -121,6 +124,25 @@ def plant_option(what: str):
     return option(0.0, f"plant {what}", allowed=CHANGE_RANGE)
 
 
+PHYSICS_STEP_RANGE_MS = Range(1e3 * ROAD_SIMULATOR.timestep,
+                              1e3 * ROAD_SIMULATOR.timestep * SERVOACTUATOR_ATTRIBUTES["substeps"].hi)
+"""[ms] MuJoCo steps a road run may give the mechanics: from the 0.2 ms single-rate step to
+the plugin's most hydraulic substeps of it (``PostRig.multirate``)."""
+
+
+def physics_step_option():
+    """MuJoCo's step for the mechanics, the hydraulics substepping inside it, an option of
+    every road run."""
+    return option(None, "MuJoCo's step for the mechanics [ms], a whole multiple of the 0.2 ms step at which the "
+                        "hydraulics, valves and inner loops then substep inside it (multi-rate, docs/plugin.md; "
+                        "default: 0.2 ms, single-rate)", allowed=PHYSICS_STEP_RANGE_MS)
+
+
+def rig_with_step(rig: PostRig, physics_step_ms: float | None) -> PostRig:
+    """``rig``, or with ``physics_step_ms`` its multi-rate form (``PostRig.multirate``)."""
+    return rig if physics_step_ms is None else rig.multirate(1e-3 * physics_step_ms)
+
+
 EXAGGERATE_RANGE = Range(0.0, 1000.0, low_open=True)
 """The video's motion factor: a shrink or a magnification, up to 1000x (the plates'
 sub-millimetre errors made visible; beyond, the bus leaves the frame)."""
@@ -151,6 +173,7 @@ class Settings:
                                 allowed=EXAGGERATE_RANGE)
     highpass_wavelength_m: float = highpass_option()
     scale_to_fit: bool = scale_option()
+    physics_step_ms: float | None = physics_step_option()
     elevation_unit: str = unit_option("elevations")
     distance_unit: str = unit_option("distances")
     channel_map: tuple[str, ...] | None = channel_map_option()
@@ -168,7 +191,7 @@ class Settings:
         check_ranges(self)
         if self.video is not None and pathlib.Path(self.video).suffix.lower() != ".mp4":
             raise ValueError(f"video = {self.video!r}; allowed: an .mp4 path (the video is H.264 in MP4)")
-        # an unknown or unreadable vehicle or rig file is refused before any work
+        # an unknown or unreadable vehicle or rig file, or a step off the hydraulic grid, is refused before any work
         channels.parse_map(self.channel_map or (), self.post_rig().wheels, "channel_map")
 
     def plant(self) -> dict[str, float]:
@@ -181,8 +204,9 @@ class Settings:
         return catalog.vehicle_model(self.vehicle)
 
     def post_rig(self) -> PostRig:
-        """The vehicle on its rig, changed by the rig file (``catalog.post_rig``)."""
-        return catalog.post_rig(self.vehicle, self.rig)
+        """The vehicle on its rig, changed by the rig file (``catalog.post_rig``), at the
+        physics step (``rig_with_step``)."""
+        return rig_with_step(catalog.post_rig(self.vehicle, self.rig), self.physics_step_ms)
 
     def played_road(self) -> Road:
         """The road (``roads.spec``): a synthesized ISO 8608 road long enough for
@@ -232,8 +256,9 @@ def record(evaluation: RoadEvaluation) -> dict:
 def run(settings: Settings, progress: bool = True) -> Result:
     """The road on the rig and on the road (with ``settings.video``, the states the video
     needs; ``outputs`` writes it)."""
-    stride = road_video.frame_stride(ROAD_SIMULATOR.timestep) if settings.video else None
-    evaluation = evaluate(settings.setup(), t_end=settings.road_seconds, progress=progress, state_every=stride,
+    setup = settings.setup()
+    stride = road_video.frame_stride(setup.rig.timestep) if settings.video else None
+    evaluation = evaluate(setup, t_end=settings.road_seconds, progress=progress, state_every=stride,
                           video_seconds=settings.video_seconds)
     out = record(evaluation) if settings.rig is None else {**record(evaluation), "rig_file": settings.rig}
     return Result(out, traces=evaluation)

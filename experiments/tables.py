@@ -21,7 +21,8 @@ from roadsim.controllers import kinds
 from roadsim.roads import spec
 from roadsim.runs.road_evaluation import evaluate, road_setup
 from roadsim.experiments import road
-from roadsim.experiments.road import highpass_option, scale_option, unit_option
+from roadsim.assets.four_poster import PostRig
+from roadsim.experiments.road import highpass_option, physics_step_option, rig_with_step, scale_option, unit_option
 from roadsim.experiments.protocol import Result
 from roadsim.settings import check_ranges, option
 
@@ -43,12 +44,14 @@ class Settings:
     rig: str | None = catalog.rig_option()
     highpass_wavelength_m: float = highpass_option()
     scale_to_fit: bool = scale_option()
+    physics_step_ms: float | None = physics_step_option()
     elevation_unit: str = unit_option("elevations")
     distance_unit: str = unit_option("distances")
 
     def __post_init__(self):
         check_ranges(self)
-        catalog.post_rig(self.vehicle, self.rig)  # an unknown or unreadable vehicle or rig file: refused before any work
+        # an unknown or unreadable vehicle or rig file, or a step off the hydraulic grid, is refused before any work
+        rig_with_step(catalog.post_rig(self.vehicle, self.rig), self.physics_step_ms)
 
 
 def _key(kind: str, speed: float) -> str:
@@ -70,7 +73,7 @@ def reductions(base: dict, other: dict) -> dict:
 
 def run(settings: Settings = Settings(), progress: bool = True) -> Result:
     runs, evaluations = {}, []
-    rig = catalog.post_rig(settings.vehicle, settings.rig)
+    rig = rig_with_step(catalog.post_rig(settings.vehicle, settings.rig), settings.physics_step_ms)
     played = spec.resolve(spec.parse(settings.road), elevation_unit=settings.elevation_unit,
                           distance_unit=settings.distance_unit, track_m=spec.front_track_m(rig.vehicle),
                           posts=rig.wheels)

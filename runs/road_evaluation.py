@@ -62,7 +62,8 @@ TRACE_POINTS = 20_000
 ZOOM_S = 2.0
 """[s] from mid-run kept at every step (the plots' zoom)."""
 PSD_SEGMENT = 16384
-"""Welch segment length [samples] (at most the record after the skip)."""
+"""Welch segment length [samples] at the 5 kHz step (at most the record after the skip); at
+another step the same duration."""
 FLOOR_MARGIN = 1e3
 """[Pa] above the pressure floor that counts as at the floor (the plugin holds a chamber at
 the floor exactly; the margin only absorbs the sensor's round-off)."""
@@ -88,7 +89,7 @@ def _rms(x) -> float:
 def rig_for(kind: str, spool_frequency: float | None = None, rig: four_poster.PostRig | None = None,
             plant: dict[str, float] | None = None, gains: LoopGains | None = None):
     """The rig (default the thesis's four-poster) running ``kind``'s loops natively at its
-    physics rate (5 kHz), one per post (``PostRig.axle_loops``),
+    hydraulic rate (5 kHz), one per post (``PostRig.axle_loops``),
     optionally with another spool natural frequency [Hz] (plant and the controllers'
     nominal model alike), a plant mismatch (``plant`` maps parameters of
     ``hydraulics.uncertainty.PARAMETERS`` to the plant's factors against the controllers'
@@ -103,7 +104,7 @@ def rig_for(kind: str, spool_frequency: float | None = None, rig: four_poster.Po
         return params.replace(valve=dataclasses.replace(params.valve, frequency=float(spool_frequency)))
 
     def loops(params):  # (front, rear)
-        return axle_controllers(kind, ROAD_SIMULATOR, rate_hz=1.0 / rig.timestep, params=params, gains=gains,
+        return axle_controllers(kind, ROAD_SIMULATOR, rate_hz=1.0 / rig.hydraulic_step, params=params, gains=gains,
                                 moving_mass=rig.plate_mass)
 
     def plant_of(params):
@@ -376,7 +377,7 @@ def evaluate(setup: RoadSetup, t_end: float | None = None, progress: bool = Fals
     posts = post_addresses(model)
     error = MeanSquare(len(posts), skip)
     rig_acc, road_acc = MeanSquare(len(sensors), skip), MeanSquare(len(sensors), skip)
-    nperseg = min(PSD_SEGMENT, n - skip)
+    nperseg = min(int(round(PSD_SEGMENT * ROAD_SIMULATOR.timestep / dt)), n - skip)
     welch_rig, welch_road = Welch(1.0 / dt, nperseg, skip), Welch(1.0 / dt, nperseg, skip)
     faults = Faults(model, rig)
     stride = max(1, -(-n // TRACE_POINTS))
