@@ -301,8 +301,12 @@ class Results:
         import pyarrow as pa
         import pyarrow.parquet as pq
 
+        rows = self.rows()
+        # every case's columns, first seen first: a six-post case adds ML and MR to a bus's
+        # (pyarrow takes the columns of the first row only)
+        columns = list(dict.fromkeys(k for row in rows for k in row))
         sink = pa.BufferOutputStream()
-        pq.write_table(pa.Table.from_pylist(self.rows()), sink)
+        pq.write_table(pa.Table.from_pylist([{k: row.get(k) for k in columns} for row in rows]), sink)
         write_whole(self.table_path, sink.getvalue().to_pybytes())
 
 

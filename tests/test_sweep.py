@@ -205,3 +205,24 @@ def test_a_local_cluster_listens_on_loopback_only():
         ray.shutdown()
     assert len(sockets) >= 3  # the GCS, the raylet and a worker at least
     assert [s for s in sockets if not s[0].is_loopback] == []
+
+
+def test_a_vehicle_axis_keeps_every_case_s_posts_in_the_table(tmp_path):
+    """``vehicle`` as a sweep axis: the bus's four posts and the truck's six each come back
+    under their own names, in the records and in the table (the truck's ML and MR columns
+    too, empty for the bus), each case as its road run alone."""
+    import pyarrow.parquet as pq
+
+    from roadsim.experiments import road
+
+    settings = {"controller": "nlc_valve", "road_seconds": 1.2}
+    spec = sweep.Spec.from_dict({"name": "vehicles", "target": "road", "settings": settings,
+                                 "grid": {"vehicle": ["bus", "truck3"]}})
+    results = sweep.run(spec, tmp_path / "sweep", serial=True, progress=False)
+    table = pq.read_table(results.table_path).to_pylist()
+    column = "metric.euclidean_position_error_mm."
+    assert [sorted(k[len(column):] for k, v in row.items() if k.startswith(column) and v is not None)
+            for row in table] == [sorted(("FL", "FR", "RR", "RL")), sorted(("FL", "FR", "ML", "MR", "RL", "RR"))]
+    alone = road.run(road.Settings(vehicle="truck3", **settings), progress=False)
+    assert results.records[spec.cases[1].hash]["record"]["euclidean_position_error_mm"] == \
+        alone["euclidean_position_error_mm"]
