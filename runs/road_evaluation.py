@@ -77,8 +77,10 @@ def _accelerometer_addresses(model: mujoco.MjModel, sensors: dict, prefix: str =
 
 def _vertical_accelerations(sensordata: np.ndarray, addresses: list[list[int]]) -> np.ndarray:
     """(steps, groups): each group's mean vertical acceleration [m/s^2], gravity included
-    (the mean of one sensor is its value, bit for bit)."""
-    return np.column_stack([sensordata[:, a].mean(axis=1) for a in addresses])
+    (the mean of one sensor is its value, bit for bit), column-major as the sensors'
+    columns read by a list of indices are, so that the running sums
+    (``streaming.MeanSquare``'s einsum, whose summation follows the memory order) are too."""
+    return np.asfortranarray(np.column_stack([sensordata[:, a].mean(axis=1) for a in addresses]))
 
 
 def _rms(x) -> float:
