@@ -51,7 +51,7 @@ def run(settings: Settings) -> int:
 
     s = settings.evaluate
     result, runs = evaluation.Evaluator(s.base, s.speed_mph, s.road, s.seconds, progress=not settings.quiet,
-                                        vehicle=s.vehicle)(s.policy)
+                                        vehicle=s.vehicle, rig=s.rig)(s.policy)
     write_json(marked_failed(result), settings.json)
     print(f"{result['base_controller']} alone against + residual {s.policy} on {s.road} at {s.speed_mph:g} mph"
           + (f" with the {result['vehicle']}" if "vehicle" in result else "")

@@ -30,7 +30,8 @@ CONTROLLERS = (*kinds.NAMES, kinds.NONE)
 GAINS = tuple(f.name for f in dataclasses.fields(LoopGains))
 
 _REAL, _INTEGER, _OPTIONAL = numbers.Real, numbers.Integral, type(None)
-TYPES = {"rig": (str,), "vehicle": (str,), "controller": (str,), "road": (str,), "agent_rate_hz": (_REAL,),
+TYPES = {"rig": (str,), "vehicle": (str,), "rig_file": (str, type(None)), "controller": (str,), "road": (str,),
+         "agent_rate_hz": (_REAL,),
          "controller_rate_hz": (_REAL, _OPTIONAL), "episode_length": (_REAL, _OPTIONAL), "preview": (_INTEGER,),
          "vehicle_accelerations": (bool,), "residual_fraction": (_REAL,), "effort_weight": (_REAL,),
          "observation_noise": (_REAL,), "stroke_margin": (_REAL,), "controller_gains": (dict, _OPTIONAL),
@@ -45,6 +46,7 @@ class RigEnvConfig:
 
     rig: str = "four_post"
     vehicle: str = catalog.DEFAULT_VEHICLE
+    rig_file: str | None = None
     controller: str = "nlc"
     controller_gains: dict | None = None
     controller_rate_hz: float | None = None
@@ -74,8 +76,12 @@ class RigEnvConfig:
                          dict: "a dict", _OPTIONAL: "None"}
                 raise ValueError(f"{name} = {value!r}; allowed: {' or '.join(names[t] for t in types)}")
         check("rig", self.rig in RIGS, ", ".join(RIGS))
+        check("rig_file", self.rig_file is None or self.rig == "four_post", "None for the single actuator")
         if self.rig == "four_post":
-            self.vehicle_model  # an unknown or unreadable vehicle fails here, not at reset
+            self.vehicle_model  # an unknown or unreadable vehicle or rig file fails here, not at reset
+            check("rig_file", not self.post_rig.post_actuators,
+                  "a rig file changing every post alike ([actuator], plate_mass_kg): the observation's scales "
+                  "and the stroke check are one per env")
             if self.vehicle_accelerations:
                 several = [k for k, sensors in self.vehicle_model.accelerometers().items() if len(sensors) != 1]
                 check("vehicle_accelerations", not several, f"False for {self.vehicle!r}, whose {', '.join(several)} "
@@ -130,13 +136,19 @@ class RigEnvConfig:
 
     @property
     def nominal(self):
-        return self.setup.actuator
+        """The posts' actuator: the setup's, or as ``rig_file`` changes it."""
+        return self.post_rig.actuator if self.rig == "four_post" else self.setup.actuator
 
     @functools.cached_property
+    def post_rig(self) -> four_poster.PostRig:
+        """The vehicle on its rig, changed by ``rig_file`` (``catalog.post_rig``), made once."""
+        return catalog.post_rig(self.vehicle, self.rig_file)
+
+    @property
     def vehicle_model(self):
         """The multi-post rig's vehicle model (``catalog.vehicle_model`` of ``vehicle``: a
         bundled name or a vehicle file), made once."""
-        return catalog.vehicle_model(self.vehicle)
+        return self.post_rig.vehicle
 
     @property
     def post_names(self) -> tuple[str, ...]:
@@ -167,10 +179,11 @@ class RigEnvConfig:
         """The inner loops, one per post, on the nominal parameters (none: ())."""
         if self.controller == "none":
             return ()
-        front, rear = axle_controllers(self.controller, self.setup, rate_hz=self.controller_rate_hz,
-                                       gains=self.gains())
-        return (front,) if self.rig == "single_actuator" else four_poster.PostRig(self.vehicle_model).axle_loops(front,
-                                                                                                                 rear)
+        if self.rig == "single_actuator":
+            return axle_controllers(self.controller, self.setup, rate_hz=self.controller_rate_hz, gains=self.gains())[:1]
+        front, rear = axle_controllers(self.controller, self.setup, rate_hz=self.controller_rate_hz, gains=self.gains(),
+                                       params=self.nominal, moving_mass=self.post_rig.plate_mass)
+        return self.post_rig.axle_loops(front, rear)
 
     def plant_factors(self, rng: np.random.Generator | None) -> dict[str, float]:
         """The plant's parameter factors of an episode: ``plant`` times a ``randomize`` draw."""
@@ -194,7 +207,7 @@ class RigEnvConfig:
             rig = SingleActuatorRig(params=params, piston_mass=self.setup.moving_mass, timestep=self.timestep,
                                     controller=controllers[0] if controllers else None).balanced()
         else:
-            rig = four_poster.PostRig(vehicle=self.vehicle_model, actuator=params, controllers=controllers)
+            rig = dataclasses.replace(self.post_rig, actuator=params, controllers=controllers)
         return rig.model()
 
     def plant_model(self, factors: dict[str, float], base_model: mujoco.MjModel) -> mujoco.MjModel:
@@ -222,7 +235,7 @@ class RigEnvConfig:
     def limits(self):
         """The rig's limits under the vehicle (``drive.RigLimits.of``), which every episode's
         drive is checked against, made once."""
-        return drive.RigLimits.of(four_poster.PostRig(self.vehicle_model))
+        return drive.RigLimits.of(self.post_rig)
 
     @property
     def track_m(self) -> float:

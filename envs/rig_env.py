@@ -288,6 +288,7 @@ class FourPostEnv(RigEnv):
     | Parameter | Type | Default | Description |
     |-----------|------|---------|-------------|
     | ``vehicle`` | str | ``"bus"`` | a bundled vehicle (``roadsim vehicle list``: ``bus``, ``car``, ``truck3``) or a vehicle file (.toml, docs/vehicles.md), a post under each wheel; the drives are checked against the rig's limits under that vehicle (``vehicle_accelerations`` needs one accelerometer per axle: a three-axle file's independent axle has none) |
+    | ``rig_file`` | str or None | None | a rig file (docs/rig.md) changing every post's actuator alike (``[actuator]``) and the plates' mass; per-post tables are refused here (the observation's scales and the stroke check are one per env) |
     | ``controller`` | str | ``"nlc"`` | inner loop: ``nlc`` (Eq 4.37), ``nlc_valve`` (valve-aware NLC), ``pid_dp`` (Eq D.19), or ``none`` (the action is the whole current) |
     | ``controller_gains`` | dict | the thesis's | ``nlc_poles`` (front, rear) [1/s], ``pid`` ((K_p [A/m], K_dp [A/Pa]) front, rear), ``spool_bandwidth`` [rad/s] (``nlc_valve``); ``roadsim.setups.LoopGains`` |
     | ``controller_rate_hz`` | float | physics rate | inner-loop sample rate [Hz] (the front PID+Delta p gain is unstable at 1 kHz) |

@@ -99,7 +99,7 @@ def _evaluate(settings: EvaluateSettings, folder) -> dict:
     from roadsim.train import evaluation
 
     return evaluation.evaluate(settings.policy, settings.base, settings.speed_mph, settings.road,
-                               seconds=settings.seconds, vehicle=settings.vehicle)
+                               seconds=settings.seconds, vehicle=settings.vehicle, rig=settings.rig)
 
 
 def _train(settings: TrainSettings, folder: pathlib.Path) -> dict:

@@ -265,3 +265,25 @@ def test_the_documented_example_loads(tmp_path):
     assert rig.actuator_of("RR").valve.kv == (6.9042e-3,) * 4 == rig.actuator_of("RL").valve.kv
     assert rig.actuator_of("FL").valve.kv == ROAD_SIMULATOR.actuator.valve.kv
     assert {rig.actuator_of(w).valve.frequency for w in rig.wheels} == {100.0}
+
+
+def test_an_env_takes_a_rig_file_changing_every_post_and_refuses_per_post_ones(tmp_path):
+    """``rig_file`` in the env: the twin valves land in every post's plugin (K_v doubled,
+    Eq 3.39) and in the loops' nominal model, the episodes' drives are checked against the
+    doubled no-load velocity; a file with a ``[posts.*]`` table is refused in one line."""
+    import gymnasium as gym
+
+    twin = str(ASSETS_DIR / "rigs" / "twin_valve.toml")
+    env = gym.make("roadsim/FourPost-v0", rig_file=twin, episode_length=0.02)
+    config = env.unwrapped.config
+    assert config.nominal.valve.kv == (6.9042e-3,) * 4
+    model = env.unwrapped.model
+    for w in config.post_names:
+        assert float(_attributes(model, f"actuator_{w.lower()}")["valve_kv1"]) == 6.9042e-3
+    assert config.limits.velocity_mps == pytest.approx(2 * K_V * SPOOL_TRAVEL * math.sqrt(0.5 * (P_S - P_R)) / AREA,
+                                                       rel=1e-9)
+    env.reset(seed=0)
+    env.step(np.zeros(4))
+    per_post = _write(tmp_path, "[posts.RR]\nvalve_kv1 = 6.9042e-3\n")
+    with pytest.raises(ValueError, match=r"^rig_file = .*allowed: a rig file changing every post alike"):
+        gym.make("roadsim/FourPost-v0", rig_file=str(per_post))

@@ -666,3 +666,21 @@ def test_a_sweep_of_evaluate_cases_is_refused_when_its_spec_is_made(bad, message
 
     with pytest.raises(ValueError, match="^" + message):
         sweep.Spec.from_dict({"name": "e", "target": "evaluate", "grid": {"policy": ["bundled:pid_dp"], **bad}})
+
+
+def test_a_policy_is_evaluated_on_another_rig_file_and_vehicle_of_its_posts():
+    """``evaluate --rig``/``--vehicle``: the bundled bus policy on the twin-valve rig (the
+    record says so, and the base loop's errors change: the valves' gain doubled, Eq 3.39)
+    and on the car (its four posts); a truck (six posts) is refused naming both vehicles."""
+    from roadsim.assets import ASSETS_DIR
+
+    twin = str(ASSETS_DIR / "rigs" / "twin_valve.toml")
+    nominal = evaluation.evaluate("bundled:pid_dp", seconds=1.5)
+    on_twin = evaluation.evaluate("bundled:pid_dp", seconds=1.5, rig=twin)
+    assert on_twin["rig_file"] == twin and "rig_file" not in nominal
+    assert on_twin["base"]["euclidean_position_error_mm"] != nominal["base"]["euclidean_position_error_mm"]
+    car = evaluation.evaluate("bundled:pid_dp", seconds=1.5, vehicle="car")
+    assert car["vehicle"] == "car" and tuple(car["base"]["euclidean_position_error_mm"]) == ("FL", "FR", "RR", "RL")
+    with pytest.raises(ValueError, match=r"vehicle = 'truck3': posts FL FR ML MR RL RR; allowed: a vehicle of as "
+                                         r"many posts as the policy's 'bus'"):
+        evaluation.evaluate("bundled:pid_dp", seconds=1.5, vehicle="truck3")

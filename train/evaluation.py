@@ -237,12 +237,12 @@ def agent_period(config: dict) -> float:
 
 
 def env_settings(config: dict, base: str, speed_mph: float, road: str, seconds: float | None,
-                 vehicle: str | None = None) -> dict:
+                 vehicle: str | None = None, rig: str | None = None) -> dict:
     """The ``RigVectorEnv`` keywords of an evaluation of a policy trained with ``config``
     under the base loop ``base`` on ``road`` at ``speed_mph`` over its first ``seconds``
-    (None: all): the training's agent rate, residual range, plant (mismatch) and vehicle,
-    or ``vehicle`` (one of as many wheels: the policy acts on a post each; ValueError
-    naming both otherwise)."""
+    (None: all): the training's agent rate, residual range, plant (mismatch), rig file
+    (or ``rig``) and vehicle, or ``vehicle`` (one of as many wheels: the policy acts on a
+    post each; ValueError naming both otherwise)."""
     from roadsim.assets import catalog
 
     kwargs = {"controller": base, "road": road, "speed_mph": speed_mph, "episode_length": seconds}
@@ -259,6 +259,9 @@ def env_settings(config: dict, base: str, speed_mph: float, road: str, seconds: 
                          f"policy's {trained!r} ({' '.join(trained_posts)})")
     if vehicle != catalog.DEFAULT_VEHICLE:
         kwargs["vehicle"] = vehicle
+    rig = config["env"].get("rig_file") if rig is None else rig
+    if rig is not None:
+        kwargs["rig_file"] = rig
     return kwargs
 
 
@@ -274,10 +277,11 @@ class Evaluator:
     own (None) or another of as many wheels (a bus policy on the car, say)."""
 
     def __init__(self, base: str | None = None, speed_mph: float = 35.0, road: str = "default",
-                 seconds: float | None = None, progress: bool = False, vehicle: str | None = None):
+                 seconds: float | None = None, progress: bool = False, vehicle: str | None = None,
+                 rig: str | None = None):
         require_fixed_road(road)
         self.base, self.speed_mph, self.road, self.seconds, self.progress = base, speed_mph, road, seconds, progress
-        self.vehicle = vehicle
+        self.vehicle, self.rig = vehicle, rig
         self.kwargs = self.base_run = self.road_sprung_g = self.nominal_run = None
 
     def _shared(self, kwargs: dict, base_run: dict, config, steps: int) -> None:
@@ -309,7 +313,7 @@ class Evaluator:
         policy, config = load(spec, checkpoint)
         check_length(self.seconds, agent_period(config))
         base = config["base"] if self.base is None else self.base
-        kwargs = env_settings(config, base, self.speed_mph, self.road, self.seconds, self.vehicle)
+        kwargs = env_settings(config, base, self.speed_mph, self.road, self.seconds, self.vehicle, self.rig)
         if self.kwargs is None:
             venv = RigVectorEnv(2, **kwargs)
             base_run, run = run_rows(venv, [None, policy], self.progress, f"{base} alone and + residual")
@@ -322,8 +326,7 @@ class Evaluator:
         runs = {"base": self.base_run, "residual": run}
         result = {"policy": spec, "base_controller": base, "speed_mph": self.speed_mph, "road": self.road,
                   "plant": kwargs.get("plant"), "config": config}
-        if "vehicle" in kwargs:
-            result["vehicle"] = kwargs["vehicle"]
+        result.update({key: kwargs[key] for key in ("vehicle", "rig_file") if key in kwargs})
         posts = run["posts"]
         for name, r in runs.items():
             result[name] = _metrics(r, self.road_sprung_g)
@@ -362,14 +365,15 @@ def ended_early(result: dict) -> list[str]:
 
 def evaluate(spec: str, base: str | None = None, speed_mph: float = 35.0, road: str = "default",
              progress: bool = False, seconds: float | None = None, checkpoint: str = "policy.zip",
-             vehicle: str | None = None) -> dict:
+             vehicle: str | None = None, rig: str | None = None) -> dict:
     """The ``evaluate`` JSON: {"base": metrics, "residual": metrics, "policy", "config"};
     over the whole road, or its first ``seconds`` (enough for the metrics:
     ``check_length``). For a policy trained against a plant mismatch also the base loop on the
     nominal plant and ``mismatch_recovery_pct``. ``checkpoint``: which of the run's
-    policies (``load``); ``vehicle``: another than the policy's, of as many wheels.
+    policies (``load``); ``vehicle``: another than the policy's, of as many wheels; ``rig``:
+    another rig file than the policy's.
     (``Evaluator`` for several policies on the same road.)"""
-    return Evaluator(base, speed_mph, road, seconds, progress, vehicle)(spec, checkpoint)[0]
+    return Evaluator(base, speed_mph, road, seconds, progress, vehicle, rig)(spec, checkpoint)[0]
 
 
 def plot(runs: dict, result: dict, plot_dir) -> None:

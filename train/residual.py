@@ -57,14 +57,17 @@ HYPERPARAMETERS = {
 
 
 def env_kwargs(base: str, *, randomize: bool = False, mismatch: bool = False, agent_rate_hz: float = 500.0,
-               residual_fraction: float = 0.1, vehicle: str = DEFAULT_VEHICLE) -> dict:
+               residual_fraction: float = 0.1, vehicle: str = DEFAULT_VEHICLE, rig: str | None = None) -> dict:
     """The environment arguments of a training run (without road and speed; ``vehicle``
-    only where it is not the default bus, so the bus's configs stay as they were)."""
+    and the rig file ``rig`` only where they are not the defaults, the bus on the setup's
+    rig, so the bus's configs stay as they were)."""
     if base not in BASES:
         raise ValueError(f"base = {base!r}; allowed: {', '.join(BASES)}")
     kwargs = {"controller": base, "agent_rate_hz": agent_rate_hz, "residual_fraction": residual_fraction}
     if vehicle != DEFAULT_VEHICLE:
         kwargs["vehicle"] = vehicle
+    if rig is not None:
+        kwargs["rig_file"] = rig
     if randomize:
         kwargs["randomize"] = dict(THESIS_RANGES)
     if mismatch:
@@ -344,7 +347,8 @@ def save_whole(path, save) -> None:
 
 def checked(base: str, algo: str, timesteps: int, *, n_envs: int, seed: int, randomize: bool, mismatch: bool,
             eval_every: int | None, agent_rate_hz: float, residual_fraction: float, minutes: float | None,
-            tracking_scale_mm: float | None, utd: float | None, backend: str, vehicle: str = DEFAULT_VEHICLE) -> tuple:
+            tracking_scale_mm: float | None, utd: float | None, backend: str, vehicle: str = DEFAULT_VEHICLE,
+            rig: str | None = None) -> tuple:
     """Every setting of a run (``train``'s keywords) checked before anything is built,
     removed or made (``train``, and ``settings.TrainSettings`` before a sweep of train cases
     starts): the learner (``learner``), the seed (an integer >= 0: the learner's and the
@@ -361,7 +365,7 @@ def checked(base: str, algo: str, timesteps: int, *, n_envs: int, seed: int, ran
                                     and math.isfinite(minutes) and minutes > 0):
         raise ValueError(f"minutes = {minutes!r}; allowed: a finite number > 0 [min], or none: no limit")
     kwargs = env_kwargs(base, randomize=randomize, mismatch=mismatch, agent_rate_hz=agent_rate_hz,
-                        residual_fraction=residual_fraction, vehicle=vehicle)
+                        residual_fraction=residual_fraction, vehicle=vehicle, rig=rig)
     scale = {} if tracking_scale_mm is None else {"tracking_scale_mm": tracking_scale_mm}
     RigEnvConfig(**TRAIN_ENV, **kwargs, **scale)
     return settings, kwargs
@@ -386,7 +390,7 @@ def train(base: str, algo: str, timesteps: int, out, *, n_envs: int = 8, seed: i
           mismatch: bool = False, eval_every: int | None = None, progress: bool = True, agent_rate_hz: float = 500.0,
           residual_fraction: float = 0.1, minutes: float | None = None,
           tracking_scale_mm: float | None = None, utd: float | None = None, backend: str = "sb3",
-          vehicle: str = DEFAULT_VEHICLE) -> dict:
+          vehicle: str = DEFAULT_VEHICLE, rig: str | None = None) -> dict:
     """Trains a residual on ``base`` for ``timesteps`` environment steps (all simulations
     counted), or until ``minutes`` of wall time have passed; returns the run's config with
     its wall time, the steps it took and the kept policy (``policy``: ``kept`` "best",
@@ -394,7 +398,8 @@ def train(base: str, algo: str, timesteps: int, out, *, n_envs: int = 8, seed: i
     ``timesteps``. The reward's error scale is ``tracking_scale_mm``, or by default each
     post's base-loop error on training roads (``base_error_scale``). ``utd``: gradient
     steps per collected transition (``update_schedule``; SAC and TD3); ``backend``: sb3 or
-    sbx (``algorithm_class``); ``vehicle``: the env's (a post per wheel). ``wall_s`` counts from the first validation (the
+    sbx (``algorithm_class``); ``vehicle`` and ``rig``: the env's vehicle (a post per wheel)
+    and rig file (``envs.config.RigEnvConfig.rig_file``). ``wall_s`` counts from the first validation (the
     ``minutes`` limit's clock; ``cpu_s`` this process's CPU time over it: on a shared
     machine their ratio is the share it got), ``setup_s`` the environments' construction
     and the base loop's error scale before it."""
@@ -407,7 +412,7 @@ def train(base: str, algo: str, timesteps: int, out, *, n_envs: int = 8, seed: i
     (cls, eval_every, hyperparameters), kwargs = checked(
         base, algo, timesteps, n_envs=n_envs, seed=seed, randomize=randomize, mismatch=mismatch, eval_every=eval_every,
         agent_rate_hz=agent_rate_hz, residual_fraction=residual_fraction, minutes=minutes,
-        tracking_scale_mm=tracking_scale_mm, utd=utd, backend=backend, vehicle=vehicle)  # before anything is made
+        tracking_scale_mm=tracking_scale_mm, utd=utd, backend=backend, vehicle=vehicle, rig=rig)  # before anything
     entered = time.perf_counter()
     out = pathlib.Path(out)
     # held-out evaluations stored by an earlier run into this folder belong to its policies

@@ -14,7 +14,7 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass
 
-from roadsim.assets.catalog import vehicle_model, vehicle_option
+from roadsim.assets.catalog import DEFAULT_VEHICLE, post_rig, rig_option, vehicle_option
 from roadsim.roads.drive import SPEED_RANGE_MPH
 from roadsim.settings import SECONDS, SEED, Range, check_ranges, option
 from roadsim.train.residual import ALGOS, BACKENDS, BASES
@@ -51,6 +51,7 @@ class TrainSettings:
     backend: str = option("sb3", "stable-baselines3 (PyTorch) or sbx, its JAX build (extra 'sbx'; sac only)",
                           choices=tuple(BACKENDS))
     vehicle: str = vehicle_option()
+    rig: str | None = rig_option()
 
     def __post_init__(self):
         """Refuses a bad setting (``residual.checked``: the learner's, the seed, the minutes
@@ -75,6 +76,7 @@ class EvaluateSettings:
     seconds: float | None = option(None, "only the road's first seconds [s] (default: all)", allowed=SECONDS)
     vehicle: str | None = vehicle_option(None, "the vehicle on the rig and on the road (default: the policy's; "
                                                "another of as many wheels tests the policy beyond its training)")
+    rig: str | None = rig_option()
 
     def __post_init__(self):
         """Refuses a bad speed, road or seconds in one line naming it, its value and what
@@ -85,5 +87,5 @@ class EvaluateSettings:
 
         check_ranges(self)
         evaluation.require_fixed_road(self.road)
-        if self.vehicle is not None:
-            vehicle_model(self.vehicle)  # an unknown or unreadable vehicle (its posts are checked with the policy)
+        # an unknown or unreadable vehicle or rig file (the vehicle's posts are checked with the policy)
+        post_rig(self.vehicle or DEFAULT_VEHICLE, self.rig)
