@@ -71,6 +71,7 @@ from scipy import interpolate, signal
 from roadsim.roads import channels, time_history
 from roadsim.roads.road_profile import MPH, WHEELS, RoadProfile, WheelInputs, require_length
 from roadsim.roads.time_history import TimeHistory
+from roadsim.roads.windowed_spline import SPLINE_WINDOW, WindowedSpline
 from roadsim.settings import Range
 
 DEFAULT_HIGHPASS_WAVELENGTH_M = 100.0
@@ -124,11 +125,6 @@ per period errs by up to 1 - cos(pi / N) of its amplitude: 4.9 % at N = 10 (assu
 acceptable), 100 % at N = 2. At the lowest rate, 300 Hz, the shortest prepared drive
 (``2 * TAPER_S``) has 301 points, above the 6 of ``Drive.from_samples``' quintic spline."""
 
-SPLINE_WINDOW, SPLINE_MARGIN = 1 << 18, 128
-"""Samples of a ``Drive.from_rows`` window (262 s at 1 kHz: the bundled road's drive at any
-speed above 1.2 mph is one window) and the samples fitted beyond either end of it
-(``as_played``'s drive)."""
-
 _CHECK_CHUNK_S = 10.0  # [s] evaluated at a time, so a long drive is checked in bounded memory
 _COARSE = 40  # ``peaks``' first pass takes every 40th point (125 per second at 5 kHz: 4 per period of the 30 Hz low-pass)
 
@@ -176,33 +172,16 @@ class Drive:
         ``rows(a, b)`` (finite, (b - a, posts) in ``posts`` order, the same whenever asked: a
         window is fitted when first evaluated), of ``points`` >= 6 sampled at
         ``rate_hz``: the quintic interpolating spline fitted window by window
-        (``window`` samples, each fitted with ``SPLINE_MARGIN`` more on either side and
-        evaluated only on its own; one window, the whole spline, for up to
-        ``window + SPLINE_MARGIN`` samples), so that a long drive takes bounded memory. A
-        window equals the whole spline to rounding: an interpolating quintic's response to
-        a change decays by 0.43 a knot, 1e-47 over the margin."""
+        (``windowed_spline``: ``window`` samples, each fitted with ``SPLINE_MARGIN`` more on
+        either side and evaluated only on its own; one window, the whole spline, for up to
+        ``window + SPLINE_MARGIN`` samples, 262 s at 1 kHz), so that a long drive takes
+        bounded memory; a window equals the whole spline to rounding."""
         if not (np.isfinite(rate_hz) and rate_hz > 0):
             raise ValueError(f"drive rate_hz = {rate_hz!r}; allowed: a finite number > 0")
-        windows = max(1, -(-(points - SPLINE_MARGIN) // window))
-        fitted = {}  # the last window's spline: peaks and players go through a drive in time order
-
-        def spline(w):
-            if w not in fitted:
-                a = 0 if w == 0 else w * window - SPLINE_MARGIN
-                b = points if w == windows - 1 else (w + 1) * window + SPLINE_MARGIN
-                fitted.clear()
-                fitted[w] = interpolate.make_interp_spline(np.arange(a, b) / rate_hz, rows(a, b), k=5, axis=0)
-            return fitted[w]
+        spline = WindowedSpline(lambda a, b: np.arange(a, b) / rate_hz, rows, points, rate_hz, window=window)
 
         def signals(time, derivatives):
-            flat = time.reshape(-1)
-            out = np.empty((derivatives, len(posts), flat.size))
-            index = np.clip(np.floor(flat * (rate_hz / window)), 0, windows - 1).astype(int)
-            for w in np.unique(index):
-                here = index == w
-                for k in range(derivatives):
-                    out[k][:, here] = spline(w)(flat[here], nu=k).T
-            return out.reshape((derivatives, len(posts)) + time.shape)
+            return np.moveaxis(spline(time, derivatives), -1, 1)
 
         return cls(signals, (points - 1) / rate_hz, name, posts=posts)
 

@@ -10,7 +10,8 @@ looks like. ``require_length`` refuses a profile shorter than what a run needs.
 Time signals: each track is low-passed in space by a zero-phase 2nd-order Butterworth
 (applied forward and backward, so 4th-order magnitude, no phase) at the wavenumber that a
 vehicle at ``speed`` sees as ``cutoff_hz``, then represented by a quintic spline, whose
-derivatives up to the third (what the NLC needs, Eq 4.37) are continuous. d/dt = V d/dx.
+derivatives up to the third (what the NLC needs, Eq 4.37) are continuous, fitted window by
+window on a long road (``windowed_spline``). d/dt = V d/dx.
 """
 
 from __future__ import annotations
@@ -21,9 +22,10 @@ import pathlib
 import re
 
 import numpy as np
-from scipy import interpolate, signal
+from scipy import signal
 
 from roadsim.roads.iri import base_samples, iri, iri_segments
+from roadsim.roads.windowed_spline import SPLINE_WINDOW, WindowedSpline
 
 DATA_DIR = pathlib.Path(__file__).with_name("data")
 DEFAULT_ROAD = DATA_DIR / "default_road.csv"
@@ -395,10 +397,12 @@ class WheelInputs:
     at ``speed`` [m/s]: each wheel of ``lags`` (wheel name -> its distance behind the front
     axle [m], a vehicle model's ``lags()``, in the order of its ``wheels``) runs on the
     left track if its name ends in L, on the right if in R, ``lags[wheel]`` behind the
-    front axle."""
+    front axle. Each track's spline is fitted ``window`` samples at a time
+    (``windowed_spline``; up to 26 km at 0.1 m one window, the whole spline), so that a
+    long road's splines take bounded memory."""
 
     def __init__(self, profile: RoadProfile, speed: float, lags: dict[str, float],
-                 cutoff_hz: float = 30.0, start: float | None = None):
+                 cutoff_hz: float = 30.0, start: float | None = None, window: int = SPLINE_WINDOW):
         for name, v in (("speed", speed), ("cutoff_hz", cutoff_hz)):
             if not (np.isfinite(v) and v > 0):
                 raise ValueError(f"{name} = {v!r} must be a finite number > 0")
@@ -411,12 +415,13 @@ class WheelInputs:
         self.start = profile.x[0] + self.wheelbase if start is None else start
         n_cut = cutoff_hz / speed  # cycles/m
         nyquist = 0.5 / profile.spacing
-        tracks = []
+        x, tracks = profile.x, []
         for z in (profile.left, profile.right):
             if n_cut < nyquist:
                 sos = signal.butter(2, n_cut, fs=1.0 / profile.spacing, output="sos")
                 z = signal.sosfiltfilt(sos, z)
-            tracks.append(interpolate.make_interp_spline(profile.x, z, k=5))
+            tracks.append(WindowedSpline(lambda a, b: x[a:b], lambda a, b, z=z: z[a:b], x.size,
+                                         (x.size - 1) / profile.length, x[0], window))
         self._tracks = tracks
 
     @property
@@ -430,9 +435,9 @@ class WheelInputs:
         t = np.asarray(t, dtype=float)
         out = np.empty((derivatives, len(self.wheels)) + t.shape)
         for w, (track, x) in enumerate(self._wheel_positions(t)):
-            spline = self._tracks[track]
+            z = self._tracks[track](x, derivatives)
             for k in range(derivatives):
-                out[k, w] = spline(x, nu=k) * self.speed**k
+                out[k, w] = z[k] * self.speed**k
         return out
 
     def _wheel_positions(self, t: np.ndarray) -> list:
@@ -441,37 +446,13 @@ class WheelInputs:
         return [(TRACK_OF_SIDE[w[-1]], front - self.lags[w] if self.lags[w] else front) for w in self.wheels]
 
     def bound(self, t, derivatives: int = 4) -> np.ndarray:
-        """Upper bounds of |z|, |z'|, ... (as ``__call__``) at times ``t``: on the knot span
-        of a wheel's distance, a spline's k-th derivative is a convex combination of the
-        B-spline coefficients of that derivative active there (de Boor), so at most the
-        largest of their magnitudes, times speed^k, with the rounding of the direct
-        evaluation added (``_span_bounds``)."""
+        """Upper bounds of |z|, |z'|, ... (as ``__call__``) at times ``t``: the track
+        splines' bounds at the wheels' distances (``WindowedSpline.bound``: per knot span,
+        de Boor's convex hull plus the evaluation's rounding), times speed^k."""
         t = np.asarray(t, dtype=float)
         out = np.empty((derivatives, len(self.wheels)) + t.shape)
         for w, (track, x) in enumerate(self._wheel_positions(t)):
-            spline = self._tracks[track]
-            span = np.clip(np.searchsorted(spline.t, x, side="right") - 1, spline.k, spline.c.size - 1)
+            bound = self._tracks[track].bound(x, derivatives)
             for k in range(derivatives):
-                out[k, w] = self._span_bounds(track, k)[span - spline.k] * self.speed**k
+                out[k, w] = bound[k] * self.speed**k
         return out
-
-    def _span_bounds(self, track: int, k: int) -> np.ndarray:
-        """Per knot span m of track ``track``'s spline (at m - degree): the largest
-        |B-spline coefficient| of its k-th derivative active there (that derivative's
-        coefficients m - degree .. m - k), plus the rounding of evaluating it directly
-        (``spline(x, nu=k)`` sums the active coefficients after differencing them k times,
-        each difference scaled by at most 2 degree / (smallest knot spacing)): 64 eps
-        |c|max (2 degree / dx)^k, with |c|max the largest |coefficient| active on the span
-        (a flat road at 1000 m has zero derivative coefficients but derivatives of about
-        eps 1000 (degree / dx)^k); made once."""
-        cache = self.__dict__.setdefault("_bounds", {})
-        if (track, k) not in cache:
-            spline = self._tracks[track]
-            windows = np.lib.stride_tricks.sliding_window_view
-            c = np.abs((spline.derivative(k) if k else spline).c)
-            spans = spline.c.size - spline.k  # m - degree = 0 .. n - degree - 1 (bound's clip)
-            bound = windows(c, spline.k - k + 1).max(axis=1)[:spans]
-            dx = np.min(np.diff(spline.t)[spline.k:-spline.k])
-            scale = windows(np.abs(spline.c), spline.k + 1).max(axis=1)
-            cache[track, k] = bound + 64 * np.finfo(float).eps * scale * (2 * spline.k / dx) ** k
-        return cache[track, k]

@@ -265,6 +265,26 @@ def test_each_axle_meets_the_road_its_distance_behind_the_front_axle():
         np.testing.assert_allclose(inputs(t + delay)[0, [left, right]], inputs(t)[0, [0, 1]], atol=1e-12)
 
 
+def test_wheel_inputs_fitted_window_by_window_are_the_whole_splines_to_rounding():
+    """A 2.5 km ISO 8608 class C road at 0.1 m (25,001 samples) in windows of 4096 samples
+    (seven, each fitted with 128 more either side) against the whole track splines at 35
+    mph under a bus, at 1 kHz: z to z''' agree to 1e-12 of each one's peak, at the window ends too,
+    and so do the bounds, which hold for the values they bound. A road of up to 4096 + 128
+    samples is one window: the whole spline, bit for bit."""
+    x, left, right = iso8608.synthesize(2500.0, 0.1, iso8608.class_psd("C"), seed=3, track_width=2.1, harmonics=400)
+    profile, speed, lags = RoadProfile(x, left, right), 35 * 0.44704, {"FL": 0.0, "FR": 0.0, "RR": 6.2, "RL": 6.2}
+    whole, windows = WheelInputs(profile, speed, lags), WheelInputs(profile, speed, lags, window=4096)
+    t = np.arange(int(whole.duration * 1000)) / 1000  # 16 mm apart: every knot span
+    for a, b in ((whole(t), windows(t)), (whole.bound(t), windows.bound(t))):
+        assert np.all(np.abs(a - b) <= 1e-12 * np.abs(a).max(axis=2, keepdims=True))
+    assert np.all(np.abs(windows(t)) <= windows.bound(t))
+    short = RoadProfile(x[:4096 + 128], left[:4096 + 128], right[:4096 + 128])
+    t = t[t < WheelInputs(short, speed, lags).duration]
+    for f in ("__call__", "bound"):
+        assert np.array_equal(getattr(WheelInputs(short, speed, lags), f)(t),
+                              getattr(WheelInputs(short, speed, lags, window=4096), f)(t))
+
+
 def test_profile_validation():
     with pytest.raises(ValueError, match="finite"):
         RoadProfile(np.arange(4.0), np.array([0, np.nan, 0, 0]), np.zeros(4))
