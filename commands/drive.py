@@ -10,7 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from roadsim.assets import catalog
-from roadsim.commands.protocol import Command, Group, json_option, write_json
+from roadsim.commands.protocol import Command, Group, json_option, quiet_option, write_json
 from roadsim.commands.road import ProfileFile
 from roadsim.experiments.road import drive_format_option, scale_option
 from roadsim.roads import drive
@@ -61,6 +61,7 @@ class PrepareSettings:
                                        "its distance behind the front one; its loads set the posts' limits, its track picks an OpenCRG road's tracks)")
     rig: str | None = catalog.rig_option()
     json: str | None = json_option("the limit check")
+    quiet: bool = quiet_option()
     road: ProfileFile
 
     def __post_init__(self):
@@ -76,7 +77,8 @@ class PrepareSettings:
 def prepare(settings: PrepareSettings) -> int:
     """Writes the profile's prepared drive (``roads.drive.prepare``) as a time history, block
     by block (``Drive.write``); its limit check, of the drive as played from that file
-    (``roads.drive.as_played``, also block by block), on the console and in the JSON."""
+    (``roads.drive.as_played``, also block by block), on the console and in the JSON. The
+    check and the write show progress bars unless ``--quiet``."""
     from roadsim.experiments.road import drive_line
     from roadsim.roads import drive, spec, time_history
     from roadsim.roads.road_profile import MPH
@@ -89,8 +91,9 @@ def prepare(settings: PrepareSettings) -> int:
 
     prepared, report = drive.prepare(settings.road.load(spec.front_track_m(rig.vehicle)), settings.speed_mph * MPH,
                                      rig.vehicle.lags(), settings.highpass_wavelength_m, limits=drive.RigLimits.of(rig),
-                                     scale_to_fit=settings.scale_to_fit, played=played)
-    points = prepared.write(settings.out, settings.rate_hz, time_history.FORMATS[settings.drive_format])
+                                     scale_to_fit=settings.scale_to_fit, played=played, progress=not settings.quiet)
+    points = prepared.write(settings.out, settings.rate_hz, time_history.FORMATS[settings.drive_format],
+                            progress=not settings.quiet)
     duration_s = (points - 1) / settings.rate_hz  # as the file's time history gives it
     print(drive_line(report))
     print(f"wrote {settings.out} ({points} points at {settings.rate_hz:g} Hz, {duration_s:.3f} s)")

@@ -67,6 +67,7 @@ from collections.abc import Callable
 
 import numpy as np
 from scipy import interpolate, signal
+from tqdm import tqdm
 
 from roadsim.roads import channels, time_history
 from roadsim.roads.road_profile import MPH, WHEELS, RoadProfile, WheelInputs, require_length
@@ -222,13 +223,21 @@ class Drive:
         require_file_rate(rate_hz)
         return TimeHistory(self.samples(rate_hz), rate_hz, self.posts, ("m",) * len(self.posts))
 
-    def write(self, path, rate_hz: float = FILE_RATE_HZ, data_type: str = "SHORT_INTEGER") -> int:
+    def write(self, path, rate_hz: float = FILE_RATE_HZ, data_type: str = "SHORT_INTEGER",
+              progress: bool = False) -> int:
         """Writes ``history(rate_hz)`` to ``path`` (``time_history.write``) without holding it:
-        ``time_history.write_rows`` of ``rows``, the same bytes; returns the points written."""
+        ``time_history.write_rows`` of ``rows``, the same bytes; returns the points written.
+        ``progress``: a progress bar of the points made (write_rows' two passes, the
+        extremes and the data)."""
         require_file_rate(rate_hz)
         points = self.points(rate_hz)
-        time_history.write_rows(path, lambda a, b: self.rows(a, b, rate_hz), points, rate_hz, self.posts,
-                                ("m",) * len(self.posts), data_type=data_type)
+        with tqdm(total=2 * points, desc="write", unit="pt", unit_scale=True, disable=not progress) as bar:
+            def rows(a, b):
+                bar.update(b - a)
+                return self.rows(a, b, rate_hz)
+
+            time_history.write_rows(path, rows, points, rate_hz, self.posts, ("m",) * len(self.posts),
+                                    data_type=data_type)
         return points
 
     @classmethod
@@ -405,13 +414,14 @@ _QUANTITIES = (("stroke", "displacement", "m"), ("velocity", "velocity", "m/s"),
                ("acceleration", "acceleration", "m/s^2"))
 
 
-def peaks(drive: Drive, rate_hz: float = CHECK_RATE_HZ) -> dict:
+def peaks(drive: Drive, rate_hz: float = CHECK_RATE_HZ, progress: bool = False) -> dict:
     """Per quantity (displacement, velocity, acceleration) and post: the largest |value| and
     its time [s], ``{"displacement": {"FL": (value, t), ...}, ...}``, over t = k / rate_hz,
     chunk by chunk. With ``drive.bound`` the drive is first evaluated at every
     ``_COARSE``-th point, whose peaks no peak is below, then only at the points whose
     upper bound reaches them: the peaks and their first times are those of evaluating
-    every point, bit for bit (a point left out lies below a value taken)."""
+    every point, bit for bit (a point left out lies below a value taken). ``progress``: a
+    progress bar of the points gone through (the pass over every point)."""
     n = int(np.floor(drive.duration * rate_hz + 1e-9)) + 1
     chunk = int(_CHECK_CHUNK_S * rate_hz)
     quantities, posts = len(_QUANTITIES), len(drive.posts)
@@ -422,18 +432,20 @@ def peaks(drive: Drive, rate_hz: float = CHECK_RATE_HZ) -> dict:
             floor = np.maximum(floor, np.abs(drive(t, quantities)).max(axis=2))
     best = np.zeros((quantities, posts))
     when = np.zeros((quantities, posts))
-    for k in range(0, n, chunk):
-        t = np.arange(k, min(n, k + chunk)) / rate_hz
-        bound = drive.bound(t, quantities)
-        if bound is not None:
-            t = t[np.logical_or.reduce(bound >= floor[..., None], axis=(0, 1))]
-            if t.size == 0:
-                continue
-        z = np.abs(drive(t, quantities))  # (3 quantities, posts, steps)
-        i = np.argmax(z, axis=2)
-        value = np.take_along_axis(z, i[..., None], axis=2)[..., 0]
-        better = value > best
-        best[better], when[better] = value[better], t[i][better]
+    with tqdm(total=n, desc="check", unit="pt", unit_scale=True, disable=not progress) as bar:
+        for k in range(0, n, chunk):
+            bar.update(min(n, k + chunk) - k)
+            t = np.arange(k, min(n, k + chunk)) / rate_hz
+            bound = drive.bound(t, quantities)
+            if bound is not None:
+                t = t[np.logical_or.reduce(bound >= floor[..., None], axis=(0, 1))]
+                if t.size == 0:
+                    continue
+            z = np.abs(drive(t, quantities))  # (3 quantities, posts, steps)
+            i = np.argmax(z, axis=2)
+            value = np.take_along_axis(z, i[..., None], axis=2)[..., 0]
+            better = value > best
+            best[better], when[better] = value[better], t[i][better]
     return {q: {w: (float(best[j, p]), float(when[j, p])) for p, w in enumerate(drive.posts)}
             for j, (_, q, _) in enumerate(_QUANTITIES)}
 
@@ -460,7 +472,7 @@ def _require_posts(drive: Drive, limits: RigLimits) -> None:
 
 def check(drive: Drive, limits: RigLimits, scale_to_fit: bool = False,
           played: Callable[[Drive], Drive] | None = None,
-          hint: str = "--scale-to-fit would scale it by {scale:.3g}") -> tuple[Drive, dict]:
+          hint: str = "--scale-to-fit would scale it by {scale:.3g}", progress: bool = False) -> tuple[Drive, dict]:
     """(the drive to play, a JSON-ready report: ``limits``, ``peaks`` per quantity and post
     as ``{"value", "t_s"}``, ``scale``). A drive beyond a limit raises ``DriveLimitError``
     naming the limit, the post, the time and both values, unless ``scale_to_fit``: then the
@@ -469,9 +481,10 @@ def check(drive: Drive, limits: RigLimits, scale_to_fit: bool = False,
     ``played(drive)``, the drive as the rig will play it; its rounding does not scale with
     the drive bit for bit, so a scaled drive is checked again as played (and scaled again
     until it fits), and a drive that passes never fails its own replay. ``hint``: the
-    refusal's advice, formatted with the ``scale`` that would fit."""
+    refusal's advice, formatted with the ``scale`` that would fit. ``progress``: ``peaks``'
+    progress bar."""
     _require_posts(drive, limits)
-    found = peaks(drive if played is None else played(drive))
+    found = peaks(drive if played is None else played(drive), progress=progress)
     ratio, limit, quantity, unit, w, allowed = _worst(found, limits)
     scale = 1.0
     if ratio > 1.0:
@@ -483,7 +496,7 @@ def check(drive: Drive, limits: RigLimits, scale_to_fit: bool = False,
                 f"{value:.4g} {unit} against {allowed:.4g} {unit} ({hint.format(scale=1.0 / ratio)})")
         scale = 1.0 / ratio
         while played is not None and ratio > 1.0:
-            found = peaks(played(drive.scaled(scale)))
+            found = peaks(played(drive.scaled(scale)), progress=progress)
             ratio = _worst(found, limits)[0]
             scale /= max(ratio, 1.0)
         drive = drive.scaled(scale)
@@ -512,19 +525,20 @@ def played_stretch(profile: RoadProfile, seconds: float, speed_mps: float, wheel
 def prepare(profile: RoadProfile, speed_mps: float, lags: dict[str, float],
             highpass_wavelength_m: float = DEFAULT_HIGHPASS_WAVELENGTH_M, cutoff_hz: float = CUTOFF_HZ,
             limits: RigLimits | None = None, scale_to_fit: bool = False,
-            played: Callable[[Drive], Drive] | None = None) -> tuple[Drive, dict]:
+            played: Callable[[Drive], Drive] | None = None, progress: bool = False) -> tuple[Drive, dict]:
     """The prepared drive of ``profile`` at ``speed_mps`` [m/s] and its check report
     (module docstring) under the wheels of ``lags`` (a vehicle model's ``lags()``):
     ``highpass`` at ``highpass_wavelength_m``, ``from_road``, ``tapered``, ``check``
-    against ``limits`` (default ``RigLimits.of()``; ``played``: as a file plays it). The
-    report adds ``highpass_wavelength_m``. A profile too short for the wheelbase and the
-    fade-in and fade-out (which also cover the road metrics' settling skip) is refused
-    with both lengths, as is a speed outside ``SPEED_RANGE_MPH``."""
+    against ``limits`` (default ``RigLimits.of()``; ``played``: as a file plays it;
+    ``progress``: the check's progress bar). The report adds ``highpass_wavelength_m``. A
+    profile too short for the wheelbase and the fade-in and fade-out (which also cover the
+    road metrics' settling skip) is refused with both lengths, as is a speed outside
+    ``SPEED_RANGE_MPH``."""
     require_speed_mph(speed_mps / MPH, "speed")
     wheelbase = max(lags.values())
     require_length(profile, wheelbase + 2 * TAPER_S * speed_mps,
                    f"the wheelbase {wheelbase:g} m and the drive's fade-in and fade-out ({2 * TAPER_S:g} s at "
                    f"{speed_mps:.4g} m/s)")
     drive, report = check(tapered(from_road(highpass(profile, highpass_wavelength_m), speed_mps, lags, cutoff_hz)),
-                          RigLimits.of() if limits is None else limits, scale_to_fit, played)
+                          RigLimits.of() if limits is None else limits, scale_to_fit, played, progress=progress)
     return drive, {"highpass_wavelength_m": highpass_wavelength_m, **report}

@@ -242,6 +242,18 @@ def test_a_drive_fitted_window_by_window_is_the_whole_spline_to_rounding():
     assert np.all(np.abs(a - b) <= 1e-12 * np.abs(a).max(axis=2, keepdims=True))
 
 
+def test_drive_prepare_shows_its_progress_unless_quiet(tmp_path, capsys):
+    """The check's and the write's progress bars on stderr; --quiet: none, the same file."""
+    from roadsim import cli
+
+    for quiet in ([], ["--quiet"]):
+        out = tmp_path / f"road{len(quiet)}.drv"
+        assert cli.main(["drive", "prepare", "default", "--speed-mph", "35", "--out", str(out)] + quiet) == 0
+        err = capsys.readouterr().err
+        assert ("check: 100%" in err and "write: 100%" in err) if not quiet else err == ""
+    assert (tmp_path / "road0.drv").read_bytes() == (tmp_path / "road1.drv").read_bytes()
+
+
 def test_a_drive_written_block_by_block_is_its_history_written(tmp_path, monkeypatch):
     from roadsim.roads import time_history
 
