@@ -102,6 +102,15 @@ def _sensor_columns(model, prefix: str, wheels: tuple[str, ...]) -> dict:
     return cols
 
 
+def _kept_columns(cols: dict, names) -> tuple[list[int], dict]:
+    """(the sensordata columns that the channels ``names`` and ``SPRUNG_XYZ`` read, in
+    increasing order; ``cols`` (``_sensor_columns``) of those, renumbered onto that
+    selection): what a run keeps of its sensordata for ``_responses``."""
+    used = [n for n in (*names, *SPRUNG_XYZ) if n in cols]
+    adr = sorted({cols[n][0] for n in used})
+    return adr, {n: (adr.index(cols[n][0]), cols[n][1]) for n in used}
+
+
 def _decimated(x, physics_rate_hz: float) -> np.ndarray:
     """``x`` (steps, ...) at the physics rate down to ``RATE_HZ``."""
     q = int(round(physics_rate_hz / RATE_HZ))
@@ -117,11 +126,10 @@ class Responses:
     sprung: np.ndarray
 
 
-def _responses(model, sensordata, posts, names, prefix: str, physics_rate_hz: float,
-               wheels: tuple[str, ...]) -> Responses:
-    """The channels ``names`` of a run of a vehicle of ``wheels`` (``posts``: the wheel
-    bases' elevations, (steps, wheels)) and the sprung mass's acceleration, decimated."""
-    cols = _sensor_columns(model, prefix, wheels)
+def _responses(sensordata, cols: dict, posts, names, physics_rate_hz: float, wheels: tuple[str, ...]) -> Responses:
+    """The channels ``names`` of a run of a vehicle of ``wheels`` (its ``sensordata`` read
+    at ``cols``, ``_sensor_columns``' or ``_kept_columns``'; ``posts``: the wheel bases'
+    elevations, (steps, wheels)) and the sprung mass's acceleration, decimated."""
     columns = []
     for name in names:
         if name.startswith("post_displacement_"):
@@ -150,7 +158,8 @@ def road_target(profile: RoadProfile, speed_mph: float, names, seconds: float | 
     n = int(duration * RATE_HZ) * q
     t, sensordata, model = run_on_road(vehicle, road, n * dt, dt)
     posts = road(t - dt, 1)[0].T  # the bases, held over each step
-    responses = _responses(model, sensordata, posts, names, "", 1.0 / dt, vehicle.wheels)
+    responses = _responses(sensordata, _sensor_columns(model, "", vehicle.wheels), posts, names, 1.0 / dt,
+                           vehicle.wheels)
     history = time_history.TimeHistory(responses.channels, RATE_HZ, tuple(names), tuple(map(unit, names)))
     return history, responses
 
@@ -229,6 +238,8 @@ class RigPlant:
         self.model = self.rig.model()
         self.limits = drives.RigLimits.of(self.rig)
         self.names, self.kind, self.progress = tuple(names), kind, progress
+        self._sensors, self._columns = _kept_columns(_sensor_columns(self.model, four_poster.VEHICLE_PREFIX,
+                                                                     self.rig.wheels), self.names)
         self.last: Responses | None = None
         self.faults: dict[str, dict] = {}
         self.report: dict | None = None
@@ -248,7 +259,7 @@ class RigPlant:
         try:
             run = run_on_rig(self.rig, drives.Drive.from_samples(samples, RATE_HZ, posts=self.rig.wheels), steps,
                              self.progress,
-                             f"{self.kind} rig", model=self.model, faults=faults)
+                             f"{self.kind} rig", model=self.model, faults=faults, sensors=self._sensors)
         except RuntimeError as e:
             raise PlantError(str(e)) from None
         self.wall_s, x, sensordata = run.wall_s, run.x, run.sensordata
@@ -257,6 +268,5 @@ class RigPlant:
         if any(fatal.values()):
             raise PlantError("the rig could not follow the drive: " + ", ".join(
                 f"{w} {' '.join(bits)}" for w, bits in fatal.items() if bits))
-        self.last = _responses(self.model, sensordata, x, self.names, four_poster.VEHICLE_PREFIX,
-                               1.0 / self.rig.timestep, self.rig.wheels)
+        self.last = _responses(sensordata, self._columns, x, self.names, 1.0 / self.rig.timestep, self.rig.wheels)
         return self.last.channels

@@ -143,7 +143,9 @@ def rollout_rig(model: mujoco.MjModel, inputs, n: int, consume, progress: bool =
     len(t)) in the model's post order, a ``Drive`` or a ``WheelInputs``) for n steps from equilibrium with
     ``mujoco.rollout`` (the reference of each step written to userdata, no Python in the
     loop), ``CHUNK_S`` at a time: ``consume(k, states, sensordata)`` gets each chunk (steps
-    k, k + 1, ...: the full-physics states after each step, the sensors at its start).
+    k, k + 1, ...: the full-physics states after each step, the sensors at its start), as
+    views of output arrays that the next chunk overwrites (made once: a fresh pair per call
+    cost 9 % of the rollout's time, their pages faulted in anew; copy what is kept).
     Raises if the rig diverges; returns the wall time [s]."""
     from mujoco import rollout
     from tqdm import tqdm
@@ -156,6 +158,8 @@ def rollout_rig(model: mujoco.MjModel, inputs, n: int, consume, progress: bool =
     state = np.empty(mujoco.mj_stateSize(model, physics))
     mujoco.mj_getState(model, data, state, physics)
     chunk = max(1, int(round(CHUNK_S / dt)))
+    rows = min(n, chunk)
+    out_states, out_sensors = np.empty((1, rows, state.size)), np.empty((1, rows, model.nsensordata))
     start = time.perf_counter()
     with tqdm(total=n, disable=not progress, desc=desc, unit="step") as bar:
         for k in range(0, n, chunk):
@@ -165,32 +169,35 @@ def rollout_rig(model: mujoco.MjModel, inputs, n: int, consume, progress: bool =
             block = np.concatenate([np.broadcast_to(tk, (1, ref.shape[1], tk.size)), ref], axis=0)  # (5, posts, steps)
             control = block.transpose(2, 1, 0).reshape(1, tk.size, -1)
             states, sensors = rollout.rollout(model, data, state, control,
-                                              control_spec=mujoco.mjtState.mjSTATE_USERDATA)
+                                              control_spec=mujoco.mjtState.mjSTATE_USERDATA,
+                                              state=out_states[:, :tk.size], sensordata=out_sensors[:, :tk.size])
             if not np.all(np.isfinite(states)):
                 bad = k + int(np.argmax(~np.all(np.isfinite(states[0]), axis=1)))
                 raise RuntimeError(f"the rig diverged at t = {bad * dt:.4f} s")
             consume(k, states[0], sensors[0])
-            state = states[0, -1]
+            state = states[0, -1].copy()
             bar.update(tk.size)
     return time.perf_counter() - start
 
 
 def run_on_rig(rig: four_poster.PostRig, inputs, n: int, progress: bool = False,
                desc: str = "rig", state_every: int | None = None, model: mujoco.MjModel | None = None,
-               faults: "Faults | None" = None) -> RigRun:
+               faults: "Faults | None" = None, sensors: list[int] | None = None) -> RigRun:
     """``rollout_rig`` of ``rig`` (or of its compiled ``model``) with every step's post
-    positions and sensordata kept (for short runs; ``evaluate`` streams), each chunk also
-    counted by ``faults`` if given."""
+    positions and sensordata kept (for short runs; ``evaluate`` streams): all of it, or
+    only its columns ``sensors`` (in that order); each chunk also counted by ``faults`` if
+    given."""
     model = rig.model() if model is None else model
     posts = post_addresses(model)
-    x, sens = np.empty((n, len(posts))), np.empty((n, model.nsensordata))
+    columns = slice(None) if sensors is None else np.asarray(sensors, dtype=int)
+    x, sens = np.empty((n, len(posts))), np.empty((n, model.nsensordata if sensors is None else len(sensors)))
     kept = []
 
-    def consume(k, states, sensors):
+    def consume(k, states, sensordata):
         x[k:k + len(states)] = states[:, posts]
-        sens[k:k + len(states)] = sensors
+        sens[k:k + len(states)] = sensordata[:, columns]
         if faults is not None:
-            faults.add(states, sensors)
+            faults.add(states, sensordata)
         if state_every:
             first = (-(k + 1)) % state_every  # keep the states after steps state_every - 1, 2 state_every - 1, ...
             kept.append(states[first::state_every].copy())

@@ -82,6 +82,23 @@ def test_end_stop_contact_is_timed_on_the_post_that_touched_and_exits_3():
     protocol.require_followed({"faults": record}, allow_faults=True)  # --allow-faults: exit status 0
 
 
+def test_a_run_keeping_some_sensor_columns_keeps_the_full_runs_columns_bit_for_bit():
+    """Over two chunks, the second shorter (its output arrays the first's, reused): the
+    columns ``sensors`` asks for, in its order, and the same post positions."""
+    from roadsim.roads.drive import Drive
+    from roadsim.runs.road_evaluation import CHUNK_S, rig_for, run_on_rig
+
+    rig = rig_for("pid_dp")
+    model = rig.model()
+    n = int(round(CHUNK_S / rig.timestep)) + 100
+    t = np.arange(0.0, 1.0, 1e-3)
+    drive = Drive.from_samples(np.outer(1e-3 * np.sin(2 * np.pi * 5 * t), np.ones(4)), 1000.0)
+    full, kept = (run_on_rig(rig, drive, n, model=model, sensors=s) for s in (None, [7, 2, 30]))
+    np.testing.assert_array_equal(kept.sensordata, full.sensordata[:, [7, 2, 30]])
+    np.testing.assert_array_equal(kept.x, full.x)
+    assert np.ptp(full.x[-100:]) > 0  # the last, shorter chunk moved
+
+
 def test_thesis_columns_only_for_the_whole_bundled_road_at_35_and_55_mph():
     from roadsim.experiments.road import record
 
