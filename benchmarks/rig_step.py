@@ -14,6 +14,14 @@ cost of the supply and return lines per line mode.
   changes (measured: within 3 % moving).
 * ``fourpost_lines_full_step_vs_bare_mechanics_ratio``: the same with every post fed by the
   test system's full supply and return lines (2 sides x 2 sections x 6 modes, accumulators).
+* ``sixpost_step_per_post_vs_fourpost_ratio``: the road run's rig step per post of the
+  three-axle truck on its six posts over the bus's on its four, both under the
+  valve-aware NLC (``rig_for("nlc_valve", rig=catalog.post_rig(vehicle))``), each
+  ``rollout_rig`` over the first ``ROAD_STEPS`` of its prepared bundled road at 35 mph
+  (``mujoco.rollout`` and each chunk's references, as ``experiment road`` times its run);
+  ``fourpost_road_step_us`` and ``sixpost_road_step_us``: the whole rig's step [us], the
+  medians. The vehicle is one body on either rig, so a post costs its plugin, loop and
+  references plus a share of the mechanics.
 * ``lines_step_cost_per_mode_us``: {modes: (t_lines - t_none) / modes [us]}, the extra
   ``mj_step`` time of the single-actuator rig with full lines of ``modes`` modes per
   section, per mode: flat in ``modes`` when the line update is linear in them.
@@ -30,15 +38,21 @@ from typing import Callable
 import mujoco
 import numpy as np
 
-from roadsim.assets import four_poster
+from roadsim.assets import catalog, four_poster
 from roadsim.assets.single_actuator import SingleActuatorRig, with_lines
 from roadsim.benchmarks.env_step import follower, following_data
 from roadsim.benchmarks.timing import interleaved, median_ratio, stepper
 from roadsim.envs.rig_env import FourPostEnv
-from roadsim.runs.road_evaluation import rig_for
+from roadsim.roads import spec
+from roadsim.runs.road_evaluation import rig_for, road_setup, rollout_rig
 from roadsim.hydraulics.parameters import TEST_SYSTEM_LINES
 
 LINE_MODES = (6, 20)
+ROAD_STEPS = 10_000
+"""Steps of the per-post comparison's road runs: 2 s of the road at the 5 kHz step."""
+POST_RIGS = {"fourpost": "bus", "sixpost": "truck3"}
+"""The per-post comparison's rigs (``catalog.post_rig``): four posts under the bus, six
+under the three-axle truck."""
 
 
 def fourpost_ratios(steps: int, rounds: int) -> dict:
@@ -76,6 +90,22 @@ def by_periods(model: mujoco.MjModel, data: mujoco.MjData, steps: int, period: i
     return run
 
 
+def per_post_ratio(steps: int, rounds: int) -> dict:
+    """The six-post rig's step per post over the four-post rig's, on the road (module
+    docstring)."""
+    road, runs, posts = spec.resolve(spec.parse("default")), {}, {}
+    for name, vehicle in POST_RIGS.items():
+        setup = road_setup("nlc_valve", 35.0, road, rig=catalog.post_rig(vehicle))
+        model = setup.rig.model()
+        runs[name] = lambda m=model, d=setup.drive: rollout_rig(m, d, steps, lambda *chunk: None)
+        posts[name] = len(setup.rig.wheels)
+    t = interleaved(runs, rounds)
+    per_post = {name: t[name] / posts[name] for name in runs}
+    return {"fourpost_road_step_us": float(1e6 * np.median(t["fourpost"]) / steps),
+            "sixpost_road_step_us": float(1e6 * np.median(t["sixpost"]) / steps),
+            "sixpost_step_per_post_vs_fourpost_ratio": float(np.median(per_post["sixpost"] / per_post["fourpost"]))}
+
+
 def lines_cost_per_mode(steps: int, rounds: int) -> dict:
     rig = SingleActuatorRig()
     runs = {"none": stepper(rig.model(), steps)}
@@ -90,4 +120,5 @@ def lines_cost_per_mode(steps: int, rounds: int) -> dict:
 
 
 def run(steps: int = 2000, rounds: int = 31) -> dict:
-    return {**fourpost_ratios(steps, rounds), **lines_cost_per_mode(5 * steps, rounds)}
+    return {**fourpost_ratios(steps, rounds), **per_post_ratio(ROAD_STEPS, rounds // 2),
+            **lines_cost_per_mode(5 * steps, rounds)}

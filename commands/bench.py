@@ -19,15 +19,16 @@ class Settings:
 
 def run(settings: Settings) -> int:
     """Runs the benchmarks; prints (and writes as JSON) their numbers."""
-    from roadsim.benchmarks import env_step, multirate, plugin_step, rig_step, training
+    from roadsim.benchmarks import env_step, multirate, plugin_step, replication, rig_step, training
 
     result = {**plugin_step.run(steps=settings.steps, rounds=settings.rounds), **rig_step.run(), **env_step.run(),
-              **multirate.run(), **training.run()}
+              **multirate.run(), **replication.run(), **training.run()}
     for key, value in result.items():
         print(f"{key:28s} {value:.4g}" if isinstance(value, float) else f"{key:28s} {value}")
     write_json(result, settings.json)
     return 0
 
 
-COMMAND = Command("plugin overhead, speed against the SciPy reference, road-run (single- and multi-rate) and env "
-                  "speed, the residual's training time (from its run's log)", Settings, run, ("roadsim bench --json out/bench.json",))
+COMMAND = Command("plugin overhead, speed against the SciPy reference, road-run (single- and multi-rate, four and six "
+                  "posts), env and replication speed, the residual's training time (from its run's log)", Settings, run,
+                  ("roadsim bench --json out/bench.json",))

@@ -39,3 +39,20 @@ def test_the_bare_batch_baseline_follows_each_sub_environment_bit_for_bit():
     assert not np.array_equal(roads[0], roads[1])  # each its own road
     for name in ("qpos", "qvel", "plugin_state", "sensordata", "userdata"):
         np.testing.assert_array_equal(bare.bind(name), venv.core.backend.arrays(name), err_msg=name)
+
+
+def test_the_per_post_key_compares_six_posts_with_four_on_the_road():
+    from roadsim.benchmarks import rig_step
+
+    result = rig_step.per_post_ratio(steps=50, rounds=1)
+    assert set(result) == {"fourpost_road_step_us", "sixpost_road_step_us", "sixpost_step_per_post_vs_fourpost_ratio"}
+    assert all(np.isfinite(v) and v > 0 for v in result.values())
+
+
+def test_the_replication_key_times_iterations_and_the_road_run_of_one_replication():
+    from roadsim.benchmarks import replication
+
+    result = replication.run(rounds=2, target_seconds=1.5, identification_s=16.0)
+    assert set(result) == {"replication_iteration_s", "replication_road_run_s", "replication_rig_run_s",
+                           "replication_iteration_vs_road_run_ratio", "replication_iteration_vs_rig_run_ratio"}
+    assert all(np.isfinite(v) and v > 0 for v in result.values())
