@@ -68,7 +68,7 @@ from collections.abc import Callable
 import numpy as np
 from scipy import interpolate, signal
 
-from roadsim.roads import channels, time_history
+from roadsim.roads import channels, spline_bound, time_history
 from roadsim.roads.road_profile import MPH, WHEELS, RoadProfile, WheelInputs, require_length
 from roadsim.roads.time_history import TimeHistory
 from roadsim.settings import Range
@@ -151,7 +151,9 @@ class Drive:
                      posts: tuple[str, ...] = WHEELS) -> "Drive":
         """A drive from post displacements [m], shape (samples, posts) in ``posts`` order,
         sampled at ``rate_hz``: a quintic interpolating spline in time, of all of them (they
-        are in memory already; ``from_rows`` fits a long drive made as it is needed)."""
+        are in memory already; ``from_rows`` fits a long drive made as it is needed), with
+        the spline's ``spline_bound.span_bounds`` as its ``bound`` (made once per
+        derivative)."""
         d = np.asarray(displacement, dtype=float)
         if d.ndim != 2 or d.shape[1] != len(posts) or d.shape[0] < 6:
             raise ValueError(f"drive displacement of shape {d.shape}; allowed: (samples >= 6, {len(posts)} posts "
@@ -167,7 +169,16 @@ class Drive:
         def signals(time, derivatives):
             return np.stack([np.moveaxis(spline(time, nu=k), -1, 0) for k in range(derivatives)])
 
-        return cls(signals, t[-1], name, posts=posts)
+        bounds = {}
+
+        def bound(time, derivatives):
+            span = spline_bound.spans(spline, time)
+            for k in range(derivatives):
+                if k not in bounds:
+                    bounds[k] = spline_bound.span_bounds(spline, k)
+            return np.stack([np.moveaxis(bounds[k][span], -1, 0) for k in range(derivatives)])
+
+        return cls(signals, t[-1], name, bound=bound, posts=posts)
 
     @classmethod
     def from_rows(cls, rows: Callable[[int, int], np.ndarray], points: int, rate_hz: float,

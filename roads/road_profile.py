@@ -23,6 +23,7 @@ import re
 import numpy as np
 from scipy import interpolate, signal
 
+from roadsim.roads import spline_bound
 from roadsim.roads.iri import base_samples, iri, iri_segments
 
 DATA_DIR = pathlib.Path(__file__).with_name("data")
@@ -441,37 +442,16 @@ class WheelInputs:
         return [(TRACK_OF_SIDE[w[-1]], front - self.lags[w] if self.lags[w] else front) for w in self.wheels]
 
     def bound(self, t, derivatives: int = 4) -> np.ndarray:
-        """Upper bounds of |z|, |z'|, ... (as ``__call__``) at times ``t``: on the knot span
-        of a wheel's distance, a spline's k-th derivative is a convex combination of the
-        B-spline coefficients of that derivative active there (de Boor), so at most the
-        largest of their magnitudes, times speed^k, with the rounding of the direct
-        evaluation added (``_span_bounds``)."""
+        """Upper bounds of |z|, |z'|, ... (as ``__call__``) at times ``t``: each wheel's
+        track spline's ``spline_bound.span_bounds`` on the knot span of its distance, times
+        speed^k (made once per track and derivative)."""
         t = np.asarray(t, dtype=float)
         out = np.empty((derivatives, len(self.wheels)) + t.shape)
-        for w, (track, x) in enumerate(self._wheel_positions(t)):
-            spline = self._tracks[track]
-            span = np.clip(np.searchsorted(spline.t, x, side="right") - 1, spline.k, spline.c.size - 1)
-            for k in range(derivatives):
-                out[k, w] = self._span_bounds(track, k)[span - spline.k] * self.speed**k
-        return out
-
-    def _span_bounds(self, track: int, k: int) -> np.ndarray:
-        """Per knot span m of track ``track``'s spline (at m - degree): the largest
-        |B-spline coefficient| of its k-th derivative active there (that derivative's
-        coefficients m - degree .. m - k), plus the rounding of evaluating it directly
-        (``spline(x, nu=k)`` sums the active coefficients after differencing them k times,
-        each difference scaled by at most 2 degree / (smallest knot spacing)): 64 eps
-        |c|max (2 degree / dx)^k, with |c|max the largest |coefficient| active on the span
-        (a flat road at 1000 m has zero derivative coefficients but derivatives of about
-        eps 1000 (degree / dx)^k); made once."""
         cache = self.__dict__.setdefault("_bounds", {})
-        if (track, k) not in cache:
-            spline = self._tracks[track]
-            windows = np.lib.stride_tricks.sliding_window_view
-            c = np.abs((spline.derivative(k) if k else spline).c)
-            spans = spline.c.size - spline.k  # m - degree = 0 .. n - degree - 1 (bound's clip)
-            bound = windows(c, spline.k - k + 1).max(axis=1)[:spans]
-            dx = np.min(np.diff(spline.t)[spline.k:-spline.k])
-            scale = windows(np.abs(spline.c), spline.k + 1).max(axis=1)
-            cache[track, k] = bound + 64 * np.finfo(float).eps * scale * (2 * spline.k / dx) ** k
-        return cache[track, k]
+        for w, (track, x) in enumerate(self._wheel_positions(t)):
+            span = spline_bound.spans(self._tracks[track], x)
+            for k in range(derivatives):
+                if (track, k) not in cache:
+                    cache[track, k] = spline_bound.span_bounds(self._tracks[track], k)
+                out[k, w] = cache[track, k][span] * self.speed**k
+        return out

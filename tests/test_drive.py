@@ -166,6 +166,28 @@ def test_peaks_found_through_the_bound_are_those_of_every_point_bit_for_bit(road
     assert np.median(bound[:, :, (t > 1) & (t < 1.5)] / z[:, :, (t > 1) & (t < 1.5)]) < 2  # a bound that prunes
 
 
+def test_peaks_of_a_sampled_drive_found_through_its_bound_are_those_of_every_point_bit_for_bit():
+    # the replication's drives: a random drive (its identification) and a smooth one beyond
+    # the rig's limits (scaled to fit by its peaks), faded in and out
+    from roadsim.controllers.replication import excitation
+
+    rate, limits = 1000.0, drive.RigLimits.of()
+    random = 0.02 * excitation(6000, rate, (0.5, 30.0), 4, seed=3)
+    t = np.arange(6000) / rate
+    smooth = np.outer(0.2 * np.sin(2 * np.pi * 1.3 * t), [1.0, -0.5, 0.8, 0.3])
+    for samples, scaled in ((random, False), (smooth, True)):
+        tapered = drive.tapered(drive.Drive.from_samples(samples, rate))
+        every_point = drive.Drive(tapered._signals, tapered.duration, tapered.name, tapered.scale)  # no bound
+        assert tapered.bound(np.zeros(1)) is not None and every_point.bound(np.zeros(1)) is None
+        assert drive.peaks(tapered) == drive.peaks(every_point)
+        assert (drive.check(tapered, limits, True)[1]["scale"] < 1.0) == scaled
+        assert drive.check(tapered, limits, True)[1] == drive.check(every_point, limits, True)[1]
+        t5 = np.arange(int(tapered.duration * drive.CHECK_RATE_HZ)) / drive.CHECK_RATE_HZ
+        middle = (t5 > 1) & (t5 < 5)
+        z, bound = np.abs(tapered(t5[middle], 3)), tapered.bound(t5[middle], 3)
+        assert np.all(bound >= z) and np.median(bound / z) < 2  # a bound that prunes
+
+
 def test_the_wheel_inputs_bound_holds_where_a_derivative_is_only_rounding():
     # a flat road at 1000 m elevation: every derivative coefficient is zero, but the direct
     # evaluation's derivatives are the rounding of differenced 1000 m coefficients
