@@ -24,6 +24,8 @@ from collections.abc import Callable
 import numpy as np
 from scipy import interpolate
 
+from roadsim.roads import spline_bound
+
 SPLINE_WINDOW, SPLINE_MARGIN = 1 << 18, 128
 """Samples a window owns (262 s of a drive at 1 kHz, 26 km of a profile at 0.1 m: the
 bundled road at any spacing down to 2 mm, and its drive at any speed above 1.2 mph, is one
@@ -90,31 +92,14 @@ class WindowedSpline:
         takes (a 1-D series): on the knot span of a point, a spline's k-th derivative is a
         convex combination of the B-spline coefficients of that derivative active there (de
         Boor), so at most the largest of their magnitudes, with the rounding of the direct
-        evaluation added (``_span_bounds``)."""
+        evaluation added (``spline_bound.span_bounds``)."""
         u = np.asarray(u, dtype=float)
         out = np.empty((derivatives,) + u.shape)
         for w, here in self.parts(u):
             spline, cache = self._window(w)
-            span = np.clip(np.searchsorted(spline.t, u[here], side="right") - 1, spline.k, spline.c.size - 1)
+            span = spline_bound.spans(spline, u[here])
             for k in range(derivatives):
                 if k not in cache:
-                    cache[k] = _span_bounds(spline, k)
-                out[k][here] = cache[k][span - spline.k]
+                    cache[k] = spline_bound.span_bounds(spline, k)
+                out[k][here] = cache[k][span]
         return out
-
-
-def _span_bounds(spline: interpolate.BSpline, k: int) -> np.ndarray:
-    """Per knot span m of ``spline`` (at m - degree): the largest |B-spline coefficient| of
-    its k-th derivative active there (that derivative's coefficients m - degree .. m - k),
-    plus the rounding of evaluating it directly (``spline(x, nu=k)`` sums the active
-    coefficients after differencing them k times, each difference scaled by at most 2
-    degree / (smallest knot spacing)): 64 eps |c|max (2 degree / dx)^k, with |c|max the
-    largest |coefficient| active on the span (a flat road at 1000 m has zero derivative
-    coefficients but derivatives of about eps 1000 (degree / dx)^k)."""
-    windows = np.lib.stride_tricks.sliding_window_view
-    c = np.abs((spline.derivative(k) if k else spline).c)
-    spans = spline.c.size - spline.k  # m - degree = 0 .. n - degree - 1 (bound's clip)
-    bound = windows(c, spline.k - k + 1).max(axis=1)[:spans]
-    dx = np.min(np.diff(spline.t)[spline.k:-spline.k])
-    scale = windows(np.abs(spline.c), spline.k + 1).max(axis=1)
-    return bound + 64 * np.finfo(float).eps * scale * (2 * spline.k / dx) ** k
