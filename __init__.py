@@ -7,7 +7,8 @@ accessor), ``roadsim.assets`` (MJCF mechanics and model builders), ``roadsim.con
 ``roadsim.benchmarks``.
 
 Importing roadsim registers the Gymnasium environments ``roadsim/FourPost-v0`` and
-``roadsim/SingleActuator-v0`` (Gymnasium 1.x has no entry-point discovery). On Linux without a display (neither
+``roadsim/SingleActuator-v0`` and the benchmark's tasks (``roadsim.envs.tasks``:
+``roadsim/Track-v1`` ...; Gymnasium 1.x has no entry-point discovery). On Linux without a display (neither
 ``DISPLAY`` nor ``WAYLAND_DISPLAY``) it sets ``MUJOCO_GL=egl`` unless ``MUJOCO_GL`` is set,
 so that ``rgb_array`` rendering works offscreen when roadsim is imported before mujoco.
 """
@@ -19,6 +20,7 @@ if _sys.platform.startswith("linux") and not (_os.environ.get("DISPLAY") or _os.
     _os.environ.setdefault("MUJOCO_GL", "egl")
 
 from roadsim.assets.catalog import load_model
+from roadsim.envs import tasks
 from roadsim.hydraulics.plugin import PluginLoadError, load_plugin
 
 __version__ = "0.1.0"
@@ -34,6 +36,7 @@ def _register_envs() -> None:
             gymnasium.register(id=env_id, entry_point=f"roadsim.envs.rig_env:{cls}",
                                vector_entry_point=f"roadsim.envs.vector:{entry}",
                                disable_env_checker=False)
+    tasks.register()
 
 
 _register_envs()

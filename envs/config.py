@@ -18,7 +18,7 @@ import numpy as np
 from roadsim.assets import catalog, four_poster
 from roadsim.assets.single_actuator import SingleActuatorRig
 from roadsim.controllers import kinds
-from roadsim.envs.episode import check_road, parse_speed
+from roadsim.envs.episode import ROAD_SEEDS, check_road, parse_speed
 from roadsim.roads import drive, spec
 from roadsim.envs.physics import RigLayout
 from roadsim.hydraulics.schema import SERVOACTUATOR_ATTRIBUTES, accepts_rate, allowed_rates
@@ -33,10 +33,11 @@ _REAL, _INTEGER, _OPTIONAL = numbers.Real, numbers.Integral, type(None)
 TYPES = {"rig": (str,), "vehicle": (str,), "controller": (str,), "road": (str,), "agent_rate_hz": (_REAL,),
          "controller_rate_hz": (_REAL, _OPTIONAL), "episode_length": (_REAL, _OPTIONAL), "preview": (_INTEGER,),
          "vehicle_accelerations": (bool,), "residual_fraction": (_REAL,), "effort_weight": (_REAL,),
-         "observation_noise": (_REAL,), "stroke_margin": (_REAL,), "controller_gains": (dict, _OPTIONAL),
+         "observation_noise": (_REAL,), "observation_delay": (_INTEGER,),
+         "observation_clip": (_REAL, _OPTIONAL), "stroke_margin": (_REAL,), "controller_gains": (dict, _OPTIONAL),
          "randomize": (dict, _OPTIONAL), "plant": (dict, _OPTIONAL)}
-"""The type each scalar argument must have (``speed_mph`` and ``tracking_scale_mm``, a
-number or numbers, are checked by their own rules); a bool is no number here."""
+"""The type each scalar argument must have (``speed_mph``, ``tracking_scale_mm`` and
+``road_seeds``, a number or numbers, are checked by their own rules); a bool is no number here."""
 
 
 @dataclass(frozen=True)
@@ -58,6 +59,9 @@ class RigEnvConfig:
     tracking_scale_mm: float | tuple = 1.0
     effort_weight: float = 0.01
     observation_noise: float = 0.0
+    observation_delay: int = 0
+    observation_clip: float | None = None
+    road_seeds: tuple = ROAD_SEEDS
     randomize: dict | None = None
     plant: dict | None = None
     stroke_margin: float = 0.0
@@ -99,6 +103,12 @@ class RigEnvConfig:
               f"a number > 0 or one per actuator ({self.n_posts})")
         check("effort_weight", np.isfinite(self.effort_weight) and self.effort_weight >= 0, ">= 0")
         check("observation_noise", np.isfinite(self.observation_noise) and self.observation_noise >= 0, ">= 0")
+        check("observation_delay", 0 <= self.observation_delay <= 100, "an integer in [0, 100] agent steps")
+        check("observation_clip", self.observation_clip is None
+              or (np.isfinite(self.observation_clip) and self.observation_clip >= 1), "None or a number >= 1")
+        seeds = tuple(self.road_seeds) if isinstance(self.road_seeds, (tuple, list)) else ()
+        check("road_seeds", len(seeds) == 2 and all(isinstance(v, _INTEGER) and not isinstance(v, bool) for v in seeds)
+              and ROAD_SEEDS[0] <= seeds[0] < seeds[1] <= ROAD_SEEDS[1], "(low, high) integers, 0 <= low < high <= 2^31")
         check("stroke_margin", np.isfinite(self.stroke_margin) and 0 <= self.stroke_margin < 0.5, "[0, 0.5)")
         for name in ("randomize", "plant"):
             value = getattr(self, name) or {}

@@ -33,6 +33,11 @@ def check_road(road: str) -> spec.RoadSpec:
     return parsed
 
 
+ROAD_SEEDS = (0, 2**31)
+"""The synthesis seeds an ``iso8608`` road draws from per episode by default, [low, high):
+[0, 2^31) (``road_seeds`` of the environments narrows it: a benchmark task's training
+episodes draw from a range its held-out episodes' seeds lie outside, ``envs/tasks.py``)."""
+
 RESET_OPTIONS = ("road", "speed_mph", "road_seed")
 """The keys ``reset(options=...)`` accepts, for that episode: ``road`` (as the argument),
 ``speed_mph`` (a number or a (low, high) range), ``road_seed`` (the synthesis seed of an
@@ -104,9 +109,11 @@ class Episode:
     @classmethod
     def draw(cls, rng: np.random.Generator, road, speed_range, *, period: float, lags: dict[str, float],
              limits: drive.RigLimits, track_m: float, wheels: tuple[int, ...], preview: int,
-             episode_length: float | None, road_seed: int | None = None) -> "Episode":
-        """The episode from ``rng``: the speed, an ISO road's class and synthesis seed (that
-        seed drawn even where ``road_seed`` replaces it, so the stream stays the same); the
+             episode_length: float | None, road_seed: int | None = None,
+             road_seeds: tuple[int, int] = ROAD_SEEDS) -> "Episode":
+        """The episode from ``rng``: the speed, an ISO road's class and synthesis seed (drawn
+        from ``road_seeds``, [low, high); that seed drawn even where ``road_seed`` replaces
+        it, so the stream stays the same); the
         road under the vehicle's wheels of ``lags`` (by name, each its distance behind the
         front axle [m]) checked against ``limits``, the posts following ``wheels`` (indices)."""
         lags, wheelbase = tuple(lags.items()), max(lags.values())
@@ -115,7 +122,7 @@ class Episode:
         speed *= MPH
         if classes:
             road_class = classes[int(rng.integers(len(classes)))]
-            seed = int(rng.integers(2**31))
+            seed = int(rng.integers(*road_seeds))
             seed = seed if road_seed is None else int(road_seed)
             duration = max(drive.TAPER_S, 20.0 if episode_length is None else episode_length)
             # the episode, the preview, and the drive's fade-out after them

@@ -233,7 +233,9 @@ class FourPostEnv(RigEnv):
     Position and pressures stay inside their ranges only until the step that terminates
     the episode, whose observation may lie outside: their bounds are infinite.
     ``observation_noise`` adds N(0, observation_noise^2) to every entry (every bound then
-    infinite). The dm_env form
+    infinite); ``observation_delay`` shows the observation of that many agent steps before;
+    ``observation_clip`` c clips every entry to [-c, c], the bounds then finite (the
+    benchmark tasks of ``envs/tasks.py``, ``roadsim/Track-v1`` ..., use c = 100). The dm_env form
     is an OrderedDict ``post_fl``, ``post_fr``, ``post_rr``, ``post_rl`` (7 + preview each;
     a post per wheel, ``post_ml`` ... on a three-axle vehicle), ``vehicle_accelerations``
     (a), whose concatenation is this vector.
@@ -301,6 +303,9 @@ class FourPostEnv(RigEnv):
     | ``tracking_scale_mm`` | float or one per post | 1.0 | tracking error that costs 1 reward unit [mm] |
     | ``effort_weight`` | float | 0.01 | weight of the residual effort |
     | ``observation_noise`` | float | 0.0 | std of the Gaussian noise on each observation entry |
+    | ``observation_delay`` | int | 0 | agent steps by which the observation lags the state (the inner loops see the state itself; an episode's first observation until it has run that many) |
+    | ``observation_clip`` | float or None | None | clip every observation entry to [-c, c] scale units (after the noise): the bounds then finite, ``(-c, c)`` (the valve current's ``(-1, 1)`` without noise) |
+    | ``road_seeds`` | (int, int) | (0, 2^31) | the [low, high) range an ``iso8608`` road's synthesis seed is drawn from per episode (a reset's ``road_seed`` may lie outside it) |
     | ``randomize`` | dict | None | {parameter: relative half-width} drawn per episode: ``bulk_modulus``, ``flow_coefficient``, ``leakage_internal``, ``friction``, ``supply_pressure`` (``hydraulics/uncertainty.py``); the controllers keep the nominal values |
     | ``plant`` | dict | None | {parameter: fixed relative change}, e.g. ``{"bulk_modulus": -0.5}`` (model mismatch) |
     | ``stroke_margin`` | float | 0.0 | terminate this fraction short of the stroke end |

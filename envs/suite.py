@@ -5,8 +5,10 @@ and rewards step for step, bit for bit.
 
 ``load(domain, task, task_kwargs=None, environment_kwargs=None)``, as
 ``dm_control.suite.load``: domains ``four_post`` (``FourPostEnv``'s manual) and
-``single_actuator`` (``SingleActuatorEnv``'s), task ``track_road``. ``task_kwargs`` are
-the Gymnasium env's arguments (no rendering) plus ``random``, the seed (an int, None or a
+``single_actuator`` (``SingleActuatorEnv``'s), task ``track_road`` (the env's defaults), and
+on ``four_post`` the benchmark's tasks (``envs/tasks.py``: ``track``, ``track-mismatch``,
+..., each the arguments of its Gymnasium id). ``task_kwargs`` are
+the Gymnasium env's arguments (no rendering; over a benchmark task's) plus ``random``, the seed (an int, None or a
 ``numpy.random.Generator``): the dm env with ``random=s`` runs as the Gymnasium env reset
 with ``seed=s`` and then reset without seed. ``environment_kwargs`` go to
 ``control.Environment`` (``flat_observation``).
@@ -46,11 +48,13 @@ from gymnasium.utils import seeding  # noqa: E402
 from roadsim.envs.backends import reset_data, step_data  # noqa: E402
 from roadsim.envs.config import RigEnvConfig  # noqa: E402
 from roadsim.envs.physics import RigLayout, RigPhysics, mjdata_array  # noqa: E402
+from roadsim.envs import tasks  # noqa: E402
 from roadsim.envs.task import TrackingTask  # noqa: E402
 from roadsim.hydraulics.plugin import load_plugin  # noqa: E402
 
 DOMAINS = ("four_post", "single_actuator")
-TASKS = ("track_road",)
+TASKS = ("track_road", *tasks.TASKS)
+"""The tasks: ``track_road`` on either domain, the benchmark's (``tasks.TASKS``) on ``four_post``."""
 
 
 class Physics(dm_mujoco.Physics, RigPhysics):
@@ -149,7 +153,10 @@ def load(domain_name: str, task_name: str = "track_road", task_kwargs: dict | No
         raise ValueError(f"domain_name = {domain_name!r}; allowed: {', '.join(DOMAINS)}")
     if task_name not in TASKS:
         raise ValueError(f"task_name = {task_name!r}; allowed: {', '.join(TASKS)}")
-    kwargs = dict(task_kwargs or {})
+    if task_name in tasks.TASKS and domain_name != "four_post":
+        raise ValueError(f"task_name = {task_name!r} with domain_name = {domain_name!r}; allowed: the benchmark's "
+                         "tasks on 'four_post', 'track_road' on either")
+    kwargs = {**(tasks.TASKS[task_name].kwargs() if task_name in tasks.TASKS else {}), **(task_kwargs or {})}
     random = kwargs.pop("random", None)
     if domain_name == "single_actuator":
         kwargs.setdefault("vehicle_accelerations", False)

@@ -106,6 +106,10 @@ class TrackingTask:
         self._bounds[:, 2 * n:3 * n], self._bounds[:, 5 * n:] = -self._half_stroke, self._half_stroke
         self._denominators = np.ones((nsim, self.observation_size))  # each observation entry's scale
         self._kernel = None  # the native step, made at the first read (_stepping)
+        # observation_delay d: each row's readings of its last d + 1 steps, oldest first, and
+        # whether it was just reset (its first observation fills the history)
+        self._history = np.zeros((nsim, config.observation_delay + 1, self.observation_size))
+        self._fresh = np.ones(nsim, dtype=bool)
         self._rows = np.arange(nsim)
         for r in range(nsim):
             self._set_plant(r, config.nominal)
@@ -139,8 +143,11 @@ class TrackingTask:
         plugin saturates it at the plant's i_max, which the plant draws keep), every other
         entry unbounded: plate position and pressures stay inside the stroke and the
         pressure limits only until the step that terminates, whose observation may leave
-        them. With ``observation_noise`` every entry is unbounded."""
-        high = np.full(self.observation_size, np.inf, dtype=np.float32)
+        them. With ``observation_noise`` every entry is unbounded. With
+        ``observation_clip`` c every entry is clipped to [-c, c] (``observation``), its
+        bounds those (the valve current's [-1, 1] without noise)."""
+        clip = self.config.observation_clip
+        high = np.full(self.observation_size, np.inf if clip is None else clip, dtype=np.float32)
         if self.config.observation_noise == 0:
             per_post = POST_FEATURES + self.config.preview
             high[[p * per_post + 6 for p in range(self.config.n_posts)]] = 1.0
@@ -175,7 +182,8 @@ class TrackingTask:
             self.episodes[r] = Episode.draw(rng, road, speeds, period=1 / cfg.agent_rate_hz,
                                             lags=cfg.lags(), limits=cfg.limits, track_m=cfg.track_m,
                                             wheels=cfg.wheels, preview=cfg.preview,
-                                            episode_length=cfg.episode_length, road_seed=options.get("road_seed"))
+                                            episode_length=cfg.episode_length, road_seed=options.get("road_seed"),
+                                            road_seeds=tuple(cfg.road_seeds))
             self.road_names[r], self.speeds_mph[r] = self.episodes[r].road_name, self.episodes[r].speed / MPH
             self._episode_steps[r] = self.episodes[r].steps
             self._periods[r] = self.episodes[r].period
@@ -201,6 +209,7 @@ class TrackingTask:
             self.reasons[r] = None
         self._terminated[rows] = False
         self._truncated[rows] = False
+        self._fresh[rows] = True
         self._write_references(physics, rows, self._blocks[rows, 0])
 
     def _set_plant(self, r: int, params) -> None:
@@ -289,21 +298,33 @@ class TrackingTask:
             self.reasons = [REASONS[code] for code in kernel.reasons.tolist()]
         else:
             self.reasons = [None] * self.nsim
+        if self.config.observation_delay:  # the readings of the last delay + 1 steps, oldest first
+            self._history[:, :-1] = self._history[:, 1:]
+            self._history[:, -1] = kernel.observations
         return kernel.observations
 
     def observation(self, physics: RigPhysics, rows=None, readings=None) -> np.ndarray:
         """Observations of ``rows`` (None: all), (rows, observation_size) float32 (computed
         in float64; the table of ``FourPostEnv``): each entry (numerator - subtrahend) /
-        scale (``_step_columns``). ``readings``: what ``after_step`` returned, if the state
-        has not changed since."""
+        scale (``_step_columns``); with ``observation_delay`` d the readings of d agent
+        steps before (the episode's first reading until it has run d steps), then the
+        ``observation_noise``, then the ``observation_clip``. ``readings``: what
+        ``after_step`` returned, if the state has not changed since."""
         if readings is None:
             kernel = self._stepping(physics)
             kernel.observe(physics)
             readings = kernel.observations
-        obs = readings if rows is None else readings[np.asarray(rows, dtype=int)]
+        rows = self._rows if rows is None else np.asarray(rows, dtype=int)
+        obs = readings[rows]
+        if self.config.observation_delay:
+            fresh = rows[self._fresh[rows]]  # just reset: the history holds this first reading
+            self._history[fresh] = readings[fresh, None]
+            self._fresh[fresh] = False
+            obs = self._history[rows, 0]
         if self.config.observation_noise > 0:
-            rows = self._rows if rows is None else rows
             obs = obs + np.stack([self.rngs[r].normal(0.0, self.config.observation_noise, obs.shape[1]) for r in rows])
+        if self.config.observation_clip is not None:
+            obs = np.clip(obs, -self.config.observation_clip, self.config.observation_clip)
         return obs.astype(np.float32)
 
     def _stepping(self, physics: RigPhysics) -> StepKernel:

@@ -22,6 +22,9 @@ the parameter kept positive (> -1), at most 11 times the model's (+10; the Ch. 4
 reach +200 % of C_L, and beyond 11x no servo-actuator of the class is described)."""
 THESIS_RANGES = {"bulk_modulus": 0.40, "flow_coefficient": 0.16, "leakage_internal": 2.0, "friction": 1.0}
 """Relative half-widths of the Ch. 4 uncertainty ranges."""
+MISMATCH = {"bulk_modulus": -0.5, "flow_coefficient": 0.15}
+"""The fixed plant mismatch of Sec. 5.4.2's robustness runs: beta_e -50 %, C_v +15 %
+against the controllers' model (relative changes)."""
 
 _FRICTION_FORCES = ("viscous_up", "viscous_down", "coulomb_up", "coulomb_down", "static_up", "static_down")
 

@@ -36,7 +36,7 @@ import numpy as np
 from roadsim.assets.catalog import DEFAULT_VEHICLE
 from roadsim.controllers import kinds
 from roadsim.files import write_whole
-from roadsim.hydraulics.uncertainty import THESIS_RANGES
+from roadsim.hydraulics.uncertainty import MISMATCH, THESIS_RANGES
 
 ALGOS = ("sac", "td3", "ppo")
 UTD_TOLERANCE = 1e-9  # relative: a utd within it of k / n_envs or 1 / (k n_envs) is that ratio (float rounding)
@@ -45,7 +45,6 @@ BASES = kinds.NAMES
 TRAIN_ENV = {"road": "iso8608:A-C", "speed_mph": (20.0, 60.0), "episode_length": 4.0}
 VALIDATION_ENV = {"road": "iso8608:B", "speed_mph": 35.0, "episode_length": 4.0}
 VALIDATION_SEED = 1  # one fixed class-B road: periodic evaluation and the kept policy
-MISMATCH = {"bulk_modulus": -0.5, "flow_coefficient": 0.15}
 HYPERPARAMETERS = {
     "sac": {"learning_rate": 3e-4, "buffer_size": 300_000, "batch_size": 256, "gamma": 0.95, "tau": 0.01,
             "train_freq": 1, "gradient_steps": 2, "learning_starts": 2000, "policy_kwargs": {"net_arch": [128, 128]}},
