@@ -5,14 +5,14 @@ place: its module.
 
 One module per command or group: ``info``, ``experiment`` (every experiment of
 ``roadsim.experiments.REGISTRY`` as ``experiment NAME``, and ``replicate``), ``sweep``,
-``road``, ``drive``, ``vehicle``, ``rig``, ``train``, ``evaluate``, ``bench``; ``protocol`` what a command is
+``road``, ``drive``, ``vehicle``, ``rig``, ``train``, ``evaluate``, ``bench``, ``benchmark``; ``protocol`` what a command is
 and the pieces they share; ``reference`` the command reference (docs/commands.md).
 
 Layers: hydraulics -> controllers -> assets -> roads -> runs -> envs -> train ->
 experiments -> commands -> cli; nothing below the commands imports them.
 """
 
-from roadsim.commands import bench, drive, evaluate, experiment, info, rig, road, sweep, train, vehicle
+from roadsim.commands import bench, benchmark, drive, evaluate, experiment, info, rig, road, sweep, train, vehicle
 
 REGISTRY = {
     "info": info.COMMAND,
@@ -33,5 +33,6 @@ REGISTRY = {
     "train": train.COMMAND,
     "evaluate": evaluate.COMMAND,
     "bench": bench.COMMAND,
+    "benchmark": benchmark.COMMAND,
 }
 """Command path -> its ``Command`` or ``Group``; a group before its subcommands."""

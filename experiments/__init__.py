@@ -8,7 +8,8 @@ Every module has the shape of ``protocol`` (``Settings``, ``run``, ``table``, op
 replication, the outer loop of a road simulator), ``training_study`` (residual RL
 training configurations against the wall time to the held-out road's target). Shared by
 them: ``protocol``, ``test_system`` (the Ch. 4 plants), ``road_video``. Sweeps over them (``roadsim sweep``): ``sweep``,
-``targets``, the bundled specs in ``sweeps/``.
+``targets``, the bundled specs in ``sweeps/``. The benchmark of learning controllers on the
+tasks of ``envs.tasks`` (``roadsim benchmark``): ``benchmark``.
 
 The library packages (``hydraulics``, ``controllers``, ``assets``, ``envs``, ``metrics``) import
 nothing from here.
@@ -39,5 +40,5 @@ REGISTRY = {module.__name__.rsplit(".", 1)[1].replace("_", "-"): module for modu
     road, valve_aware, tables, spool_sweep, rga, thesis_gains, replicate, training_study)}
 """Command name -> experiment module, in the order of the thesis (and ``roadsim experiment -h``)."""
 
-SUPPORT = ("protocol", "test_system", "road_video", "sweep", "targets")
+SUPPORT = ("protocol", "test_system", "road_video", "sweep", "targets", "benchmark")
 """Modules of the package that are not experiments."""

@@ -4,7 +4,7 @@
 Targets: every ``roadsim experiment`` (``REGISTRY``; its ``Settings``), ``evaluate``
 (``EvaluateSettings``, ``roadsim.train.evaluation.evaluate``) and ``train``
 (``TrainSettings``, ``roadsim.train.residual.train``; each case trains into its own
-folder), their settings from ``roadsim.train.settings``. ``replicate`` is not here yet: a new target is one more ``Target`` in
+folder), ``benchmark`` (``experiments.benchmark.RunSettings``: a run trained and scored), their settings from ``roadsim.train.settings``. ``replicate`` is not here yet: a new target is one more ``Target`` in
 ``TARGETS``, a frozen settings dataclass with ``roadsim.settings.option`` fields and a
 function (settings, case folder) -> JSON-ready record.
 """
@@ -19,7 +19,7 @@ import typing
 from dataclasses import dataclass
 from typing import Callable
 
-from roadsim.experiments import REGISTRY
+from roadsim.experiments import REGISTRY, benchmark
 from roadsim.train.settings import EvaluateSettings, TrainSettings
 
 
@@ -123,5 +123,7 @@ def _train(settings: TrainSettings, folder: pathlib.Path) -> dict:
 
 TARGETS = {**{name: _experiment(module) for name, module in REGISTRY.items()},
            "evaluate": Target("evaluate", EvaluateSettings, _evaluate, _ended_early),
-           "train": Target("train", TrainSettings, _train)}
-"""Target name -> ``Target``: the experiments of ``REGISTRY``, ``evaluate``, ``train``."""
+           "train": Target("train", TrainSettings, _train),
+           "benchmark": Target("benchmark", benchmark.RunSettings, benchmark.run_case)}
+"""Target name -> ``Target``: the experiments of ``REGISTRY``, ``evaluate``, ``train``,
+``benchmark`` (one run of ``roadsim benchmark``)."""

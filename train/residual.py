@@ -35,6 +35,7 @@ import numpy as np
 
 from roadsim.assets.catalog import DEFAULT_VEHICLE
 from roadsim.controllers import kinds
+from roadsim.envs import tasks
 from roadsim.files import write_whole
 from roadsim.hydraulics.uncertainty import MISMATCH, THESIS_RANGES
 
@@ -42,7 +43,7 @@ ALGOS = ("sac", "td3", "ppo")
 UTD_TOLERANCE = 1e-9  # relative: a utd within it of k / n_envs or 1 / (k n_envs) is that ratio (float rounding)
 BACKENDS = {"sb3": ALGOS, "sbx": ("sac",)}  # the library: its algorithms offered here
 BASES = kinds.NAMES
-TRAIN_ENV = {"road": "iso8608:A-C", "speed_mph": (20.0, 60.0), "episode_length": 4.0}
+TRAIN_ENV = tasks.TRAINING_EPISODES  # the benchmark tasks' training episodes too
 VALIDATION_ENV = {"road": "iso8608:B", "speed_mph": 35.0, "episode_length": 4.0}
 VALIDATION_SEED = 1  # one fixed class-B road: periodic evaluation and the kept policy
 HYPERPARAMETERS = {
@@ -56,11 +57,24 @@ HYPERPARAMETERS = {
 
 
 def env_kwargs(base: str, *, randomize: bool = False, mismatch: bool = False, agent_rate_hz: float = 500.0,
-               residual_fraction: float = 0.1, vehicle: str = DEFAULT_VEHICLE) -> dict:
+               residual_fraction: float = 0.1, vehicle: str = DEFAULT_VEHICLE, task: str | None = None) -> dict:
     """The environment arguments of a training run (without road and speed; ``vehicle``
-    only where it is not the default bus, so the bus's configs stay as they were)."""
+    only where it is not the default bus, so the bus's configs stay as they were). A
+    benchmark ``task`` (``envs.tasks``) sets the base loop, plant, vehicle and sensing
+    itself: ``base`` must be its base loop, ``randomize``, ``mismatch`` and ``vehicle``
+    left at their defaults (a ValueError naming the one given)."""
     if base not in BASES:
         raise ValueError(f"base = {base!r}; allowed: {', '.join(BASES)}")
+    if task is not None:
+        spec = tasks.task(task)
+        given = [f"{k} = {v!r}" for k, v, default in (("base", base, spec.kwargs()["controller"]),
+                                                     ("randomize", randomize, False), ("mismatch", mismatch, False),
+                                                     ("vehicle", vehicle, DEFAULT_VEHICLE)) if v != default]
+        if given:
+            raise ValueError(f"{given[0]} with task = {task!r}; allowed: the task's own (base "
+                             f"{spec.kwargs()['controller']!r}, plant and vehicle set by the task)")
+        own = {k: v for k, v in spec.kwargs().items() if k not in TRAIN_ENV}
+        return {**own, "agent_rate_hz": agent_rate_hz, "residual_fraction": residual_fraction}
     kwargs = {"controller": base, "agent_rate_hz": agent_rate_hz, "residual_fraction": residual_fraction}
     if vehicle != DEFAULT_VEHICLE:
         kwargs["vehicle"] = vehicle
@@ -343,7 +357,8 @@ def save_whole(path, save) -> None:
 
 def checked(base: str, algo: str, timesteps: int, *, n_envs: int, seed: int, randomize: bool, mismatch: bool,
             eval_every: int | None, agent_rate_hz: float, residual_fraction: float, minutes: float | None,
-            tracking_scale_mm: float | None, utd: float | None, backend: str, vehicle: str = DEFAULT_VEHICLE) -> tuple:
+            tracking_scale_mm: float | None, utd: float | None, backend: str, vehicle: str = DEFAULT_VEHICLE,
+            task: str | None = None) -> tuple:
     """Every setting of a run (``train``'s keywords) checked before anything is built,
     removed or made (``train``, and ``settings.TrainSettings`` before a sweep of train cases
     starts): the learner (``learner``), the seed (an integer >= 0: the learner's and the
@@ -360,7 +375,7 @@ def checked(base: str, algo: str, timesteps: int, *, n_envs: int, seed: int, ran
                                     and math.isfinite(minutes) and minutes > 0):
         raise ValueError(f"minutes = {minutes!r}; allowed: a finite number > 0 [min], or none: no limit")
     kwargs = env_kwargs(base, randomize=randomize, mismatch=mismatch, agent_rate_hz=agent_rate_hz,
-                        residual_fraction=residual_fraction, vehicle=vehicle)
+                        residual_fraction=residual_fraction, vehicle=vehicle, task=task)
     scale = {} if tracking_scale_mm is None else {"tracking_scale_mm": tracking_scale_mm}
     RigEnvConfig(**TRAIN_ENV, **kwargs, **scale)
     return settings, kwargs
@@ -385,7 +400,7 @@ def train(base: str, algo: str, timesteps: int, out, *, n_envs: int = 8, seed: i
           mismatch: bool = False, eval_every: int | None = None, progress: bool = True, agent_rate_hz: float = 500.0,
           residual_fraction: float = 0.1, minutes: float | None = None,
           tracking_scale_mm: float | None = None, utd: float | None = None, backend: str = "sb3",
-          vehicle: str = DEFAULT_VEHICLE) -> dict:
+          vehicle: str = DEFAULT_VEHICLE, task: str | None = None) -> dict:
     """Trains a residual on ``base`` for ``timesteps`` environment steps (all simulations
     counted), or until ``minutes`` of wall time have passed; returns the run's config with
     its wall time, the steps it took and the kept policy (``policy``: ``kept`` "best",
@@ -393,7 +408,8 @@ def train(base: str, algo: str, timesteps: int, out, *, n_envs: int = 8, seed: i
     ``timesteps``. The reward's error scale is ``tracking_scale_mm``, or by default each
     post's base-loop error on training roads (``base_error_scale``). ``utd``: gradient
     steps per collected transition (``update_schedule``; SAC and TD3); ``backend``: sb3 or
-    sbx (``algorithm_class``); ``vehicle``: the env's (a post per wheel). ``wall_s`` counts from the first validation (the
+    sbx (``algorithm_class``); ``vehicle``: the env's (a post per wheel); ``task``: a
+    benchmark task's training env instead (``env_kwargs``). ``wall_s`` counts from the first validation (the
     ``minutes`` limit's clock; ``cpu_s`` this process's CPU time over it: on a shared
     machine their ratio is the share it got), ``setup_s`` the environments' construction
     and the base loop's error scale before it."""
@@ -406,7 +422,8 @@ def train(base: str, algo: str, timesteps: int, out, *, n_envs: int = 8, seed: i
     (cls, eval_every, hyperparameters), kwargs = checked(
         base, algo, timesteps, n_envs=n_envs, seed=seed, randomize=randomize, mismatch=mismatch, eval_every=eval_every,
         agent_rate_hz=agent_rate_hz, residual_fraction=residual_fraction, minutes=minutes,
-        tracking_scale_mm=tracking_scale_mm, utd=utd, backend=backend, vehicle=vehicle)  # before anything is made
+        tracking_scale_mm=tracking_scale_mm, utd=utd, backend=backend, vehicle=vehicle,
+        task=task)  # before anything is made
     entered = time.perf_counter()
     out = pathlib.Path(out)
     # held-out evaluations stored by an earlier run into this folder belong to its policies
@@ -433,7 +450,7 @@ def train(base: str, algo: str, timesteps: int, out, *, n_envs: int = 8, seed: i
     save_whole(out / "last_policy.zip", model.save)
     write_whole(out / "policy.zip", (out / "best" / "policy.zip").read_bytes())
     best_reward, best_step = validation.best
-    config = {"base": base, "algo": algo, "backend": backend, "timesteps": int(model.num_timesteps), "n_envs": n_envs,
+    config = {"base": base, "task": task, "algo": algo, "backend": backend, "timesteps": int(model.num_timesteps), "n_envs": n_envs,
               "seed": seed,
               "randomize": randomize, "mismatch": mismatch, "eval_every": eval_every, "env": {**TRAIN_ENV, **kwargs},
               "hyperparameters": hyperparameters, "utd": utd_ratio(hyperparameters, n_envs),

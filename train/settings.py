@@ -15,6 +15,7 @@ import dataclasses
 from dataclasses import dataclass
 
 from roadsim.assets.catalog import vehicle_model, vehicle_option
+from roadsim.envs.tasks import TASKS
 from roadsim.roads.drive import SPEED_RANGE_MPH
 from roadsim.settings import SECONDS, SEED, Range, check_ranges, option
 from roadsim.train.residual import ALGOS, BACKENDS, BASES
@@ -51,6 +52,8 @@ class TrainSettings:
     backend: str = option("sb3", "stable-baselines3 (PyTorch) or sbx, its JAX build (extra 'sbx'; sac only)",
                           choices=tuple(BACKENDS))
     vehicle: str = vehicle_option()
+    task: str | None = option(None, "train on a benchmark task's env (roadsim benchmark; --base its base loop, "
+                                    "pid_dp; the task sets plant, vehicle and sensing)", choices=tuple(TASKS))
 
     def __post_init__(self):
         """Refuses a bad setting (``residual.checked``: the learner's, the seed, the minutes
