@@ -52,6 +52,17 @@ class Settings:
                 raise ValueError(f"{name} = {' '.join(map(str, values))}; allowed: each once ({twice[0]} twice)")
 
 
+def spec(settings: Settings):
+    """The sweep spec of the benchmark's runs: every task x learner x seed of ``settings``."""
+    from roadsim.experiments import sweep
+
+    return sweep.Spec.from_dict({"name": "benchmark", "target": "benchmark",
+                                 "grid": {"task": list(settings.tasks), "algo": list(settings.algos),
+                                          "seed": list(settings.seeds)},
+                                 "settings": {"budget_steps": settings.budget_steps, "n_envs": settings.n_envs,
+                                              "evaluations": settings.evaluations}})
+
+
 def _evaluate_only(settings: Settings) -> int:
     result = benchmark.evaluate_policy(settings.evaluate_only, settings.tasks)
     for name, r in result.items():
@@ -70,13 +81,12 @@ def run(settings: Settings) -> int:
         return _evaluate_only(settings)
     from roadsim.experiments import sweep
 
-    spec = benchmark.spec(settings.tasks, settings.algos, settings.seeds, settings.budget_steps, settings.n_envs,
-                          settings.evaluations)
+    cases = spec(settings)
     sweep.check_installed(settings.serial)
     start = time.perf_counter()
-    results = sweep_command.run_cases(spec, settings.out, address=settings.address, serial=settings.serial,
+    results = sweep_command.run_cases(cases, settings.out, address=settings.address, serial=settings.serial,
                                       progress=not settings.quiet)
-    runs = [results.records[c.hash]["record"] for c in spec.cases]
+    runs = [results.records[c.hash]["record"] for c in cases.cases]
     refs = benchmark.references(settings.tasks)
     result = benchmark.summary(runs, refs, settings.tasks, settings.algos)
     result["wall_s"] = time.perf_counter() - start

@@ -4,7 +4,8 @@ scores aggregated the rliable way.
 
 A run is one sweep case of the ``benchmark`` target (``RunSettings``: task, algorithm,
 seed, budget), so a benchmark is resumable and runs on Ray or serially as every sweep
-(``experiments.sweep``): ``run_case`` trains a residual on the task's training env
+(``experiments.sweep``; the spec of every task x algorithm x seed is made by
+``roadsim.commands.benchmark``, as the sweep imports this module): ``run_case`` trains a residual on the task's training env
 (``residual.train(task=...)``; the kept policy is the best on the validation road, a
 training road) for ``budget_steps`` environment steps, then scores every checkpoint (the
 learning curve, ``evaluations`` + 1 points from step 0) and the kept policy on the
@@ -83,16 +84,6 @@ def run_case(settings: RunSettings, folder) -> dict:
     return {"task": settings.task, "algo": settings.algo, "seed": settings.seed, "timesteps": config["timesteps"],
             "kept_step": config["policy"]["step"], "train_wall_s": config["wall_s"] + config["setup_s"],
             "score_wall_s": time.perf_counter() - start, "curve": curve, "final": final}
-
-
-def spec(task_names, algos, seeds, budget_steps: int, n_envs: int = 8, evaluations: int = 5):
-    """The sweep spec of the benchmark's runs: every task x algorithm x seed."""
-    from roadsim.experiments import sweep
-
-    return sweep.Spec.from_dict({"name": "benchmark", "target": "benchmark",
-                                 "grid": {"task": list(task_names), "algo": list(algos), "seed": list(seeds)},
-                                 "settings": {"budget_steps": budget_steps, "n_envs": n_envs,
-                                              "evaluations": evaluations}})
 
 
 def references(task_names) -> dict:
