@@ -19,7 +19,7 @@ $(BIN)/python:
 	$(BIN)/python -m pip install --quiet --upgrade pip
 
 $(STAMP): $(BIN)/python $(SOURCES)
-	$(BIN)/python -m pip install --quiet ".[test,train,distributed]"
+	$(BIN)/python -m pip install --quiet ".[test,train,distributed,benchmark]"
 	touch $@
 
 RESULTS ?= results
