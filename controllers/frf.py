@@ -80,6 +80,11 @@ MIN_NPERSEG = 8
 """Least samples per Welch segment (``spectra``): 5 frequency bins, DC to Nyquist."""
 
 
+def segment_samples(rate_hz: float, resolution_hz: float) -> int:
+    """Samples per Welch segment (even) for lines ``resolution_hz`` [Hz] apart at ``rate_hz``."""
+    return 2 * int(round(rate_hz / resolution_hz / 2))
+
+
 def spectra(x, y, rate_hz: float, nperseg: int) -> Spectra:
     """Welch sums of ``x`` (samples, inputs) and ``y`` (samples, outputs) sampled at
     ``rate_hz`` [Hz], segments of ``nperseg`` samples overlapping by half."""

@@ -48,6 +48,11 @@ from roadsim.controllers import frf
 DEFAULT_GAIN = 0.8
 """beta: the correction's share of the identified inverse (MTS practice: 0.5-0.9)."""
 
+MAX_GAIN = 1.5
+"""The largest beta ``InverseDesign`` takes: beyond 1 the correction overshoots an exact
+model (it converges for beta < 2) and makes up for a plant of smaller gain than its H
+(P = c H, c < 1: the error falls by 1 - beta c)."""
+
 
 @dataclasses.dataclass(frozen=True)
 class Criteria:
@@ -104,7 +109,7 @@ class InverseDesign:
       band_hz: the replication band (low, high) [Hz].
       method, threshold: the regularization (``frf.regularized_inverse``).
       gain: beta, one value or one per ``gain_frequencies_hz`` (piecewise linear, constant
-        beyond the ends).
+        beyond the ends), each in [0, ``MAX_GAIN``] (0: no correction there).
       gain_frequencies_hz: where the values of ``gain`` hold [Hz]; empty for one gain.
       coherence_min: the corrections leave the frequencies where any response's multiple
         coherence is below it as they are (0: none); in [0, 1].
@@ -121,8 +126,8 @@ class InverseDesign:
         low, high = self.band_hz
         if not (np.isfinite(low) and np.isfinite(high) and 0 < low < high):
             raise ValueError(f"band_hz = {self.band_hz!r}; allowed: 0 < low < high")
-        if any(not (np.isfinite(g) and 0 < g <= 1) for g in self.gain) or not self.gain:
-            raise ValueError(f"gain = {self.gain!r}; allowed: values in (0, 1]")
+        if any(not (np.isfinite(g) and 0 <= g <= MAX_GAIN) for g in self.gain) or not self.gain:
+            raise ValueError(f"gain = {self.gain!r}; allowed: values in [0, {MAX_GAIN:g}]")
         if len(self.gain) > 1 or self.gain_frequencies_hz:
             f = np.asarray(self.gain_frequencies_hz, float)
             if f.size != len(self.gain) or np.any(np.diff(f) <= 0) or np.any(f < 0):
@@ -187,6 +192,13 @@ class Replication:
     model: frf.FRF
 
 
+def corrected(drive, update, target, response, error_weight=1.0) -> np.ndarray:
+    """x_k + beta H^-1 (y_target - y_k): ``drive`` (samples, posts) corrected by ``update``
+    (the FIR of ``InverseDesign.filters``) from the error of ``response`` against
+    ``target`` (samples, channels), each sample's error weighted by ``error_weight``."""
+    return drive + frf.apply(update, np.reshape(error_weight, (-1, 1)) * (target - response))
+
+
 class PlantError(RuntimeError):
     """A run the plant could not follow (an end stop, a divergence), with its reason."""
 
@@ -224,7 +236,7 @@ def replicate(plant: Callable[[np.ndarray], np.ndarray], target, spectra: frf.Sp
             if k == 0:
                 proposed = first_gain * frf.apply(initial, target) if start is None else np.asarray(start, float)
             else:
-                proposed = drive + frf.apply(update, np.reshape(error_weight, (-1, 1)) * (target - response))
+                proposed = corrected(drive, update, target, response, error_weight)
             try:
                 played = condition(proposed)
                 achieved = plant(played)

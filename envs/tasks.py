@@ -122,6 +122,13 @@ TASKS = {task.name: task for task in (
 """Task name -> ``Task``: the one list of the benchmark's tasks."""
 
 
+REPLICATE_ID = f"roadsim/Replicate-v{VERSION}"
+"""The ``replicate`` task's Gymnasium id (``envs.replication_env.ReplicateEnv``): beside
+``TASKS``, not in it, since its episodes are replications, not tracking runs of
+``FourPostEnv``, and its held-out set and comparison are its own
+(``replication_env.HELDOUT``, ``roadsim experiment replicate-task``); no dm_env form."""
+
+
 def task(name: str) -> Task:
     """The task ``name``, or ValueError naming it and the tasks."""
     if name not in TASKS:
@@ -131,7 +138,7 @@ def task(name: str) -> Task:
 
 def register() -> None:
     """Registers every task's Gymnasium id (``FourPostEnv`` with the task's arguments; the
-    vector entry point ``RigVectorEnv``)."""
+    vector entry point ``RigVectorEnv``) and ``REPLICATE_ID``."""
     import gymnasium
 
     for t in TASKS.values():
@@ -139,3 +146,6 @@ def register() -> None:
             gymnasium.register(id=t.gym_id, entry_point="roadsim.envs.rig_env:FourPostEnv",
                                vector_entry_point="roadsim.envs.vector:four_post", kwargs=t.kwargs(),
                                disable_env_checker=False)
+    if REPLICATE_ID not in gymnasium.registry:
+        gymnasium.register(id=REPLICATE_ID, entry_point="roadsim.envs.replication_env:ReplicateEnv",
+                           disable_env_checker=False)

@@ -58,7 +58,6 @@ from roadsim.roads import channels, spec, time_history
 from roadsim.roads import drive as drives
 from roadsim.runs import road_evaluation
 from roadsim.roads.drive import SPEED_RANGE_MPH, TAPER_S
-from roadsim.roads.road_profile import MPH
 from roadsim.experiments.protocol import EXIT_NOT_CONVERGED, EXIT_RUN_FAILED, Result, columns
 from roadsim.settings import SECONDS, SEED, Range, check_ranges, option
 from roadsim.experiments.road import SYNTHESIZED_SECONDS, drive_format_option, unit_option
@@ -185,7 +184,7 @@ class Settings:
 
     def nperseg(self) -> int:
         """Samples per Welch segment of the FRF at ``frf_resolution_hz``."""
-        return 2 * int(round(responses.RATE_HZ / self.frf_resolution_hz / 2))
+        return frf.segment_samples(responses.RATE_HZ, self.frf_resolution_hz)
 
     def target_kind(self):
         """("road", (the road's ``RoadSpec``, its synthesis seed)) or ("file", the path)."""
@@ -208,7 +207,7 @@ class Settings:
         road, seed = self.target_kind()[1]
         seconds = SYNTHESIZED_SECONDS if self.target_seconds is None else self.target_seconds
         vehicle = self.target_model()
-        length = vehicle.wheelbase + self.speed_mph * MPH * seconds + 5.0
+        length = responses.synthesized_road_length_m(vehicle, self.speed_mph, seconds)
         return spec.resolve(road, seed=seed, length_m=length, elevation_unit=self.elevation_unit,
                             distance_unit=self.distance_unit, track_m=spec.front_track_m(vehicle))
 
@@ -294,9 +293,8 @@ def identification(settings: Settings, plant: responses.RigPlant, band_hz, progr
     provenance holds the drive's peak, its scale to the rig's limits, the rig's faults and
     what identified it."""
     rate = responses.RATE_HZ
-    random = replication.excitation(int(settings.identification_s * rate), rate, band_hz, len(plant.rig.wheels),
-                                    settings.seed)
-    excitation = plant.condition(settings.excitation_level * plant.limits.stroke_m * random, scale_to_fit=True)
+    excitation = plant.identification_drive(settings.identification_s, settings.excitation_level, band_hz,
+                                            settings.seed)
     scale = plant.report["scale"]
     plant.progress = progress
     spectra, _ = replication.identify(plant, excitation, rate, settings.nperseg())

@@ -36,6 +36,7 @@ from scipy import signal
 
 from roadsim.assets import four_poster
 from roadsim.assets.vehicles import TRANSIT_BUS, run_on_road, vertical_acceleration_address
+from roadsim.controllers import replication
 from roadsim.controllers.replication import PlantError
 from roadsim.roads import drive as drives
 from roadsim.roads import channels, time_history
@@ -164,6 +165,12 @@ def road_target(profile: RoadProfile, speed_mph: float, names, seconds: float | 
     return history, responses
 
 
+def synthesized_road_length_m(vehicle, speed_mph: float, seconds: float) -> float:
+    """The length [m] of a synthesized road for an on-road target of ``seconds`` at
+    ``speed_mph`` under ``vehicle``: its wheelbase, the distance driven and 5 m more."""
+    return vehicle.wheelbase + speed_mph * MPH * seconds + 5.0
+
+
 def settled(inputs: WheelInputs) -> drives.Drive:
     """The road under the wheels relative to where they stand at t = 0, faded in and out
     (``drive.tapered``): the vehicle starts at its equilibrium on the road's first metres,
@@ -250,6 +257,14 @@ class RigPlant:
                                                                                     posts=self.rig.wheels)),
                                            self.limits, scale_to_fit, hint=self.limit_hint)
         return played.samples(RATE_HZ)[:len(samples)]
+
+    def identification_drive(self, seconds: float, level: float, band_hz: tuple[float, float],
+                             seed: int) -> np.ndarray:
+        """The random drive of the identification (``replication.excitation``, ``seconds``
+        long, seeded by ``seed``) at a peak of ``level`` of the usable stroke, conditioned
+        and scaled down to fit the rig's limits if it must (``report["scale"]``)."""
+        random = replication.excitation(int(seconds * RATE_HZ), RATE_HZ, band_hz, len(self.rig.wheels), seed)
+        return self.condition(level * self.limits.stroke_m * random, scale_to_fit=True)
 
     def __call__(self, samples) -> np.ndarray:
         samples = np.asarray(samples, float)

@@ -121,7 +121,9 @@ def test_frequency_dependent_gain_and_bad_designs():
     with pytest.raises(ValueError, match="gain_frequencies_hz"):
         replication.InverseDesign(gain=(0.8, 0.4))
     with pytest.raises(ValueError, match="gain = "):
-        replication.InverseDesign(gain=(1.5,))
+        replication.InverseDesign(gain=(1.6,))  # above MAX_GAIN
+    with pytest.raises(ValueError, match="gain = "):
+        replication.InverseDesign(gain=(-0.1,))
 
 
 def _orthonormal(rows, cols, rng):
