@@ -5,7 +5,8 @@ Every module has the shape of ``protocol`` (``Settings``, ``run``, ``table``, op
 ``friction``, ``line_frf``. Ch. 4: ``chirp``, ``equivalence``, ``position_step``, ``identify``,
 ``robustness``, ``force_step``, ``valve_aware``. Ch. 5: ``road``, ``tables``,
 ``spool_sweep``, ``rga``, ``thesis_gains``. Beyond the thesis: ``replicate`` (response
-replication, the outer loop of a road simulator), ``training_study`` (residual RL
+replication, the outer loop of a road simulator), ``replicate_task`` (the
+benchmark's replicate task: a learned gain schedule against the FRF update), ``training_study`` (residual RL
 training configurations against the wall time to the held-out road's target). Shared by
 them: ``protocol``, ``test_system`` (the Ch. 4 plants), ``road_video``. Sweeps over them (``roadsim sweep``): ``sweep``,
 ``targets``, the bundled specs in ``sweeps/``. The benchmark of learning controllers on the
@@ -25,6 +26,7 @@ from roadsim.experiments import (
     open_loop_step,
     position_step,
     replicate,
+    replicate_task,
     rga,
     road,
     robustness,
@@ -37,7 +39,7 @@ from roadsim.experiments import (
 
 REGISTRY = {module.__name__.rsplit(".", 1)[1].replace("_", "-"): module for module in (
     open_loop_step, friction, line_frf, chirp, equivalence, position_step, identify, robustness, force_step,
-    road, valve_aware, tables, spool_sweep, rga, thesis_gains, replicate, training_study)}
+    road, valve_aware, tables, spool_sweep, rga, thesis_gains, replicate, replicate_task, training_study)}
 """Command name -> experiment module, in the order of the thesis (and ``roadsim experiment -h``)."""
 
 SUPPORT = ("protocol", "test_system", "road_video", "sweep", "targets", "benchmark")
