@@ -160,17 +160,17 @@ class RigEnvConfig:
         bundled name or a vehicle file), made once."""
         return self.post_rig.vehicle
 
-    @property
+    @functools.cached_property
     def post_names(self) -> tuple[str, ...]:
         """The posts: one per wheel of the vehicle (the bus's FL FR RR RL), or the single
-        actuator's ``piston``."""
+        actuator's ``piston``; made once (read at every step)."""
         return ("piston",) if self.rig == "single_actuator" else tuple(self.vehicle_model.wheels)
 
     @property
     def n_posts(self) -> int:
         return len(self.post_names)
 
-    @property
+    @functools.cached_property
     def accelerations(self) -> tuple[str, ...]:
         """The vehicle's accelerations observed (``vehicle_accelerations``): the body's and
         each axle's (its model's ``accelerometers``), or none."""

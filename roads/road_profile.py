@@ -441,9 +441,11 @@ class WheelInputs:
         return out
 
     def _wheel_positions(self, t: np.ndarray) -> list:
-        """(track, distance [m]) of each wheel at times ``t``, in ``wheels`` order."""
+        """(track, distance [m]) of each wheel at times ``t``, in ``wheels`` order: one
+        distance array per axle's lag, shared by its wheels."""
         front = self.start + self.speed * t
-        return [(TRACK_OF_SIDE[w[-1]], front - self.lags[w] if self.lags[w] else front) for w in self.wheels]
+        at = {lag: front - lag if lag else front for lag in set(self.lags.values())}
+        return [(TRACK_OF_SIDE[w[-1]], at[self.lags[w]]) for w in self.wheels]
 
     def bound(self, t, derivatives: int = 4) -> np.ndarray:
         """Upper bounds of |z|, |z'|, ... (as ``__call__``) at times ``t``: the track
