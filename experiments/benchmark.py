@@ -152,13 +152,31 @@ def summary(runs: list[dict], refs: dict, task_names, algos) -> dict:
             "runs": scored, "aggregates": aggregates(matrices) if all(m.size for m in matrices.values()) else None}
 
 
+def caption(result: dict) -> str:
+    """What the table's learner rows are: seeds per cell, the budget, the statistics."""
+    runs = result["runs"]
+    cells = {(r["task"], r["algo"]): set() for r in runs}
+    for r in runs:
+        cells[r["task"], r["algo"]].add(r["seed"])
+    counts = sorted({len(s) for s in cells.values()})
+    seeds = sorted({r["seed"] for r in runs})
+    steps = sorted({r["timesteps"] for r in runs})
+    taken = f"{steps[0]:,}" + (f"-{steps[-1]:,}" if steps[-1] != steps[0] else "")
+    return (f"Benchmark v{result['version']}, final held-out scores. Seeds per cell: "
+            f"{'-'.join(map(str, counts))} ({', '.join(map(str, seeds))}). Budget: "
+            f"{result['command']['budget_steps']:,} environment steps per run ({taken} taken: PPO trains whole "
+            f"rollouts). Per learner the mean over seeds per task and the IQM over every run and task, each with its "
+            f"95 % stratified-bootstrap CI (rliable, {BOOTSTRAP_REPS} draws).")
+
+
 def table(result: dict) -> str:
     """The score table (markdown): the references per task, each algorithm's mean final
     score per task (its 95 % CI) and IQM over tasks, the probabilities of improvement."""
     from roadsim.controllers import kinds
 
     names, refs = result["tasks"], result["references"]
-    lines = ["| | " + " | ".join(f"`{n}`" for n in names) + " | IQM [95 % CI] |",
+    lines = [caption(result), "",
+             "| | " + " | ".join(f"`{n}`" for n in names) + " | IQM [95 % CI] |",
              "|---|" + "---|" * (len(names) + 1)]
     for kind in kinds.NAMES:
         cells = [f"{refs[n]['score'][kind]:.1f} ({refs[n]['error_mm'][kind]:.3g} mm)" for n in names]

@@ -62,6 +62,9 @@ def test_a_ci_sized_benchmark_runs_end_to_end_and_resumes(tmp_path, monkeypatch,
                  "performance_profile.svg", "scores.md"):
         assert (out / name).is_file(), name
     assert (tmp_path / "table.md").read_text() == (out / "scores.md").read_text()
+    assert (out / "scores.md").read_text().startswith(
+        "Benchmark v1, final held-out scores. Seeds per cell: 1 (0). Budget: 64 environment steps per run "
+        "(1,024 taken")
     refs = result["references"]["track"]
     assert refs["score"]["pid_dp"] == 0.0 and refs["score"]["nlc_valve"] == pytest.approx(100.0)
     (run_,) = result["runs"]
