@@ -68,6 +68,8 @@ def episode(env: ReplicateEnv, target, policy) -> dict:
 def run(settings: Settings, progress: bool = True) -> Result:
     from stable_baselines3 import SAC
 
+    from roadsim.train import residual
+
     env = ReplicateEnv()
     rng = np.random.default_rng(settings.seed)
     policies = {"frf": constant(env, settings.gain),
@@ -76,7 +78,7 @@ def run(settings: Settings, progress: bool = True) -> Result:
     training = ReplicateEnv()
     training.reset(seed=settings.seed)
     agent = SAC("MlpPolicy", training, seed=settings.seed, learning_starts=100, verbose=0)
-    agent.learn(settings.steps)
+    agent.learn(settings.steps, callback=residual.progress_bar() if progress else None)
     policies["learned"] = lambda obs: agent.predict(obs, deterministic=True)[0]
     training_s = time.perf_counter() - start
     runs = {name: [episode(env, target, policy) for target in HELDOUT] for name, policy in policies.items()}

@@ -331,12 +331,17 @@ def _callbacks(out, eval_env, eval_every: int, n_envs: int, scale_a: float, star
         def _on_step(self) -> bool:
             return minutes is None or time.perf_counter() - start[0] < 60.0 * minutes
 
+    return Validation(), TrainingEpisodes(), WallClock()
+
+
+def progress_bar():
+    """A stable-baselines3 callback showing a tqdm bar of environment steps (the one
+    progress-bar library of roadsim)."""
+    from stable_baselines3.common.callbacks import BaseCallback
+    from tqdm import tqdm
+
     class Progress(BaseCallback):
-        """A tqdm bar of environment steps (the one progress-bar library of roadsim)."""
-
         def _on_training_start(self):
-            from tqdm import tqdm
-
             self.bar = tqdm(total=self.locals["total_timesteps"], desc="training", unit="step")
 
         def _on_step(self) -> bool:
@@ -346,7 +351,7 @@ def _callbacks(out, eval_env, eval_every: int, n_envs: int, scale_a: float, star
         def _on_training_end(self):
             self.bar.close()
 
-    return Validation(), TrainingEpisodes(), WallClock(), Progress
+    return Progress()
 
 
 def save_whole(path, save) -> None:
@@ -448,8 +453,7 @@ def train(base: str, algo: str, timesteps: int, out, *, n_envs: int = 8, seed: i
     model.set_logger(configure(str(out / "logs"), ["csv", "tensorboard"]))
     start = (time.perf_counter(), time.process_time())  # the training's clocks: wall, this process's CPU
     scale_a = eval_env.env.core.task.action_scale
-    validation, episodes, wall_clock, progress_bar = _callbacks(out, eval_env, eval_every, n_envs, scale_a, start,
-                                                                minutes)
+    validation, episodes, wall_clock = _callbacks(out, eval_env, eval_every, n_envs, scale_a, start, minutes)
     callbacks = [validation, episodes, wall_clock] + ([progress_bar()] if progress else [])
     model.learn(total_timesteps=timesteps, callback=callbacks)
     wall, cpu = time.perf_counter() - start[0], time.process_time() - start[1]
