@@ -23,11 +23,12 @@ run, its curve, the references, the aggregates), ``scores.md`` (the table), and
 
 from __future__ import annotations
 
+import collections
+import contextlib
 import itertools
 import json
 import pathlib
 import time
-import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -113,22 +114,34 @@ def score_matrix(runs: list[dict], refs: dict, task_names, algo: str) -> np.ndar
     return np.array(columns, dtype=float).T
 
 
+@contextlib.contextmanager
+def seeded_bootstrap():
+    """NumPy's global generator seeded with ``BOOTSTRAP_SEED`` for one rliable call, and
+    restored after it: rliable's bootstraps draw their indices from ``np.random`` whatever
+    ``random_state`` they are given (rliable 1.2 ``StratifiedBootstrap.update_indices``),
+    so this is what makes an aggregate the same on every run."""
+    state = np.random.get_state()
+    np.random.seed(BOOTSTRAP_SEED)
+    try:
+        yield
+    finally:
+        np.random.set_state(state)
+
+
 def aggregates(matrices: dict[str, np.ndarray]) -> dict:
     """rliable's aggregates of the (runs, tasks) score ``matrices`` by algorithm (module
     docstring): IQM with CI, per-task means with CI, performance profiles, probabilities
     of improvement."""
     from rliable import library, metrics
 
-    warnings.filterwarnings("ignore", "random_state is deprecated", FutureWarning)  # arch < 8 on rliable's call
-
-    def rs():
-        return np.random.RandomState(BOOTSTRAP_SEED)
-
-    iqm, iqm_ci = library.get_interval_estimates(matrices, lambda x: np.array([metrics.aggregate_iqm(x)]),
-                                                 reps=BOOTSTRAP_REPS, random_state=rs())
-    per_task, per_task_ci = library.get_interval_estimates(matrices, lambda x: np.mean(x, axis=0),
-                                                           reps=BOOTSTRAP_REPS, random_state=rs())
-    profile, profile_ci = library.create_performance_profile(matrices, PROFILE_TAUS, reps=BOOTSTRAP_REPS)
+    with seeded_bootstrap():
+        iqm, iqm_ci = library.get_interval_estimates(matrices, lambda x: np.array([metrics.aggregate_iqm(x)]),
+                                                     reps=BOOTSTRAP_REPS)
+    with seeded_bootstrap():
+        per_task, per_task_ci = library.get_interval_estimates(matrices, lambda x: np.mean(x, axis=0),
+                                                               reps=BOOTSTRAP_REPS)
+    with seeded_bootstrap():
+        profile, profile_ci = library.create_performance_profile(matrices, PROFILE_TAUS, reps=BOOTSTRAP_REPS)
     out = {"iqm": {a: {"value": float(iqm[a][0]), "ci95": [float(v) for v in iqm_ci[a][:, 0]]} for a in matrices},
            "task_mean": {a: {"value": per_task[a].tolist(), "ci95": per_task_ci[a].tolist()} for a in matrices},
            "profile": {"tau": PROFILE_TAUS.tolist(),
@@ -155,10 +168,7 @@ def summary(runs: list[dict], refs: dict, task_names, algos) -> dict:
 def caption(result: dict) -> str:
     """What the table's learner rows are: seeds per cell, the budget, the statistics."""
     runs = result["runs"]
-    cells = {(r["task"], r["algo"]): set() for r in runs}
-    for r in runs:
-        cells[r["task"], r["algo"]].add(r["seed"])
-    counts = sorted({len(s) for s in cells.values()})
+    counts = sorted(set(collections.Counter((r["task"], r["algo"]) for r in runs).values()))  # seeds are unique
     seeds = sorted({r["seed"] for r in runs})
     steps = sorted({r["timesteps"] for r in runs})
     taken = f"{steps[0]:,}" + (f"-{steps[-1]:,}" if steps[-1] != steps[0] else "")
@@ -216,9 +226,9 @@ def plots(result: dict, out) -> list[pathlib.Path]:
             n = min(len(r["curve_score"]) for r in runs)
             steps = runs[0]["curve"]["steps"][:n]
             curves = np.array([r["curve_score"][:n] for r in runs])[:, None, :]  # (runs, 1 task, points)
-            mean, ci = library.get_interval_estimates({algo: curves}, lambda x: np.mean(x, axis=0)[0],
-                                                      reps=BOOTSTRAP_REPS,
-                                                      random_state=np.random.RandomState(BOOTSTRAP_SEED))
+            with seeded_bootstrap():
+                mean, ci = library.get_interval_estimates({algo: curves}, lambda x: np.mean(x, axis=0)[0],
+                                                          reps=BOOTSTRAP_REPS)
             line, = ax.plot(steps, mean[algo], "o-", ms=3, label=f"{algo.upper()} ({len(runs)} seeds)")
             ax.fill_between(steps, ci[algo][0], ci[algo][1], color=line.get_color(), alpha=0.2)
         for k, kind in enumerate(kinds.NAMES):

@@ -99,3 +99,21 @@ def test_a_policy_of_another_post_count_is_refused_naming_the_task(tmp_path):
 
     with pytest.raises(ValueError, match="task = 'track-truck': 6 posts"):
         benchmark.evaluate_policy(f"bundled:{evaluation.bundled()[0]}", ["track-truck"])
+
+
+def test_the_bootstrap_intervals_are_the_same_whatever_numpy_s_global_state():
+    """rliable draws its bootstrap indices from np.random: the aggregates seed it, so two
+    runs of a finished benchmark write the same intervals, and leave the caller's state."""
+    from roadsim.experiments import benchmark
+
+    scores_ = np.random.default_rng(1).normal(30.0, 10.0, size=(5, 3))
+    matrices = {"sac": scores_, "ppo": scores_ - 5.0}
+    np.random.seed(7)
+    first = benchmark.aggregates(matrices)
+    after = np.random.random()
+    np.random.seed(8)
+    assert benchmark.aggregates(matrices) == first
+    np.random.seed(7)
+    assert np.random.random() == after  # the global generator as it was before the call
+    lo, hi = first["iqm"]["sac"]["ci95"]
+    assert lo < first["iqm"]["sac"]["value"] < hi
