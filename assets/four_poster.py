@@ -104,12 +104,16 @@ class PostRig:
         """This rig with the mechanics at MuJoCo step ``timestep`` [s] and the hydraulics,
         valves and inner loops substepped at this rig's ``hydraulic_step`` (docs/plugin.md,
         Multi-rate): ``timestep`` a whole multiple of it, at most the plugin's most substeps."""
-        substeps = timestep / self.hydraulic_step
         most = int(schema.SERVOACTUATOR_ATTRIBUTES["substeps"].hi)
-        if not (np.isfinite(substeps) and 1 - 1e-9 <= substeps <= most and abs(substeps - round(substeps)) <= 1e-9 * substeps):
+        whole = np.isfinite(timestep) and timestep > 0 and schema.whole_steps_per_sample(1 / timestep, self.hydraulic_step)
+        if not (whole and round(timestep / self.hydraulic_step) <= most):
             raise ValueError(f"timestep = {timestep:g} s; allowed: a whole multiple (1 to {most}) of the hydraulic step "
                              f"{self.hydraulic_step:g} s")
-        n = int(round(substeps))
+        own = sorted(w for w, a in self.post_actuators.items() if a.substeps != self.actuator.substeps)
+        if own:
+            raise ValueError(f"substeps of post {', '.join(own)} differ from the rig's {self.actuator.substeps}; allowed: "
+                             "one hydraulic step for every post with a multi-rate timestep")
+        n = int(round(timestep / self.hydraulic_step))
         return dataclasses.replace(self, timestep=float(timestep), actuator=self.actuator.replace(substeps=n),
                                    post_actuators={w: a.replace(substeps=n) for w, a in self.post_actuators.items()})
 

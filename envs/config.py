@@ -96,8 +96,9 @@ class RigEnvConfig:
               and abs(round(1 / (timestep * self.agent_rate_hz)) * timestep * self.agent_rate_hz - 1) < 1e-9,
               f"a rate dividing the physics rate {1 / timestep:g} Hz")
         if self.controller_rate_hz is not None:  # the plugin's rule for its controller_rate
-            rate = SERVOACTUATOR_ATTRIBUTES["controller_rate"]
-            check("controller_rate_hz", accepts_rate(rate, self.controller_rate_hz, timestep), allowed_rates(rate, timestep))
+            rate, substeps = SERVOACTUATOR_ATTRIBUTES["controller_rate"], self.nominal.substeps
+            check("controller_rate_hz", accepts_rate(rate, self.controller_rate_hz, timestep, substeps),
+                  allowed_rates(rate, timestep, substeps))
         check_road(self.road)  # a missing or unreadable profile fails here, not at reset
         parse_speed(self.speed_mph)
         if self.episode_length is not None:

@@ -71,11 +71,7 @@ def accepts_rate(attribute, rate_hz, timestep: float, substeps: int = 1) -> bool
     attribute reader decides: a finite number inside the row's range with a whole number of
     substeps per sample."""
     rate = float(rate_hz)
-    if not math.isfinite(rate):
-        return False
-    above = rate > attribute.lo if attribute.lo_open else rate >= attribute.lo
-    below = rate < attribute.hi if attribute.hi_open else rate <= attribute.hi
-    return above and below and whole_steps_per_sample(rate, timestep / substeps)
+    return math.isfinite(rate) and _in_range(attribute, rate) and whole_steps_per_sample(rate, timestep / substeps)
 
 
 def allowed_rates(attribute, timestep: float, substeps: int = 1) -> str:
@@ -86,6 +82,12 @@ def allowed_rates(attribute, timestep: float, substeps: int = 1) -> str:
             else f"the hydraulic rate substeps / timestep = {substeps / timestep:g} Hz")
     return f"in {lo}{attribute.lo:g}, {attribute.hi:g}{hi} [{attribute.unit}], dividing {grid}"
 
+
+def _in_range(attribute, x) -> bool:
+    """Whether ``x`` lies in ``attribute``'s range, each end open or closed as the row says."""
+    above = x > attribute.lo if attribute.lo_open else x >= attribute.lo
+    below = x < attribute.hi if attribute.hi_open else x <= attribute.hi
+    return above and below
 
 
 def accepts(attribute, value) -> bool:
@@ -99,9 +101,7 @@ def accepts(attribute, value) -> bool:
         return False
     if attribute.kind == "integer" and not isinstance(value, numbers.Integral):
         return False
-    above = value > attribute.lo if attribute.lo_open else value >= attribute.lo
-    below = value < attribute.hi if attribute.hi_open else value <= attribute.hi
-    return above and below
+    return _in_range(attribute, value)
 
 
 def allowed(attribute) -> str:

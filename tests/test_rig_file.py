@@ -2,6 +2,7 @@
 instances, the rig without a file is the one roadsim has always built, the limits and the
 natural frequency follow the thesis's equations, bad files are refused in one line."""
 
+import dataclasses
 import hashlib
 import json
 import math
@@ -287,3 +288,26 @@ def test_an_env_takes_a_rig_file_changing_every_post_and_refuses_per_post_ones(t
     per_post = _write(tmp_path, "[posts.RR]\nvalve_kv1 = 6.9042e-3\n")
     with pytest.raises(ValueError, match=r"^rig_file = .*allowed: a rig file changing every post alike"):
         gym.make("roadsim/FourPost-v0", rig_file=str(per_post))
+
+
+def test_an_env_checks_its_controller_rate_on_the_rig_file_s_hydraulic_substep(tmp_path):
+    """With ``substeps = 4`` the plugin steps its loops on 0.2 ms / 4 = 50 us: 20 kHz (one
+    sample a substep) is taken, though it is faster than the physics rate of 5 kHz that
+    refuses it without the file; 3 kHz divides neither grid and is refused naming the
+    hydraulic rate of 20 kHz."""
+    from roadsim.envs.config import RigEnvConfig
+
+    four = str(_write(tmp_path, "[actuator]\nsubsteps = 4\n"))
+    assert RigEnvConfig(rig_file=four, controller_rate_hz=20_000.0).nominal.substeps == 4
+    with pytest.raises(ValueError, match="substeps / timestep = 20000 Hz"):
+        RigEnvConfig(rig_file=four, controller_rate_hz=3_000.0)
+    with pytest.raises(ValueError, match="1 / timestep = 5000 Hz"):
+        RigEnvConfig(controller_rate_hz=20_000.0)
+
+
+def test_a_multirate_step_refuses_posts_with_their_own_substeps():
+    rig = PostRig()
+    own = dataclasses.replace(rig, post_actuators={"FL": rig.actuator.replace(substeps=2)})
+    with pytest.raises(ValueError, match=r"substeps of post FL differ from the rig's 1"):
+        own.multirate(1e-3)
+    assert rig.multirate(1e-3).actuator.substeps == round(1e-3 / rig.timestep)
