@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import dataclasses
 
-import mujoco
 import numpy as np
 
 from roadsim.assets import four_poster

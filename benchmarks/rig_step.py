@@ -100,10 +100,10 @@ def per_post_ratio(steps: int, rounds: int) -> dict:
         runs[name] = lambda m=model, d=setup.drive: rollout_rig(m, d, steps, lambda *chunk: None)
         posts[name] = len(setup.rig.wheels)
     t = interleaved(runs, rounds)
-    per_post = {name: t[name] / posts[name] for name in runs}
     return {"fourpost_road_step_us": float(1e6 * np.median(t["fourpost"]) / steps),
             "sixpost_road_step_us": float(1e6 * np.median(t["sixpost"]) / steps),
-            "sixpost_step_per_post_vs_fourpost_ratio": float(np.median(per_post["sixpost"] / per_post["fourpost"]))}
+            "sixpost_step_per_post_vs_fourpost_ratio": median_ratio(t, "sixpost", "fourpost") * posts["fourpost"]
+            / posts["sixpost"]}
 
 
 def lines_cost_per_mode(steps: int, rounds: int) -> dict:

@@ -42,6 +42,7 @@ from gymnasium import spaces
 from roadsim.assets import catalog
 from roadsim.assets.vehicles import from_file
 from roadsim.controllers import frf, kinds, replication
+from roadsim.envs.tasks import HELDOUT_SEEDS_FROM, TRAINING_ROAD_SEEDS
 from roadsim.metrics.replication import Target
 from roadsim.roads import spec
 from roadsim.roads.drive import TAPER_S
@@ -57,8 +58,6 @@ OBSERVATION_CLIP = 10.0
 FAILED_ERROR_PCT = 100.0
 """The worst error [%] a run that could not be played counts as in the reward."""
 
-HELDOUT_SEEDS_FROM = 2**30
-"""Held-out road seeds start here; training road seeds lie below."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -104,7 +103,7 @@ class ReplicateEnv(gymnasium.Env):
     metadata = {"render_modes": []}
 
     def __init__(self, controller: str = kinds.BASELINE, target_seconds: float = 5.0, iterations: int = 5,
-                 road_classes: str = "ABC", road_seeds: tuple[int, int] = (0, HELDOUT_SEEDS_FROM),
+                 road_classes: str = "ABC", road_seeds: tuple[int, int] = TRAINING_ROAD_SEEDS,
                  speed_mph: tuple[float, float] = (20.0, 45.0), identification_s: float = 30.0,
                  frf_resolution_hz: float = 0.5, band_hz: tuple[float, float] = (BAND_EDGES_HZ[0], BAND_EDGES_HZ[-1]),
                  excitation_level: float = 0.25, identification_seed: int = 0):
@@ -144,7 +143,7 @@ class ReplicateEnv(gymnasium.Env):
         """The target's channels (samples, channels) at ``RATE_HZ``, as ``roadsim replicate``
         makes them for ``--target onroad:iso8608:<class>:<seed>``."""
         vehicle = target.vehicle()
-        length = responses.synthesized_road_length_m(vehicle, target.speed_mph, self.target_seconds)
+        length = spec.synthesized_road_length_m(vehicle, target.speed_mph, self.target_seconds)
         road = spec.resolve(spec.parse(f"iso8608:{target.road_class}"), seed=target.road_seed, length_m=length,
                             track_m=spec.front_track_m(vehicle))
         history, _ = responses.road_target(road.source, target.speed_mph, self.names, self.target_seconds, vehicle)

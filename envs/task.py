@@ -314,8 +314,8 @@ class TrackingTask:
             kernel = self._stepping(physics)
             kernel.observe(physics)
             readings = kernel.observations
+        obs = readings if rows is None else readings[rows]
         rows = self._rows if rows is None else np.asarray(rows, dtype=int)
-        obs = readings[rows]
         if self.config.observation_delay:
             fresh = rows[self._fresh[rows]]  # just reset: the history holds this first reading
             self._history[fresh] = readings[fresh, None]
@@ -323,9 +323,10 @@ class TrackingTask:
             obs = self._history[rows, 0]
         if self.config.observation_noise > 0:
             obs = obs + np.stack([self.rngs[r].normal(0.0, self.config.observation_noise, obs.shape[1]) for r in rows])
-        if self.config.observation_clip is not None:
-            obs = np.clip(obs, -self.config.observation_clip, self.config.observation_clip)
-        return obs.astype(np.float32)
+        obs = obs.astype(np.float32)  # a copy: the readings stay the kernel's
+        if self.config.observation_clip is not None:  # after the cast, the same: it keeps the order, +-clip exact
+            np.clip(obs, -self.config.observation_clip, self.config.observation_clip, out=obs)
+        return obs
 
     def _stepping(self, physics: RigPhysics) -> StepKernel:
         """The native step for ``physics``'s layout, made once."""

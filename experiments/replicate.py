@@ -207,7 +207,7 @@ class Settings:
         road, seed = self.target_kind()[1]
         seconds = SYNTHESIZED_SECONDS if self.target_seconds is None else self.target_seconds
         vehicle = self.target_model()
-        length = responses.synthesized_road_length_m(vehicle, self.speed_mph, seconds)
+        length = spec.synthesized_road_length_m(vehicle, self.speed_mph, seconds)
         return spec.resolve(road, seed=seed, length_m=length, elevation_unit=self.elevation_unit,
                             distance_unit=self.distance_unit, track_m=spec.front_track_m(vehicle))
 

@@ -218,7 +218,7 @@ class Settings:
         vehicle = self.model_vehicle()
         road_spec = spec.parse(self.road)
         road = spec.resolve(road_spec, seed=self.road_seed,
-                            length_m=vehicle.wheelbase + self.speed_mph * MPH * seconds + 5.0,
+                            length_m=spec.synthesized_road_length_m(vehicle, self.speed_mph, seconds),
                             elevation_unit=self.elevation_unit, distance_unit=self.distance_unit,
                             channel_map=self.channel_map or (), track_m=spec.front_track_m(vehicle),
                             posts=vehicle.wheels)

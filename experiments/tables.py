@@ -21,7 +21,6 @@ from roadsim.controllers import kinds
 from roadsim.roads import spec
 from roadsim.runs.road_evaluation import evaluate, road_setup
 from roadsim.experiments import road
-from roadsim.assets.four_poster import PostRig
 from roadsim.experiments.road import highpass_option, physics_step_option, rig_with_step, scale_option, unit_option
 from roadsim.experiments.protocol import Result
 from roadsim.settings import check_ranges, option

@@ -66,10 +66,10 @@ import dataclasses
 from collections.abc import Callable
 
 import numpy as np
-from scipy import interpolate, signal
+from scipy import signal
 from tqdm import tqdm
 
-from roadsim.roads import channels, spline_bound, time_history
+from roadsim.roads import channels, time_history
 from roadsim.roads.road_profile import MPH, WHEELS, RoadProfile, WheelInputs, require_length
 from roadsim.roads.time_history import TimeHistory
 from roadsim.roads.windowed_spline import SPLINE_WINDOW, WindowedSpline
@@ -147,10 +147,9 @@ class Drive:
     def from_samples(cls, displacement, rate_hz: float, name: str = "drive",
                      posts: tuple[str, ...] = WHEELS) -> "Drive":
         """A drive from post displacements [m], shape (samples, posts) in ``posts`` order,
-        sampled at ``rate_hz``: a quintic interpolating spline in time, of all of them (they
-        are in memory already; ``from_rows`` fits a long drive made as it is needed), with
-        the spline's ``spline_bound.span_bounds`` as its ``bound`` (made once per
-        derivative)."""
+        sampled at ``rate_hz``: a quintic interpolating spline in time, of all of them in one
+        window (they are in memory already; ``from_rows`` fits a long drive made as it is
+        needed), with the spline's span bounds (``WindowedSpline.bound``) as its ``bound``."""
         d = np.asarray(displacement, dtype=float)
         if d.ndim != 2 or d.shape[1] != len(posts) or d.shape[0] < 6:
             raise ValueError(f"drive displacement of shape {d.shape}; allowed: (samples >= 6, {len(posts)} posts "
@@ -160,22 +159,16 @@ class Drive:
             raise ValueError(f"drive displacement not finite at sample {row}")
         if not (np.isfinite(rate_hz) and rate_hz > 0):
             raise ValueError(f"drive rate_hz = {rate_hz!r}; allowed: a finite number > 0")
-        t = np.arange(d.shape[0]) / rate_hz
-        spline = interpolate.make_interp_spline(t, d, k=5, axis=0)
+        n = d.shape[0]
+        spline = WindowedSpline(lambda a, b: np.arange(a, b) / rate_hz, lambda a, b: d[a:b], n, rate_hz, window=n)
 
         def signals(time, derivatives):
-            return np.stack([np.moveaxis(spline(time, nu=k), -1, 0) for k in range(derivatives)])
-
-        bounds = {}
+            return np.moveaxis(spline(time, derivatives), -1, 1)
 
         def bound(time, derivatives):
-            span = spline_bound.spans(spline, time)
-            for k in range(derivatives):
-                if k not in bounds:
-                    bounds[k] = spline_bound.span_bounds(spline, k)
-            return np.stack([np.moveaxis(bounds[k][span], -1, 0) for k in range(derivatives)])
+            return np.moveaxis(spline.bound(time, derivatives), -1, 1)
 
-        return cls(signals, t[-1], name, bound=bound, posts=posts)
+        return cls(signals, (n - 1) / rate_hz, name, bound=bound, posts=posts)
 
     @classmethod
     def from_rows(cls, rows: Callable[[int, int], np.ndarray], points: int, rate_hz: float,

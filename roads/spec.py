@@ -25,7 +25,7 @@ from functools import lru_cache
 from roadsim.assets.vehicles import TRANSIT_BUS
 from roadsim.roads import crg, iso8608, time_history
 from roadsim.roads.drive import Drive
-from roadsim.roads.road_profile import DEFAULT_ROAD, WHEELS, RoadProfile, load
+from roadsim.roads.road_profile import DEFAULT_ROAD, MPH, WHEELS, RoadProfile, load
 
 ISO_PREFIX = "iso8608:"
 CLASSES = "ABCDEFGH"
@@ -171,3 +171,9 @@ def resolve(spec: RoadSpec, *, seed: int = 0, length_m: float | None = None, ele
     in_metres = elevation_unit == distance_unit == "m"
     return Road(profile(spec.text, elevation_unit=elevation_unit, distance_unit=distance_unit, track_m=track_m),
                 spec.text, spec.bundled and in_metres)
+
+
+def synthesized_road_length_m(vehicle, speed_mph: float, seconds: float) -> float:
+    """The length [m] of a synthesized road for ``seconds`` driven at ``speed_mph`` under
+    ``vehicle``: its wheelbase, the distance driven and 5 m more."""
+    return vehicle.wheelbase + speed_mph * MPH * seconds + 5.0

@@ -14,7 +14,7 @@ XIII), 1e-47 over the margin (tests/test_drive.py, tests/test_roads.py: bit for 
 within 1e-12 of the peak).
 
 ``bound`` gives upper bounds of the derivatives' magnitudes per knot span (de Boor's
-convex hull), for a 1-D series.
+convex hull).
 """
 
 from __future__ import annotations
@@ -88,15 +88,17 @@ class WindowedSpline:
         return out
 
     def bound(self, u, derivatives: int) -> np.ndarray:
-        """(derivatives,) + u.shape: upper bounds of the magnitudes ``self(u, derivatives)``
-        takes (a 1-D series): on the knot span of a point, a spline's k-th derivative is a
-        convex combination of the B-spline coefficients of that derivative active there (de
-        Boor), so at most the largest of their magnitudes, with the rounding of the direct
-        evaluation added (``spline_bound.span_bounds``)."""
+        """(derivatives,) + u.shape + the samples' shape: upper bounds of the magnitudes
+        ``self(u, derivatives)`` takes: on the knot span of a point, a spline's k-th
+        derivative is a convex combination of the B-spline coefficients of that derivative
+        active there (de Boor), so at most the largest of their magnitudes, with the rounding
+        of the direct evaluation added (``spline_bound.span_bounds``)."""
         u = np.asarray(u, dtype=float)
-        out = np.empty((derivatives,) + u.shape)
+        out = None
         for w, here in self.parts(u):
             spline, cache = self._window(w)
+            if out is None:
+                out = np.empty((derivatives,) + u.shape + spline.c.shape[1:])
             span = spline_bound.spans(spline, u[here])
             for k in range(derivatives):
                 if k not in cache:

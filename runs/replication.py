@@ -165,11 +165,6 @@ def road_target(profile: RoadProfile, speed_mph: float, names, seconds: float | 
     return history, responses
 
 
-def synthesized_road_length_m(vehicle, speed_mph: float, seconds: float) -> float:
-    """The length [m] of a synthesized road for an on-road target of ``seconds`` at
-    ``speed_mph`` under ``vehicle``: its wheelbase, the distance driven and 5 m more."""
-    return vehicle.wheelbase + speed_mph * MPH * seconds + 5.0
-
 
 def settled(inputs: WheelInputs) -> drives.Drive:
     """The road under the wheels relative to where they stand at t = 0, faded in and out
